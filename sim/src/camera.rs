@@ -1,0 +1,127 @@
+//! The simulated camera: a pinhole with Brown–Conrady distortion in OpenCV's convention.
+//!
+//! Optical frame: x right, y down, z forward. A point (X, Y, Z) in the optical frame projects to
+//! x' = X/Z, y' = Y/Z; r² = x'² + y'²; radial = 1 + k1 r² + k2 r⁴ + k3 r⁶;
+//! x'' = x' radial + 2 p1 x' y' + p2 (r² + 2 x'²); y'' = y' radial + p1 (r² + 2 y'²) + 2 p2 x' y';
+//! u = fx x'' + cx, v = fy y'' + cy — exactly `cv2.projectPoints`.
+
+use serde::Deserialize;
+
+/// Camera intrinsics, distortion, mounting and image formation settings (the `camera:` section).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    /// Image width in pixels.
+    #[serde(default = "w640")]
+    pub width: u32,
+    /// Image height in pixels.
+    #[serde(default = "h480")]
+    pub height: u32,
+    /// Focal length x, pixels.
+    #[serde(default = "fx0")]
+    pub fx: f64,
+    /// Focal length y, pixels.
+    #[serde(default = "fy0")]
+    pub fy: f64,
+    /// Principal point x, pixels.
+    #[serde(default = "cx0")]
+    pub cx: f64,
+    /// Principal point y, pixels.
+    #[serde(default = "cy0")]
+    pub cy: f64,
+    /// Radial distortion k1.
+    #[serde(default = "k10")]
+    pub k1: f64,
+    /// Radial distortion k2.
+    #[serde(default = "k20")]
+    pub k2: f64,
+    /// Tangential distortion p1.
+    #[serde(default)]
+    pub p1: f64,
+    /// Tangential distortion p2.
+    #[serde(default)]
+    pub p2: f64,
+    /// Radial distortion k3.
+    #[serde(default)]
+    pub k3: f64,
+    /// Frame rate, Hz (thesis: 10).
+    #[serde(default = "rate10")]
+    pub rate_hz: f64,
+    /// Mounting of the camera on the robot body.
+    #[serde(default)]
+    pub mount: MountSpec,
+    /// Supersampling factor per axis (1 = one sample per pixel, 2 = 4 samples, …).
+    #[serde(default = "one")]
+    pub supersample: u32,
+    /// Gaussian pixel noise σ in gray levels (0 = off).
+    #[serde(default)]
+    pub pixel_noise_sigma: f64,
+    /// Vignetting strength: gain = 1 − vignetting · (r / r_corner)² (0 = off).
+    #[serde(default)]
+    pub vignetting: f64,
+}
+
+/// Pose of the camera on the robot body. Body frame: x forward, y left, z up, origin at the
+/// midpoint of the wheel axle on the floor. With yaw = pitch = 0 the camera looks along body x.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountSpec {
+    /// Forward offset, metres.
+    #[serde(default = "x0")]
+    pub x_m: f64,
+    /// Left offset, metres.
+    #[serde(default)]
+    pub y_m: f64,
+    /// Height of the optical centre above the floor, metres.
+    #[serde(default = "z0")]
+    pub z_m: f64,
+    /// Yaw about body z (positive = looking left), degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Pitch (positive = looking down), degrees.
+    #[serde(default)]
+    pub pitch_deg: f64,
+}
+
+impl Default for MountSpec {
+    fn default() -> Self {
+        MountSpec { x_m: x0(), y_m: 0.0, z_m: z0(), yaw_deg: 0.0, pitch_deg: 0.0 }
+    }
+}
+
+fn w640() -> u32 {
+    640
+}
+fn h480() -> u32 {
+    480
+}
+fn fx0() -> f64 {
+    816.2478
+}
+fn fy0() -> f64 {
+    809.7487
+}
+fn cx0() -> f64 {
+    301.3167
+}
+fn cy0() -> f64 {
+    242.6526
+}
+fn k10() -> f64 {
+    0.016
+}
+fn k20() -> f64 {
+    0.4792
+}
+fn rate10() -> f64 {
+    10.0
+}
+fn one() -> u32 {
+    1
+}
+fn x0() -> f64 {
+    0.05
+}
+fn z0() -> f64 {
+    0.15
+}

@@ -1,0 +1,177 @@
+//! Serializable description of the static world (the `world:` section of a scenario).
+//!
+//! Frames: world x forward, y left, z up, metres. Walls and boxes stand on the floor (z = 0).
+//! Every surface carries a [`TextureSpec`]; texture coordinates are in metres along the surface
+//! divided by the texture's `texel_m` (metres per texel).
+
+use serde::Deserialize;
+
+/// A point in the floor plane, metres.
+pub type P2 = (f64, f64);
+
+/// The static world: walls, boxes, free-standing quads, floor and ceiling.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSpec {
+    /// Wall polylines (each a Rapier collider, rendered as vertical textured rectangles).
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    /// Boxes / pillars: non-planar structure (Rapier colliders, rendered with 4 sides and a top).
+    #[serde(default)]
+    pub boxes: Vec<BoxSpec>,
+    /// Planar textured quads with an arbitrary 3D pose (e.g. a calibration checkerboard). Not colliders.
+    #[serde(default)]
+    pub quads: Vec<QuadSpec>,
+    /// Floor texture (the plane z = 0). `None` renders the floor as uniform mid grey.
+    #[serde(default)]
+    pub floor: Option<TextureSpec>,
+    /// Ceiling: a horizontal plane at `height_m`. `None` means open sky (background).
+    #[serde(default)]
+    pub ceiling: Option<CeilingSpec>,
+    /// Gray level of rays that hit nothing (0–255).
+    #[serde(default = "default_background")]
+    pub background: u8,
+}
+
+fn default_background() -> u8 {
+    0
+}
+
+/// A wall polyline: consecutive points are joined by vertical rectangles of `height_m`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// Polyline vertices in the world, metres. At least two, no zero-length segment.
+    pub points: Vec<P2>,
+    /// Join the last point back to the first.
+    #[serde(default)]
+    pub closed: bool,
+    /// Wall height above the floor, metres (> 0).
+    pub height_m: f64,
+    /// Texture, continuous along the polyline (u = arc length, v = height).
+    pub texture: TextureSpec,
+}
+
+/// An axis-aligned (in its own frame) box standing on the floor.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Centre of the footprint in the world, metres.
+    pub center: P2,
+    /// Footprint size along the box's own x and y, metres (> 0).
+    pub size: P2,
+    /// Rotation of the box about z, degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Height, metres (> 0).
+    pub height_m: f64,
+    /// Texture of the four sides and the top.
+    pub texture: TextureSpec,
+}
+
+/// A planar textured rectangle with an arbitrary 3D pose.
+///
+/// Its own frame: origin at the centre, the surface spans local x ∈ [−w/2, w/2] and
+/// local y ∈ [−h/2, h/2]; the normal is local z. Texture u runs along local x, v along −local y
+/// (so the texture appears upright when the quad faces the camera with local y up).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadSpec {
+    /// Centre in the world, metres.
+    pub center: (f64, f64, f64),
+    /// Orientation as roll, pitch, yaw in degrees (R = Rz(yaw)·Ry(pitch)·Rx(roll)) of the quad frame in the world.
+    pub rpy_deg: (f64, f64, f64),
+    /// Width and height, metres (> 0).
+    pub size: P2,
+    /// Texture; u along local x from the left edge, v along −local y from the top edge.
+    pub texture: TextureSpec,
+}
+
+/// The ceiling plane.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CeilingSpec {
+    /// Height of the ceiling plane, metres (> 0).
+    pub height_m: f64,
+    /// Its texture.
+    pub texture: TextureSpec,
+}
+
+/// A texture: procedural or a PNG file. Every variant is seeded or deterministic.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum TextureSpec {
+    /// Uniform gray: a textureless surface.
+    Uniform {
+        /// Gray level 0–255.
+        gray: u8,
+    },
+    /// Checkerboard of squares `square_m` wide, starting with a dark square at (u, v) = (0, 0).
+    Checker {
+        /// Square side, metres (> 0).
+        square_m: f64,
+        /// Dark gray level.
+        #[serde(default)]
+        dark: u8,
+        /// Light gray level.
+        #[serde(default = "white")]
+        light: u8,
+        /// Optional white margin around the board, metres (for a calibration target).
+        #[serde(default)]
+        margin_m: f64,
+    },
+    /// Multi-scale value noise (fractal): `octaves` octaves starting at feature size `scale_m`.
+    Noise {
+        /// Seed of the noise lattice.
+        seed: u64,
+        /// Largest feature size, metres (> 0).
+        scale_m: f64,
+        /// Number of octaves (1–8).
+        #[serde(default = "four")]
+        octaves: u32,
+        /// Metres per texel of the baked texture (> 0).
+        texel_m: f64,
+    },
+    /// A "poster": random filled shapes (circles, rectangles, triangles) drawn with tiny-skia,
+    /// like the thesis's boards with printed images.
+    Poster {
+        /// Seed of the shape layout.
+        seed: u64,
+        /// Number of shapes.
+        shapes: u32,
+        /// Metres per texel (> 0).
+        texel_m: f64,
+        /// Poster tile size in metres (width, height); the pattern repeats beyond it.
+        #[serde(default = "poster_tile")]
+        tile_m: P2,
+    },
+    /// Bricks with mortar lines.
+    Bricks {
+        /// Brick size (length, height), metres (> 0).
+        brick_m: P2,
+        /// Mortar width, metres (≥ 0).
+        mortar_m: f64,
+        /// Seed for the per-brick shade variation.
+        #[serde(default)]
+        seed: u64,
+        /// Metres per texel (> 0).
+        texel_m: f64,
+    },
+    /// An 8-bit grayscale (or RGB, converted) PNG file; relative paths resolve against the scenario file.
+    Png {
+        /// Path to the PNG.
+        path: String,
+        /// Metres per texel (> 0).
+        texel_m: f64,
+    },
+}
+
+fn white() -> u8 {
+    255
+}
+fn four() -> u32 {
+    4
+}
+fn poster_tile() -> P2 {
+    (0.6, 0.45)
+}

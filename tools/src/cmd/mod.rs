@@ -1,0 +1,1 @@
+//! The `twin` subcommands, one module each.

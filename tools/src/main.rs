@@ -1,0 +1,5 @@
+//! The `twin` command line.
+
+fn main() -> anyhow::Result<()> {
+    Ok(())
+}
