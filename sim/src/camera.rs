@@ -85,7 +85,13 @@ pub struct MountSpec {
 
 impl Default for MountSpec {
     fn default() -> Self {
-        MountSpec { x_m: x0(), y_m: 0.0, z_m: z0(), yaw_deg: 0.0, pitch_deg: 0.0 }
+        MountSpec {
+            x_m: x0(),
+            y_m: 0.0,
+            z_m: z0(),
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+        }
     }
 }
 

@@ -56,11 +56,17 @@ impl Calibration {
         if self.fx <= 0.0 || self.fy <= 0.0 {
             return Err(SlamError::InvalidParameter {
                 name: "fx/fy",
-                reason: format!("focal lengths must be positive, got {} and {}", self.fx, self.fy),
+                reason: format!(
+                    "focal lengths must be positive, got {} and {}",
+                    self.fx, self.fy
+                ),
             });
         }
         if self.width == 0 || self.height == 0 {
-            return Err(SlamError::InvalidParameter { name: "width/height", reason: "image size is zero".into() });
+            return Err(SlamError::InvalidParameter {
+                name: "width/height",
+                reason: "image size is zero".into(),
+            });
         }
         Ok(())
     }
@@ -135,7 +141,10 @@ impl Calibration {
             if det.abs() < 1e-300 || !det.is_finite() {
                 break;
             }
-            let step = Vector2::new((j11 * f.x - j01 * f.y) / det, (-j10 * f.x + j00 * f.y) / det);
+            let step = Vector2::new(
+                (j11 * f.x - j01 * f.y) / det,
+                (-j10 * f.x + j00 * f.y) / det,
+            );
             p -= step;
             if step.norm_squared() < 1e-32 {
                 break;
@@ -177,7 +186,10 @@ mod tests {
 
     #[test]
     fn distortion_round_trip_over_the_whole_image() {
-        let cal = Calibration { dist: [0.016, 0.4792, 1e-3, -2e-3, 0.05], ..Calibration::thesis() };
+        let cal = Calibration {
+            dist: [0.016, 0.4792, 1e-3, -2e-3, 0.05],
+            ..Calibration::thesis()
+        };
         let mut worst: f64 = 0.0;
         for v in (0..480).step_by(4) {
             for u in (0..640).step_by(4) {
@@ -203,6 +215,9 @@ mod tests {
         cal.fx = f64::NAN;
         assert!(matches!(cal.validate(), Err(SlamError::NonFinite(_))));
         cal.fx = -1.0;
-        assert!(matches!(cal.validate(), Err(SlamError::InvalidParameter { .. })));
+        assert!(matches!(
+            cal.validate(),
+            Err(SlamError::InvalidParameter { .. })
+        ));
     }
 }

@@ -14,17 +14,33 @@ impl GrayImage {
     /// Wraps a buffer; fails when `data.len() != width * height` or the image is empty.
     pub fn new(width: usize, height: usize, data: Vec<u8>) -> Result<Self, SlamError> {
         if width == 0 || height == 0 {
-            return Err(SlamError::ImageTooSmall { width, height, min: 1 });
+            return Err(SlamError::ImageTooSmall {
+                width,
+                height,
+                min: 1,
+            });
         }
         if data.len() != width * height {
-            return Err(SlamError::ImageSize { width, height, len: data.len() });
+            return Err(SlamError::ImageSize {
+                width,
+                height,
+                len: data.len(),
+            });
         }
-        Ok(GrayImage { width, height, data })
+        Ok(GrayImage {
+            width,
+            height,
+            data,
+        })
     }
 
     /// An image filled with one gray level.
     pub fn filled(width: usize, height: usize, gray: u8) -> Self {
-        GrayImage { width, height, data: vec![gray; width * height] }
+        GrayImage {
+            width,
+            height,
+            data: vec![gray; width * height],
+        }
     }
 
     /// Builds an image from a function of (x, y).
@@ -35,7 +51,11 @@ impl GrayImage {
                 data.push(f(x, y));
             }
         }
-        GrayImage { width, height, data }
+        GrayImage {
+            width,
+            height,
+            data,
+        }
     }
 
     /// Width in pixels.

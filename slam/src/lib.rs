@@ -10,6 +10,7 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+pub mod descriptor;
 pub mod error;
 pub mod features;
 pub mod filter;
@@ -21,5 +22,6 @@ pub mod place;
 pub mod stereo;
 
 pub use camera::Calibration;
+pub use descriptor::{hamming, Descriptor};
 pub use error::SlamError;
 pub use image::GrayImage;
