@@ -7,6 +7,8 @@
 //! Frames: world x forward, y left, z up (metres, radians inside, degrees in scenario files);
 //! camera optical frame x right, y down, z forward.
 #![deny(missing_docs)]
+// `!(x > 0.0)` is the NaN-rejecting comparison this crate means wherever it appears.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod camera;
 pub mod world;

@@ -4,4 +4,9 @@
 //! the `sim` and `slam` crates meet.
 #![deny(missing_docs)]
 
+pub mod calibration_io;
 pub mod cmd;
+pub mod imageio;
+pub mod progress;
+pub mod scenario;
+pub mod twin;

@@ -1,5 +1,49 @@
-//! The `twin` command line.
+//! The `twin` command line: run scenarios against the SLAM under test, render the twin, inspect
+//! features and two-view geometry, optimize pose graphs.
 
-fn main() -> anyhow::Result<()> {
-    Ok(())
+use clap::{Parser, Subcommand};
+
+use twin::cmd;
+
+/// vslam-twin: a digital twin for testing visual SLAM on a differential-drive ground robot.
+#[derive(Parser)]
+#[command(name = "twin", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Drive a scenario (default: the embedded thesis twin) and measure the SLAM against ground truth.
+    Run(cmd::run::RunArgs),
+    /// Render camera frames, depth and ground truth of a scenario.
+    Render(cmd::render::RenderArgs),
+    /// Simulate a scenario without rendering: ground truth and encoder readings.
+    Sim(cmd::sim::SimArgs),
+    /// Detect FAST keypoints and BRIEF descriptors in an image.
+    Features(cmd::features::FeaturesArgs),
+    /// Match two images and estimate their two-view geometry (F / E / H by GRIC).
+    Match(cmd::matching::MatchArgs),
+    /// Pose-graph tools.
+    Graph(cmd::graph::GraphArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Run(a) => cmd::run::run(a),
+        Command::Render(a) => cmd::render::run(a),
+        Command::Sim(a) => cmd::sim::run(a),
+        Command::Features(a) => cmd::features::run(a),
+        Command::Match(a) => cmd::matching::run(a),
+        Command::Graph(a) => cmd::graph::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
 }

@@ -1,1 +1,8 @@
 //! The `twin` subcommands, one module each.
+
+pub mod features;
+pub mod graph;
+pub mod matching;
+pub mod render;
+pub mod run;
+pub mod sim;

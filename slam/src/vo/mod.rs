@@ -1,0 +1,9 @@
+//! Encoder-scaled monocular visual odometry fused with dead reckoning (thesis §5.5–5.6).
+
+pub mod extrinsics;
+pub mod frontend;
+pub mod fusion;
+pub mod increment;
+pub mod system;
+
+pub use system::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

@@ -1,0 +1,331 @@
+//! The VSLAM entry point: [`Vslam::new`] and [`Vslam::process`], one camera frame at a time.
+//!
+//! Every frame brings the encoder windows completed since the previous frame; every `stride`-th
+//! frame is a keyframe (the thesis processed 1 Hz of a 10 Hz camera). Three estimates are kept:
+//! - odometry: dead reckoning of the encoder windows (Eq 2.30) with covariance (Eq 5.4–5.6);
+//! - VO: the thesis's monocular VO — visual rotation and translation direction between keyframes,
+//!   translation scaled by the encoder distance (§5.6, Figure 36), odometry where tracking is lost;
+//! - fused: the EKF of [`super::fusion`] (encoder prediction, visual heading-change updates).
+//!
+//! Nothing here sees ground truth: the inputs are images, encoder readings, the calibration and
+//! the robot's design values (wheel radius, track, camera mount).
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::extrinsics::{body_motion_from_camera, CameraMount};
+use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
+use super::fusion::{wrap, HeadingFusion};
+use super::increment::wheel_increment;
+use crate::camera::Calibration;
+use crate::error::SlamError;
+use crate::geometry::two_view::ModelKind;
+use crate::image::GrayImage;
+
+/// One encoder window as the robot reads it: measured wheel speeds over `dt_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WheelReading {
+    /// Window length, seconds.
+    pub dt_s: f64,
+    /// Measured left wheel speed, RPM.
+    pub left_rpm: f64,
+    /// Measured right wheel speed, RPM.
+    pub right_rpm: f64,
+}
+
+/// One input frame: timestamp, image (if the camera produced one) and encoder windows.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// Timestamp, seconds.
+    pub t_s: f64,
+    /// The camera image.
+    pub image: Option<&'a GrayImage>,
+    /// Encoder windows completed since the previous frame.
+    pub wheels: &'a [WheelReading],
+}
+
+/// Configuration of the VSLAM.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VslamConfig {
+    /// Every `stride`-th frame is a keyframe (thesis: 10 at 10 Hz → 1 Hz).
+    pub stride: usize,
+    /// Nominal wheel radius, metres (thesis: 0.040).
+    pub wheel_radius_m: f64,
+    /// Track width, metres.
+    pub track_m: f64,
+    /// Encoder noise σ per wheel and window, RPM (thesis: 1.144).
+    pub encoder_sigma_rpm: f64,
+    /// Camera mount on the body (design values).
+    pub mount: CameraMount,
+    /// Visual front-end.
+    pub frontend: FrontendConfig,
+    /// Fuse the visual heading changes (false: the fused estimate is the odometry).
+    pub fuse: bool,
+    /// σ of a visual heading change, degrees.
+    pub vo_heading_sigma_deg: f64,
+    /// χ² gate of the visual update (1 DOF).
+    pub gate_chi2: f64,
+    /// A visual rotation tilted more than this out of the floor plane is rejected, degrees.
+    pub max_tilt_deg: f64,
+    /// Scale the VO translation by the encoder distance (false reproduces the thesis's first
+    /// attempt with unit scale per keyframe — a deliberately broken configuration).
+    pub encoder_scale: bool,
+}
+
+impl Default for VslamConfig {
+    fn default() -> Self {
+        VslamConfig {
+            stride: 10,
+            wheel_radius_m: 0.04,
+            track_m: 0.20,
+            encoder_sigma_rpm: 1.144,
+            mount: CameraMount::default(),
+            frontend: FrontendConfig::default(),
+            fuse: true,
+            vo_heading_sigma_deg: 0.3,
+            gate_chi2: 10.83,
+            max_tilt_deg: 5.0,
+            encoder_scale: true,
+        }
+    }
+}
+
+/// What happened at a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    /// Not a keyframe: odometry prediction only.
+    Predicted,
+    /// First keyframe: features stored.
+    Initialized,
+    /// Keyframe tracked: the visual estimate was used.
+    Tracking {
+        /// Model chosen by the two-view geometry.
+        model: ModelKind,
+        /// Its inliers.
+        inliers: usize,
+        /// Rotation only (translation from the encoders).
+        pure_rotation: bool,
+    },
+    /// Keyframe not tracked: the estimate fell back to odometry.
+    Lost(LostReason),
+    /// Tracked but the fusion gate rejected the visual heading.
+    Rejected,
+}
+
+/// The estimate after a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameResult {
+    /// Timestamp, seconds.
+    pub t_s: f64,
+    /// Final estimate (x, y, θ) of the body in the world.
+    pub pose: Vector3<f64>,
+    /// Its covariance.
+    pub cov: Matrix3<f64>,
+    /// Dead-reckoning estimate.
+    pub odometry: Vector3<f64>,
+    /// Covariance of the dead-reckoning estimate (Eq 5.6).
+    pub odometry_cov: Matrix3<f64>,
+    /// Thesis-style VO estimate.
+    pub vo: Vector3<f64>,
+    /// Whether this frame was a keyframe.
+    pub keyframe: bool,
+    /// What happened.
+    pub status: Status,
+}
+
+/// Composes a body-frame increment onto a pose.
+pub fn compose(p: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = p.z.sin_cos();
+    Vector3::new(
+        p.x + c * u.x - s * u.y,
+        p.y + s * u.x + c * u.y,
+        wrap(p.z + u.z),
+    )
+}
+
+/// The relative motion from `a` to `b` expressed in the frame of `a`.
+pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = a.z.sin_cos();
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    Vector3::new(c * dx + s * dy, -s * dx + c * dy, wrap(b.z - a.z))
+}
+
+/// The VSLAM system.
+pub struct Vslam {
+    cfg: VslamConfig,
+    cal: Calibration,
+    frame_index: u64,
+    odometry: HeadingFusion,
+    fused: HeadingFusion,
+    vo: Vector3<f64>,
+    vo_kf: Vector3<f64>,
+    odom_kf: Vector3<f64>,
+    keyframe: Option<KeyframeFeatures>,
+}
+
+impl Vslam {
+    /// A new system starting at the origin with zero uncertainty (the thesis's convention: the
+    /// start pose defines the map frame).
+    pub fn new(cfg: VslamConfig, cal: Calibration) -> Result<Self, SlamError> {
+        cal.validate()?;
+        if cfg.stride == 0 {
+            return Err(SlamError::InvalidParameter {
+                name: "stride",
+                reason: "must be at least 1".into(),
+            });
+        }
+        for (name, v) in [
+            ("wheel_radius_m", cfg.wheel_radius_m),
+            ("track_m", cfg.track_m),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(SlamError::InvalidParameter {
+                    name,
+                    reason: format!("must be positive, got {v}"),
+                });
+            }
+        }
+        if !(cfg.encoder_sigma_rpm >= 0.0 && cfg.vo_heading_sigma_deg > 0.0) {
+            return Err(SlamError::InvalidParameter {
+                name: "encoder_sigma_rpm/vo_heading_sigma_deg",
+                reason: "σ must be non-negative (encoders) and positive (VO)".into(),
+            });
+        }
+        let zero = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), f64::INFINITY);
+        let fused = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), cfg.gate_chi2);
+        Ok(Vslam {
+            cfg,
+            cal,
+            frame_index: 0,
+            odometry: zero,
+            fused,
+            vo: Vector3::zeros(),
+            vo_kf: Vector3::zeros(),
+            odom_kf: Vector3::zeros(),
+            keyframe: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &VslamConfig {
+        &self.cfg
+    }
+
+    /// Processes one frame.
+    pub fn process(&mut self, frame: &Frame<'_>) -> FrameResult {
+        for w in frame.wheels {
+            if !(w.dt_s.is_finite() && w.left_rpm.is_finite() && w.right_rpm.is_finite())
+                || w.dt_s < 0.0
+            {
+                continue; // a corrupt reading is dropped, never propagated as NaN
+            }
+            let (u, q) = wheel_increment(
+                w.left_rpm,
+                w.right_rpm,
+                w.dt_s,
+                self.cfg.wheel_radius_m,
+                self.cfg.track_m,
+                self.cfg.encoder_sigma_rpm,
+            );
+            self.odometry.predict(u, &q);
+            self.fused.predict(u, &q);
+        }
+        let is_keyframe = self.frame_index % self.cfg.stride as u64 == 0;
+        self.frame_index += 1;
+        let mut status = Status::Predicted;
+        let odom = self.odometry.pose();
+        if is_keyframe {
+            status = self.keyframe_step(frame.image, &odom);
+        } else {
+            self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
+        }
+        FrameResult {
+            t_s: frame.t_s,
+            pose: self.fused.pose(),
+            cov: self.fused.cov(),
+            odometry: odom,
+            odometry_cov: self.odometry.cov(),
+            vo: self.vo,
+            keyframe: is_keyframe,
+            status,
+        }
+    }
+
+    fn keyframe_step(&mut self, image: Option<&GrayImage>, odom: &Vector3<f64>) -> Status {
+        let odom_rel = between(&self.odom_kf, odom);
+        let features = match image {
+            Some(img) => extract(img, &self.cfg.frontend),
+            None => Err(LostReason::FewFeatures),
+        };
+        let features = match features {
+            Ok(f) => f,
+            Err(reason) => {
+                // Keep the old keyframe (and the fusion clone) so the next view can still match it.
+                self.vo = compose(&self.vo_kf, &odom_rel);
+                return if self.keyframe.is_none() {
+                    Status::Lost(reason)
+                } else {
+                    Status::Lost(reason)
+                };
+            }
+        };
+        let Some(prev) = self.keyframe.take() else {
+            self.start_keyframe(features, odom);
+            return Status::Initialized;
+        };
+        let distance = (odom_rel.x * odom_rel.x + odom_rel.y * odom_rel.y).sqrt();
+        let status = match relative_motion(&prev, &features, &self.cal, &self.cfg.frontend) {
+            Err(reason) => {
+                self.vo_kf = compose(&self.vo_kf, &odom_rel);
+                Status::Lost(reason)
+            }
+            Ok(m) => {
+                let scale_distance = if self.cfg.encoder_scale {
+                    distance
+                } else {
+                    1.0
+                };
+                match body_motion_from_camera(&self.cfg.mount, &m.r, &m.t_unit, scale_distance) {
+                    Some(pm) if pm.tilt_rad <= self.cfg.max_tilt_deg.to_radians() => {
+                        let step = if m.pure_rotation || distance < 1e-4 {
+                            Vector3::new(odom_rel.x, odom_rel.y, pm.dtheta_rad)
+                        } else {
+                            Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad)
+                        };
+                        self.vo_kf = compose(&self.vo_kf, &step);
+                        let accepted = if self.cfg.fuse {
+                            let r = self.cfg.vo_heading_sigma_deg.to_radians().powi(2);
+                            self.fused.update_heading_change(pm.dtheta_rad, r).accepted
+                        } else {
+                            true
+                        };
+                        if accepted {
+                            Status::Tracking {
+                                model: m.model,
+                                inliers: m.inliers,
+                                pure_rotation: m.pure_rotation,
+                            }
+                        } else {
+                            Status::Rejected
+                        }
+                    }
+                    _ => {
+                        self.vo_kf = compose(&self.vo_kf, &odom_rel);
+                        Status::Lost(LostReason::Implausible)
+                    }
+                }
+            }
+        };
+        self.vo = self.vo_kf;
+        self.start_keyframe(features, odom);
+        status
+    }
+
+    fn start_keyframe(&mut self, features: KeyframeFeatures, odom: &Vector3<f64>) {
+        self.keyframe = Some(features);
+        self.odom_kf = *odom;
+        self.vo = self.vo_kf;
+        self.fused.reset_clone();
+    }
+}

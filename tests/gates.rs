@@ -1,0 +1,194 @@
+//! Accuracy gates of the runner issue, over several seeds (median), against ground truth.
+//! Each test prints the distribution it measured; `cargo test --release -- --nocapture` shows it.
+
+use std::path::Path;
+
+use twin::runner::report::{report, truth_in_start_frame, RunReport};
+use twin::runner::{run_vslam, slam_config, RunOptions};
+
+fn scenario(name: &str) -> sim::scenario::Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    sim::scenario::Scenario::from_path(&path).expect("scenario loads")
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+const SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
+
+fn thesis_runs(opts: impl Fn(u64) -> RunOptions) -> Vec<RunReport> {
+    SEEDS
+        .iter()
+        .map(|&seed| {
+            let rec = run_vslam(scenario("thesis_square.ron"), &opts(seed)).expect("run completes");
+            report(&rec, 10)
+        })
+        .collect()
+}
+
+#[test]
+fn thesis_square_encoder_and_fused_gates() {
+    let reps = thesis_runs(|seed| RunOptions {
+        seed: Some(seed),
+        ..Default::default()
+    });
+    let odo: Vec<f64> = reps.iter().map(|r| r.ate_rmse_odometry_m).collect();
+    let fused: Vec<f64> = reps.iter().map(|r| r.ate_rmse_m).collect();
+    let vo: Vec<f64> = reps.iter().map(|r| r.ate_rmse_vo_m).collect();
+    let corners: Vec<f64> = reps.iter().map(|r| r.corner_rmse_odometry_m).collect();
+    println!("thesis_square over seeds {SEEDS:?}");
+    println!("  encoder-only ATE m: {odo:.4?}");
+    println!("  encoder corner RMSE m: {corners:.4?}");
+    println!("  VO ATE m: {vo:.4?}");
+    println!("  fused ATE m: {fused:.4?}");
+    let (mo, mf) = (median(odo), median(fused));
+    println!(
+        "  medians: encoder {mo:.4} m, fused {mf:.4} m, ratio {:.3}",
+        mf / mo
+    );
+    // Gate 1: encoder-only ATE in the thesis's range.
+    assert!(mo <= 0.05, "encoder-only ATE median {mo} m > 5 cm");
+    // Gate 2: fusion with VO rotation at most 0.6 × encoder-only and ≤ 3 cm.
+    assert!(
+        mf <= 0.6 * mo,
+        "fused ATE median {mf} m > 0.6 × encoder-only {mo} m"
+    );
+    assert!(mf <= 0.03, "fused ATE median {mf} m > 3 cm");
+}
+
+#[test]
+fn gates_can_fail_when_the_scale_is_ignored() {
+    // The thesis's first attempt: unit translation per keyframe (no encoder scale).
+    let reps = thesis_runs(|seed| {
+        let s = scenario("thesis_square.ron");
+        let mut cfg = slam_config(&s).expect("config");
+        cfg.encoder_scale = false;
+        RunOptions {
+            seed: Some(seed),
+            slam: Some(cfg),
+            ..Default::default()
+        }
+    });
+    let vo: Vec<f64> = reps.iter().map(|r| r.ate_rmse_vo_m).collect();
+    println!("VO ATE without encoder scale m: {vo:.3?}");
+    assert!(
+        median(vo) > 0.05,
+        "a VO that ignores the scale must fail the 5 cm gate"
+    );
+}
+
+#[test]
+fn textureless_loses_tracking_and_falls_back_to_odometry() {
+    let rec =
+        run_vslam(scenario("textureless.ron"), &RunOptions::default()).expect("run completes");
+    let rep = report(&rec, 10);
+    println!(
+        "textureless: {} keyframes, {} lost",
+        rep.keyframes, rep.frames_lost
+    );
+    assert!(rep.keyframes > 5);
+    assert_eq!(
+        rep.frames_lost, rep.keyframes,
+        "every keyframe of a blank world is lost"
+    );
+    for (e, o) in rec.estimate.iter().zip(&rec.odometry) {
+        assert!(
+            (e - o).norm() < 1e-12,
+            "estimate {e} differs from odometry {o}"
+        );
+    }
+}
+
+#[test]
+fn planar_wall_completes_without_nan_and_reports_rotation_error() {
+    for solver in [
+        slam::geometry::two_view::Solver::Gric,
+        slam::geometry::two_view::Solver::EightPointF,
+    ] {
+        let s = scenario("planar_wall.ron");
+        let mut cfg = slam_config(&s).expect("config");
+        cfg.frontend.two_view.solver = solver;
+        let rec = run_vslam(
+            s,
+            &RunOptions {
+                slam: Some(cfg),
+                ..Default::default()
+            },
+        )
+        .expect("run completes");
+        assert!(
+            rec.estimate.iter().all(|p| p.iter().all(|v| v.is_finite())),
+            "NaN in the estimate"
+        );
+        let truth = truth_in_start_frame(&rec.truth);
+        // Per-keyframe error of the VO heading change against the true heading change.
+        let kf: Vec<usize> = (0..rec.keyframe.len())
+            .filter(|&i| rec.keyframe[i])
+            .collect();
+        let mut errs = Vec::new();
+        for w in kf.windows(2) {
+            let dt = slam::vo::fusion::wrap(truth[w[1]].z - truth[w[0]].z);
+            let dv = slam::vo::fusion::wrap(rec.vo[w[1]].z - rec.vo[w[0]].z);
+            errs.push((dv - dt).abs().to_degrees());
+        }
+        let rep = report(&rec, 10);
+        println!(
+            "planar_wall {solver:?}: per-keyframe VO rotation error median {:.3}°, max {:.3}°, lost {}/{}",
+            median(errs.clone()),
+            errs.iter().cloned().fold(0.0, f64::max),
+            rep.frames_lost,
+            rep.keyframes
+        );
+    }
+}
+
+#[test]
+fn json_ate_equals_an_independent_computation_from_the_tum_files() {
+    let rec = run_vslam(
+        scenario("thesis_square.ron"),
+        &RunOptions {
+            seed: Some(7),
+            ..Default::default()
+        },
+    )
+    .expect("run");
+    let rep = report(&rec, 10);
+    let dir = std::env::temp_dir().join(format!("vslam-twin-gate6-{}", std::process::id()));
+    twin::cmd::run::write_outputs(&dir, &rec, &rep).expect("outputs");
+    let read = |name: &str| -> Vec<(f64, f64, f64)> {
+        std::fs::read_to_string(dir.join(name))
+            .expect("tum file")
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| {
+                let v: Vec<f64> = l.split(' ').map(|x| x.parse().expect("number")).collect();
+                (v[0], v[1], v[2])
+            })
+            .collect()
+    };
+    let gt = read("groundtruth.txt");
+    let est = read("estimate.txt");
+    assert_eq!(gt.len(), est.len());
+    let mut s = 0.0;
+    for (g, e) in gt.iter().zip(&est) {
+        assert_eq!(g.0, e.0, "timestamps associate exactly");
+        s += (g.1 - e.1).powi(2) + (g.2 - e.2).powi(2);
+    }
+    let ate = (s / gt.len() as f64).sqrt();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).expect("json"))
+            .expect("parse");
+    let reported = json["ate_rmse_m"].as_f64().expect("ate_rmse_m");
+    println!("ATE from TUM files {ate:.9} m, JSON {reported:.9} m");
+    assert!((ate - reported).abs() < 1e-6);
+    let _ = std::fs::remove_dir_all(&dir);
+}

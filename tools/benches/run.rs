@@ -1,0 +1,32 @@
+//! End-to-end benchmark of the runner issue: the whole thesis_square run (physics, rendering and
+//! SLAM, online), plus the SLAM alone per keyframe. Goal: whole run < 2 s; SLAM ≤ 10 ms per
+//! processed 640×480 frame.
+
+use std::path::Path;
+
+use twin::runner::{run_vslam, RunOptions};
+
+fn main() {
+    divan::main();
+}
+
+fn scenario() -> sim::scenario::Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
+    sim::scenario::Scenario::from_path(&path).expect("scenario")
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn thesis_square_whole_run(bencher: divan::Bencher) {
+    bencher.with_inputs(scenario).bench_values(|s| {
+        let rec = run_vslam(s, &RunOptions::default()).expect("run");
+        let frames = rec.t_s.len().max(1) as f64;
+        let keyframes = rec.keyframe.iter().filter(|&&k| k).count().max(1) as f64;
+        eprintln!(
+            "frames {frames}: sim {:.3} ms/frame, slam {:.3} ms/frame, {:.3} ms/keyframe",
+            rec.sim_seconds * 1e3 / frames,
+            rec.slam_seconds * 1e3 / frames,
+            rec.slam_seconds * 1e3 / keyframes
+        );
+        rec
+    });
+}

@@ -1,0 +1,152 @@
+//! `twin run [SCENARIO] [--seed N] [--out DIR] [--json] [--check]`: drive a scenario (default: the
+//! embedded thesis twin) online, frame by frame, with the SLAM under test, and measure it.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use nalgebra::Vector3;
+
+use crate::runner::estimator::OdometryEstimator;
+use crate::runner::report::{check_gates, report, table, truth_in_start_frame, RunReport};
+use crate::runner::{run_vslam, run_with, slam_config, true_calibration, RunOptions, RunRecord};
+
+/// Which estimator to put under test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EstimatorKind {
+    /// The project's VSLAM (VO + encoders, fused).
+    Vslam,
+    /// Dead reckoning only (the baseline).
+    Odometry,
+}
+
+/// Arguments of `twin run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// Scenario RON file (default: the embedded thesis twin).
+    pub scenario: Option<PathBuf>,
+    /// Override the scenario seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write trajectories (TUM), the JSON report and a top-down plot here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Check the scenario's gates; exit with status 1 when one fails.
+    #[arg(long)]
+    pub check: bool,
+    /// Use this calibration (OpenCV YAML) instead of the true camera.
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Estimator under test.
+    #[arg(long, value_enum, default_value_t = EstimatorKind::Vslam)]
+    pub estimator: EstimatorKind,
+    /// RPE frame delta.
+    #[arg(long, default_value_t = 10)]
+    pub rpe_delta: usize,
+}
+
+/// Runs `twin run`.
+pub fn run(args: &RunArgs) -> Result<ExitCode> {
+    let scenario = crate::scenario::load(args.scenario.as_deref())?;
+    let gates = scenario.gates.clone();
+    let calibration = match &args.calibration {
+        Some(p) => Some(crate::calibration_io::read_calibration(p)?),
+        None => None,
+    };
+    let opts = RunOptions {
+        seed: args.seed,
+        calibration,
+        slam: None,
+        progress: !args.json,
+    };
+    let rec = match args.estimator {
+        EstimatorKind::Vslam => run_vslam(scenario, &opts)?,
+        EstimatorKind::Odometry => {
+            let mut s = scenario;
+            if let Some(seed) = args.seed {
+                s.seed = seed;
+            }
+            let cfg = slam_config(&s)?;
+            let cal = opts.calibration.unwrap_or_else(|| true_calibration(&s));
+            let mut est = OdometryEstimator::new(cfg, cal)?;
+            run_with(s, &mut est, opts.progress)?
+        }
+    };
+    let rep = report(&rec, args.rpe_delta);
+    if let Some(dir) = &args.out {
+        write_outputs(dir, &rec, &rep)?;
+    }
+    let verdicts = if args.check {
+        check_gates(&rep, &gates)
+    } else {
+        Vec::new()
+    };
+    if args.json {
+        let mut v = serde_json::to_value(&rep)?;
+        if args.check {
+            v["gates"] = serde_json::to_value(&verdicts)?;
+        }
+        println!("{}", serde_json::to_string(&v)?);
+    } else {
+        print!("{}", table(&rep));
+        if args.check {
+            println!("gates:");
+            for g in &verdicts {
+                println!(
+                    "  {:<24} {:>12.6}  {:<16} {}",
+                    g.metric,
+                    g.value,
+                    g.bound,
+                    if g.pass { "pass" } else { "FAIL" }
+                );
+            }
+            if verdicts.is_empty() {
+                println!("  (the scenario defines no gates)");
+            }
+        }
+    }
+    if verdicts.iter().any(|g| !g.pass) {
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes one TUM trajectory: `timestamp tx ty tz qx qy qz qw`, body pose in the start frame.
+pub fn write_tum(path: &Path, t_s: &[f64], poses: &[Vector3<f64>]) -> Result<()> {
+    let mut f = std::io::BufWriter::new(
+        fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+    );
+    writeln!(
+        f,
+        "# timestamp tx ty tz qx qy qz qw (body in the start frame; metres, seconds)"
+    )?;
+    for (t, p) in t_s.iter().zip(poses) {
+        let (s, c) = (p.z / 2.0).sin_cos();
+        writeln!(
+            f,
+            "{t:.9} {:.9} {:.9} 0.000000000 0.000000000 0.000000000 {s:.9} {c:.9}",
+            p.x, p.y
+        )?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// Writes the TUM files, the JSON report and the plot.
+pub fn write_outputs(dir: &Path, rec: &RunRecord, rep: &RunReport) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let truth = truth_in_start_frame(&rec.truth);
+    write_tum(&dir.join("groundtruth.txt"), &rec.t_s, &truth)?;
+    write_tum(&dir.join("odometry.txt"), &rec.t_s, &rec.odometry)?;
+    write_tum(&dir.join("vo.txt"), &rec.t_s, &rec.vo)?;
+    write_tum(&dir.join("estimate.txt"), &rec.t_s, &rec.estimate)?;
+    fs::write(dir.join("report.json"), serde_json::to_string_pretty(rep)?)?;
+    crate::plot::topdown(&dir.join("trajectory.png"), rec)?;
+    Ok(())
+}

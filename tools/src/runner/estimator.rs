@@ -1,0 +1,101 @@
+//! The one small trait through which the runner drives any estimator, so a user can put their own
+//! SLAM under test. The project's VSLAM is one implementation, an odometry-only baseline another.
+
+use nalgebra::{Matrix3, Vector3};
+use slam::vo::{Frame, Status, Vslam, VslamConfig};
+use slam::Calibration;
+
+/// What an estimator reports after a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Body pose (x, y, θ) in the estimator's map frame (which starts at the first pose).
+    pub pose: Vector3<f64>,
+    /// Its covariance (zeros if the estimator has none).
+    pub cov: Matrix3<f64>,
+    /// False when the estimator lost tracking at this frame (it must still report a pose).
+    pub tracking: bool,
+    /// Whether the estimator treated this frame as a keyframe.
+    pub keyframe: bool,
+}
+
+/// An estimator under test: frames in; pose, covariance and status out.
+pub trait Estimator {
+    /// A short name for tables and files.
+    fn name(&self) -> &str;
+    /// Consumes one frame.
+    fn process(&mut self, frame: &Frame<'_>) -> Estimate;
+    /// The final trajectory (one pose per processed frame) if the estimator revises the past
+    /// (e.g. after loop closure); `None` means the per-frame estimates are final.
+    fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
+        None
+    }
+}
+
+/// The project's VSLAM, also exposing its odometry and VO estimates per frame.
+pub struct VslamEstimator {
+    inner: Vslam,
+    /// Per-frame results, in order.
+    pub results: Vec<slam::vo::FrameResult>,
+}
+
+impl VslamEstimator {
+    /// Wraps a configured VSLAM.
+    pub fn new(cfg: VslamConfig, cal: Calibration) -> Result<Self, slam::SlamError> {
+        Ok(VslamEstimator {
+            inner: Vslam::new(cfg, cal)?,
+            results: Vec::new(),
+        })
+    }
+}
+
+impl Estimator for VslamEstimator {
+    fn name(&self) -> &str {
+        "vslam"
+    }
+
+    fn process(&mut self, frame: &Frame<'_>) -> Estimate {
+        let r = self.inner.process(frame);
+        self.results.push(r);
+        Estimate {
+            pose: r.pose,
+            cov: r.cov,
+            tracking: !matches!(r.status, Status::Lost(_)),
+            keyframe: r.keyframe,
+        }
+    }
+}
+
+/// Dead reckoning only: the baseline every visual estimator must beat.
+pub struct OdometryEstimator {
+    inner: Vslam,
+}
+
+impl OdometryEstimator {
+    /// Odometry with the given robot geometry and encoder σ (vision off).
+    pub fn new(mut cfg: VslamConfig, cal: Calibration) -> Result<Self, slam::SlamError> {
+        cfg.fuse = false;
+        Ok(OdometryEstimator {
+            inner: Vslam::new(cfg, cal)?,
+        })
+    }
+}
+
+impl Estimator for OdometryEstimator {
+    fn name(&self) -> &str {
+        "odometry"
+    }
+
+    fn process(&mut self, frame: &Frame<'_>) -> Estimate {
+        let no_image = Frame {
+            image: None,
+            ..*frame
+        };
+        let r = self.inner.process(&no_image);
+        Estimate {
+            pose: r.odometry,
+            cov: r.odometry_cov,
+            tracking: true,
+            keyframe: r.keyframe,
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! The scenario runner: drives the simulation and an estimator frame by frame (online), records
+//! ground truth and estimates, and computes the metrics of `twin run`.
+
+pub mod estimator;
+pub mod report;
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use nalgebra::{Isometry3, Matrix3, Vector3};
+use sim::scenario::Scenario;
+use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
+use slam::{Calibration, GrayImage};
+
+use crate::progress;
+use crate::twin::Twin;
+use estimator::{Estimate, Estimator, VslamEstimator};
+
+/// Everything recorded during one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunRecord {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed used.
+    pub seed: u64,
+    /// Frame timestamps, seconds.
+    pub t_s: Vec<f64>,
+    /// Ground-truth body pose (x, y, θ) in the world.
+    pub truth: Vec<Vector3<f64>>,
+    /// Ground-truth body speed, m/s, and turn rate, rad/s (for corner detection).
+    pub truth_v_omega: Vec<(f64, f64)>,
+    /// Ground-truth camera pose in the world.
+    pub truth_camera: Vec<Isometry3<f64>>,
+    /// Final estimate per frame (map frame = the start pose).
+    pub estimate: Vec<Vector3<f64>>,
+    /// Its covariance per frame.
+    pub estimate_cov: Vec<Matrix3<f64>>,
+    /// Dead-reckoning estimate per frame.
+    pub odometry: Vec<Vector3<f64>>,
+    /// Dead-reckoning covariance per frame.
+    pub odometry_cov: Vec<Matrix3<f64>>,
+    /// Thesis-style VO estimate per frame.
+    pub vo: Vec<Vector3<f64>>,
+    /// Per-frame tracking flag of the estimator.
+    pub tracking: Vec<bool>,
+    /// Per-frame keyframe flag.
+    pub keyframe: Vec<bool>,
+    /// Per-frame VSLAM results (when the project's VSLAM ran).
+    pub results: Vec<FrameResult>,
+    /// Wall and box outline segments in the world, for plots.
+    pub walls: Vec<((f64, f64), (f64, f64))>,
+    /// Wall-clock time in the simulation (physics + rendering), seconds.
+    pub sim_seconds: f64,
+    /// Wall-clock time in the estimator, seconds.
+    pub slam_seconds: f64,
+}
+
+/// Options of one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Override the scenario seed.
+    pub seed: Option<u64>,
+    /// Calibration the SLAM uses (default: the scenario's true camera).
+    pub calibration: Option<Calibration>,
+    /// SLAM configuration (default: from the scenario's `slam` section, else defaults).
+    pub slam: Option<VslamConfig>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// The calibration a perfectly calibrated robot would use: the scenario's true camera.
+pub fn true_calibration(s: &Scenario) -> Calibration {
+    let c = &s.camera;
+    Calibration {
+        width: c.width as usize,
+        height: c.height as usize,
+        fx: c.fx,
+        fy: c.fy,
+        cx: c.cx,
+        cy: c.cy,
+        dist: [c.k1, c.k2, c.p1, c.p2, c.k3],
+    }
+}
+
+/// The SLAM configuration a scenario asks for: its `slam` section over the defaults, with the
+/// robot's design values (wheel radius, track, camera mount, encoder σ) filled in.
+pub fn slam_config(s: &Scenario) -> Result<VslamConfig> {
+    let mut cfg: VslamConfig = match &s.slam {
+        Some(v) => v.clone().into_rust().context("scenario `slam` section")?,
+        None => VslamConfig::default(),
+    };
+    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "mount") {
+        let m = &s.camera.mount;
+        cfg.mount = slam::vo::extrinsics::CameraMount {
+            x_m: m.x_m,
+            y_m: m.y_m,
+            z_m: m.z_m,
+            yaw_deg: m.yaw_deg,
+            pitch_deg: m.pitch_deg,
+        };
+    }
+    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "wheel_radius_m") {
+        cfg.wheel_radius_m = s.robot.wheel_diameter_m / 2.0;
+    }
+    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "track_m") {
+        cfg.track_m = s.robot.track_m;
+    }
+    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "encoder_sigma_rpm") {
+        cfg.encoder_sigma_rpm = s.noise.encoder_sigma_rpm;
+    }
+    Ok(cfg)
+}
+
+/// Runs a scenario with the project's VSLAM.
+pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord> {
+    if let Some(seed) = opts.seed {
+        scenario.seed = seed;
+    }
+    let cal = opts
+        .calibration
+        .unwrap_or_else(|| true_calibration(&scenario));
+    let cfg = match &opts.slam {
+        Some(c) => c.clone(),
+        None => slam_config(&scenario)?,
+    };
+    let mut est = VslamEstimator::new(cfg, cal)?;
+    let mut rec = run_with(scenario, &mut est, opts.progress)?;
+    rec.odometry = est.results.iter().map(|r| r.odometry).collect();
+    rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
+    rec.vo = est.results.iter().map(|r| r.vo).collect();
+    rec.results = std::mem::take(&mut est.results);
+    Ok(rec)
+}
+
+/// Runs a scenario with any estimator, online: simulate a frame, render it, hand it over.
+pub fn run_with(
+    scenario: Scenario,
+    est: &mut dyn Estimator,
+    show_progress: bool,
+) -> Result<RunRecord> {
+    let mut rec = RunRecord {
+        scenario: scenario.name.clone(),
+        seed: scenario.seed,
+        walls: crate::scenario::outline_segments(&scenario),
+        ..Default::default()
+    };
+    let (w, h) = (
+        scenario.camera.width as usize,
+        scenario.camera.height as usize,
+    );
+    let mut twin = Twin::new(scenario, true)?;
+    let bar = if show_progress {
+        Some(progress::spinner("running"))
+    } else {
+        None
+    };
+    let mut wheels: Vec<WheelReading> = Vec::new();
+    loop {
+        let t0 = Instant::now();
+        let Some(f) = twin.next_frame() else { break };
+        rec.sim_seconds += t0.elapsed().as_secs_f64();
+        wheels.clear();
+        wheels.extend(f.tick.encoders.iter().map(|e| WheelReading {
+            dt_s: e.dt_s,
+            left_rpm: e.left_rpm,
+            right_rpm: e.right_rpm,
+        }));
+        let image = match f.image {
+            Some(img) => Some(GrayImage::new(w, h, img.gray)?),
+            None => None,
+        };
+        let frame = Frame {
+            t_s: f.tick.t_s,
+            image: image.as_ref(),
+            wheels: &wheels,
+        };
+        let t1 = Instant::now();
+        let e: Estimate = est.process(&frame);
+        rec.slam_seconds += t1.elapsed().as_secs_f64();
+        let t = &f.tick.truth;
+        rec.t_s.push(f.tick.t_s);
+        rec.truth.push(Vector3::new(t.x_m, t.y_m, t.theta_rad));
+        rec.truth_v_omega.push((t.v_mps, t.omega_radps));
+        rec.truth_camera.push(f.w_t_c);
+        rec.estimate.push(e.pose);
+        rec.estimate_cov.push(e.cov);
+        rec.tracking.push(e.tracking);
+        rec.keyframe.push(e.keyframe);
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some(traj) = est.final_trajectory() {
+        if traj.len() == rec.estimate.len() {
+            rec.estimate = traj;
+        }
+    }
+    if rec.odometry.is_empty() {
+        rec.odometry = rec.estimate.clone();
+        rec.odometry_cov = rec.estimate_cov.clone();
+        rec.vo = rec.estimate.clone();
+    }
+    Ok(rec)
+}

@@ -1,0 +1,255 @@
+//! The numbers of a run: ATE (final, odometry, VO), RPE, corner RMSE (thesis Eq 5.3), lost frames,
+//! timing; the readable table, the JSON object, and the scenario's accuracy gates.
+//!
+//! Frames: every estimator's map frame is the robot's start pose, so ground truth is expressed in
+//! the start frame (T_0⁻¹ T_i) and compared without any further alignment ("start-pose" alignment,
+//! the thesis's way of measuring). The SE(2)-aligned ATE (best rigid fit) is reported beside it.
+
+use std::collections::BTreeMap;
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::RunRecord;
+use slam::vo::between;
+
+/// The metrics of one run (the `twin run --json` object).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunReport {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Frames simulated.
+    pub frames: usize,
+    /// Keyframes processed by the estimator.
+    pub keyframes: usize,
+    /// Path length of the ground truth, metres.
+    pub distance_m: f64,
+    /// ATE RMSE of the final estimate, metres.
+    pub ate_rmse_m: f64,
+    /// ATE RMSE of dead reckoning, metres.
+    pub ate_rmse_odometry_m: f64,
+    /// ATE RMSE of the thesis-style VO, metres.
+    pub ate_rmse_vo_m: f64,
+    /// ATE RMSE of the final estimate after the best SE(2) alignment, metres.
+    pub ate_rmse_se2_aligned_m: f64,
+    /// RPE translational RMSE over `rpe_delta_frames`, metres.
+    pub rpe_trans_rmse_m: f64,
+    /// RPE rotational RMSE, degrees.
+    pub rpe_rot_rmse_deg: f64,
+    /// Frame delta of the RPE.
+    pub rpe_delta_frames: usize,
+    /// RMSE at the path corners (thesis Eq 5.3) of the final estimate, metres.
+    pub corner_rmse_m: f64,
+    /// Same for dead reckoning.
+    pub corner_rmse_odometry_m: f64,
+    /// Number of corners found.
+    pub corners: usize,
+    /// Final position error divided by path length.
+    pub drift_per_m: f64,
+    /// Keyframes where tracking was lost.
+    pub frames_lost: usize,
+    /// Simulation (physics + render) wall time per frame, ms.
+    pub sim_ms_per_frame: f64,
+    /// Estimator wall time per frame, ms.
+    pub slam_ms_per_frame: f64,
+    /// Estimator wall time per keyframe, ms.
+    pub slam_ms_per_keyframe: f64,
+    /// How estimate and truth were aligned.
+    pub alignment: String,
+}
+
+/// Ground truth expressed in the frame of its first pose.
+pub fn truth_in_start_frame(truth: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    match truth.first() {
+        Some(t0) => truth.iter().map(|t| between(t0, t)).collect(),
+        None => Vec::new(),
+    }
+}
+
+fn rmse(errs: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for e in errs {
+        s += e * e;
+        n += 1;
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// Position RMSE between two equally long trajectories.
+pub fn ate_rmse(est: &[Vector3<f64>], truth: &[Vector3<f64>]) -> f64 {
+    rmse(
+        est.iter()
+            .zip(truth)
+            .map(|(e, t)| ((e.x - t.x).powi(2) + (e.y - t.y).powi(2)).sqrt()),
+    )
+}
+
+/// Frames where the robot starts turning in place after driving: the corners of a square path.
+pub fn corner_frames(v_omega: &[(f64, f64)]) -> Vec<usize> {
+    let mut corners = Vec::new();
+    let mut driving = false;
+    for (i, &(v, w)) in v_omega.iter().enumerate() {
+        if v.abs() > 0.02 && w.abs() < 0.2 {
+            driving = true;
+        } else if driving && v.abs() < 0.01 && w.abs() > 0.05 {
+            corners.push(i);
+            driving = false;
+        }
+    }
+    corners
+}
+
+/// Computes the report of a run.
+pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
+    let truth = truth_in_start_frame(&rec.truth);
+    let n = truth.len();
+    let distance: f64 = truth
+        .windows(2)
+        .map(|w| ((w[1].x - w[0].x).powi(2) + (w[1].y - w[0].y).powi(2)).sqrt())
+        .sum();
+    let corners = corner_frames(&rec.truth_v_omega);
+    let at =
+        |traj: &[Vector3<f64>], idx: &[usize]| -> f64 {
+            rmse(idx.iter().filter(|&&i| i < traj.len() && i < n).map(|&i| {
+                ((traj[i].x - truth[i].x).powi(2) + (traj[i].y - truth[i].y).powi(2)).sqrt()
+            }))
+        };
+    let d = rpe_delta.max(1);
+    let mut rpe_t = Vec::new();
+    let mut rpe_r = Vec::new();
+    for i in 0..n.saturating_sub(d) {
+        let de = between(&rec.estimate[i], &rec.estimate[i + d]);
+        let dt = between(&truth[i], &truth[i + d]);
+        let err = between(&dt, &de);
+        rpe_t.push((err.x * err.x + err.y * err.y).sqrt());
+        rpe_r.push(err.z.to_degrees());
+    }
+    let final_err = match (rec.estimate.last(), truth.last()) {
+        (Some(e), Some(t)) => ((e.x - t.x).powi(2) + (e.y - t.y).powi(2)).sqrt(),
+        _ => 0.0,
+    };
+    let keyframes = rec.keyframe.iter().filter(|&&k| k).count();
+    let lost = rec
+        .tracking
+        .iter()
+        .zip(&rec.keyframe)
+        .filter(|(t, k)| **k && !**t)
+        .count();
+    let frames = n.max(1) as f64;
+    RunReport {
+        scenario: rec.scenario.clone(),
+        seed: rec.seed,
+        frames: n,
+        keyframes,
+        distance_m: distance,
+        ate_rmse_m: ate_rmse(&rec.estimate, &truth),
+        ate_rmse_odometry_m: ate_rmse(&rec.odometry, &truth),
+        ate_rmse_vo_m: ate_rmse(&rec.vo, &truth),
+        ate_rmse_se2_aligned_m: crate::metrics::ate_se2_aligned(&rec.estimate, &truth),
+        rpe_trans_rmse_m: rmse(rpe_t.into_iter()),
+        rpe_rot_rmse_deg: rmse(rpe_r.into_iter()),
+        rpe_delta_frames: d,
+        corner_rmse_m: at(&rec.estimate, &corners),
+        corner_rmse_odometry_m: at(&rec.odometry, &corners),
+        corners: corners.len(),
+        drift_per_m: if distance > 0.0 {
+            final_err / distance
+        } else {
+            0.0
+        },
+        frames_lost: lost,
+        sim_ms_per_frame: rec.sim_seconds * 1e3 / frames,
+        slam_ms_per_frame: rec.slam_seconds * 1e3 / frames,
+        slam_ms_per_keyframe: rec.slam_seconds * 1e3 / keyframes.max(1) as f64,
+        alignment:
+            "start pose (estimate map frame = true start pose); se2_aligned = best rigid SE(2) fit"
+                .into(),
+    }
+}
+
+/// The value of a named metric, for gates and sweeps.
+pub fn metric(r: &RunReport, name: &str) -> Option<f64> {
+    let v = serde_json::to_value(r).ok()?;
+    v.get(name)?.as_f64()
+}
+
+/// One gate's verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct GateResult {
+    /// Metric name.
+    pub metric: String,
+    /// Bound it must satisfy.
+    pub bound: String,
+    /// Measured value.
+    pub value: f64,
+    /// Whether it passed.
+    pub pass: bool,
+}
+
+/// Checks gates given as metric → maximum (or `(min: a, max: b)`).
+pub fn check_gates(
+    r: &RunReport,
+    gates: &BTreeMap<String, sim::scenario::GateBound>,
+) -> Vec<GateResult> {
+    gates
+        .iter()
+        .map(|(name, b)| {
+            let value = metric(r, name).unwrap_or(f64::NAN);
+            let pass = value.is_finite()
+                && b.min.is_none_or(|m| value >= m)
+                && b.max.is_none_or(|m| value <= m);
+            let bound = match (b.min, b.max) {
+                (Some(lo), Some(hi)) => format!("{lo} ≤ x ≤ {hi}"),
+                (Some(lo), None) => format!("≥ {lo}"),
+                (None, Some(hi)) => format!("≤ {hi}"),
+                (None, None) => "any".into(),
+            };
+            GateResult {
+                metric: name.clone(),
+                bound,
+                value,
+                pass,
+            }
+        })
+        .collect()
+}
+
+/// The readable table.
+pub fn table(r: &RunReport) -> String {
+    let cm = |m: f64| format!("{:8.2} cm", m * 100.0);
+    let mut s = String::new();
+    s += &format!(
+        "scenario {}  seed {}  frames {} ({} keyframes)  path {:.2} m\n",
+        r.scenario, r.seed, r.frames, r.keyframes, r.distance_m
+    );
+    s += &format!("  ATE RMSE final        {}\n", cm(r.ate_rmse_m));
+    s += &format!("  ATE RMSE odometry     {}\n", cm(r.ate_rmse_odometry_m));
+    s += &format!("  ATE RMSE VO           {}\n", cm(r.ate_rmse_vo_m));
+    s += &format!("  ATE final, SE2-aligned{}\n", cm(r.ate_rmse_se2_aligned_m));
+    s += &format!(
+        "  corner RMSE (Eq 5.3)  {}  (odometry {}; {} corners)\n",
+        cm(r.corner_rmse_m),
+        cm(r.corner_rmse_odometry_m).trim(),
+        r.corners
+    );
+    s += &format!(
+        "  RPE over {} frames     {}  {:6.3}°\n",
+        r.rpe_delta_frames,
+        cm(r.rpe_trans_rmse_m),
+        r.rpe_rot_rmse_deg
+    );
+    s += &format!("  drift                 {:8.3} %\n", r.drift_per_m * 100.0);
+    s += &format!("  keyframes lost        {:8}\n", r.frames_lost);
+    s += &format!(
+        "  time per frame        sim {:.2} ms, slam {:.2} ms ({:.2} ms per keyframe)\n",
+        r.sim_ms_per_frame, r.slam_ms_per_frame, r.slam_ms_per_keyframe
+    );
+    s += "  alignment: estimate map frame = true start pose (thesis convention)\n";
+    s
+}

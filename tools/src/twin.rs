@@ -1,0 +1,71 @@
+//! The simulation side of the loop: physics, encoders and rendering advanced one camera frame at
+//! a time. Everything here is ground truth or what the robot's sensors produce from it.
+
+use anyhow::{Context, Result};
+use nalgebra::Isometry3;
+use sim::camera_model::camera_pose_in_world;
+use sim::render::{RenderedFrame, Renderer};
+use sim::scenario::Scenario;
+use sim::sim::{FrameTick, Simulation};
+
+/// One camera frame of the twin: the physics tick (truth + encoder windows), the camera pose and,
+/// when rendering is on, the image and depth.
+pub struct TwinFrame {
+    /// Truth and encoder readings since the previous frame.
+    pub tick: FrameTick,
+    /// Pose of the camera optical frame in the world (ground truth).
+    pub w_t_c: Isometry3<f64>,
+    /// The rendered image and depth, if rendering is enabled.
+    pub image: Option<RenderedFrame>,
+}
+
+/// Physics + renderer for one scenario.
+pub struct Twin {
+    /// The scenario being simulated.
+    pub scenario: Scenario,
+    sim: Simulation,
+    renderer: Option<Renderer>,
+}
+
+impl Twin {
+    /// Builds the simulation and, if `render`, the renderer (textures baked once).
+    pub fn new(scenario: Scenario, render: bool) -> Result<Self> {
+        let sim = Simulation::new(&scenario).context("building the simulation")?;
+        let renderer = if render {
+            Some(
+                Renderer::new(
+                    &scenario.world,
+                    &scenario.camera,
+                    &scenario.base_dir,
+                    scenario.seed,
+                )
+                .context("building the renderer")?,
+            )
+        } else {
+            None
+        };
+        Ok(Twin {
+            scenario,
+            sim,
+            renderer,
+        })
+    }
+
+    /// Advances to the next camera frame; `None` when the motion script is finished.
+    pub fn next_frame(&mut self) -> Option<TwinFrame> {
+        let tick = self.sim.advance_frame()?;
+        let w_t_c = camera_pose_in_world(
+            tick.truth.x_m,
+            tick.truth.y_m,
+            tick.truth.theta_rad,
+            &self.scenario.camera.mount,
+        );
+        let image = self.renderer.as_ref().map(|r| r.render(&w_t_c, tick.index));
+        Some(TwinFrame { tick, w_t_c, image })
+    }
+
+    /// The simulated time so far, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.sim.time_s()
+    }
+}
