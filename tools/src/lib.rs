@@ -5,8 +5,14 @@
 #![deny(missing_docs)]
 
 pub mod calibration_io;
+pub mod calibration_scene;
 pub mod cmd;
+pub mod export;
 pub mod imageio;
+pub mod metrics;
+pub mod plot;
 pub mod progress;
+pub mod runner;
 pub mod scenario;
+pub mod tum;
 pub mod twin;

@@ -1,0 +1,135 @@
+//! Dataset export (parameter-study issue, tests 2 and 3): each format reads back with the
+//! project's own readers to the printed precision; an export killed midway leaves nothing at the
+//! target path.
+
+use std::path::{Path, PathBuf};
+
+use twin::export::{euroc, export, kitti, tum, Format};
+
+fn tiny_scenario() -> PathBuf {
+    // The thesis square cut to its first straight: a handful of frames keeps the test fast.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
+    let text = std::fs::read_to_string(&src).expect("scenario");
+    let dir = std::env::temp_dir().join(format!("vslam-twin-export-src-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let short = twin::scenario::truncate_motion(&text, 1).expect("truncate");
+    let path = dir.join("short.ron");
+    std::fs::write(&path, short).expect("write");
+    path
+}
+
+#[test]
+fn exports_read_back_exactly() {
+    let scen = tiny_scenario();
+    let out = std::env::temp_dir().join(format!("vslam-twin-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    export(
+        Some(&scen),
+        &[Format::Tum, Format::Euroc, Format::Kitti],
+        &out,
+        None,
+        false,
+    )
+    .expect("export");
+    // Reference: the same scenario simulated again (deterministic).
+    let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
+    let mut twin = twin::twin::Twin::new(s, true).expect("twin");
+    let mut frames = Vec::new();
+    while let Some(f) = twin.next_frame() {
+        frames.push(f);
+    }
+    assert!(frames.len() > 5);
+    // TUM: poses and timestamps to the printed precision, rgb/depth association exact, depth values.
+    let gt = tum::read_trajectory(&out.join("tum/groundtruth.txt")).expect("tum gt");
+    let rgb = tum::read_index(&out.join("tum/rgb.txt")).expect("rgb.txt");
+    let depth = tum::read_index(&out.join("tum/depth.txt")).expect("depth.txt");
+    assert_eq!(gt.len(), frames.len());
+    assert_eq!(rgb.len(), depth.len());
+    for ((t, p), f) in gt.iter().zip(&frames) {
+        assert!((t - f.tick.t_s).abs() <= 5e-7);
+        assert!((p.translation.vector - f.w_t_c.translation.vector).norm() < 1e-8);
+        assert!(p.rotation.angle_to(&f.w_t_c.rotation) < 1e-8);
+    }
+    for ((ta, fa), (tb, fb)) in rgb.iter().zip(&depth) {
+        assert_eq!(ta, tb, "rgb and depth share timestamps");
+        assert_eq!(
+            fa.trim_start_matches("rgb/"),
+            fb.trim_start_matches("depth/")
+        );
+    }
+    let (w, h, d) = sim::image_io::read_depth_png(&out.join("tum").join(&depth[3].1), 5000.0)
+        .expect("depth png");
+    let truth = frames[3].image.as_ref().expect("image");
+    assert_eq!(
+        (w as usize, h as usize),
+        (truth.width as usize, truth.height as usize)
+    );
+    let worst = d
+        .iter()
+        .zip(&truth.depth_m)
+        .filter(|(_, t)| t.is_finite() && **t > 0.0 && **t < 13.0)
+        .map(|(a, t)| (a - t).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst <= 1.0 / 5000.0, "depth PNG error {worst} m");
+    // EuRoC ground truth: body poses.
+    let eg = euroc::read_groundtruth(&out.join("euroc/mav0/state_groundtruth_estimate0/data.csv"))
+        .expect("euroc");
+    assert_eq!(eg.len(), frames.len());
+    for ((t, v), f) in eg.iter().zip(&frames) {
+        assert_eq!(*t, twin::export::ns(f.tick.t_s));
+        assert!((v[0] - f.tick.truth.x_m).abs() < 1e-8 && (v[1] - f.tick.truth.y_m).abs() < 1e-8);
+        let yaw = 2.0 * v[6].atan2(v[3]);
+        assert!(slam::vo::fusion::wrap(yaw - f.tick.truth.theta_rad).abs() < 1e-8);
+    }
+    // KITTI: relative camera poses exactly (shortest round-trip formatting).
+    let kp = kitti::read_poses(&out.join("kitti/poses.txt")).expect("kitti");
+    let first = frames[0].w_t_c;
+    for (m, f) in kp.iter().zip(&frames) {
+        let rel = (first.inverse() * f.w_t_c).to_homogeneous();
+        let err = (m - rel.fixed_view::<3, 4>(0, 0)).norm();
+        assert!(err == 0.0, "KITTI pose differs by {err}");
+    }
+    // Calibration round trip.
+    let cal =
+        twin::calibration_io::read_calibration(&out.join("tum/calibration.yaml")).expect("yaml");
+    let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
+    assert_eq!(cal, twin::runner::true_calibration(&s));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn an_export_killed_midway_leaves_no_directory() {
+    let out = std::env::temp_dir().join(format!("vslam-twin-export-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_twin"))
+        .args(["export", "--format", "tum", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn twin export");
+    // Wait until the staging directory has frames in it, then kill.
+    let parent = out.parent().expect("parent").to_path_buf();
+    let stem = format!(
+        ".{}.partial-",
+        out.file_name().expect("name").to_string_lossy()
+    );
+    let started = std::time::Instant::now();
+    loop {
+        let staged = std::fs::read_dir(&parent)
+            .expect("tmp")
+            .filter_map(|e| e.ok())
+            .any(|e| {
+                e.file_name().to_string_lossy().starts_with(&stem)
+                    && std::fs::read_dir(e.path().join("rgb"))
+                        .map(|d| d.count() >= 3)
+                        .unwrap_or(false)
+            });
+        if staged || started.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().expect("kill");
+    let _ = child.wait();
+    assert!(!out.exists(), "a killed export left {}", out.display());
+}

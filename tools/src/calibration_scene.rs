@@ -1,0 +1,194 @@
+//! Calibration scenarios (`scenarios/calibration.ron`): the scenario's camera looking at a planar
+//! checkerboard shown in several 3D poses, one rendered view per pose.
+//!
+//! Each view places the board relative to the camera: its centre at `distance_m` along the optical
+//! axis shifted by `offset_m` (x right, y down in the camera), and tilted by `tilt_deg` = (about the
+//! camera x axis, about the camera y axis, about the optical axis). The world holds only the board
+//! (a `Quad` with a `Checker` texture) in front of a uniform background.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::Deserialize;
+use sim::camera::CameraSpec;
+use sim::render::Renderer;
+use sim::world::{QuadSpec, TextureSpec, WorldSpec};
+use slam::calib::Pattern;
+use slam::{Calibration, GrayImage};
+
+/// The embedded default calibration scenario.
+pub const DEFAULT_CALIBRATION: &str = include_str!("../../scenarios/calibration.ron");
+
+/// One board pose relative to the camera.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardView {
+    /// Distance of the board centre along the optical axis, metres.
+    pub distance_m: f64,
+    /// Offset of the board centre (x right, y down), metres.
+    #[serde(default)]
+    pub offset_m: (f64, f64),
+    /// Tilts about the camera x, y and z axes, degrees.
+    pub tilt_deg: (f64, f64, f64),
+}
+
+/// The checkerboard.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardSpec {
+    /// Inner corners per row.
+    pub cols: usize,
+    /// Inner corners per column.
+    pub rows: usize,
+    /// Square size, metres.
+    pub square_m: f64,
+    /// White margin around the squares, metres.
+    #[serde(default = "margin")]
+    pub margin_m: f64,
+}
+
+fn margin() -> f64 {
+    0.02
+}
+
+/// A calibration scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationScene {
+    /// Name.
+    pub name: String,
+    /// Seed of the pixel noise.
+    pub seed: u64,
+    /// The true camera (its mount is ignored: views are given relative to the camera).
+    pub camera: CameraSpec,
+    /// The board.
+    pub board: BoardSpec,
+    /// The views.
+    pub views: Vec<BoardView>,
+    /// Background gray level.
+    #[serde(default = "bg")]
+    pub background: u8,
+    #[serde(skip)]
+    base_dir: PathBuf,
+}
+
+fn bg() -> u8 {
+    128
+}
+
+impl CalibrationScene {
+    /// Loads a file, or the embedded default.
+    pub fn load(path: Option<&Path>) -> Result<Self> {
+        let (text, name, base) = match path {
+            Some(p) => (
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+                p.display().to_string(),
+                p.parent().map(Path::to_path_buf).unwrap_or_default(),
+            ),
+            None => (
+                DEFAULT_CALIBRATION.to_string(),
+                "scenarios/calibration.ron (embedded)".into(),
+                PathBuf::from("scenarios"),
+            ),
+        };
+        let mut scene: CalibrationScene = ron::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{name}:{}:{}: {}",
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
+        if scene.views.is_empty()
+            || scene.board.cols < 2
+            || scene.board.rows < 2
+            || !(scene.board.square_m > 0.0)
+        {
+            anyhow::bail!("{name}: a calibration scenario needs views and a board of at least 2×2 inner corners with a positive square size");
+        }
+        scene.base_dir = base;
+        Ok(scene)
+    }
+
+    /// The board pattern.
+    pub fn pattern(&self) -> Pattern {
+        Pattern {
+            cols: self.board.cols,
+            rows: self.board.rows,
+            square_m: self.board.square_m,
+        }
+    }
+
+    /// The true camera.
+    pub fn true_calibration(&self) -> Calibration {
+        let c = &self.camera;
+        Calibration {
+            width: c.width as usize,
+            height: c.height as usize,
+            fx: c.fx,
+            fy: c.fy,
+            cx: c.cx,
+            cy: c.cy,
+            dist: [c.k1, c.k2, c.p1, c.p2, c.k3],
+        }
+    }
+}
+
+/// Renders every view: the camera sits at the world origin looking along world x (optical frame
+/// x right = world −y, y down = world −z), and the board quad is placed in front of it.
+pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>> {
+    let r_wc = Rotation3::from_matrix_unchecked(slam::vo::extrinsics::r_body_optical());
+    let w_t_c = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_rotation_matrix(&r_wc),
+    );
+    let b = &scene.board;
+    let (w, h) = (
+        (b.cols + 1) as f64 * b.square_m + 2.0 * b.margin_m,
+        (b.rows + 1) as f64 * b.square_m + 2.0 * b.margin_m,
+    );
+    let mut out = Vec::new();
+    for (k, v) in scene.views.iter().enumerate() {
+        // Board frame in the camera: x right, y down, normal towards the camera (−z).
+        let r_cb = Rotation3::from_axis_angle(&Vector3::x_axis(), v.tilt_deg.0.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), v.tilt_deg.1.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::z_axis(), v.tilt_deg.2.to_radians());
+        // Quad frame: local x along the board columns, local y up (texture v down), normal local z.
+        // In the camera: local x = board x, local y = −board y, local z = −board z (towards camera).
+        let r_cq = r_cb
+            * Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+                1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0,
+            ));
+        let r_wq = r_wc * r_cq;
+        let centre_c = Vector3::new(v.offset_m.0, v.offset_m.1, v.distance_m);
+        let centre_w = w_t_c * nalgebra::Point3::from(centre_c);
+        let (roll, pitch, yaw) = r_wq.euler_angles();
+        let world = WorldSpec {
+            walls: Vec::new(),
+            boxes: Vec::new(),
+            quads: vec![QuadSpec {
+                center: (centre_w.x, centre_w.y, centre_w.z),
+                rpy_deg: (roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()),
+                size: (w, h),
+                texture: TextureSpec::Checker {
+                    square_m: b.square_m,
+                    dark: 0,
+                    light: 255,
+                    margin_m: b.margin_m,
+                },
+            }],
+            floor: None,
+            ceiling: None,
+            background: scene.background,
+        };
+        let renderer = Renderer::new(&world, &scene.camera, &scene.base_dir, scene.seed)
+            .with_context(|| format!("renderer for view {k}"))?;
+        let frame = renderer.render(&w_t_c, k as u64);
+        out.push((
+            format!("view {k}"),
+            GrayImage::new(frame.width, frame.height, frame.gray)?,
+        ));
+    }
+    Ok(out)
+}

@@ -1,0 +1,140 @@
+//! TUM RGB-D layout: `rgb/<t>.png`, `depth/<t>.png` (16-bit, 5000 per metre), `rgb.txt`,
+//! `depth.txt` (`timestamp filename`), `groundtruth.txt` (`timestamp tx ty tz qx qy qz qw`, the
+//! camera optical frame in the world, single spaces, seconds). RGB and depth share timestamps, so
+//! their association is exact.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use super::{ExportFrame, FormatWriter};
+
+/// Depth scale of TUM depth PNGs, units per metre.
+pub const DEPTH_SCALE: f64 = 5000.0;
+
+/// Writes the TUM layout.
+pub struct TumWriter {
+    dir: std::path::PathBuf,
+    rgb: BufWriter<File>,
+    depth: BufWriter<File>,
+    gt: BufWriter<File>,
+}
+
+impl TumWriter {
+    /// Creates the directories and index files.
+    pub fn new(dir: &Path) -> Result<Self> {
+        fs::create_dir_all(dir.join("rgb"))?;
+        fs::create_dir_all(dir.join("depth"))?;
+        let open = |n: &str| -> Result<BufWriter<File>> {
+            Ok(BufWriter::new(
+                File::create(dir.join(n)).with_context(|| format!("creating {n}"))?,
+            ))
+        };
+        let mut rgb = open("rgb.txt")?;
+        let mut depth = open("depth.txt")?;
+        let mut gt = open("groundtruth.txt")?;
+        writeln!(rgb, "# color images\n# timestamp filename")?;
+        writeln!(depth, "# depth maps\n# timestamp filename")?;
+        writeln!(gt, "# ground truth trajectory (camera optical frame in the world)\n# timestamp tx ty tz qx qy qz qw")?;
+        Ok(TumWriter {
+            dir: dir.to_path_buf(),
+            rgb,
+            depth,
+            gt,
+        })
+    }
+}
+
+/// Formats a pose as `tx ty tz qx qy qz qw`.
+pub fn pose_fields(p: &Isometry3<f64>) -> String {
+    let t = p.translation.vector;
+    let q = p.rotation;
+    format!(
+        "{:.9} {:.9} {:.9} {:.9} {:.9} {:.9} {:.9}",
+        t.x, t.y, t.z, q.i, q.j, q.k, q.w
+    )
+}
+
+impl FormatWriter for TumWriter {
+    fn frame(&mut self, f: &ExportFrame, img: &sim::render::RenderedFrame) -> Result<()> {
+        let stamp = format!("{:.6}", f.t_s);
+        let name = format!("{stamp}.png");
+        sim::image_io::write_gray_png(
+            &self.dir.join("rgb").join(&name),
+            img.width as u32,
+            img.height as u32,
+            &img.gray,
+        )?;
+        sim::image_io::write_depth_png(
+            &self.dir.join("depth").join(&name),
+            img.width as u32,
+            img.height as u32,
+            &img.depth_m,
+            DEPTH_SCALE,
+        )?;
+        writeln!(self.rgb, "{stamp} rgb/{name}")?;
+        writeln!(self.depth, "{stamp} depth/{name}")?;
+        writeln!(self.gt, "{stamp} {}", pose_fields(&f.w_t_c))?;
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<()> {
+        self.rgb.flush()?;
+        self.depth.flush()?;
+        self.gt.flush()?;
+        Ok(())
+    }
+}
+
+/// Reads a TUM trajectory file: (timestamp, pose) per line, comments skipped.
+pub fn read_trajectory(path: &Path) -> Result<Vec<(f64, Isometry3<f64>)>> {
+    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse::<f64>())
+            .collect::<Result<_, _>>()
+            .with_context(|| format!("{}:{}: bad number", path.display(), i + 1))?;
+        if v.len() != 8 {
+            anyhow::bail!(
+                "{}:{}: expected 8 fields, found {}",
+                path.display(),
+                i + 1,
+                v.len()
+            );
+        }
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[7], v[4], v[5], v[6]));
+        out.push((
+            v[0],
+            Isometry3::from_parts(Translation3::new(v[1], v[2], v[3]), q),
+        ));
+    }
+    Ok(out)
+}
+
+/// Reads `rgb.txt` / `depth.txt`: (timestamp, relative file name).
+pub fn read_index(path: &Path) -> Result<Vec<(f64, String)>> {
+    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    text.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .map(|l| {
+            let (t, f) = l
+                .split_once(' ')
+                .with_context(|| format!("bad index line '{l}'"))?;
+            Ok((
+                t.parse::<f64>()
+                    .with_context(|| format!("bad timestamp '{t}'"))?,
+                f.to_string(),
+            ))
+        })
+        .collect()
+}
