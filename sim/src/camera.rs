@@ -5,10 +5,10 @@
 //! x'' = x' radial + 2 p1 x' y' + p2 (r² + 2 x'²); y'' = y' radial + p1 (r² + 2 y'²) + 2 p2 x' y';
 //! u = fx x'' + cx, v = fy y'' + cy — exactly `cv2.projectPoints`.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Camera intrinsics, distortion, mounting and image formation settings (the `camera:` section).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSpec {
     /// Image width in pixels.
@@ -63,7 +63,7 @@ pub struct CameraSpec {
 
 /// Pose of the camera on the robot body. Body frame: x forward, y left, z up, origin at the
 /// midpoint of the wheel axle on the floor. With yaw = pitch = 0 the camera looks along body x.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct MountSpec {
     /// Forward offset, metres.

@@ -14,5 +14,6 @@ pub mod plot;
 pub mod progress;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;
 pub mod tum;
 pub mod twin;

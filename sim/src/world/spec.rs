@@ -4,13 +4,13 @@
 //! Every surface carries a [`TextureSpec`]; texture coordinates are in metres along the surface
 //! divided by the texture's `texel_m` (metres per texel).
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// A point in the floor plane, metres.
 pub type P2 = (f64, f64);
 
 /// The static world: walls, boxes, free-standing quads, floor and ceiling.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     /// Wall polylines (each a Rapier collider, rendered as vertical textured rectangles).
@@ -38,7 +38,7 @@ fn default_background() -> u8 {
 }
 
 /// A wall polyline: consecutive points are joined by vertical rectangles of `height_m`.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
     /// Polyline vertices in the world, metres. At least two, no zero-length segment.
@@ -53,7 +53,7 @@ pub struct WallSpec {
 }
 
 /// An axis-aligned (in its own frame) box standing on the floor.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     /// Centre of the footprint in the world, metres.
@@ -74,7 +74,7 @@ pub struct BoxSpec {
 /// Its own frame: origin at the centre, the surface spans local x ∈ [−w/2, w/2] and
 /// local y ∈ [−h/2, h/2]; the normal is local z. Texture u runs along local x, v along −local y
 /// (so the texture appears upright when the quad faces the camera with local y up).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuadSpec {
     /// Centre in the world, metres.
@@ -88,7 +88,7 @@ pub struct QuadSpec {
 }
 
 /// The ceiling plane.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct CeilingSpec {
     /// Height of the ceiling plane, metres (> 0).
@@ -98,7 +98,7 @@ pub struct CeilingSpec {
 }
 
 /// A texture: procedural or a PNG file. Every variant is seeded or deterministic.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum TextureSpec {
     /// Uniform gray: a textureless surface.

@@ -8,3 +8,4 @@ pub mod matching;
 pub mod render;
 pub mod run;
 pub mod sim;
+pub mod sweep;

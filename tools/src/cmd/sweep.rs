@@ -1,0 +1,72 @@
+//! `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N]` and `twin sweep merge --spec SPEC DIR... --out DIR`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+
+use crate::sweep::{merge, run_sweep, SweepSpec};
+
+/// Arguments of `twin sweep`.
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    /// `merge` joins shard directories.
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
+    /// Sweep specification (RON).
+    pub spec: Option<PathBuf>,
+    /// Output directory (runs.csv, summary.csv, charts).
+    #[arg(long, default_value = "out/sweep")]
+    pub out: PathBuf,
+    /// Parallel runs (default: all cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard I of N (runs with index mod N = I), e.g. `--shard 0/4`.
+    #[arg(long)]
+    pub shard: Option<String>,
+}
+
+/// Subcommands of `twin sweep`.
+#[derive(Subcommand, Debug)]
+pub enum SweepCommand {
+    /// Join shard directories into one (byte-identical to an unsharded run).
+    Merge {
+        /// The sweep specification the shards ran.
+        #[arg(long)]
+        spec: PathBuf,
+        /// Shard directories.
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Parses `I/N`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
+    let (i, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected I/N"))?;
+    Ok((i.trim().parse().with_context(|| format!("--shard {s}: bad I"))?, n.trim().parse().with_context(|| format!("--shard {s}: bad N"))?))
+}
+
+/// Runs `twin sweep`.
+pub fn run(args: &SweepArgs) -> Result<()> {
+    if let Some(SweepCommand::Merge { spec, dirs, out }) = &args.command {
+        let spec = SweepSpec::load(spec)?;
+        let dirs: Vec<&std::path::Path> = dirs.iter().map(PathBuf::as_path).collect();
+        merge(&spec, &dirs, out)?;
+        eprintln!("merged {} shard directories into {}", dirs.len(), out.display());
+        return Ok(());
+    }
+    let path = args.spec.as_ref().context("twin sweep needs a SPEC.ron")?;
+    let spec = SweepSpec::load(path)?;
+    let shard = match &args.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let t0 = std::time::Instant::now();
+    run_sweep(&spec, &args.out, jobs, shard, true)?;
+    eprintln!("sweep {} done in {:.1} s; results in {}", spec.name, t0.elapsed().as_secs_f64(), args.out.display());
+    Ok(())
+}

@@ -1,0 +1,109 @@
+//! Applying a run's axis values to the base scenario and SLAM configuration.
+
+use anyhow::{bail, Context, Result};
+use serde_json::Value;
+use sim::scenario::Scenario;
+use slam::vo::VslamConfig;
+use slam::Calibration;
+
+use crate::runner::{slam_config, true_calibration};
+
+/// Which estimate a run reports as final.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EstimatorChoice {
+    /// Dead reckoning only.
+    Odometry,
+    /// VO fused with the encoders.
+    Fused,
+    /// Fused, with loop closure.
+    LoopClosed,
+}
+
+/// Everything one run needs.
+#[derive(Debug, Clone)]
+pub struct RunSetup {
+    /// The scenario (seed set).
+    pub scenario: Scenario,
+    /// SLAM configuration.
+    pub slam: VslamConfig,
+    /// Calibration the SLAM uses.
+    pub calibration: Calibration,
+    /// Reported estimate.
+    pub estimator: EstimatorChoice,
+}
+
+fn set_path(root: &mut Value, path: &str, v: &Value) -> Result<()> {
+    let mut cur = root;
+    let parts: Vec<&str> = path.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        let obj = cur.as_object_mut().with_context(|| format!("parameter path {path}: {p} is not inside a struct"))?;
+        if i + 1 == parts.len() {
+            if !obj.contains_key(*p) {
+                bail!("parameter path {path}: no field {p} (have: {})", obj.keys().cloned().collect::<Vec<_>>().join(", "));
+            }
+            obj.insert(p.to_string(), v.clone());
+            return Ok(());
+        }
+        cur = obj.get_mut(*p).with_context(|| format!("parameter path {path}: no field {p}"))?;
+    }
+    Ok(())
+}
+
+fn num(path: &str, v: &Value) -> Result<f64> {
+    v.as_f64().with_context(|| format!("{path} needs a number, got {v}"))
+}
+
+/// Builds the run from the base scenario and the axis values.
+pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> Result<RunSetup> {
+    let mut scen_json = serde_json::to_value(base).context("serializing the base scenario")?;
+    let mut slam_json = serde_json::to_value(slam_config(base)?).context("serializing the SLAM configuration")?;
+    let mut estimator = EstimatorChoice::Fused;
+    let mut cal_err = (0.0, 0.0, 0.0, 0.0);
+    let mut nonplanar: Option<f64> = None;
+    for (path, v) in paths.iter().zip(values) {
+        match path.as_str() {
+            "estimator" => {
+                estimator = match v.as_str() {
+                    Some("odometry") => EstimatorChoice::Odometry,
+                    Some("fused") => EstimatorChoice::Fused,
+                    Some("loop_closed") => EstimatorChoice::LoopClosed,
+                    _ => bail!("estimator must be odometry, fused or loop_closed, got {v}"),
+                }
+            }
+            "calibration_error.fx_rel" => cal_err.0 = num(path, v)?,
+            "calibration_error.fy_rel" => cal_err.1 = num(path, v)?,
+            "calibration_error.k1" => cal_err.2 = num(path, v)?,
+            "calibration_error.k2" => cal_err.3 = num(path, v)?,
+            "world.nonplanar_fraction" => {
+                let f = num(path, v)?;
+                if !(0.0..=1.0).contains(&f) {
+                    bail!("world.nonplanar_fraction must be in [0, 1], got {f}");
+                }
+                nonplanar = Some(f);
+            }
+            p if p.starts_with("slam.") => set_path(&mut slam_json, &p["slam.".len()..], v)?,
+            p => set_path(&mut scen_json, p, v)?,
+        }
+    }
+    let mut scenario: Scenario = serde_json::from_value(scen_json).context("applying the scenario parameters")?;
+    scenario.base_dir = base.base_dir.clone();
+    scenario.origin = base.origin.clone();
+    scenario.seed = seed;
+    if let Some(f) = nonplanar {
+        let keep = (f * scenario.world.boxes.len() as f64).round() as usize;
+        scenario.world.boxes.truncate(keep);
+    }
+    scenario.validate().context("the swept scenario is invalid")?;
+    let mut slam: VslamConfig = serde_json::from_value(slam_json).context("applying the SLAM parameters")?;
+    if estimator == EstimatorChoice::Odometry {
+        slam.fuse = false;
+    }
+    let t = true_calibration(&scenario);
+    let calibration = Calibration {
+        fx: t.fx * (1.0 + cal_err.0),
+        fy: t.fy * (1.0 + cal_err.1),
+        dist: [t.dist[0] + cal_err.2, t.dist[1] + cal_err.3, t.dist[2], t.dist[3], t.dist[4]],
+        ..t
+    };
+    Ok(RunSetup { scenario, slam, calibration, estimator })
+}

@@ -1,0 +1,190 @@
+//! Running a sweep: the runs of the product in parallel (rayon), resumable from `runs.csv`,
+//! shardable with `--shard I/N` (run i belongs to shard i mod N), merged by `twin sweep merge`.
+//! `runs.csv` and `summary.csv` depend only on the spec and the seeds — wall-clock timings go to
+//! `timing.csv` — so a merged sharded sweep equals the unsharded one byte for byte.
+
+use std::collections::BTreeMap;
+use std::fs::{self, OpenOptions};
+use std::io::Write;
+use std::path::Path;
+use std::sync::Mutex;
+
+use anyhow::{bail, Context, Result};
+use rayon::prelude::*;
+
+use super::apply::{apply, EstimatorChoice};
+use super::spec::{cell, RunKey, SweepSpec};
+use crate::runner::report::{report, RunReport};
+use crate::runner::{run_vslam, RunOptions};
+
+/// Metrics written per run (deterministic ones only).
+pub const METRICS: [&str; 14] = [
+    "frames",
+    "keyframes",
+    "distance_m",
+    "ate_rmse_m",
+    "ate_rmse_odometry_m",
+    "ate_rmse_vo_m",
+    "ate_rmse_se2_aligned_m",
+    "rpe_trans_rmse_m",
+    "rpe_rot_rmse_deg",
+    "corner_rmse_m",
+    "corner_rmse_odometry_m",
+    "drift_per_m",
+    "frames_lost",
+    "vo_rot_err_deg",
+];
+
+/// The CSV header of `runs.csv`.
+pub fn header(spec: &SweepSpec) -> String {
+    let mut h = vec!["run".to_string()];
+    h.extend(spec.axes.iter().map(|a| a.path.clone()));
+    h.push("seed".into());
+    h.extend(METRICS.iter().map(|m| m.to_string()));
+    h.join(",")
+}
+
+fn fmt_metric(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:.9}")
+    }
+}
+
+/// One CSV row for a finished run.
+pub fn row(key: &RunKey, rep: &RunReport, vo_rot_err_deg: f64) -> String {
+    let mut r = vec![key.index.to_string()];
+    r.extend(key.values.iter().map(cell));
+    r.push(key.seed.to_string());
+    for m in METRICS {
+        let v = if m == "vo_rot_err_deg" { vo_rot_err_deg } else { crate::runner::report::metric(rep, m).unwrap_or(f64::NAN) };
+        r.push(fmt_metric(v));
+    }
+    r.join(",")
+}
+
+/// Reads the completed rows of a `runs.csv` (index → line); torn or foreign lines are ignored.
+pub fn read_rows(path: &Path, header: &str) -> Result<BTreeMap<usize, String>> {
+    let mut out = BTreeMap::new();
+    let Ok(text) = fs::read_to_string(path) else { return Ok(out) };
+    let mut lines = text.lines();
+    match lines.next() {
+        Some(h) if h == header => {}
+        Some(_) => bail!("{} was written by a different sweep spec (header differs)", path.display()),
+        None => return Ok(out),
+    }
+    let ncol = header.split(',').count();
+    for l in lines {
+        if l.split(',').count() != ncol {
+            continue;
+        }
+        if let Some(Ok(i)) = l.split(',').next().map(str::parse::<usize>) {
+            out.insert(i, l.to_string());
+        }
+    }
+    Ok(out)
+}
+
+fn write_sorted(path: &Path, header: &str, rows: &BTreeMap<usize, String>) -> Result<()> {
+    let mut s = String::with_capacity(rows.len() * 160);
+    s.push_str(header);
+    s.push('\n');
+    for r in rows.values() {
+        s.push_str(r);
+        s.push('\n');
+    }
+    fs::write(path, s).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Mean absolute error of the VO heading change per keyframe pair, degrees.
+fn vo_rotation_error(rec: &crate::runner::RunRecord) -> f64 {
+    let truth = crate::runner::report::truth_in_start_frame(&rec.truth);
+    let kf: Vec<usize> = (0..rec.keyframe.len()).filter(|&i| rec.keyframe[i]).collect();
+    let errs: Vec<f64> = kf
+        .windows(2)
+        .map(|w| {
+            let dt = slam::vo::fusion::wrap(truth[w[1]].z - truth[w[0]].z);
+            let dv = slam::vo::fusion::wrap(rec.vo[w[1]].z - rec.vo[w[0]].z);
+            (dv - dt).abs().to_degrees()
+        })
+        .collect();
+    if errs.is_empty() {
+        0.0
+    } else {
+        errs.iter().sum::<f64>() / errs.len() as f64
+    }
+}
+
+/// Runs (the shard of) a sweep into `out`.
+pub fn run_sweep(spec: &SweepSpec, out: &Path, jobs: usize, shard: (usize, usize), progress: bool) -> Result<()> {
+    let (si, sn) = shard;
+    if sn == 0 || si >= sn {
+        bail!("--shard {si}/{sn}: need 0 ≤ I < N");
+    }
+    fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let base = sim::scenario::Scenario::from_path(&spec.base_path())?;
+    let header = header(spec);
+    let runs_path = out.join("runs.csv");
+    let done = read_rows(&runs_path, &header)?;
+    let paths: Vec<String> = spec.axes.iter().map(|a| a.path.clone()).collect();
+    let todo: Vec<RunKey> = spec.runs()?.into_iter().filter(|k| k.index % sn == si && !done.contains_key(&k.index)).collect();
+    // Validate every run before spending time on any.
+    for k in &todo {
+        apply(&base, &paths, &k.values, k.seed).with_context(|| format!("run {}", k.index))?;
+    }
+    if done.is_empty() || !runs_path.exists() {
+        fs::write(&runs_path, format!("{header}\n"))?;
+    }
+    let appender = Mutex::new(OpenOptions::new().append(true).open(&runs_path)?);
+    let timing = Mutex::new(OpenOptions::new().create(true).append(true).open(out.join("timing.csv"))?);
+    let bar = progress.then(|| crate::progress::bar(todo.len() as u64, &spec.name));
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
+    let results: Vec<Result<()>> = pool.install(|| {
+        todo.par_iter()
+            .map(|k| -> Result<()> {
+                let setup = apply(&base, &paths, &k.values, k.seed)?;
+                let opts = RunOptions { seed: Some(k.seed), calibration: Some(setup.calibration), slam: Some(setup.slam.clone()), progress: false };
+                let mut rec = run_vslam(setup.scenario, &opts)?;
+                if setup.estimator == EstimatorChoice::Odometry {
+                    rec.estimate = rec.odometry.clone();
+                    rec.estimate_cov = rec.odometry_cov.clone();
+                }
+                let rep = report(&rec, 10);
+                let line = row(k, &rep, vo_rotation_error(&rec));
+                if let Ok(mut f) = appender.lock() {
+                    writeln!(f, "{line}")?;
+                }
+                if let Ok(mut f) = timing.lock() {
+                    writeln!(f, "{},{:.3},{:.3}", k.index, rep.sim_ms_per_frame, rep.slam_ms_per_frame)?;
+                }
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+                Ok(())
+            })
+            .collect()
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    for r in results {
+        r?;
+    }
+    // Rewrite sorted, then summarize and chart.
+    let rows = read_rows(&runs_path, &header)?;
+    write_sorted(&runs_path, &header, &rows)?;
+    super::summary::write_summary_and_charts(spec, out, &rows)
+}
+
+/// Joins shard directories into `out` (which may be one of them).
+pub fn merge(spec: &SweepSpec, dirs: &[&Path], out: &Path) -> Result<()> {
+    let header = header(spec);
+    let mut rows = BTreeMap::new();
+    for d in dirs {
+        rows.extend(read_rows(&d.join("runs.csv"), &header)?);
+    }
+    fs::create_dir_all(out)?;
+    write_sorted(&out.join("runs.csv"), &header, &rows)?;
+    super::summary::write_summary_and_charts(spec, out, &rows)
+}

@@ -1,0 +1,11 @@
+//! Parameter studies: `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N]` and
+//! `twin sweep merge DIR...`. See [`spec`] for the specification format.
+
+pub mod apply;
+pub mod chart;
+pub mod exec;
+pub mod spec;
+pub mod summary;
+
+pub use exec::{merge, run_sweep};
+pub use spec::SweepSpec;

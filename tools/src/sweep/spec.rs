@@ -1,0 +1,159 @@
+//! Sweep specifications (`scenarios/sweeps/*.ron`): a base scenario, axes and seeds. The runs
+//! are the cartesian product of the axis values and the seeds, numbered in row-major order
+//! (first axis slowest, seed fastest), which fixes the order of every output file.
+//!
+//! An axis names a parameter by path:
+//! - a scenario field, e.g. `noise.encoder_sigma_rpm`, `camera.pixel_noise_sigma`, `physics_hz`;
+//! - a SLAM parameter under `slam.`, e.g. `slam.stride`, `slam.frontend.two_view.solver`;
+//! - `estimator`: `odometry`, `fused` or `loop_closed` (which estimate is reported as final);
+//! - `calibration_error.fx_rel`, `calibration_error.fy_rel`, `calibration_error.k1`,
+//!   `calibration_error.k2`: error of the calibration the SLAM uses, relative (fx, fy) or
+//!   absolute (k1, k2), against the true camera;
+//! - `world.nonplanar_fraction` ∈ [0, 1]: keeps that fraction of the base world's boxes (the
+//!   non-planar structure in front of planar walls), from none (planar boards only) to all.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+use serde_json::Value;
+
+/// Values of one axis.
+#[derive(Debug, Clone, Deserialize)]
+pub enum AxisValues {
+    /// Explicit values (numbers, strings or booleans).
+    List(Vec<Value>),
+    /// `steps` evenly spaced numbers from `start` to `end` inclusive.
+    Range {
+        /// First value.
+        start: f64,
+        /// Last value.
+        end: f64,
+        /// Number of values (≥ 1).
+        steps: usize,
+    },
+}
+
+/// One axis of a sweep.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// Parameter path (see the module documentation).
+    pub path: String,
+    /// Its values.
+    pub values: AxisValues,
+}
+
+impl Axis {
+    /// The expanded values.
+    pub fn expanded(&self) -> Result<Vec<Value>> {
+        match &self.values {
+            AxisValues::List(v) if v.is_empty() => bail!("axis {}: empty value list", self.path),
+            AxisValues::List(v) => Ok(v.clone()),
+            AxisValues::Range { start, end, steps } => {
+                if *steps == 0 || !start.is_finite() || !end.is_finite() {
+                    bail!("axis {}: a range needs finite ends and at least one step", self.path);
+                }
+                Ok((0..*steps)
+                    .map(|i| {
+                        let t = if *steps == 1 { 0.0 } else { i as f64 / (*steps - 1) as f64 };
+                        let v = start + (end - start) * t;
+                        // Round away representation noise so CSV cells read cleanly.
+                        let v = (v * 1e12).round() / 1e12;
+                        serde_json::Number::from_f64(v).map(Value::Number).unwrap_or(Value::Null)
+                    })
+                    .collect())
+            }
+        }
+    }
+}
+
+/// A sweep specification.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Name (used in chart titles).
+    pub name: String,
+    /// Base scenario, relative to the spec file.
+    pub base: String,
+    /// Axes of the cartesian product.
+    pub axes: Vec<Axis>,
+    /// Seeds run for every cell.
+    pub seeds: Vec<u64>,
+    /// Metrics to chart (default: `ate_rmse_m`).
+    #[serde(default)]
+    pub metrics: Vec<String>,
+    /// Directory of the spec file (set by the loader).
+    #[serde(skip)]
+    pub dir: PathBuf,
+}
+
+/// One run of the product.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunKey {
+    /// Row-major index in the product.
+    pub index: usize,
+    /// One value per axis.
+    pub values: Vec<Value>,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// A cell value as it appears in CSV files.
+pub fn cell(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+impl SweepSpec {
+    /// Loads a spec, with file:line:column on parse errors.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut spec: SweepSpec = ron::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}:{}:{}: {}", path.display(), e.span.start.line, e.span.start.col, e.code))?;
+        spec.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        if spec.seeds.is_empty() {
+            bail!("{}: `seeds` is empty", path.display());
+        }
+        if spec.metrics.is_empty() {
+            spec.metrics.push("ate_rmse_m".into());
+        }
+        for a in &spec.axes {
+            a.expanded()?;
+        }
+        Ok(spec)
+    }
+
+    /// Path of the base scenario.
+    pub fn base_path(&self) -> PathBuf {
+        self.dir.join(&self.base)
+    }
+
+    /// All runs, in row-major order.
+    pub fn runs(&self) -> Result<Vec<RunKey>> {
+        let axes: Vec<Vec<Value>> = self.axes.iter().map(Axis::expanded).collect::<Result<_>>()?;
+        let mut out = Vec::new();
+        let mut idx = vec![0usize; axes.len()];
+        loop {
+            for &seed in &self.seeds {
+                let values = idx.iter().zip(&axes).map(|(&i, a)| a[i].clone()).collect();
+                out.push(RunKey { index: out.len(), values, seed });
+            }
+            // Odometer increment, last axis fastest.
+            let mut k = axes.len();
+            loop {
+                if k == 0 {
+                    return Ok(out);
+                }
+                k -= 1;
+                idx[k] += 1;
+                if idx[k] < axes[k].len() {
+                    break;
+                }
+                idx[k] = 0;
+            }
+        }
+    }
+}
