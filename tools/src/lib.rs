@@ -17,3 +17,4 @@ pub mod scenario;
 pub mod sweep;
 pub mod tum;
 pub mod twin;
+pub mod vocab;

@@ -135,6 +135,37 @@ impl HeadingFusion {
         }
     }
 
+    /// Covariance of the motion from the clone (last keyframe) to the current pose, expressed in
+    /// the clone's frame: Σ = J P Jᵀ with J the Jacobian of `between(p_k, p)` (used as the
+    /// odometry-edge information of the pose graph, thesis Eq 5.6).
+    pub fn relative_covariance(&self) -> Matrix3<f64> {
+        let (xk, yk, tk) = (self.x[3], self.x[4], self.x[5]);
+        let (dx, dy) = (self.x[0] - xk, self.x[1] - yk);
+        let (s, c) = tk.sin_cos();
+        let mut j = SMatrix::<f64, 3, 6>::zeros();
+        // d/d(current)
+        j[(0, 0)] = c;
+        j[(0, 1)] = s;
+        j[(1, 0)] = -s;
+        j[(1, 1)] = c;
+        j[(2, 2)] = 1.0;
+        // d/d(clone)
+        j[(0, 3)] = -c;
+        j[(0, 4)] = -s;
+        j[(0, 5)] = -s * dx + c * dy;
+        j[(1, 3)] = s;
+        j[(1, 4)] = -c;
+        j[(1, 5)] = -c * dx - s * dy;
+        j[(2, 5)] = -1.0;
+        let m = j * self.p * j.transpose();
+        (m + m.transpose()) * 0.5
+    }
+
+    /// Moves the current pose (after a loop closure re-estimated it); covariance unchanged.
+    pub fn set_pose(&mut self, pose: Vector3<f64>) {
+        self.x.fixed_rows_mut::<3>(0).copy_from(&pose);
+    }
+
     fn symmetrize(&mut self) {
         self.p = (self.p + self.p.transpose()) * 0.5;
     }
@@ -194,6 +225,28 @@ mod tests {
         g.update_heading_change(0.2, 1e-4);
         assert!((g.pose().z - 0.15).abs() < 1e-12);
         assert!((g.cov()[(2, 2)] - 0.5e-4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn relative_covariance_jacobian_matches_finite_differences() {
+        let between = |x: &V6| {
+            let (s, c) = x[5].sin_cos();
+            let (dx, dy) = (x[0] - x[3], x[1] - x[4]);
+            Vector3::new(c * dx + s * dy, -s * dx + c * dy, x[2] - x[5])
+        };
+        let mut f = HeadingFusion::new(Vector3::new(0.2, -0.1, 0.4), Matrix3::zeros(), 1e9);
+        f.reset_clone();
+        f.predict(Vector3::new(0.3, 0.05, 0.2), &Matrix3::zeros());
+        // Use an identity covariance so that J P Jᵀ = J Jᵀ exposes J.
+        f.p = M6::identity();
+        let rel = f.relative_covariance();
+        let mut j = SMatrix::<f64, 3, 6>::zeros();
+        for k in 0..6 {
+            let mut d = V6::zeros();
+            d[k] = 1e-6;
+            j.set_column(k, &((between(&(f.x + d)) - between(&(f.x - d))) / 2e-6));
+        }
+        assert!((rel - j * j.transpose()).norm() < 1e-8, "{rel} vs {}", j * j.transpose());
     }
 
     #[test]

@@ -4,6 +4,7 @@ pub mod extrinsics;
 pub mod frontend;
 pub mod fusion;
 pub mod increment;
+pub mod loops;
 pub mod system;
 
-pub use system::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};
+pub use system::{between, compose, Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

@@ -17,6 +17,7 @@ use super::extrinsics::{body_motion_from_camera, CameraMount};
 use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
 use super::fusion::{wrap, HeadingFusion};
 use super::increment::wheel_increment;
+use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
@@ -71,6 +72,8 @@ pub struct VslamConfig {
     /// Scale the VO translation by the encoder distance (false reproduces the thesis's first
     /// attempt with unit scale per keyframe — a deliberately broken configuration).
     pub encoder_scale: bool,
+    /// Loop closure (active when a vocabulary is given, see [`Vslam::with_vocabulary`]).
+    pub loop_closure: LoopClosureConfig,
 }
 
 impl Default for VslamConfig {
@@ -87,6 +90,7 @@ impl Default for VslamConfig {
             gate_chi2: 10.83,
             max_tilt_deg: 5.0,
             encoder_scale: true,
+            loop_closure: LoopClosureConfig::default(),
         }
     }
 }
@@ -132,6 +136,8 @@ pub struct FrameResult {
     pub keyframe: bool,
     /// What happened.
     pub status: Status,
+    /// The loop closed at this frame, if any.
+    pub loop_closed: Option<LoopEvent>,
 }
 
 /// Composes a body-frame increment onto a pose.
@@ -162,6 +168,10 @@ pub struct Vslam {
     vo_kf: Vector3<f64>,
     odom_kf: Vector3<f64>,
     keyframe: Option<KeyframeFeatures>,
+    loops: Option<LoopCloser>,
+    /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
+    links: Vec<(Option<usize>, Vector3<f64>)>,
+    last_loop: Option<LoopEvent>,
 }
 
 impl Vslam {
@@ -204,7 +214,38 @@ impl Vslam {
             vo_kf: Vector3::zeros(),
             odom_kf: Vector3::zeros(),
             keyframe: None,
+            loops: None,
+            links: Vec::new(),
+            last_loop: None,
         })
+    }
+
+    /// Enables loop closure with a place-recognition vocabulary (if the configuration enables it).
+    pub fn with_vocabulary(mut self, vocabulary: crate::place::Vocabulary) -> Result<Self, SlamError> {
+        if self.cfg.loop_closure.enabled {
+            let lc = LoopCloser::new(self.cfg.loop_closure.clone(), vocabulary)
+                .map_err(|e| SlamError::InvalidParameter { name: "loop_closure", reason: e.to_string() })?;
+            self.loops = Some(lc);
+        }
+        Ok(self)
+    }
+
+    /// Loops verified so far.
+    pub fn loops(&self) -> &[LoopEvent] {
+        self.loops.as_ref().map(|l| &l.loops[..]).unwrap_or(&[])
+    }
+
+    /// The final trajectory, one pose per processed frame: keyframe poses as optimized by the
+    /// last loop closure, frames between keyframes attached by their fused relative motion.
+    pub fn trajectory(&self) -> Vec<Vector3<f64>> {
+        let nodes = self.loops.as_ref().map(|l| l.nodes()).unwrap_or(&[]);
+        self.links
+            .iter()
+            .map(|(node, rel)| match node.and_then(|k| nodes.get(k)) {
+                Some(n) => compose(n, rel),
+                None => *rel,
+            })
+            .collect()
     }
 
     /// The configuration.
@@ -240,15 +281,22 @@ impl Vslam {
         } else {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
         }
+        let pose = self.fused.pose();
+        let link = match (self.loops.as_ref().and_then(|l| l.nodes().len().checked_sub(1)), self.loops.as_ref()) {
+            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &pose)),
+            _ => (None, pose),
+        };
+        self.links.push(link);
         FrameResult {
             t_s: frame.t_s,
-            pose: self.fused.pose(),
+            pose,
             cov: self.fused.cov(),
             odometry: odom,
             odometry_cov: self.odometry.cov(),
             vo: self.vo,
             keyframe: is_keyframe,
             status,
+            loop_closed: self.last_loop.take(),
         }
     }
 
@@ -323,6 +371,16 @@ impl Vslam {
     }
 
     fn start_keyframe(&mut self, features: KeyframeFeatures, odom: &Vector3<f64>) {
+        if let Some(lc) = self.loops.as_mut() {
+            let rel_cov = self.fused.relative_covariance();
+            let ev = lc.add_keyframe(self.fused.pose(), &rel_cov, features.clone(), &self.cal, &self.cfg.frontend, &self.cfg.mount);
+            if let Some(ev) = ev {
+                if let Some(p) = lc.nodes().last() {
+                    self.fused.set_pose(*p);
+                }
+                self.last_loop = Some(ev);
+            }
+        }
         self.keyframe = Some(features);
         self.odom_kf = *odom;
         self.vo = self.vo_kf;

@@ -9,3 +9,4 @@ pub mod render;
 pub mod run;
 pub mod sim;
 pub mod sweep;
+pub mod vocab;

@@ -63,6 +63,14 @@ impl Estimator for VslamEstimator {
             keyframe: r.keyframe,
         }
     }
+
+    fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
+        if self.inner.loops().is_empty() {
+            None
+        } else {
+            Some(self.inner.trajectory())
+        }
+    }
 }
 
 /// Dead reckoning only: the baseline every visual estimator must beat.

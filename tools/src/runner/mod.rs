@@ -47,6 +47,10 @@ pub struct RunRecord {
     pub keyframe: Vec<bool>,
     /// Per-frame VSLAM results (when the project's VSLAM ran).
     pub results: Vec<FrameResult>,
+    /// Loops the VSLAM closed.
+    pub loops: Vec<slam::vo::loops::LoopEvent>,
+    /// The estimate without loop closure (fused VO + encoders) per frame.
+    pub fused: Vec<Vector3<f64>>,
     /// Wall and box outline segments in the world, for plots.
     pub walls: Vec<((f64, f64), (f64, f64))>,
     /// Wall-clock time in the simulation (physics + rendering), seconds.
@@ -123,12 +127,15 @@ pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord>
         Some(c) => c.clone(),
         None => slam_config(&scenario)?,
     };
-    let mut est = VslamEstimator::new(cfg, cal)?;
+    let vocabulary = if cfg.loop_closure.enabled { Some(crate::vocab::default_vocabulary()?) } else { None };
+    let mut est = VslamEstimator::new(cfg, cal, vocabulary)?;
     let mut rec = run_with(scenario, &mut est, opts.progress)?;
     rec.odometry = est.results.iter().map(|r| r.odometry).collect();
     rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
     rec.vo = est.results.iter().map(|r| r.vo).collect();
+    rec.fused = est.results.iter().map(|r| r.pose).collect();
     rec.results = std::mem::take(&mut est.results);
+    rec.loops = est.loops().to_vec();
     Ok(rec)
 }
 
