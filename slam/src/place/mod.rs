@@ -1,1 +1,22 @@
-//! (under construction)
+//! Place recognition and loop-closure candidates (thesis §3.5, §5.4).
+//!
+//! Pipeline: BRIEF descriptors ([`crate::Descriptor`], Hamming distance) are quantized by a
+//! hierarchical vocabulary ([`vocabulary`]) built by recursive k-medoids ([`kmedoids`], §3.5.2);
+//! an image becomes a sparse, L1-normalized bag-of-words vector ([`bow`], §3.5.1) compared with
+//! the similarity of Eq 3.47; an inverted index ([`database`]) answers queries in time
+//! proportional to the postings of the words in common; [`loop_detect`] turns the query results
+//! into loop-closure candidates for geometric verification.
+
+pub mod bow;
+pub mod database;
+pub mod error;
+pub mod kmedoids;
+pub mod loop_detect;
+pub mod vocabulary;
+
+pub use bow::{BowVector, Weighting};
+pub use database::Database;
+pub use error::PlaceError;
+pub use kmedoids::{kmedoids, KMedoidsConfig, KMedoidsResult};
+pub use loop_detect::{LoopCandidate, LoopConfig, LoopDetector};
+pub use vocabulary::{VocabConfig, Vocabulary};

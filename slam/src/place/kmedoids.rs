@@ -1,0 +1,375 @@
+//! k-medoids clustering of binary descriptors under the Hamming distance (thesis §3.5.2).
+//!
+//! What is implemented:
+//! * **Seeding — k-medoids++**: the first medoid is uniform; every further medoid is drawn with
+//!   probability proportional to D(x), the Hamming distance to the nearest medoid chosen so far
+//!   (the ℓ¹ analogue of k-means++'s D², matching the sum-of-distances cost). If every point
+//!   already coincides with a medoid, the next one is uniform among the unchosen points.
+//! * **Alternating phase** (the fast "Voronoi iteration" variant of PAM, as described in §3.5.2):
+//!   assign every point to its nearest medoid (ties → lowest cluster index), then replace each
+//!   cluster's medoid by the member minimizing the summed distance to the cluster's members;
+//!   repeat until no medoid changes or `max_iter` updates have been made. A candidate replaces
+//!   the current medoid only if strictly better, so the total cost never increases and the
+//!   iteration terminates.
+//! * **Medoid sample cap**: the exact medoid of an m-point cluster costs O(m²). When
+//!   m > `medoid_sample_cap`, the candidates are the current medoid plus `medoid_sample_cap − 1`
+//!   members drawn without replacement; each candidate's cost is still summed exactly over the
+//!   whole cluster (O(cap·m), with early exit once it exceeds the best). The update is then
+//!   approximate, but still never increases the cost. Clusters with m ≤ cap are exact.
+//! * **Optional swap phase (FastPAM1, Schubert & Rousseeuw 2019)**: when n ≤ `swap_max_points`,
+//!   after the alternating phase, every non-medoid x is tried as a replacement of every medoid at
+//!   once in O(n + k) using nearest / second-nearest distances; the best improving swap for x is
+//!   applied eagerly (as in FasterPAM) and the nearest tables are refreshed. Each pass is O(n²);
+//!   at most `max_swap_passes` passes. This escapes local minima of the alternating phase.
+//! * **Restarts**: the whole procedure is repeated `restarts` times from fresh seedings drawn
+//!   from one `ChaCha8Rng` seeded with `seed`; the run of lowest total cost is returned (the
+//!   thesis re-ran the clustering to escape local minima).
+//!
+//! Cost = Σ over points of the Hamming distance to their assigned medoid.
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::PlaceError;
+use crate::{hamming, Descriptor};
+
+/// Parameters of [`kmedoids`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct KMedoidsConfig {
+    /// Number of clusters (1 ≤ k ≤ number of points).
+    pub k: usize,
+    /// Maximum number of medoid updates per restart.
+    pub max_iter: usize,
+    /// Number of independent seedings; the lowest-cost result is kept (≥ 1).
+    pub restarts: usize,
+    /// Maximum number of medoid candidates evaluated per cluster and update (≥ 1); clusters no
+    /// larger than this are updated exactly.
+    pub medoid_sample_cap: usize,
+    /// Run the FastPAM1 swap phase only when the number of points is at most this (0 disables).
+    pub swap_max_points: usize,
+    /// Maximum number of swap passes.
+    pub max_swap_passes: usize,
+    /// Seed of the `ChaCha8Rng` driving seeding and candidate sampling.
+    pub seed: u64,
+}
+
+impl KMedoidsConfig {
+    /// Defaults for `k` clusters: 50 iterations, 3 restarts, sample cap 256, swap phase up to
+    /// 3,000 points with 4 passes, seed 0.
+    pub fn new(k: usize) -> Self {
+        Self {
+            k,
+            max_iter: 50,
+            restarts: 3,
+            medoid_sample_cap: 256,
+            swap_max_points: 3_000,
+            max_swap_passes: 4,
+            seed: 0,
+        }
+    }
+}
+
+/// Output of [`kmedoids`] (the best restart).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KMedoidsResult {
+    /// Indices into the input of the k medoids (distinct).
+    pub medoids: Vec<usize>,
+    /// For every input point, the index (0..k) of its cluster (its nearest medoid).
+    pub assignment: Vec<usize>,
+    /// Total cost: Σ Hamming distance of each point to its medoid.
+    pub cost: u64,
+    /// Cost after the initial assignment and after every later assignment / swap pass of the
+    /// returned restart; non-increasing, last element equals `cost`.
+    pub cost_history: Vec<u64>,
+    /// Number of medoid updates performed in the alternating phase.
+    pub iterations: usize,
+    /// Whether the alternating phase stopped because no medoid changed.
+    pub converged: bool,
+}
+
+/// Partition `data` into `cfg.k` clusters around medoids (see the module docs for the method).
+///
+/// Errors: [`PlaceError::EmptyInput`] for no data, [`PlaceError::TooFewPoints`] for k > n,
+/// [`PlaceError::InvalidConfig`] for k = 0, restarts = 0 or medoid_sample_cap = 0.
+pub fn kmedoids(data: &[Descriptor], cfg: &KMedoidsConfig) -> Result<KMedoidsResult, PlaceError> {
+    if data.is_empty() {
+        return Err(PlaceError::EmptyInput);
+    }
+    if cfg.k == 0 {
+        return Err(PlaceError::InvalidConfig("k must be at least 1"));
+    }
+    if cfg.k > data.len() {
+        return Err(PlaceError::TooFewPoints {
+            k: cfg.k,
+            n: data.len(),
+        });
+    }
+    if cfg.restarts == 0 {
+        return Err(PlaceError::InvalidConfig("restarts must be at least 1"));
+    }
+    if cfg.medoid_sample_cap == 0 {
+        return Err(PlaceError::InvalidConfig(
+            "medoid_sample_cap must be at least 1",
+        ));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let mut best: Option<KMedoidsResult> = None;
+    for _ in 0..cfg.restarts {
+        let run = run_once(data, cfg, &mut rng);
+        if best.as_ref().is_none_or(|b| run.cost < b.cost) {
+            best = Some(run);
+        }
+    }
+    best.ok_or(PlaceError::InvalidConfig("restarts must be at least 1"))
+}
+
+fn run_once(data: &[Descriptor], cfg: &KMedoidsConfig, rng: &mut ChaCha8Rng) -> KMedoidsResult {
+    let mut medoids = seed_plus_plus(data, cfg.k, rng);
+    let (mut assignment, mut cost) = assign(data, &medoids);
+    let mut cost_history = vec![cost];
+    let mut iterations = 0;
+    let mut converged = false;
+    while iterations < cfg.max_iter {
+        iterations += 1;
+        if !update_medoids(data, &mut medoids, &assignment, cfg.medoid_sample_cap, rng) {
+            converged = true;
+            break;
+        }
+        (assignment, cost) = assign(data, &medoids);
+        cost_history.push(cost);
+    }
+    if cfg.k >= 2 && cfg.k < data.len() && data.len() <= cfg.swap_max_points {
+        for _ in 0..cfg.max_swap_passes {
+            if !swap_pass(data, &mut medoids) {
+                break;
+            }
+            (assignment, cost) = assign(data, &medoids);
+            cost_history.push(cost);
+        }
+    }
+    KMedoidsResult {
+        medoids,
+        assignment,
+        cost,
+        cost_history,
+        iterations,
+        converged,
+    }
+}
+
+/// k-medoids++ seeding with probability ∝ distance to the nearest chosen medoid.
+fn seed_plus_plus(data: &[Descriptor], k: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
+    let n = data.len();
+    let mut chosen = vec![false; n];
+    let first = rng.random_range(0..n);
+    chosen[first] = true;
+    let mut medoids = vec![first];
+    let mut dist: Vec<u32> = data.iter().map(|x| hamming(x, &data[first])).collect();
+    while medoids.len() < k {
+        let total: u64 = dist.iter().map(|&d| u64::from(d)).sum();
+        let next = if total == 0 {
+            // Every point coincides with a medoid: uniform among the unchosen indices.
+            let mut r = rng.random_range(0..n - medoids.len());
+            let mut pick = 0;
+            for (i, &c) in chosen.iter().enumerate() {
+                if !c {
+                    if r == 0 {
+                        pick = i;
+                        break;
+                    }
+                    r -= 1;
+                }
+            }
+            pick
+        } else {
+            let mut r = rng.random_range(0..total);
+            let mut pick = 0;
+            for (i, &d) in dist.iter().enumerate() {
+                let d = u64::from(d);
+                if r < d {
+                    pick = i;
+                    break;
+                }
+                r -= d;
+            }
+            pick
+        };
+        chosen[next] = true;
+        medoids.push(next);
+        for (d, x) in dist.iter_mut().zip(data) {
+            *d = (*d).min(hamming(x, &data[next]));
+        }
+    }
+    medoids
+}
+
+/// Nearest-medoid assignment (ties → lowest cluster index) and its total cost.
+pub(crate) fn assign(data: &[Descriptor], medoids: &[usize]) -> (Vec<usize>, u64) {
+    let centres: Vec<Descriptor> = medoids.iter().map(|&m| data[m]).collect();
+    let mut cost = 0u64;
+    let assignment = data
+        .iter()
+        .map(|x| {
+            let (j, d) = nearest(x, &centres);
+            cost += u64::from(d);
+            j
+        })
+        .collect();
+    (assignment, cost)
+}
+
+/// Index of the nearest centre (ties → lowest index) and its distance. `centres` is non-empty.
+#[inline]
+pub(crate) fn nearest(x: &Descriptor, centres: &[Descriptor]) -> (usize, u32) {
+    let mut best = (0, u32::MAX);
+    for (j, c) in centres.iter().enumerate() {
+        let d = hamming(x, c);
+        if d < best.1 {
+            best = (j, d);
+        }
+    }
+    best
+}
+
+/// Replace each medoid by the best (sampled) member of its cluster; returns whether any changed.
+fn update_medoids(
+    data: &[Descriptor],
+    medoids: &mut [usize],
+    assignment: &[usize],
+    cap: usize,
+    rng: &mut ChaCha8Rng,
+) -> bool {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); medoids.len()];
+    for (i, &j) in assignment.iter().enumerate() {
+        members[j].push(i);
+    }
+    let mut changed = false;
+    for (medoid, cluster) in medoids.iter_mut().zip(&members) {
+        if cluster.is_empty() {
+            continue;
+        }
+        let current = *medoid;
+        let mut best_cost: u64 = cluster
+            .iter()
+            .map(|&i| u64::from(hamming(&data[i], &data[current])))
+            .sum();
+        let mut best = current;
+        let candidates: Vec<usize> = if cluster.len() <= cap {
+            cluster.clone()
+        } else {
+            // Partial Fisher–Yates: cap − 1 distinct random members (the current medoid is
+            // already the incumbent).
+            let mut pool = cluster.clone();
+            let take = cap - 1;
+            for t in 0..take {
+                let s = rng.random_range(t..pool.len());
+                pool.swap(t, s);
+            }
+            pool.truncate(take);
+            pool
+        };
+        for c in candidates {
+            if c == current {
+                continue;
+            }
+            let centre = data[c];
+            let mut sum = 0u64;
+            for &i in cluster {
+                sum += u64::from(hamming(&data[i], &centre));
+                if sum >= best_cost {
+                    break;
+                }
+            }
+            if sum < best_cost {
+                best_cost = sum;
+                best = c;
+            }
+        }
+        if best != current {
+            *medoid = best;
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// Nearest / second-nearest tables used by the swap phase.
+struct Nearest {
+    near: Vec<usize>,
+    d_near: Vec<u32>,
+    d_second: Vec<u32>,
+}
+
+fn nearest_tables(data: &[Descriptor], medoids: &[usize]) -> Nearest {
+    let centres: Vec<Descriptor> = medoids.iter().map(|&m| data[m]).collect();
+    let n = data.len();
+    let mut t = Nearest {
+        near: vec![0; n],
+        d_near: vec![u32::MAX; n],
+        d_second: vec![u32::MAX; n],
+    };
+    for (o, x) in data.iter().enumerate() {
+        for (j, c) in centres.iter().enumerate() {
+            let d = hamming(x, c);
+            if d < t.d_near[o] {
+                t.d_second[o] = t.d_near[o];
+                t.d_near[o] = d;
+                t.near[o] = j;
+            } else if d < t.d_second[o] {
+                t.d_second[o] = d;
+            }
+        }
+    }
+    t
+}
+
+/// One FastPAM1 pass with eager swaps; returns whether any swap was applied.
+fn swap_pass(data: &[Descriptor], medoids: &mut [usize]) -> bool {
+    let k = medoids.len();
+    let mut is_medoid = vec![false; data.len()];
+    for &m in medoids.iter() {
+        is_medoid[m] = true;
+    }
+    let mut t = nearest_tables(data, medoids);
+    let removal_loss = |t: &Nearest| {
+        let mut loss = vec![0i64; k];
+        for o in 0..t.near.len() {
+            loss[t.near[o]] += i64::from(t.d_second[o]) - i64::from(t.d_near[o]);
+        }
+        loss
+    };
+    let mut loss = removal_loss(&t);
+    let mut improved = false;
+    let mut delta = vec![0i64; k];
+    for (x, cand) in data.iter().enumerate() {
+        if is_medoid[x] {
+            continue;
+        }
+        delta.copy_from_slice(&loss);
+        let mut shared = 0i64;
+        for (o, y) in data.iter().enumerate() {
+            let d = hamming(y, cand);
+            let (dn, ds) = (t.d_near[o], t.d_second[o]);
+            if d < dn {
+                shared += i64::from(d) - i64::from(dn);
+                delta[t.near[o]] += i64::from(dn) - i64::from(ds);
+            } else if d < ds {
+                delta[t.near[o]] += i64::from(d) - i64::from(ds);
+            }
+        }
+        let (j, best) = delta
+            .iter()
+            .enumerate()
+            .map(|(j, &dl)| (j, dl + shared))
+            .fold((0, i64::MAX), |a, b| if b.1 < a.1 { b } else { a });
+        if best < 0 {
+            is_medoid[medoids[j]] = false;
+            is_medoid[x] = true;
+            medoids[j] = x;
+            t = nearest_tables(data, medoids);
+            loss = removal_loss(&t);
+            improved = true;
+        }
+    }
+    improved
+}
