@@ -86,7 +86,12 @@ impl Database {
         }
         let mut out: Vec<(usize, f64)> = touched
             .into_iter()
-            .map(|slot| (self.ids[slot as usize], score[slot as usize].clamp(0.0, 1.0)))
+            .map(|slot| {
+                (
+                    self.ids[slot as usize],
+                    score[slot as usize].clamp(0.0, 1.0),
+                )
+            })
             .filter(|&(id, _)| !exclude(id))
             .collect();
         let by_rank =

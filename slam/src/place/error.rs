@@ -34,7 +34,9 @@ pub enum PlaceError {
     #[error("vocabulary file truncated")]
     Truncated,
     /// A vocabulary file's checksum does not match its content.
-    #[error("vocabulary file checksum mismatch (stored {stored:#018x}, computed {computed:#018x})")]
+    #[error(
+        "vocabulary file checksum mismatch (stored {stored:#018x}, computed {computed:#018x})"
+    )]
     Checksum {
         /// Checksum stored in the file.
         stored: u64,

@@ -2,9 +2,9 @@
 //!
 //! What is implemented:
 //! * **Seeding — k-medoids++**: the first medoid is uniform; every further medoid is drawn with
-//!   probability proportional to D(x), the Hamming distance to the nearest medoid chosen so far
-//!   (the ℓ¹ analogue of k-means++'s D², matching the sum-of-distances cost). If every point
-//!   already coincides with a medoid, the next one is uniform among the unchosen points.
+//!   probability proportional to D(x)², D being the Hamming distance to the nearest medoid
+//!   chosen so far (as k-means++). If every point already coincides with a medoid, the next one
+//!   is uniform among the unchosen points.
 //! * **Alternating phase** (the fast "Voronoi iteration" variant of PAM, as described in §3.5.2):
 //!   assign every point to its nearest medoid (ties → lowest cluster index), then replace each
 //!   cluster's medoid by the member minimizing the summed distance to the cluster's members;
@@ -16,11 +16,16 @@
 //!   members drawn without replacement; each candidate's cost is still summed exactly over the
 //!   whole cluster (O(cap·m), with early exit once it exceeds the best). The update is then
 //!   approximate, but still never increases the cost. Clusters with m ≤ cap are exact.
-//! * **Optional swap phase (FastPAM1, Schubert & Rousseeuw 2019)**: when n ≤ `swap_max_points`,
-//!   after the alternating phase, every non-medoid x is tried as a replacement of every medoid at
-//!   once in O(n + k) using nearest / second-nearest distances; the best improving swap for x is
-//!   applied eagerly (as in FasterPAM) and the nearest tables are refreshed. Each pass is O(n²);
-//!   at most `max_swap_passes` passes. This escapes local minima of the alternating phase.
+//! * **Optional swap phase (FastPAM1, Schubert & Rousseeuw 2019)**: after the alternating phase,
+//!   candidate non-medoids x are tried as a replacement of every medoid at once in O(n + k)
+//!   using nearest / second-nearest distances (the exact PAM cost change, summed over all n
+//!   points); the best improving swap for x is applied eagerly (as in FasterPAM) and the nearest
+//!   tables are refreshed. The candidates of a pass are all non-medoids when there are at most
+//!   `swap_candidate_cap` of them, otherwise `swap_candidate_cap` drawn without replacement
+//!   (a CLARANS-like sampled pass, O(cap·n)); `swap_candidate_cap = 0` disables the phase. At
+//!   most `max_swap_passes` passes; if any swap was applied, the alternating phase is run
+//!   again. This repairs the typical local minimum of the alternating phase (two medoids in one
+//!   natural cluster, another cluster without any).
 //! * **Restarts**: the whole procedure is repeated `restarts` times from fresh seedings drawn
 //!   from one `ChaCha8Rng` seeded with `seed`; the run of lowest total cost is returned (the
 //!   thesis re-ran the clustering to escape local minima).
@@ -45,8 +50,8 @@ pub struct KMedoidsConfig {
     /// Maximum number of medoid candidates evaluated per cluster and update (≥ 1); clusters no
     /// larger than this are updated exactly.
     pub medoid_sample_cap: usize,
-    /// Run the FastPAM1 swap phase only when the number of points is at most this (0 disables).
-    pub swap_max_points: usize,
+    /// Number of swap candidates per FastPAM1 pass (all non-medoids if fewer; 0 disables).
+    pub swap_candidate_cap: usize,
     /// Maximum number of swap passes.
     pub max_swap_passes: usize,
     /// Seed of the `ChaCha8Rng` driving seeding and candidate sampling.
@@ -54,16 +59,16 @@ pub struct KMedoidsConfig {
 }
 
 impl KMedoidsConfig {
-    /// Defaults for `k` clusters: 50 iterations, 3 restarts, sample cap 256, swap phase up to
-    /// 3,000 points with 4 passes, seed 0.
+    /// Defaults for `k` clusters: 50 iterations, 3 restarts, medoid sample cap 256, swap phase
+    /// with 2 passes of up to 256 candidates (a pass costs ≤ 256·n distances), seed 0.
     pub fn new(k: usize) -> Self {
         Self {
             k,
             max_iter: 50,
             restarts: 3,
             medoid_sample_cap: 256,
-            swap_max_points: 3_000,
-            max_swap_passes: 4,
+            swap_candidate_cap: 256,
+            max_swap_passes: 2,
             seed: 0,
         }
     }
@@ -129,22 +134,40 @@ fn run_once(data: &[Descriptor], cfg: &KMedoidsConfig, rng: &mut ChaCha8Rng) -> 
     let mut cost_history = vec![cost];
     let mut iterations = 0;
     let mut converged = false;
-    while iterations < cfg.max_iter {
-        iterations += 1;
-        if !update_medoids(data, &mut medoids, &assignment, cfg.medoid_sample_cap, rng) {
-            converged = true;
-            break;
-        }
-        (assignment, cost) = assign(data, &medoids);
-        cost_history.push(cost);
-    }
-    if cfg.k >= 2 && cfg.k < data.len() && data.len() <= cfg.swap_max_points {
+    alternate(
+        data,
+        cfg,
+        rng,
+        &mut medoids,
+        &mut assignment,
+        &mut cost,
+        &mut cost_history,
+        &mut iterations,
+        &mut converged,
+    );
+    if cfg.k >= 2 && cfg.k < data.len() && cfg.swap_candidate_cap > 0 {
+        let mut swapped = false;
         for _ in 0..cfg.max_swap_passes {
-            if !swap_pass(data, &mut medoids) {
+            if !swap_pass(data, &mut medoids, cfg.swap_candidate_cap, rng) {
                 break;
             }
+            swapped = true;
             (assignment, cost) = assign(data, &medoids);
             cost_history.push(cost);
+        }
+        if swapped {
+            converged = false;
+            alternate(
+                data,
+                cfg,
+                rng,
+                &mut medoids,
+                &mut assignment,
+                &mut cost,
+                &mut cost_history,
+                &mut iterations,
+                &mut converged,
+            );
         }
     }
     KMedoidsResult {
@@ -157,7 +180,32 @@ fn run_once(data: &[Descriptor], cfg: &KMedoidsConfig, rng: &mut ChaCha8Rng) -> 
     }
 }
 
-/// k-medoids++ seeding with probability ∝ distance to the nearest chosen medoid.
+/// Alternating phase: medoid update + reassignment until no medoid changes or the (shared)
+/// iteration budget is spent.
+#[allow(clippy::too_many_arguments)]
+fn alternate(
+    data: &[Descriptor],
+    cfg: &KMedoidsConfig,
+    rng: &mut ChaCha8Rng,
+    medoids: &mut [usize],
+    assignment: &mut Vec<usize>,
+    cost: &mut u64,
+    cost_history: &mut Vec<u64>,
+    iterations: &mut usize,
+    converged: &mut bool,
+) {
+    while *iterations < cfg.max_iter {
+        *iterations += 1;
+        if !update_medoids(data, medoids, assignment, cfg.medoid_sample_cap, rng) {
+            *converged = true;
+            return;
+        }
+        (*assignment, *cost) = assign(data, medoids);
+        cost_history.push(*cost);
+    }
+}
+
+/// k-medoids++ seeding with probability ∝ squared distance to the nearest chosen medoid.
 fn seed_plus_plus(data: &[Descriptor], k: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
     let n = data.len();
     let mut chosen = vec![false; n];
@@ -166,7 +214,7 @@ fn seed_plus_plus(data: &[Descriptor], k: usize, rng: &mut ChaCha8Rng) -> Vec<us
     let mut medoids = vec![first];
     let mut dist: Vec<u32> = data.iter().map(|x| hamming(x, &data[first])).collect();
     while medoids.len() < k {
-        let total: u64 = dist.iter().map(|&d| u64::from(d)).sum();
+        let total: u64 = dist.iter().map(|&d| u64::from(d) * u64::from(d)).sum();
         let next = if total == 0 {
             // Every point coincides with a medoid: uniform among the unchosen indices.
             let mut r = rng.random_range(0..n - medoids.len());
@@ -185,7 +233,7 @@ fn seed_plus_plus(data: &[Descriptor], k: usize, rng: &mut ChaCha8Rng) -> Vec<us
             let mut r = rng.random_range(0..total);
             let mut pick = 0;
             for (i, &d) in dist.iter().enumerate() {
-                let d = u64::from(d);
+                let d = u64::from(d) * u64::from(d);
                 if r < d {
                     pick = i;
                     break;
@@ -293,68 +341,79 @@ fn update_medoids(
     changed
 }
 
-/// Nearest / second-nearest tables used by the swap phase.
-struct Nearest {
-    near: Vec<usize>,
-    d_near: Vec<u32>,
-    d_second: Vec<u32>,
+/// Nearest medoid slot, its distance and the second-nearest distance of one point.
+#[derive(Clone, Copy)]
+struct NearEntry {
+    near: u32,
+    d_near: u32,
+    d_second: u32,
 }
 
-fn nearest_tables(data: &[Descriptor], medoids: &[usize]) -> Nearest {
+fn nearest_tables(data: &[Descriptor], medoids: &[usize], t: &mut Vec<NearEntry>) {
     let centres: Vec<Descriptor> = medoids.iter().map(|&m| data[m]).collect();
-    let n = data.len();
-    let mut t = Nearest {
-        near: vec![0; n],
-        d_near: vec![u32::MAX; n],
-        d_second: vec![u32::MAX; n],
-    };
-    for (o, x) in data.iter().enumerate() {
+    t.clear();
+    t.extend(data.iter().map(|x| {
+        let mut e = NearEntry {
+            near: 0,
+            d_near: u32::MAX,
+            d_second: u32::MAX,
+        };
         for (j, c) in centres.iter().enumerate() {
             let d = hamming(x, c);
-            if d < t.d_near[o] {
-                t.d_second[o] = t.d_near[o];
-                t.d_near[o] = d;
-                t.near[o] = j;
-            } else if d < t.d_second[o] {
-                t.d_second[o] = d;
+            if d < e.d_near {
+                e.d_second = e.d_near;
+                e.d_near = d;
+                e.near = j as u32;
+            } else if d < e.d_second {
+                e.d_second = d;
             }
         }
-    }
-    t
+        e
+    }));
 }
 
-/// One FastPAM1 pass with eager swaps; returns whether any swap was applied.
-fn swap_pass(data: &[Descriptor], medoids: &mut [usize]) -> bool {
+/// Removal loss of every medoid: Σ over its points of (second-nearest − nearest distance).
+fn removal_loss(t: &[NearEntry], loss: &mut [i64]) {
+    loss.fill(0);
+    for e in t {
+        loss[e.near as usize] += i64::from(e.d_second) - i64::from(e.d_near);
+    }
+}
+
+/// One FastPAM1 pass with eager swaps over all or `cap` sampled non-medoid candidates; returns
+/// whether any swap was applied. Requires 2 ≤ k < n.
+fn swap_pass(data: &[Descriptor], medoids: &mut [usize], cap: usize, rng: &mut ChaCha8Rng) -> bool {
     let k = medoids.len();
     let mut is_medoid = vec![false; data.len()];
     for &m in medoids.iter() {
         is_medoid[m] = true;
     }
-    let mut t = nearest_tables(data, medoids);
-    let removal_loss = |t: &Nearest| {
-        let mut loss = vec![0i64; k];
-        for o in 0..t.near.len() {
-            loss[t.near[o]] += i64::from(t.d_second[o]) - i64::from(t.d_near[o]);
+    let mut candidates: Vec<usize> = (0..data.len()).filter(|&i| !is_medoid[i]).collect();
+    if candidates.len() > cap {
+        for t in 0..cap {
+            let s = rng.random_range(t..candidates.len());
+            candidates.swap(t, s);
         }
-        loss
-    };
-    let mut loss = removal_loss(&t);
+        candidates.truncate(cap);
+        candidates.sort_unstable();
+    }
+    let mut t = Vec::with_capacity(data.len());
+    nearest_tables(data, medoids, &mut t);
+    let mut loss = vec![0i64; k];
+    removal_loss(&t, &mut loss);
     let mut improved = false;
     let mut delta = vec![0i64; k];
-    for (x, cand) in data.iter().enumerate() {
-        if is_medoid[x] {
-            continue;
-        }
+    for x in candidates {
+        let cand = data[x];
         delta.copy_from_slice(&loss);
         let mut shared = 0i64;
-        for (o, y) in data.iter().enumerate() {
-            let d = hamming(y, cand);
-            let (dn, ds) = (t.d_near[o], t.d_second[o]);
-            if d < dn {
-                shared += i64::from(d) - i64::from(dn);
-                delta[t.near[o]] += i64::from(dn) - i64::from(ds);
-            } else if d < ds {
-                delta[t.near[o]] += i64::from(d) - i64::from(ds);
+        for (y, e) in data.iter().zip(&t) {
+            let d = hamming(y, &cand);
+            if d < e.d_near {
+                shared += i64::from(d) - i64::from(e.d_near);
+                delta[e.near as usize] += i64::from(e.d_near) - i64::from(e.d_second);
+            } else if d < e.d_second {
+                delta[e.near as usize] += i64::from(d) - i64::from(e.d_second);
             }
         }
         let (j, best) = delta
@@ -363,11 +422,9 @@ fn swap_pass(data: &[Descriptor], medoids: &mut [usize]) -> bool {
             .map(|(j, &dl)| (j, dl + shared))
             .fold((0, i64::MAX), |a, b| if b.1 < a.1 { b } else { a });
         if best < 0 {
-            is_medoid[medoids[j]] = false;
-            is_medoid[x] = true;
             medoids[j] = x;
-            t = nearest_tables(data, medoids);
-            loss = removal_loss(&t);
+            nearest_tables(data, medoids, &mut t);
+            removal_loss(&t, &mut loss);
             improved = true;
         }
     }

@@ -78,7 +78,9 @@ impl LoopDetector {
     /// minimum previous similarity.
     pub fn new(vocabulary: Vocabulary, config: LoopConfig) -> Result<Self, PlaceError> {
         if !(config.min_score.is_finite() && config.min_score >= 0.0) {
-            return Err(PlaceError::InvalidConfig("min_score must be finite and ≥ 0"));
+            return Err(PlaceError::InvalidConfig(
+                "min_score must be finite and ≥ 0",
+            ));
         }
         let p = config.min_previous_similarity;
         if !(p.is_finite() && p >= 0.0) {
@@ -108,7 +110,9 @@ impl LoopDetector {
                 });
             }
         }
-        let bow = self.vocabulary.transform(descriptors, self.config.weighting);
+        let bow = self
+            .vocabulary
+            .transform(descriptors, self.config.weighting);
         let norm = if self.config.normalize_by_previous {
             match &self.previous {
                 Some((_, prev)) => {
@@ -142,8 +146,15 @@ impl LoopDetector {
 
     /// The best stored matches of a frame (by raw similarity) without thresholding or storing
     /// it, honoring `exclude_recent` relative to `frame_id`.
-    pub fn scores(&self, frame_id: usize, descriptors: &[Descriptor], n: usize) -> Vec<(usize, f64)> {
-        let bow = self.vocabulary.transform(descriptors, self.config.weighting);
+    pub fn scores(
+        &self,
+        frame_id: usize,
+        descriptors: &[Descriptor],
+        n: usize,
+    ) -> Vec<(usize, f64)> {
+        let bow = self
+            .vocabulary
+            .transform(descriptors, self.config.weighting);
         let gap = self.config.exclude_recent.saturating_add(1);
         self.database.query_older(&bow, n, frame_id, gap)
     }

@@ -47,7 +47,7 @@ pub struct VocabConfig {
 
 impl VocabConfig {
     /// Branching `k`, depth `depth`, default k-medoids settings (3 restarts, 50 iterations,
-    /// sample cap 256, swap phase for nodes of ≤ 3,000 points), seed 0.
+    /// sample cap 256, swap phase for nodes of ≤ 1,000 points), seed 0.
     pub fn new(branching: usize, depth: usize) -> Self {
         Self {
             branching,
