@@ -63,8 +63,8 @@ fn query_equals_brute_force_ranking() {
         }
     }
     let top = db.query(&stored[0].1, 2, |_| false);
-    assert_eq!(top[0].1, 1.0);
-    assert_eq!(top[1].1, 1.0);
+    assert!((top[0].1 - 1.0).abs() < 1e-12);
+    assert_eq!(top[0].1, top[1].1);
     assert_eq!(top[0].0, 5, "ties broken by increasing id");
 }
 
@@ -84,7 +84,8 @@ fn tfidf_vectors_and_query_older() {
     // Older than 70 by at least 10 → ids ≤ 60.
     let got = db.query_older(&q, 200, 70, 10);
     assert_eq!(got, brute_force(&stored, &q, 200, |id| id > 60));
-    assert_eq!(got[0], (50, 1.0));
+    assert_eq!(got[0].0, 50);
+    assert!((got[0].1 - 1.0).abs() < 1e-12);
     assert!(got.iter().all(|&(id, _)| id <= 60));
     assert!(db.query(&q, 0, |_| false).is_empty());
     assert!(Database::new().query(&q, 5, |_| false).is_empty());

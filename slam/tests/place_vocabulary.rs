@@ -250,7 +250,7 @@ fn training_is_deterministic_and_validates_input() {
     assert_eq!(v.lookup(&[0; 4]), 0);
     // Fewer distinct descriptors than k: each becomes a word.
     let few: Vec<Descriptor> = (0..7u64).map(|i| [i, 0, 0, 0]).collect();
-    let v = Vocabulary::train(&[few.clone()], &VocabConfig::new(10, 2)).unwrap();
+    let v = Vocabulary::train(std::slice::from_ref(&few), &VocabConfig::new(10, 2)).unwrap();
     assert_eq!(v.num_words(), 7);
     let mut ids: Vec<u32> = few.iter().map(|d| v.lookup(d)).collect();
     ids.sort_unstable();
