@@ -105,6 +105,7 @@ fn cost_never_increases_and_invariants_hold() {
     // Loose clusters (members up to 60 bits from their centre) so medoids do move; on purely
     // random descriptors the seeded medoids are already Voronoi medoids.
     let (data, _) = clusters(10, 60, 60, 7);
+    let mut exact_checked = 0;
     for (cap, swap, restarts) in [(16, 0, 1), (600, 0, 2), (32, 1000, 3)] {
         let cfg = KMedoidsConfig {
             medoid_sample_cap: cap,
@@ -116,6 +117,22 @@ fn cost_never_increases_and_invariants_hold() {
         let r = kmedoids(&data, &cfg).unwrap();
         check_invariants(&data, &r, 10);
         assert!(r.cost_history.len() >= 2, "expected some improvement");
+        if r.converged && cap >= data.len() {
+            exact_checked += 1;
+            // Exact update at convergence: every medoid minimizes its cluster's summed distance.
+            for (j, &m) in r.medoids.iter().enumerate() {
+                let members: Vec<usize> =
+                    (0..data.len()).filter(|&i| r.assignment[i] == j).collect();
+                let sum = |c: usize| -> u64 {
+                    members
+                        .iter()
+                        .map(|&i| u64::from(hamming(&data[i], &data[c])))
+                        .sum()
+                };
+                let best = members.iter().map(|&c| sum(c)).min().unwrap();
+                assert_eq!(sum(m), best, "medoid {j} is not the exact cluster medoid");
+            }
+        }
         assert!(r.cost_history.last() < r.cost_history.first());
     }
 }

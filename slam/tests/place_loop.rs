@@ -240,3 +240,23 @@ fn rejects_bad_frame_ids_and_config() {
     assert!((c[0].score - 1.0).abs() < 1e-12);
     assert_eq!(det.database().len(), 4);
 }
+
+/// The thesis vocabulary size (10 × 10 = 100 words): other places share many words
+/// (similarity up to ~0.75) but the revisit still stands out above 0.85.
+#[test]
+fn thesis_size_vocabulary_of_100_words() {
+    let o = run(0, config(), 2);
+    println!(
+        "10x2: scores {:?}, worst false {:.3}",
+        o.candidates
+            .iter()
+            .map(|c| (c.query, c.match_id, c.score))
+            .collect::<Vec<_>>(),
+        o.worst_false
+    );
+    assert_only_revisits(&o, 0.85);
+    assert!(
+        o.worst_false > 0.5,
+        "100 words should make places look alike"
+    );
+}
