@@ -345,31 +345,53 @@ fn update_medoids(
 #[derive(Clone, Copy)]
 struct NearEntry {
     near: u32,
+    second: u32,
     d_near: u32,
     d_second: u32,
 }
 
-fn nearest_tables(data: &[Descriptor], medoids: &[usize], t: &mut Vec<NearEntry>) {
-    let centres: Vec<Descriptor> = medoids.iter().map(|&m| data[m]).collect();
-    t.clear();
-    t.extend(data.iter().map(|x| {
-        let mut e = NearEntry {
-            near: 0,
-            d_near: u32::MAX,
-            d_second: u32::MAX,
-        };
-        for (j, c) in centres.iter().enumerate() {
-            let d = hamming(x, c);
-            if d < e.d_near {
-                e.d_second = e.d_near;
-                e.d_near = d;
-                e.near = j as u32;
-            } else if d < e.d_second {
-                e.d_second = d;
-            }
+fn nearest_entry(x: &Descriptor, centres: &[Descriptor]) -> NearEntry {
+    let mut e = NearEntry {
+        near: 0,
+        second: 0,
+        d_near: u32::MAX,
+        d_second: u32::MAX,
+    };
+    for (j, c) in centres.iter().enumerate() {
+        let d = hamming(x, c);
+        if d < e.d_near {
+            (e.second, e.d_second) = (e.near, e.d_near);
+            (e.near, e.d_near) = (j as u32, d);
+        } else if d < e.d_second {
+            (e.second, e.d_second) = (j as u32, d);
         }
-        e
-    }));
+    }
+    e
+}
+
+fn nearest_tables(data: &[Descriptor], centres: &[Descriptor], t: &mut Vec<NearEntry>) {
+    t.clear();
+    t.extend(data.iter().map(|x| nearest_entry(x, centres)));
+}
+
+/// Refresh the tables after medoid slot `j` became `centres[j]`: points whose nearest or second
+/// nearest was `j` are recomputed (O(k)); the others only compare with the new medoid. Ties
+/// resolve to the lowest slot, as in a full recomputation.
+fn update_tables(data: &[Descriptor], centres: &[Descriptor], j: usize, t: &mut [NearEntry]) {
+    let ju = j as u32;
+    for (x, e) in data.iter().zip(t.iter_mut()) {
+        if e.near == ju || e.second == ju {
+            *e = nearest_entry(x, centres);
+            continue;
+        }
+        let d = hamming(x, &centres[j]);
+        if d < e.d_near || (d == e.d_near && ju < e.near) {
+            (e.second, e.d_second) = (e.near, e.d_near);
+            (e.near, e.d_near) = (ju, d);
+        } else if d < e.d_second || (d == e.d_second && ju < e.second) {
+            (e.second, e.d_second) = (ju, d);
+        }
+    }
 }
 
 /// Removal loss of every medoid: Σ over its points of (second-nearest − nearest distance).
@@ -397,8 +419,9 @@ fn swap_pass(data: &[Descriptor], medoids: &mut [usize], cap: usize, rng: &mut C
         candidates.truncate(cap);
         candidates.sort_unstable();
     }
+    let mut centres: Vec<Descriptor> = medoids.iter().map(|&m| data[m]).collect();
     let mut t = Vec::with_capacity(data.len());
-    nearest_tables(data, medoids, &mut t);
+    nearest_tables(data, &centres, &mut t);
     let mut loss = vec![0i64; k];
     removal_loss(&t, &mut loss);
     let mut improved = false;
@@ -423,10 +446,41 @@ fn swap_pass(data: &[Descriptor], medoids: &mut [usize], cap: usize, rng: &mut C
             .fold((0, i64::MAX), |a, b| if b.1 < a.1 { b } else { a });
         if best < 0 {
             medoids[j] = x;
-            nearest_tables(data, medoids, &mut t);
+            centres[j] = cand;
+            update_tables(data, &centres, j, &mut t);
             removal_loss(&t, &mut loss);
             improved = true;
         }
     }
     improved
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn incremental_table_update_matches_full_recomputation() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        // Few distinct values so that ties are frequent.
+        let data: Vec<Descriptor> = (0..300)
+            .map(|_| [rng.random_range(0..16u64), 0, 0, 0])
+            .collect();
+        let mut centres: Vec<Descriptor> = data[..6].to_vec();
+        let mut t = Vec::new();
+        nearest_tables(&data, &centres, &mut t);
+        for _ in 0..200 {
+            let j = rng.random_range(0..centres.len());
+            centres[j] = data[rng.random_range(0..data.len())];
+            update_tables(&data, &centres, j, &mut t);
+            let mut full = Vec::new();
+            nearest_tables(&data, &centres, &mut full);
+            for ((a, b), x) in t.iter().zip(&full).zip(&data) {
+                assert_eq!((a.d_near, a.d_second), (b.d_near, b.d_second));
+                assert_eq!(a.near, b.near);
+                assert_ne!(a.near, a.second);
+                assert_eq!(hamming(x, &centres[a.second as usize]), a.d_second);
+            }
+        }
+    }
 }
