@@ -135,6 +135,7 @@ fn cost_never_increases_and_invariants_hold() {
         }
         assert!(r.cost_history.last() < r.cost_history.first());
     }
+    assert_eq!(exact_checked, 1, "the exact-medoid check must run once");
 }
 
 #[test]

@@ -43,7 +43,8 @@ use crate::{hamming, Descriptor};
 pub struct KMedoidsConfig {
     /// Number of clusters (1 ≤ k ≤ number of points).
     pub k: usize,
-    /// Maximum number of medoid updates per restart.
+    /// Maximum number of medoid updates per restart (shared by the alternating phases before
+    /// and after the swap phase).
     pub max_iter: usize,
     /// Number of independent seedings; the lowest-cost result is kept (≥ 1).
     pub restarts: usize,
