@@ -1,7 +1,7 @@
 //! Place recognition and loop-closure candidates (thesis §3.5, §5.4).
 //!
 //! Pipeline: BRIEF descriptors ([`crate::Descriptor`], Hamming distance) are quantized by a
-//! hierarchical vocabulary ([`vocabulary`]) built by recursive k-medoids ([`kmedoids`], §3.5.2);
+//! hierarchical vocabulary ([`vocabulary`]) built by recursive k-medoids ([`mod@kmedoids`], §3.5.2);
 //! an image becomes a sparse, L1-normalized bag-of-words vector ([`bow`], §3.5.1) compared with
 //! the similarity of Eq 3.47; an inverted index ([`database`]) answers queries in time
 //! proportional to the postings of the words in common; [`loop_detect`] turns the query results
