@@ -12,7 +12,7 @@ fn setup(tag: &str) -> (PathBuf, SweepSpec) {
     std::fs::create_dir_all(&dir).expect("dir");
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
     let text = std::fs::read_to_string(&src).expect("scenario");
-    std::fs::write(dir.join("short.ron"), twin::scenario::truncate_motion(&text, 2).expect("truncate")).expect("write");
+    std::fs::write(dir.join("short.ron"), twin::scenario::replace_motion(&text, "[Straight(metres: 0.4, rpm: 20.0), Turn(degrees: 30.0, rpm: 20.0)]").expect("truncate")).expect("write");
     std::fs::write(
         dir.join("spec.ron"),
         r#"SweepSpec(

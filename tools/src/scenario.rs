@@ -68,48 +68,23 @@ pub fn outline_segments(s: &Scenario) -> Vec<((f64, f64), (f64, f64))> {
     out
 }
 
-/// A copy of a scenario text whose motion script keeps only its first `steps` steps (for quick
-/// tests and previews). The `motion: [ … ]` list must be present.
-pub fn truncate_motion(text: &str, steps: usize) -> anyhow::Result<String> {
-    let start = text
-        .find("motion:")
-        .ok_or_else(|| anyhow::anyhow!("no motion: section"))?;
-    let open = text[start..]
-        .find('[')
-        .ok_or_else(|| anyhow::anyhow!("motion: is not a list"))?
-        + start;
-    // Walk the list, splitting top-level items at commas.
-    let (mut depth, mut item_start, mut items, mut end) = (0i32, open + 1, Vec::new(), None);
+/// A copy of a scenario text with its `motion: [ … ]` list replaced by `motion` (for quick tests
+/// and previews on a shorter path).
+pub fn replace_motion(text: &str, motion: &str) -> anyhow::Result<String> {
+    let start = text.find("motion:").ok_or_else(|| anyhow::anyhow!("no motion: section"))?;
+    let open = text[start..].find('[').ok_or_else(|| anyhow::anyhow!("motion: is not a list"))? + start;
+    let mut depth = 0i32;
     for (i, ch) in text[open..].char_indices() {
-        let i = i + open;
         match ch {
             '[' | '(' | '{' => depth += 1,
             ']' | ')' | '}' => {
                 depth -= 1;
                 if depth == 0 {
-                    items.push(&text[item_start..i]);
-                    end = Some(i);
-                    break;
+                    return Ok(format!("{}{motion}{}", &text[..open], &text[open + i + 1..]));
                 }
-            }
-            ',' if depth == 1 => {
-                items.push(&text[item_start..i]);
-                item_start = i + 1;
             }
             _ => {}
         }
     }
-    let end = end.ok_or_else(|| anyhow::anyhow!("unterminated motion list"))?;
-    let kept: Vec<&str> = items
-        .into_iter()
-        .map(str::trim)
-        .filter(|s| !s.is_empty() && !s.starts_with("//"))
-        .take(steps)
-        .collect();
-    Ok(format!(
-        "{}[{}]{}",
-        &text[..open],
-        kept.join(", "),
-        &text[end + 1..]
-    ))
+    anyhow::bail!("unterminated motion list")
 }
