@@ -9,4 +9,8 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+pub mod camera_model;
+pub mod image_io;
+pub mod render;
+pub mod texture;
 pub mod world;

@@ -1,4 +1,6 @@
 //! The static world: its serializable description ([`spec`]) and its prepared, render-ready form.
 
+pub mod scene;
 pub mod spec;
+pub mod visibility;
 pub use spec::*;

@@ -1,0 +1,272 @@
+//! The renderer: grayscale frames and depth of the prepared scene through the distorted camera.
+//!
+//! Image formation per pixel (thesis §4.2 camera, §5.6 environment):
+//! 1. every supersample ray of the precomputed [`RayTable`] (optical frame) is rotated into the
+//!    world by w_R_c and traced exactly ([`trace`]); its material is box-filtered over the
+//!    sample's footprint t / (fx·S·|cos θ|);
+//! 2. the S×S samples are averaged (box filter);
+//! 3. vignetting gain 1 − v·(r / r_corner)², r the distance of the pixel centre from the
+//!    principal point, r_corner that of the farthest image corner (−½ or W−½, H−½);
+//! 4. Gaussian noise of σ = `pixel_noise_sigma` gray levels, then round and clamp to u8.
+//!
+//! Depth is z along the optical axis of the pixel-centre ray, `0.0` where the ray hits nothing
+//! (or the distortion cannot be inverted) — the TUM convention for "no measurement".
+//!
+//! Noise comes from `ChaCha8Rng` seeded per (seed, "pixel", frame, row) with a portable FNV-1a
+//! hash, so rows render in parallel (rayon) yet the image is identical for any thread count.
+
+pub mod trace;
+
+use crate::camera::CameraSpec;
+use crate::camera_model::{CameraModel, CameraModelError, RayTable};
+use crate::world::scene::{Scene, WorldError};
+use crate::world::spec::WorldSpec;
+use crate::world::visibility::FrameGeometry;
+use nalgebra::Isometry3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use std::path::Path;
+use std::sync::Mutex;
+use trace::{trace, FramePlanes, Hit};
+
+/// Why a renderer could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// Invalid camera.
+    #[error("camera: {0}")]
+    Camera(#[from] CameraModelError),
+    /// Invalid world or texture.
+    #[error("world: {0}")]
+    World(#[from] WorldError),
+    /// Invalid image formation setting.
+    #[error("invalid {name} = {value}")]
+    BadSetting {
+        /// Setting name.
+        name: &'static str,
+        /// Value.
+        value: f64,
+    },
+}
+
+/// One rendered frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RenderedFrame {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Row-major gray levels.
+    pub gray: Vec<u8>,
+    /// Row-major depth (z along the optical axis, metres); 0.0 where nothing was hit.
+    pub depth_m: Vec<f32>,
+}
+
+/// Renders the world through the camera; textures are baked once in [`Renderer::new`].
+#[derive(Debug)]
+pub struct Renderer {
+    scene: Scene,
+    camera: CameraModel,
+    rays: RayTable,
+    sigma: f32,
+    vignetting: f32,
+    seed: u64,
+    scratch: Mutex<FrameGeometry>,
+}
+
+/// FNV-1a 64-bit hash of a byte string.
+fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Seed of the pixel-noise stream of one image row.
+pub fn row_noise_seed(seed: u64, frame_index: u64, row: u32) -> u64 {
+    let bytes = seed
+        .to_le_bytes()
+        .into_iter()
+        .chain(*b"pixel")
+        .chain(frame_index.to_le_bytes())
+        .chain(row.to_le_bytes());
+    fnv1a(bytes)
+}
+
+impl Renderer {
+    /// Prepares the scene, bakes the textures and precomputes the ray table.
+    pub fn new(
+        world: &WorldSpec,
+        camera: &CameraSpec,
+        base_dir: &Path,
+        seed: u64,
+    ) -> Result<Renderer, RenderError> {
+        let model = CameraModel::from_spec(camera)?;
+        if !camera.pixel_noise_sigma.is_finite() || camera.pixel_noise_sigma < 0.0 {
+            return Err(RenderError::BadSetting {
+                name: "pixel_noise_sigma",
+                value: camera.pixel_noise_sigma,
+            });
+        }
+        if !camera.vignetting.is_finite() || !(0.0..=1.0).contains(&camera.vignetting) {
+            return Err(RenderError::BadSetting {
+                name: "vignetting",
+                value: camera.vignetting,
+            });
+        }
+        let rays = model.ray_table(camera.supersample)?;
+        let scene = Scene::build(world, base_dir)?;
+        Ok(Renderer {
+            scene,
+            camera: model,
+            rays,
+            sigma: camera.pixel_noise_sigma as f32,
+            vignetting: camera.vignetting as f32,
+            seed,
+            scratch: Mutex::new(FrameGeometry::default()),
+        })
+    }
+
+    /// The camera model used.
+    pub fn camera(&self) -> &CameraModel {
+        &self.camera
+    }
+
+    /// The prepared scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Renders the frame seen from camera pose `w_t_c` (optical frame → world).
+    pub fn render(&self, w_t_c: &Isometry3<f64>, frame_index: u64) -> RenderedFrame {
+        let mut out = RenderedFrame::default();
+        self.render_into(w_t_c, frame_index, &mut out);
+        out
+    }
+
+    /// Like [`Self::render`], reusing the buffers of `out`.
+    pub fn render_into(&self, w_t_c: &Isometry3<f64>, frame_index: u64, out: &mut RenderedFrame) {
+        let mut fresh = None;
+        let mut guard = self.scratch.try_lock().ok();
+        let geom: &mut FrameGeometry = match guard.as_deref_mut() {
+            Some(g) => g,
+            None => fresh.insert(FrameGeometry::default()),
+        };
+        let cam = w_t_c.translation.vector;
+        geom.prepare(&self.scene, cam);
+        let geom: &FrameGeometry = geom;
+        let m = w_t_c.rotation.to_rotation_matrix();
+        let r = m.matrix();
+        let rot: [[f32; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)] as f32));
+        let planes = FramePlanes {
+            cz: cam.z as f32,
+            cxy: [cam.x as f32, cam.y as f32],
+            floor_material: self.scene.floor_material as u32,
+            ceiling: self
+                .scene
+                .ceiling
+                .map(|(h, mat)| ((h - cam.z) as f32, mat as u32)),
+        };
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        out.width = self.camera.width;
+        out.height = self.camera.height;
+        out.gray.resize(w * h, 0);
+        out.depth_m.resize(w * h, 0.0);
+        let ctx = RowContext {
+            r: self,
+            geom,
+            planes,
+            rot,
+            frame_index,
+        };
+        out.gray
+            .par_chunks_mut(w)
+            .zip(out.depth_m.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(j, (g, d))| ctx.row(j, g, d));
+    }
+}
+
+struct RowContext<'a> {
+    r: &'a Renderer,
+    geom: &'a FrameGeometry,
+    planes: FramePlanes,
+    rot: [[f32; 3]; 3],
+    frame_index: u64,
+}
+
+impl RowContext<'_> {
+    #[inline]
+    fn world_dir(&self, c: [f32; 3]) -> [f32; 3] {
+        let m = &self.rot;
+        std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2])
+    }
+
+    #[inline]
+    fn shade(&self, hit: &Hit, footprint_per_m: f32) -> f32 {
+        let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.1);
+        self.r.scene.materials[hit.material as usize].sample(hit.u, hit.v, fp)
+    }
+
+    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32]) {
+        let r = self.r;
+        let s = r.rays.supersample as usize;
+        let ss = s * s;
+        let w = gray.len();
+        let mid = if s % 2 == 1 { Some((s / 2) * s + s / 2) } else { None };
+        let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
+        let background = f32::from(r.scene.background);
+        let mut noise = (r.sigma > 0.0)
+            .then(|| ChaCha8Rng::seed_from_u64(row_noise_seed(r.seed, self.frame_index, j as u32)));
+        let (cx, cy) = (r.camera.cx as f32, r.camera.cy as f32);
+        let (wf, hf) = (r.camera.width as f32, r.camera.height as f32);
+        let rc2 = [(-0.5, -0.5), (wf - 0.5, -0.5), (-0.5, hf - 0.5), (wf - 0.5, hf - 0.5)]
+            .iter()
+            .map(|&(x, y): &(f32, f32)| (x - cx).powi(2) + (y - cy).powi(2))
+            .fold(0.0f32, f32::max)
+            .max(1e-6);
+        let vig = r.vignetting / rc2;
+        let dy2 = (j as f32 - cy).powi(2);
+        let mut hint = 0usize;
+        let inv_ss = 1.0 / ss as f32;
+        for i in 0..w {
+            let base = (j * w + i) * ss;
+            let mut acc = 0.0f32;
+            let mut centre_depth = 0.0f32;
+            for (k, ray) in r.rays.samples[base..base + ss].iter().enumerate() {
+                if ray[2] == 0.0 {
+                    acc += background;
+                    continue;
+                }
+                let d = self.world_dir(*ray);
+                match trace(self.geom, &self.planes, d, &mut hint) {
+                    Some(hit) => {
+                        acc += self.shade(&hit, footprint_per_m);
+                        if mid == Some(k) {
+                            centre_depth = hit.t * ray[2];
+                        }
+                    }
+                    None => acc += background,
+                }
+            }
+            if mid.is_none() {
+                let ray = r.rays.centres[j * w + i];
+                if ray[2] != 0.0 {
+                    let d = self.world_dir(ray);
+                    if let Some(hit) = trace(self.geom, &self.planes, d, &mut hint) {
+                        centre_depth = hit.t * ray[2];
+                    }
+                }
+            }
+            depth[i] = centre_depth;
+            let gain = 1.0 - vig * ((i as f32 - cx).powi(2) + dy2);
+            let mut v = acc * inv_ss * gain;
+            if let Some(rng) = noise.as_mut() {
+                let n: f32 = StandardNormal.sample(rng);
+                v += r.sigma * n;
+            }
+            gray[i] = v.round().clamp(0.0, 255.0) as u8;
+        }
+    }
+}
