@@ -13,6 +13,7 @@
 
 use crate::camera::{CameraSpec, MountSpec};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
+use rayon::prelude::*;
 
 /// Invalid camera parameters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -170,7 +171,7 @@ impl CameraModel {
     /// Projects an optical-frame point to pixel coordinates exactly as `cv2.projectPoints`
     /// (with identity rvec and zero tvec). `None` for points not strictly in front (z ≤ 0).
     pub fn project(&self, p_c: &Vector3<f64>) -> Option<Vector2<f64>> {
-        if !(p_c.z > 0.0) {
+        if p_c.z.is_nan() || p_c.z <= 0.0 {
             return None;
         }
         let (xd, yd) = self.distort_normalized(p_c.x / p_c.z, p_c.y / p_c.z);
@@ -195,25 +196,33 @@ impl CameraModel {
         if !(1..=8).contains(&supersample) {
             return Err(CameraModelError::BadSupersample(supersample));
         }
-        let (w, h, s) = (self.width as usize, self.height as usize, supersample as usize);
+        let (w, h, s) = (
+            self.width as usize,
+            self.height as usize,
+            supersample as usize,
+        );
         let to_f32 = |r: Option<Vector3<f64>>| match r {
             Some(r) => [r.x as f32, r.y as f32, r.z as f32],
             None => [0.0; 3],
         };
-        let mut samples = Vec::with_capacity(w * h * s * s);
-        let mut centres = Vec::with_capacity(w * h);
-        for j in 0..h {
-            for i in 0..w {
-                centres.push(to_f32(self.unproject(i as f64, j as f64)));
-                for sy in 0..s {
-                    let v = j as f64 - 0.5 + (sy as f64 + 0.5) / s as f64;
-                    for sx in 0..s {
-                        let u = i as f64 - 0.5 + (sx as f64 + 0.5) / s as f64;
-                        samples.push(to_f32(self.unproject(u, v)));
+        let mut samples = vec![[0.0f32; 3]; w * h * s * s];
+        let mut centres = vec![[0.0f32; 3]; w * h];
+        samples
+            .par_chunks_mut(w * s * s)
+            .zip(centres.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(j, (srow, crow))| {
+                for i in 0..w {
+                    crow[i] = to_f32(self.unproject(i as f64, j as f64));
+                    for sy in 0..s {
+                        let v = j as f64 - 0.5 + (sy as f64 + 0.5) / s as f64;
+                        for sx in 0..s {
+                            let u = i as f64 - 0.5 + (sx as f64 + 0.5) / s as f64;
+                            srow[(i * s + sy) * s + sx] = to_f32(self.unproject(u, v));
+                        }
                     }
                 }
-            }
-        }
+            });
         Ok(RayTable {
             width: self.width,
             height: self.height,
@@ -233,13 +242,19 @@ pub fn body_r_optical() -> Matrix3<f64> {
 /// w_T_c: the camera pose in the world for a robot body at (x_m, y_m) with heading `theta_rad`
 /// and the camera mounted as `mount` (yaw left positive, pitch down positive). Maps optical-frame
 /// points to world points.
-pub fn camera_pose_in_world(x_m: f64, y_m: f64, theta_rad: f64, mount: &MountSpec) -> Isometry3<f64> {
+pub fn camera_pose_in_world(
+    x_m: f64,
+    y_m: f64,
+    theta_rad: f64,
+    mount: &MountSpec,
+) -> Isometry3<f64> {
     let rz_body = Rotation3::from_axis_angle(&Vector3::z_axis(), theta_rad);
     let rz_mount = Rotation3::from_axis_angle(&Vector3::z_axis(), mount.yaw_deg.to_radians());
     let ry_mount = Rotation3::from_axis_angle(&Vector3::y_axis(), mount.pitch_deg.to_radians());
     let b_r_o = Rotation3::from_matrix_unchecked(body_r_optical());
     let w_r_c = rz_body * rz_mount * ry_mount * b_r_o;
-    let w_p_c = Vector3::new(x_m, y_m, 0.0) + rz_body * Vector3::new(mount.x_m, mount.y_m, mount.z_m);
+    let w_p_c =
+        Vector3::new(x_m, y_m, 0.0) + rz_body * Vector3::new(mount.x_m, mount.y_m, mount.z_m);
     Isometry3::from_parts(
         Translation3::from(w_p_c),
         UnitQuaternion::from_rotation_matrix(&w_r_c),

@@ -76,7 +76,12 @@ fn write_png(
 }
 
 /// Writes an 8-bit grayscale PNG.
-pub fn write_gray_png(path: &Path, width: u32, height: u32, gray: &[u8]) -> Result<(), ImageIoError> {
+pub fn write_gray_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    gray: &[u8],
+) -> Result<(), ImageIoError> {
     check_len(width, height, gray.len())?;
     write_png(path, width, height, png::BitDepth::Eight, gray)
 }
@@ -130,7 +135,10 @@ pub fn read_png_luma(path: &Path) -> Result<GrayPng, ImageIoError> {
         png::ColorType::Indexed => return Err(ImageIoError::Format("unexpanded palette".into())),
     };
     if info.bit_depth != png::BitDepth::Eight {
-        return Err(ImageIoError::Format(format!("bit depth {:?}", info.bit_depth)));
+        return Err(ImageIoError::Format(format!(
+            "bit depth {:?}",
+            info.bit_depth
+        )));
     }
     let mut data = Vec::with_capacity(w * h);
     for row in buf.chunks_exact(info.line_size).take(h) {
@@ -204,7 +212,10 @@ mod tests {
         assert_eq!((w, h), (3, 2));
         let expect = [0.0, 1.0, 2.5002, 0.0, 13.107, 0.0002];
         for (a, b) in d.iter().zip(expect) {
-            assert!((f64::from(*a) - b).abs() <= 0.5 / TUM_DEPTH_SCALE + 1e-6, "{a} vs {b}");
+            assert!(
+                (f64::from(*a) - b).abs() <= 0.5 / TUM_DEPTH_SCALE + 1e-6,
+                "{a} vs {b}"
+            );
         }
         assert!(matches!(
             write_gray_png(&gp, 5, 3, &gray),

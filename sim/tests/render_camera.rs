@@ -19,7 +19,10 @@ fn projection_matches_hand_computed_project_points() {
     ];
     for (p, uv) in cases {
         let got = cam.project(&Vector3::new(p[0], p[1], p[2])).unwrap();
-        assert!((got.x - uv[0]).abs() < 1e-9 && (got.y - uv[1]).abs() < 1e-9, "{got} vs {uv:?}");
+        assert!(
+            (got.x - uv[0]).abs() < 1e-9 && (got.y - uv[1]).abs() < 1e-9,
+            "{got} vs {uv:?}"
+        );
     }
     assert!(cam.project(&Vector3::new(0.1, 0.1, 0.0)).is_none());
     assert!(cam.project(&Vector3::new(0.1, 0.1, -1.0)).is_none());
@@ -34,9 +37,13 @@ fn distortion_round_trip_over_the_whole_image() {
         for u in (0..640).map(|u| u as f64 - 0.5 + 0.71) {
             // pixel -> undistort -> distort -> pixel
             let (xd, yd) = cam.pixel_to_distorted(u, v);
-            let (x, y) = cam.undistort_normalized(xd, yd).expect("invertible inside the image");
+            let (x, y) = cam
+                .undistort_normalized(xd, yd)
+                .expect("invertible inside the image");
             let (xd2, yd2) = cam.distort_normalized(x, y);
-            worst_px = worst_px.max((cam.fx * (xd2 - xd)).abs()).max((cam.fy * (yd2 - yd)).abs());
+            worst_px = worst_px
+                .max((cam.fx * (xd2 - xd)).abs())
+                .max((cam.fy * (yd2 - yd)).abs());
             // ideal -> distort -> undistort -> ideal (the undistorted point as the ideal one)
             let (x3, y3) = cam.undistort_normalized(xd2, yd2).unwrap();
             worst_norm_px = worst_norm_px
@@ -45,7 +52,10 @@ fn distortion_round_trip_over_the_whole_image() {
         }
     }
     assert!(worst_px < 1e-9, "worst pixel round-trip error {worst_px:e}");
-    assert!(worst_norm_px < 1e-9, "worst ideal round-trip error {worst_norm_px:e}");
+    assert!(
+        worst_norm_px < 1e-9,
+        "worst ideal round-trip error {worst_norm_px:e}"
+    );
 }
 
 #[test]
@@ -67,7 +77,9 @@ fn ray_table_rays_project_back_to_their_pixels() {
             let p = cam
                 .project(&Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64))
                 .unwrap();
-            worst = worst.max((p.x - i as f64).abs()).max((p.y - j as f64).abs());
+            worst = worst
+                .max((p.x - i as f64).abs())
+                .max((p.y - j as f64).abs());
             let r = table.samples[((j * 64 + i) * 2 + 1) * 2]; // sx = 0, sy = 1
             let p = cam
                 .project(&Vector3::new(r[0] as f64, r[1] as f64, r[2] as f64))
@@ -81,7 +93,10 @@ fn ray_table_rays_project_back_to_their_pixels() {
     }
     // f32 rays: error ~ f · 1e-7.
     assert!(worst < 1e-4, "worst ray reprojection {worst}");
-    assert_eq!(cam.ray_table(0).unwrap_err(), CameraModelError::BadSupersample(0));
+    assert_eq!(
+        cam.ray_table(0).unwrap_err(),
+        CameraModelError::BadSupersample(0)
+    );
 }
 
 #[test]

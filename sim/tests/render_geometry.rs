@@ -24,7 +24,13 @@ fn pose() -> Isometry3<f64> {
 
 /// cornerSubPix-style refinement: the corner q minimises Σ w (g·(p − q))² over a window, i.e.
 /// every gradient is orthogonal to the line from q to its pixel (Förstner).
-fn refine_corner(img: &[f64], w: usize, h: usize, start: (f64, f64), radius: i64) -> Option<(f64, f64)> {
+fn refine_corner(
+    img: &[f64],
+    w: usize,
+    h: usize,
+    start: (f64, f64),
+    radius: i64,
+) -> Option<(f64, f64)> {
     let (mut qx, mut qy) = start;
     for _ in 0..50 {
         let (cx, cy) = (qx.round() as i64, qy.round() as i64);
@@ -38,7 +44,8 @@ fn refine_corner(img: &[f64], w: usize, h: usize, start: (f64, f64), radius: i64
                 let at = |x: i64, y: i64| img[y as usize * w + x as usize];
                 let gx = 0.5 * (at(x + 1, y) - at(x - 1, y));
                 let gy = 0.5 * (at(x, y + 1) - at(x, y - 1));
-                let r2 = ((x as f64 - qx).powi(2) + (y as f64 - qy).powi(2)) / (radius as f64 * 0.6).powi(2);
+                let r2 = ((x as f64 - qx).powi(2) + (y as f64 - qy).powi(2))
+                    / (radius as f64 * 0.6).powi(2);
                 let wgt = (-0.5 * r2).exp();
                 let (gxx, gxy, gyy) = (wgt * gx * gx, wgt * gx * gy, wgt * gy * gy);
                 a += gxx;
@@ -89,7 +96,8 @@ fn checker_corners_project_analytically() {
     let cam = CameraModel::from_spec(&cam_spec).unwrap();
     let (w, h) = (cam.width as usize, cam.height as usize);
     let img: Vec<f64> = frame.gray.iter().map(|&g| f64::from(g)).collect();
-    let rot = Rotation3::from_euler_angles(rpy.0.to_radians(), rpy.1.to_radians(), rpy.2.to_radians());
+    let rot =
+        Rotation3::from_euler_angles(rpy.0.to_radians(), rpy.1.to_radians(), rpy.2.to_radians());
     let c_t_w = w_t_c.inverse();
     let mut sq = 0.0;
     let mut n = 0;
@@ -187,13 +195,20 @@ fn check_depth(world: &WorldSpec, w_t_c: &Isometry3<f64>) -> (f64, usize, Vec<u8
                     }
                 }
             }
-            let expect = if best.0.is_finite() { best.0 * ray_c.z } else { 0.0 };
+            let expect = if best.0.is_finite() {
+                best.0 * ray_c.z
+            } else {
+                0.0
+            };
             let got = f64::from(frame.depth_m[j * cam.width as usize + i]);
             if best.1 == 1 {
                 // Floor: f32 rays make grazing floor depth ill-conditioned (δz/z ≈ 1e-7/|d_z|);
                 // compare relative depth where the ray descends by more than ~1°.
                 if d.z < -0.02 {
-                    assert!((got - expect).abs() < 1e-5 * expect, "floor {got} vs {expect}");
+                    assert!(
+                        (got - expect).abs() < 1e-5 * expect,
+                        "floor {got} vs {expect}"
+                    );
                 }
             } else {
                 worst = worst.max((got - expect).abs());
@@ -229,7 +244,10 @@ fn depth_of_fronto_parallel_and_oblique_walls_is_exact() {
         .filter(|(_, &k)| k == 2)
         .map(|(&d, _)| d)
         .collect();
-    let wall_err = wall_px.iter().map(|&d| (f64::from(d) - 2.0).abs()).fold(0.0, f64::max);
+    let wall_err = wall_px
+        .iter()
+        .map(|&d| (f64::from(d) - 2.0).abs())
+        .fold(0.0, f64::max);
     println!("fronto-parallel: {} wall px, worst |z − 2| = {wall_err:e} m; worst vs analytic {worst:e} m", wall_px.len());
     assert!(wall_px.len() > 150_000 && hits > 150_000);
     assert!(wall_err < 1e-5 && worst < 1e-5);
@@ -291,6 +309,12 @@ fn boxes_occlude_the_wall_behind() {
     let (col, row) = (uv.x.round() as usize, uv.y.round() as usize);
     let above = frame.depth_m[(row - 3) * 640 + col];
     let below = frame.depth_m[(row + 3) * 640 + col];
-    assert!((f64::from(above) - 2.45).abs() < 0.01, "above the box: {above}");
-    assert!(f64::from(below) > 0.8 && f64::from(below) < 1.1, "on the box top: {below}");
+    assert!(
+        (f64::from(above) - 2.45).abs() < 0.01,
+        "above the box: {above}"
+    );
+    assert!(
+        f64::from(below) > 0.8 && f64::from(below) < 1.1,
+        "on the box top: {below}"
+    );
 }

@@ -157,8 +157,7 @@ impl Renderer {
         let geom: &FrameGeometry = geom;
         let m = w_t_c.rotation.to_rotation_matrix();
         let r = m.matrix();
-        let rot: [[f32; 3]; 3] =
-            std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)] as f32));
+        let rot: [[f32; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| r[(i, j)] as f32));
         let planes = FramePlanes {
             cz: cam.z as f32,
             cxy: [cam.x as f32, cam.y as f32],
@@ -214,18 +213,27 @@ impl RowContext<'_> {
         let s = r.rays.supersample as usize;
         let ss = s * s;
         let w = gray.len();
-        let mid = if s % 2 == 1 { Some((s / 2) * s + s / 2) } else { None };
+        let mid = if s % 2 == 1 {
+            Some((s / 2) * s + s / 2)
+        } else {
+            None
+        };
         let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
         let background = f32::from(r.scene.background);
         let mut noise = (r.sigma > 0.0)
             .then(|| ChaCha8Rng::seed_from_u64(row_noise_seed(r.seed, self.frame_index, j as u32)));
         let (cx, cy) = (r.camera.cx as f32, r.camera.cy as f32);
         let (wf, hf) = (r.camera.width as f32, r.camera.height as f32);
-        let rc2 = [(-0.5, -0.5), (wf - 0.5, -0.5), (-0.5, hf - 0.5), (wf - 0.5, hf - 0.5)]
-            .iter()
-            .map(|&(x, y): &(f32, f32)| (x - cx).powi(2) + (y - cy).powi(2))
-            .fold(0.0f32, f32::max)
-            .max(1e-6);
+        let rc2 = [
+            (-0.5, -0.5),
+            (wf - 0.5, -0.5),
+            (-0.5, hf - 0.5),
+            (wf - 0.5, hf - 0.5),
+        ]
+        .iter()
+        .map(|&(x, y): &(f32, f32)| (x - cx).powi(2) + (y - cy).powi(2))
+        .fold(0.0f32, f32::max)
+        .max(1e-6);
         let vig = r.vignetting / rc2;
         let dy2 = (j as f32 - cy).powi(2);
         let mut hint = 0usize;
@@ -266,7 +274,7 @@ impl RowContext<'_> {
                 let n: f32 = StandardNormal.sample(rng);
                 v += r.sigma * n;
             }
-            gray[i] = v.round().clamp(0.0, 255.0) as u8;
+            gray[i] = (v.clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
 }

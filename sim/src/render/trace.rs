@@ -38,7 +38,12 @@ pub struct FramePlanes {
 
 /// Traces unit world direction `d`; `hint` carries the angular interval between calls.
 #[inline]
-pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut usize) -> Option<Hit> {
+pub fn trace(
+    g: &FrameGeometry,
+    planes: &FramePlanes,
+    d: [f32; 3],
+    hint: &mut usize,
+) -> Option<Hit> {
     let mut best = f32::INFINITY;
     let mut hit: Option<Hit> = None;
     let k = if d[0] * d[0] + d[1] * d[1] > 1e-14 {
@@ -48,7 +53,7 @@ pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut us
         for f in &g.faces[s0..s1] {
             let den = d[0] * f.e[1] - d[1] * f.e[0];
             let t = f.k / den;
-            if !(t > 0.0) {
+            if t.is_nan() || t <= 0.0 {
                 continue;
             }
             let z = t * d[2];

@@ -7,6 +7,7 @@
 //! `n_u × n_v` whole squares starting at (margin, margin) on a light background; the board
 //! indicator is filtered the same way.
 
+use super::raster::ffloor;
 use super::{positive, TextureError};
 
 /// A baked checkerboard description.
@@ -24,7 +25,7 @@ pub struct Checker {
 /// Running integral of the square wave S from 0 to x (a triangle wave of period 2).
 #[inline]
 fn tri(x: f32) -> f32 {
-    let f = x - 2.0 * (x * 0.5).floor();
+    let f = x - 2.0 * ffloor(x * 0.5) as f32;
     if f < 1.0 {
         f
     } else {
@@ -51,7 +52,9 @@ impl Checker {
         }
         let count = |extent: f64| {
             if margin_m > 0.0 && extent.is_finite() {
-                ((extent - 2.0 * margin_m) / square_m + 1e-6).floor().max(0.0) as f32
+                ((extent - 2.0 * margin_m) / square_m + 1e-6)
+                    .floor()
+                    .max(0.0) as f32
             } else {
                 f32::INFINITY
             }
@@ -71,7 +74,7 @@ impl Checker {
         let bounded = n.is_finite();
         if w < 1e-4 {
             let inside = !bounded || (x >= 0.0 && x < n);
-            let s = if (x.floor() as i64) & 1 == 0 { 1.0 } else { -1.0 };
+            let s = if ffloor(x) & 1 == 0 { 1.0 } else { -1.0 };
             return if inside { (1.0, s) } else { (0.0, 0.0) };
         }
         let (a, b) = (x - 0.5 * w, x + 0.5 * w);

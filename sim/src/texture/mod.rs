@@ -114,10 +114,11 @@ impl Material {
             TextureSpec::Png { path, texel_m } => {
                 positive("texel_m", *texel_m)?;
                 let full = base_dir.join(path);
-                let img = crate::image_io::read_png_luma(&full).map_err(|source| TextureError::Png {
-                    path: full.display().to_string(),
-                    source,
-                })?;
+                let img =
+                    crate::image_io::read_png_luma(&full).map_err(|source| TextureError::Png {
+                        path: full.display().to_string(),
+                        source,
+                    })?;
                 Ok(Material::Raster(MipTexture::new(Texture {
                     width: img.width as usize,
                     height: img.height as usize,

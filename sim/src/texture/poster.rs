@@ -15,7 +15,12 @@ fn unit(rng: &mut ChaCha8Rng) -> f32 {
 }
 
 /// Bakes a poster tile of `tile_m` metres at `texel_m` metres per texel.
-pub fn poster(seed: u64, shapes: u32, texel_m: f64, tile_m: (f64, f64)) -> Result<Texture, TextureError> {
+pub fn poster(
+    seed: u64,
+    shapes: u32,
+    texel_m: f64,
+    tile_m: (f64, f64),
+) -> Result<Texture, TextureError> {
     positive("texel_m", texel_m)?;
     positive("tile_m.0", tile_m.0)?;
     positive("tile_m.1", tile_m.1)?;

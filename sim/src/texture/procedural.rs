@@ -7,7 +7,10 @@
 //! `mortar_m` on the lower/left side of each brick, per-brick shade from a hash of (seed, row,
 //! column), plus a faint per-texel grain. Each texel is 4×4 supersampled.
 
-use super::{hash_words, positive, texel_count, unit_from_hash, Texture, TextureError, Wrap};
+use super::{
+    hash_words, mix64, positive, texel_count, unit_from_hash, Texture, TextureError, Wrap,
+};
+use rayon::prelude::*;
 
 /// Coarsest noise cells per tile side.
 const NOISE_CELLS: usize = 16;
@@ -37,9 +40,10 @@ pub fn value_noise(
     let n = texel_count(tile_m, texel_m, 0.0)?;
     let texel = tile_m / n as f64;
     let amp_sum: f64 = (0..octaves).map(|o| 0.5f64.powi(o as i32)).sum();
-    let mut data = Vec::with_capacity(n * n);
-    for j in 0..n {
-        for i in 0..n {
+    let seed_h = mix64(seed ^ 0x4E01_5E00);
+    let mut data = vec![0u8; n * n];
+    data.par_chunks_mut(n).enumerate().for_each(|(j, row)| {
+        for (i, out) in row.iter_mut().enumerate() {
             let (x, y) = ((i as f64 + 0.5) * texel, (j as f64 + 0.5) * texel);
             let mut v = 0.0;
             for o in 0..octaves {
@@ -48,23 +52,21 @@ pub fn value_noise(
                 let (gx, gy) = (x / cell_m, y / cell_m);
                 let (ix, iy) = (gx.floor() as i64, gy.floor() as i64);
                 let (fx, fy) = (smooth(gx - ix as f64), smooth(gy - iy as f64));
+                // Lattice value in [−1, 1] from (seed, octave, cell), cells < 2²⁴.
                 let lat = |a: i64, b: i64| {
-                    let h = hash_words(&[
-                        seed,
-                        u64::from(o),
-                        a.rem_euclid(cells) as u64,
-                        b.rem_euclid(cells) as u64,
-                    ]);
-                    2.0 * unit_from_hash(h) - 1.0
+                    let key = (u64::from(o) << 56)
+                        | ((a.rem_euclid(cells) as u64) << 28)
+                        | b.rem_euclid(cells) as u64;
+                    2.0 * unit_from_hash(mix64(seed_h ^ key)) - 1.0
                 };
                 let top = lat(ix, iy) + fx * (lat(ix + 1, iy) - lat(ix, iy));
                 let bot = lat(ix, iy + 1) + fx * (lat(ix + 1, iy + 1) - lat(ix, iy + 1));
                 v += 0.5f64.powi(o as i32) * (top + fy * (bot - top));
             }
             let g = 128.0 + 127.0 * (1.8 * v / amp_sum).clamp(-1.0, 1.0);
-            data.push(g.round() as u8);
+            *out = g.round() as u8;
         }
-    }
+    });
     Ok(Texture {
         width: n,
         height: n,
@@ -81,7 +83,10 @@ pub fn bricks(
     seed: u64,
     texel_m: f64,
 ) -> Result<Texture, TextureError> {
-    let (bl, bh) = (positive("brick_m.0", brick_m.0)?, positive("brick_m.1", brick_m.1)?);
+    let (bl, bh) = (
+        positive("brick_m.0", brick_m.0)?,
+        positive("brick_m.1", brick_m.1)?,
+    );
     positive("texel_m", texel_m)?;
     if !mortar_m.is_finite() || mortar_m < 0.0 || mortar_m >= bl.min(bh) {
         return Err(TextureError::BadParameter {
@@ -120,7 +125,8 @@ pub fn bricks(
                     };
                 }
             }
-            let grain = 12.0 * (unit_from_hash(hash_words(&[seed, 0x6A1, i as u64, j as u64])) - 0.5);
+            let grain =
+                12.0 * (unit_from_hash(hash_words(&[seed, 0x6A1, i as u64, j as u64])) - 0.5);
             let g = acc / (SS * SS) as f64 + grain;
             data.push(g.round().clamp(0.0, 255.0) as u8);
         }

@@ -84,11 +84,83 @@ impl Texture {
     }
 }
 
+/// Floor of `x` as i32 without a libm call (valid for |x| < 2³¹).
+#[inline]
+pub(crate) fn ffloor(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from(x < i as f32)
+}
+
+/// One mip level with the constants of the fast sampler.
+#[derive(Debug, Clone)]
+struct Level {
+    tex: Texture,
+    inv_tu: f32,
+    inv_tv: f32,
+    w: i32,
+    h: i32,
+    wf: f32,
+    hf: f32,
+    inv_wf: f32,
+    inv_hf: f32,
+}
+
+impl Level {
+    fn new(tex: Texture) -> Level {
+        let (w, h) = (tex.width as i32, tex.height as i32);
+        Level {
+            inv_tu: (1.0 / tex.texel_m.0) as f32,
+            inv_tv: (1.0 / tex.texel_m.1) as f32,
+            w,
+            h,
+            wf: w as f32,
+            hf: h as f32,
+            inv_wf: 1.0 / w as f32,
+            inv_hf: 1.0 / h as f32,
+            tex,
+        }
+    }
+
+    /// Wrapped integer texel and fraction along one axis.
+    #[inline]
+    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, f32) {
+        match self.tex.wrap {
+            Wrap::Repeat => {
+                let xw = x - nf * ffloor(x * inv_nf) as f32;
+                let mut i = (xw as i32).max(0);
+                if i >= n {
+                    i -= n;
+                }
+                let frac = (xw - i as f32).clamp(0.0, 1.0);
+                let j = if i + 1 >= n { 0 } else { i + 1 };
+                (i as usize, j as usize, frac)
+            }
+            Wrap::Clamp => {
+                let xc = x.clamp(0.0, nf - 1.0);
+                let i = xc as i32;
+                (i as usize, (i + 1).min(n - 1) as usize, xc - i as f32)
+            }
+        }
+    }
+
+    #[inline]
+    fn sample(&self, u_m: f32, v_m: f32) -> f32 {
+        let (x0, x1, ax) = self.axis(u_m * self.inv_tu - 0.5, self.w, self.wf, self.inv_wf);
+        let (y0, y1, ay) = self.axis(v_m * self.inv_tv - 0.5, self.h, self.hf, self.inv_hf);
+        let d = &self.tex.data;
+        let wd = self.tex.width;
+        let (r0, r1) = (y0 * wd, y1 * wd);
+        let g = |k: usize| f32::from(d[k]);
+        let top = g(r0 + x0) + ax * (g(r0 + x1) - g(r0 + x0));
+        let bot = g(r1 + x0) + ax * (g(r1 + x1) - g(r1 + x0));
+        top + ay * (bot - top)
+    }
+}
+
 /// A texture with its mip chain.
 #[derive(Debug, Clone)]
 pub struct MipTexture {
-    /// Level 0 is the full-resolution texture.
-    pub levels: Vec<Texture>,
+    levels: Vec<Level>,
     inv_texel0: f32,
 }
 
@@ -105,7 +177,20 @@ impl MipTexture {
             let next = last.downsample();
             levels.push(next);
         }
-        MipTexture { levels, inv_texel0 }
+        MipTexture {
+            levels: levels.into_iter().map(Level::new).collect(),
+            inv_texel0,
+        }
+    }
+
+    /// The mip levels, full resolution first.
+    pub fn level(&self, l: usize) -> Option<&Texture> {
+        self.levels.get(l).map(|l| &l.tex)
+    }
+
+    /// Number of mip levels.
+    pub fn levels(&self) -> usize {
+        self.levels.len()
     }
 
     /// Bilinear sample from the level matching a footprint of `footprint_m` metres.
@@ -118,7 +203,7 @@ impl MipTexture {
         } else {
             0
         };
-        self.levels[level.min(self.levels.len() - 1)].sample_bilinear(u_m, v_m)
+        self.levels[level.min(self.levels.len() - 1)].sample(u_m, v_m)
     }
 }
 
@@ -141,8 +226,26 @@ mod tests {
         // Between texel 1 and texel 0 of the next period.
         assert!((t.sample_bilinear(0.20, 0.05) - 50.0).abs() < 1e-3);
         assert!((t.sample_bilinear(-0.05, 0.05) - 100.0).abs() < 1e-3);
-        let m = MipTexture::new(t);
-        assert_eq!(m.levels.len(), 2);
+        let m = MipTexture::new(t.clone());
+        assert_eq!(m.levels(), 2);
         assert!((m.sample(0.33, 0.0, 0.5) - 50.0).abs() < 1.0);
+        // The fast level sampler agrees with the reference bilinear sampler.
+        for k in 0..200 {
+            let (u, v) = (-1.0 + 0.0137 * k as f32, 0.3 - 0.011 * k as f32);
+            assert!(
+                (m.sample(u, v, 0.0) - t.sample_bilinear(u, v)).abs() < 0.05,
+                "{u} {v}"
+            );
+        }
+        let c = Texture {
+            wrap: Wrap::Clamp,
+            ..t
+        };
+        let mc = MipTexture::new(c.clone());
+        for k in 0..200 {
+            let u = -0.2 + 0.003 * k as f32;
+            assert!((mc.sample(u, 0.05, 0.0) - c.sample_bilinear(u, 0.05)).abs() < 0.05);
+        }
+        assert!(ffloor(-0.5) == -1 && ffloor(-1.0) == -1 && ffloor(2.7) == 2);
     }
 }

@@ -87,7 +87,9 @@ fn finite_pos(what: &str, v: f64) -> Result<f64, WorldError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(WorldError::Geometry(format!("{what} must be finite and > 0, got {v}")))
+        Err(WorldError::Geometry(format!(
+            "{what} must be finite and > 0, got {v}"
+        )))
     }
 }
 
@@ -116,7 +118,9 @@ impl Scene {
             let h = finite_pos(&format!("wall {wi} height_m"), wall.height_m)?;
             let mut pts = wall.points.clone();
             if pts.len() < 2 {
-                return Err(WorldError::Geometry(format!("wall {wi} needs at least two points")));
+                return Err(WorldError::Geometry(format!(
+                    "wall {wi} needs at least two points"
+                )));
             }
             for p in &pts {
                 finite(&format!("wall {wi} points"), &[p.0, p.1])?;
@@ -133,7 +137,9 @@ impl Scene {
             for (si, w) in pts.windows(2).enumerate() {
                 let len = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
                 if len < 1e-9 {
-                    return Err(WorldError::Geometry(format!("wall {wi} segment {si} has zero length")));
+                    return Err(WorldError::Geometry(format!(
+                        "wall {wi} segment {si} has zero length"
+                    )));
                 }
                 faces.push(VerticalFace {
                     a: [w[0].0, w[0].1],
@@ -153,12 +159,19 @@ impl Scene {
         }
         let floor_material = match &spec.floor {
             Some(t) => bake(t, (f64::INFINITY, f64::INFINITY), "floor".into())?,
-            None => bake(&TextureSpec::Uniform { gray: 128 }, (1.0, 1.0), "floor".into())?,
+            None => bake(
+                &TextureSpec::Uniform { gray: 128 },
+                (1.0, 1.0),
+                "floor".into(),
+            )?,
         };
         let ceiling = match &spec.ceiling {
             Some(c) => {
                 let h = finite_pos("ceiling height_m", c.height_m)?;
-                Some((h, bake(&c.texture, (f64::INFINITY, f64::INFINITY), "ceiling".into())?))
+                Some((
+                    h,
+                    bake(&c.texture, (f64::INFINITY, f64::INFINITY), "ceiling".into())?,
+                ))
             }
             None => None,
         };
@@ -227,7 +240,14 @@ fn add_quad(
     let what = format!("quad {qi}");
     finite(
         &what,
-        &[q.center.0, q.center.1, q.center.2, q.rpy_deg.0, q.rpy_deg.1, q.rpy_deg.2],
+        &[
+            q.center.0,
+            q.center.1,
+            q.center.2,
+            q.rpy_deg.0,
+            q.rpy_deg.1,
+            q.rpy_deg.2,
+        ],
     )?;
     let (w, h) = (finite_pos(&what, q.size.0)?, finite_pos(&what, q.size.1)?);
     let mat = bake(&q.texture, (w, h), what)?;

@@ -137,9 +137,10 @@ impl FrameGeometry {
             let p = r.center - cam;
             let (hx, hy) = r.half_m;
             let mut corners = [[0.0; 2]; 4];
-            for (c, (sx, sy)) in corners
-                .iter_mut()
-                .zip([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
+            for (c, (sx, sy)) in
+                corners
+                    .iter_mut()
+                    .zip([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])
             {
                 let q = p + r.ex * (sx * hx) + r.ey * (sy * hy);
                 *c = [q.x, q.y];
@@ -170,7 +171,11 @@ impl FrameGeometry {
         let n = self.angles.len();
         for k in 0..n {
             let a0 = self.angles[k];
-            let a1 = if k + 1 < n { self.angles[k + 1] } else { self.angles[0] + 2.0 * PI };
+            let a1 = if k + 1 < n {
+                self.angles[k + 1]
+            } else {
+                self.angles[0] + 2.0 * PI
+            };
             let mid = 0.5 * (a0 + a1);
             let m = [mid.cos(), mid.sin()];
             self.face_start.push(self.faces.len() as u32);
@@ -228,7 +233,13 @@ fn rect_meets_ray(m: [f64; 2], c: &[[f64; 2]; 4]) -> bool {
             return true;
         }
         let s = cross(e, [-p[0], -p[1]]);
-        let sg = if s > 1e-12 { 1 } else if s < -1e-12 { -1 } else { 0 };
+        let sg = if s > 1e-12 {
+            1
+        } else if s < -1e-12 {
+            -1
+        } else {
+            0
+        };
         if sg == 0 || (sign != 0 && sg != sign) {
             inside = false;
         }
