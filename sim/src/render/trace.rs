@@ -37,7 +37,7 @@ pub struct FramePlanes {
 }
 
 /// Traces unit world direction `d`; `hint` carries the angular interval between calls.
-#[inline]
+#[inline(always)]
 pub fn trace(
     g: &FrameGeometry,
     planes: &FramePlanes,

@@ -131,7 +131,7 @@ impl Material {
     }
 
     /// Gray level at (u_m, v_m), box-filtered over a footprint of `footprint_m` metres.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
         match self {
             Material::Uniform(g) => *g,

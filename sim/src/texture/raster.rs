@@ -2,7 +2,7 @@
 //!
 //! Texel (i, j) covers u ∈ [i·tu, (i+1)·tu), v ∈ [j·tv, (j+1)·tv) metres; its value sits at the
 //! texel centre, bilinear interpolation in between. Level l+1 halves the resolution by 2×2
-//! averaging; a sample picks the level whose texel matches its footprint.
+//! averaging; a sample picks the level whose texel best matches its footprint (nearest in log2).
 
 /// Behaviour outside the texture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,7 +122,7 @@ impl Level {
     }
 
     /// Wrapped integer texel and fraction along one axis.
-    #[inline]
+    #[inline(always)]
     fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, f32) {
         match self.tex.wrap {
             Wrap::Repeat => {
@@ -143,7 +143,7 @@ impl Level {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn sample(&self, u_m: f32, v_m: f32) -> f32 {
         let (x0, x1, ax) = self.axis(u_m * self.inv_tu - 0.5, self.w, self.wf, self.inv_wf);
         let (y0, y1, ay) = self.axis(v_m * self.inv_tv - 0.5, self.h, self.hf, self.inv_hf);
@@ -194,11 +194,11 @@ impl MipTexture {
     }
 
     /// Bilinear sample from the level matching a footprint of `footprint_m` metres.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
-        let ratio = footprint_m * self.inv_texel0;
+        // Level ≈ round(log2(footprint / texel)): floor(log2(√2·ratio)) from the float exponent.
+        let ratio = footprint_m * self.inv_texel0 * std::f32::consts::SQRT_2;
         let level = if ratio >= 2.0 && ratio.is_finite() {
-            // floor(log2(ratio)) from the float exponent.
             (((ratio.to_bits() >> 23) & 0xff) as usize).saturating_sub(127)
         } else {
             0

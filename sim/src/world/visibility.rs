@@ -202,7 +202,7 @@ impl FrameGeometry {
     }
 
     /// Interval containing horizontal direction `d` (need not be unit), walking from `hint`.
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, d: [f32; 2], hint: usize) -> usize {
         let n = self.breaks.len();
         let mut k = hint.min(n - 1);
