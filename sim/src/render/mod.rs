@@ -3,7 +3,7 @@
 //! Image formation per pixel (thesis §4.2 camera, §5.6 environment):
 //! 1. every supersample ray of the precomputed [`RayTable`] (optical frame) is rotated into the
 //!    world by w_R_c and traced exactly ([`trace`]); its material is box-filtered over the
-//!    sample's footprint t / (fx·S·|cos θ|);
+//!    sample's (isotropic) footprint t / (fx·S·max(|cos θ|, 0.01));
 //! 2. the S×S samples are averaged (box filter);
 //! 3. vignetting gain 1 − v·(r / r_corner)², r the distance of the pixel centre from the
 //!    principal point, r_corner that of the farthest image corner (−½ or W−½, H−½);
@@ -204,7 +204,7 @@ impl RowContext<'_> {
 
     #[inline]
     fn shade(&self, hit: &Hit, footprint_per_m: f32) -> f32 {
-        let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.1);
+        let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.01);
         self.r.scene.materials[hit.material as usize].sample(hit.u, hit.v, fp)
     }
 

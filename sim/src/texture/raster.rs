@@ -121,39 +121,46 @@ impl Level {
         }
     }
 
-    /// Wrapped integer texel and fraction along one axis.
+    /// Wrapped texel pair and 8-bit fixed-point fraction along one axis at texel coordinate x.
     #[inline(always)]
-    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, f32) {
+    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, u32) {
         match self.tex.wrap {
             Wrap::Repeat => {
-                let xw = x - nf * ffloor(x * inv_nf) as f32;
-                let mut i = (xw as i32).max(0);
-                if i >= n {
+                let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n]
+                let fixed = (xw * 256.0) as i32 - 128; // texel centres at half-integers
+                let mut i = fixed >> 8;
+                if i < 0 {
+                    i += n;
+                } else if i >= n {
                     i -= n;
                 }
-                let frac = (xw - i as f32).clamp(0.0, 1.0);
                 let j = if i + 1 >= n { 0 } else { i + 1 };
-                (i as usize, j as usize, frac)
+                (i as usize, j as usize, (fixed & 255) as u32)
             }
             Wrap::Clamp => {
-                let xc = x.clamp(0.0, nf - 1.0);
-                let i = xc as i32;
-                (i as usize, (i + 1).min(n - 1) as usize, xc - i as f32)
+                let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32;
+                let i = fixed >> 8;
+                (
+                    i as usize,
+                    (i + 1).min(n - 1) as usize,
+                    (fixed & 255) as u32,
+                )
             }
         }
     }
 
+    /// Fixed-point bilinear sample (8-bit fractions) at metric (u_m, v_m).
     #[inline(always)]
     fn sample(&self, u_m: f32, v_m: f32) -> f32 {
-        let (x0, x1, ax) = self.axis(u_m * self.inv_tu - 0.5, self.w, self.wf, self.inv_wf);
-        let (y0, y1, ay) = self.axis(v_m * self.inv_tv - 0.5, self.h, self.hf, self.inv_hf);
+        let (x0, x1, ax) = self.axis(u_m * self.inv_tu, self.w, self.wf, self.inv_wf);
+        let (y0, y1, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
         let d = &self.tex.data;
         let wd = self.tex.width;
         let (r0, r1) = (y0 * wd, y1 * wd);
-        let g = |k: usize| f32::from(d[k]);
-        let top = g(r0 + x0) + ax * (g(r0 + x1) - g(r0 + x0));
-        let bot = g(r1 + x0) + ax * (g(r1 + x1) - g(r1 + x0));
-        top + ay * (bot - top)
+        let g = |k: usize| u32::from(d[k]);
+        let top = g(r0 + x0) * (256 - ax) + g(r0 + x1) * ax;
+        let bot = g(r1 + x0) * (256 - ax) + g(r1 + x1) * ax;
+        (top * (256 - ay) + bot * ay) as f32 * (1.0 / 65536.0)
     }
 }
 
@@ -229,11 +236,12 @@ mod tests {
         let m = MipTexture::new(t.clone());
         assert_eq!(m.levels(), 2);
         assert!((m.sample(0.33, 0.0, 0.5) - 50.0).abs() < 1.0);
-        // The fast level sampler agrees with the reference bilinear sampler.
+        // The fixed-point sampler agrees with the float reference to its 8-bit fraction
+        // (a 100-level step quantised in 1/256 texel: ≤ 0.4 gray).
         for k in 0..200 {
             let (u, v) = (-1.0 + 0.0137 * k as f32, 0.3 - 0.011 * k as f32);
             assert!(
-                (m.sample(u, v, 0.0) - t.sample_bilinear(u, v)).abs() < 0.05,
+                (m.sample(u, v, 0.0) - t.sample_bilinear(u, v)).abs() < 0.4,
                 "{u} {v}"
             );
         }
@@ -244,7 +252,7 @@ mod tests {
         let mc = MipTexture::new(c.clone());
         for k in 0..200 {
             let u = -0.2 + 0.003 * k as f32;
-            assert!((mc.sample(u, 0.05, 0.0) - c.sample_bilinear(u, 0.05)).abs() < 0.05);
+            assert!((mc.sample(u, 0.05, 0.0) - c.sample_bilinear(u, 0.05)).abs() < 0.4);
         }
         assert!(ffloor(-0.5) == -1 && ffloor(-1.0) == -1 && ffloor(2.7) == 2);
     }
