@@ -318,3 +318,17 @@ fn boxes_occlude_the_wall_behind() {
         "on the box top: {below}"
     );
 }
+
+#[test]
+fn crossing_walls_of_different_heights_are_resolved_exactly() {
+    // An X of two walls (a low one and a tall one) plus a wall ending on the tall one (T).
+    let mut world = empty_world();
+    world.walls.push(wall(vec![(1.0, 1.2), (2.2, -1.0)], 0.25));
+    world.walls.push(wall(vec![(1.0, -1.2), (2.6, 1.4)], 0.7));
+    world.walls.push(wall(vec![(3.5, 0.3), (1.8, 0.0)], 1.2));
+    world.walls.push(wall(vec![(4.0, 3.0), (4.0, -3.0)], 2.0));
+    let (worst, hits, which) = check_depth(&world, &pose());
+    println!("crossing walls: {hits} wall px, worst depth error {worst:e} m");
+    assert!(which.iter().filter(|&&k| k == 2).count() > 100_000);
+    assert!(worst < 1e-5, "worst depth error {worst}");
+}
