@@ -51,6 +51,7 @@ fn distortion_round_trip_over_the_whole_image() {
                 .max((cam.fy * (y3 - y)).abs());
         }
     }
+    println!("distortion round trip: worst {worst_px:e} px (pixel→ideal→pixel), {worst_norm_px:e} px (ideal→pixel→ideal)");
     assert!(worst_px < 1e-9, "worst pixel round-trip error {worst_px:e}");
     assert!(
         worst_norm_px < 1e-9,
