@@ -11,4 +11,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod camera;
+pub mod camera_model;
+pub mod image_io;
+pub mod render;
+pub mod texture;
 pub mod world;

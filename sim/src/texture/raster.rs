@@ -1,0 +1,259 @@
+//! Baked grayscale raster textures with bilinear sampling and a box-filtered mip chain.
+//!
+//! Texel (i, j) covers u ∈ [i·tu, (i+1)·tu), v ∈ [j·tv, (j+1)·tv) metres; its value sits at the
+//! texel centre, bilinear interpolation in between. Level l+1 halves the resolution by 2×2
+//! averaging; a sample picks the level whose texel best matches its footprint (nearest in log2).
+
+/// Behaviour outside the texture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrap {
+    /// Tile the texture periodically.
+    Repeat,
+    /// Extend the border texels.
+    Clamp,
+}
+
+/// A grayscale raster texture.
+#[derive(Debug, Clone)]
+pub struct Texture {
+    /// Width, texels.
+    pub width: usize,
+    /// Height, texels.
+    pub height: usize,
+    /// Row-major gray levels, `width·height` bytes.
+    pub data: Vec<u8>,
+    /// Metres per texel along u and v.
+    pub texel_m: (f64, f64),
+    /// Wrap mode.
+    pub wrap: Wrap,
+}
+
+impl Texture {
+    #[inline]
+    fn index(&self, i: i64, n: usize) -> usize {
+        match self.wrap {
+            Wrap::Repeat => i.rem_euclid(n as i64) as usize,
+            Wrap::Clamp => i.clamp(0, n as i64 - 1) as usize,
+        }
+    }
+
+    /// Bilinear sample at metric coordinates (u_m, v_m), gray levels.
+    #[inline]
+    pub fn sample_bilinear(&self, u_m: f32, v_m: f32) -> f32 {
+        let x = u_m / self.texel_m.0 as f32 - 0.5;
+        let y = v_m / self.texel_m.1 as f32 - 0.5;
+        let (xf, yf) = (x.floor(), y.floor());
+        let (ax, ay) = (x - xf, y - yf);
+        let (xi, yi) = (xf as i64, yf as i64);
+        let x0 = self.index(xi, self.width);
+        let x1 = self.index(xi + 1, self.width);
+        let y0 = self.index(yi, self.height) * self.width;
+        let y1 = self.index(yi + 1, self.height) * self.width;
+        let d = &self.data;
+        let g = |k: usize| f32::from(d[k]);
+        let top = g(y0 + x0) + ax * (g(y0 + x1) - g(y0 + x0));
+        let bot = g(y1 + x0) + ax * (g(y1 + x1) - g(y1 + x0));
+        top + ay * (bot - top)
+    }
+
+    /// Half-resolution version (2×2 box filter), keeping the metric size of the whole texture.
+    fn downsample(&self) -> Texture {
+        let (w, h) = ((self.width / 2).max(1), (self.height / 2).max(1));
+        let mut data = Vec::with_capacity(w * h);
+        for j in 0..h {
+            for i in 0..w {
+                let mut acc = 0u32;
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let x = self.index((2 * i + di) as i64, self.width);
+                    let y = self.index((2 * j + dj) as i64, self.height);
+                    acc += u32::from(self.data[y * self.width + x]);
+                }
+                data.push(((acc + 2) / 4) as u8);
+            }
+        }
+        Texture {
+            width: w,
+            height: h,
+            data,
+            texel_m: (
+                self.texel_m.0 * self.width as f64 / w as f64,
+                self.texel_m.1 * self.height as f64 / h as f64,
+            ),
+            wrap: self.wrap,
+        }
+    }
+}
+
+/// Floor of `x` as i32 without a libm call (valid for |x| < 2³¹).
+#[inline]
+pub(crate) fn ffloor(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from(x < i as f32)
+}
+
+/// One mip level with the constants of the fast sampler.
+#[derive(Debug, Clone)]
+struct Level {
+    tex: Texture,
+    inv_tu: f32,
+    inv_tv: f32,
+    w: i32,
+    h: i32,
+    wf: f32,
+    hf: f32,
+    inv_wf: f32,
+    inv_hf: f32,
+}
+
+impl Level {
+    fn new(tex: Texture) -> Level {
+        let (w, h) = (tex.width as i32, tex.height as i32);
+        Level {
+            inv_tu: (1.0 / tex.texel_m.0) as f32,
+            inv_tv: (1.0 / tex.texel_m.1) as f32,
+            w,
+            h,
+            wf: w as f32,
+            hf: h as f32,
+            inv_wf: 1.0 / w as f32,
+            inv_hf: 1.0 / h as f32,
+            tex,
+        }
+    }
+
+    /// Wrapped texel pair and 8-bit fixed-point fraction along one axis at texel coordinate x.
+    #[inline(always)]
+    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, u32) {
+        match self.tex.wrap {
+            Wrap::Repeat => {
+                let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n]
+                let fixed = (xw * 256.0) as i32 - 128; // texel centres at half-integers
+                let mut i = fixed >> 8;
+                if i < 0 {
+                    i += n;
+                } else if i >= n {
+                    i -= n;
+                }
+                let j = if i + 1 >= n { 0 } else { i + 1 };
+                (i as usize, j as usize, (fixed & 255) as u32)
+            }
+            Wrap::Clamp => {
+                let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32;
+                let i = fixed >> 8;
+                (
+                    i as usize,
+                    (i + 1).min(n - 1) as usize,
+                    (fixed & 255) as u32,
+                )
+            }
+        }
+    }
+
+    /// Fixed-point bilinear sample (8-bit fractions) at metric (u_m, v_m).
+    #[inline(always)]
+    fn sample(&self, u_m: f32, v_m: f32) -> f32 {
+        let (x0, x1, ax) = self.axis(u_m * self.inv_tu, self.w, self.wf, self.inv_wf);
+        let (y0, y1, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
+        let d = &self.tex.data;
+        let wd = self.tex.width;
+        let (r0, r1) = (y0 * wd, y1 * wd);
+        let g = |k: usize| u32::from(d[k]);
+        let top = g(r0 + x0) * (256 - ax) + g(r0 + x1) * ax;
+        let bot = g(r1 + x0) * (256 - ax) + g(r1 + x1) * ax;
+        (top * (256 - ay) + bot * ay) as f32 * (1.0 / 65536.0)
+    }
+}
+
+/// A texture with its mip chain.
+#[derive(Debug, Clone)]
+pub struct MipTexture {
+    levels: Vec<Level>,
+    inv_texel0: f32,
+}
+
+impl MipTexture {
+    /// Builds the mip chain of `base` (down to 1 texel or 12 levels).
+    pub fn new(base: Texture) -> MipTexture {
+        let inv_texel0 = (1.0 / base.texel_m.0.min(base.texel_m.1)) as f32;
+        let mut levels = vec![base];
+        while levels.len() < 12 {
+            let last = &levels[levels.len() - 1];
+            if last.width == 1 && last.height == 1 {
+                break;
+            }
+            let next = last.downsample();
+            levels.push(next);
+        }
+        MipTexture {
+            levels: levels.into_iter().map(Level::new).collect(),
+            inv_texel0,
+        }
+    }
+
+    /// The mip levels, full resolution first.
+    pub fn level(&self, l: usize) -> Option<&Texture> {
+        self.levels.get(l).map(|l| &l.tex)
+    }
+
+    /// Number of mip levels.
+    pub fn levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// Bilinear sample from the level matching a footprint of `footprint_m` metres.
+    #[inline(always)]
+    pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
+        // Level ≈ round(log2(footprint / texel)): floor(log2(√2·ratio)) from the float exponent.
+        let ratio = footprint_m * self.inv_texel0 * std::f32::consts::SQRT_2;
+        let level = if ratio >= 2.0 && ratio.is_finite() {
+            (((ratio.to_bits() >> 23) & 0xff) as usize).saturating_sub(127)
+        } else {
+            0
+        };
+        self.levels[level.min(self.levels.len() - 1)].sample(u_m, v_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bilinear_interpolates_and_wraps() {
+        let t = Texture {
+            width: 2,
+            height: 1,
+            data: vec![0, 100],
+            texel_m: (0.1, 0.1),
+            wrap: Wrap::Repeat,
+        };
+        assert!((t.sample_bilinear(0.05, 0.05) - 0.0).abs() < 1e-4);
+        assert!((t.sample_bilinear(0.15, 0.05) - 100.0).abs() < 1e-4);
+        assert!((t.sample_bilinear(0.10, 0.05) - 50.0).abs() < 1e-3);
+        // Between texel 1 and texel 0 of the next period.
+        assert!((t.sample_bilinear(0.20, 0.05) - 50.0).abs() < 1e-3);
+        assert!((t.sample_bilinear(-0.05, 0.05) - 100.0).abs() < 1e-3);
+        let m = MipTexture::new(t.clone());
+        assert_eq!(m.levels(), 2);
+        assert!((m.sample(0.33, 0.0, 0.5) - 50.0).abs() < 1.0);
+        // The fixed-point sampler agrees with the float reference to its 8-bit fraction
+        // (a 100-level step quantised in 1/256 texel: ≤ 0.4 gray).
+        for k in 0..200 {
+            let (u, v) = (-1.0 + 0.0137 * k as f32, 0.3 - 0.011 * k as f32);
+            assert!(
+                (m.sample(u, v, 0.0) - t.sample_bilinear(u, v)).abs() < 0.4,
+                "{u} {v}"
+            );
+        }
+        let c = Texture {
+            wrap: Wrap::Clamp,
+            ..t
+        };
+        let mc = MipTexture::new(c.clone());
+        for k in 0..200 {
+            let u = -0.2 + 0.003 * k as f32;
+            assert!((mc.sample(u, 0.05, 0.0) - c.sample_bilinear(u, 0.05)).abs() < 0.4);
+        }
+        assert!(ffloor(-0.5) == -1 && ffloor(-1.0) == -1 && ffloor(2.7) == 2);
+    }
+}
