@@ -9,4 +9,11 @@
 #![deny(missing_docs)]
 
 pub mod camera;
+pub mod motion;
+pub mod physics;
+pub mod rng;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
+pub mod truth;
 pub mod world;

@@ -1,0 +1,309 @@
+//! The motion script and the robot-side controller that executes it.
+//!
+//! Steps: `Drive` and `Wait` end on time; `Straight`, `Turn` (in place, Eq 2.24 with v_L = −v_R;
+//! positive degrees = counter-clockwise/left) and `Arc` end when the robot's OWN encoder tick
+//! counts reach the target computed from the nominal wheel diameter and track, as a real
+//! controller would; `Waypoints` turns toward each point then drives to it using the robot's
+//! dead-reckoned pose from ticks (Eq 2.30), never ground truth. `Repeat` expands a block.
+//! The thesis square is `Repeat(times: 4, steps: [Straight(metres: 1.0, rpm: 20), Turn(degrees:
+//! 90, rpm: 20)])`.
+
+use serde::Deserialize;
+
+use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
+use crate::world::P2;
+
+/// One step of the motion script.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum MotionStep {
+    /// Fixed wheel set points for a duration.
+    Drive {
+        /// Left wheel set point, RPM (signed).
+        left_rpm: f64,
+        /// Right wheel set point, RPM (signed).
+        right_rpm: f64,
+        /// Duration, seconds.
+        seconds: f64,
+    },
+    /// Straight line of `metres` (negative = backwards) with both wheels at `rpm`.
+    Straight {
+        /// Distance, metres.
+        metres: f64,
+        /// Wheel speed, RPM (> 0).
+        rpm: f64,
+    },
+    /// In-place rotation (positive = counter-clockwise).
+    Turn {
+        /// Angle, degrees.
+        degrees: f64,
+        /// Wheel speed magnitude, RPM (> 0).
+        rpm: f64,
+    },
+    /// Forward arc of radius `radius_m` through `degrees` (positive = left).
+    Arc {
+        /// Radius of the path of the axle midpoint, metres (> 0).
+        radius_m: f64,
+        /// Angle turned, degrees.
+        degrees: f64,
+        /// Speed of the axle midpoint expressed as wheel RPM (> 0).
+        rpm: f64,
+    },
+    /// Visit world points in order: turn in place toward each, then drive straight to it.
+    Waypoints {
+        /// Points, metres (world frame, as dead-reckoned by the robot from its start pose).
+        points: Vec<P2>,
+        /// Wheel speed, RPM (> 0).
+        rpm: f64,
+    },
+    /// Stand still.
+    Wait {
+        /// Duration, seconds.
+        seconds: f64,
+    },
+    /// Repeat a block of steps.
+    Repeat {
+        /// Number of repetitions.
+        times: u32,
+        /// The block.
+        steps: Vec<MotionStep>,
+    },
+}
+
+/// Nominal robot geometry the controller believes in (it does not know the true wheel radii).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geometry {
+    /// Nominal wheel diameter, metres.
+    pub wheel_diameter_m: f64,
+    /// Track, metres.
+    pub track_m: f64,
+    /// Encoder ticks per wheel turn.
+    pub ticks_per_rev: f64,
+}
+
+impl Geometry {
+    /// Ticks for a wheel ground distance, per the nominal geometry.
+    pub fn ticks_for(&self, metres: f64) -> f64 {
+        metres / (std::f64::consts::PI * self.wheel_diameter_m) * self.ticks_per_rev
+    }
+    /// Wheel ground distance of a tick count, per the nominal geometry.
+    pub fn metres_for(&self, ticks: f64) -> f64 {
+        ticks / self.ticks_per_rev * std::f64::consts::PI * self.wheel_diameter_m
+    }
+}
+
+/// Flattens `Repeat` blocks into a plain list.
+pub fn flatten(steps: &[MotionStep]) -> Vec<MotionStep> {
+    let mut out = Vec::new();
+    for s in steps {
+        match s {
+            MotionStep::Repeat { times, steps } => {
+                let inner = flatten(steps);
+                for _ in 0..*times {
+                    out.extend(inner.iter().cloned());
+                }
+            }
+            other => out.push(other.clone()),
+        }
+    }
+    out
+}
+
+/// A primitive the executor runs: set points plus an end condition.
+#[derive(Debug, Clone, PartialEq)]
+enum Active {
+    Timed { left_rpm: f64, right_rpm: f64, end_s: f64 },
+    /// Ends when wl·ΔL + wr·ΔR ≥ target (ticks since the start).
+    Ticks { left_rpm: f64, right_rpm: f64, wl: f64, wr: f64, target: f64, start: (i64, i64) },
+    Waypoint { points: Vec<P2>, rpm: f64, next: usize, turning: bool, inner: Box<Active> },
+}
+
+/// Executes a script from encoder ticks and time; yields wheel set points.
+#[derive(Debug, Clone)]
+pub struct MotionRunner {
+    steps: Vec<MotionStep>,
+    next: usize,
+    active: Option<Active>,
+    geom: Geometry,
+    odom: Pose2,
+    last_ticks: (i64, i64),
+    done: bool,
+}
+
+impl MotionRunner {
+    /// A runner for `steps`; `start` is the pose the robot believes it starts at.
+    pub fn new(steps: &[MotionStep], geom: Geometry, start: Pose2) -> Self {
+        MotionRunner { steps: flatten(steps), next: 0, active: None, geom, odom: start, last_ticks: (0, 0), done: false }
+    }
+
+    /// True when the whole script has been executed.
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// The robot's dead-reckoned pose from its encoder ticks (nominal geometry, Eq 2.30).
+    pub fn odometry(&self) -> Pose2 {
+        self.odom
+    }
+
+    fn ticks_prim(&self, l: f64, r: f64, wl: f64, wr: f64, target_m: f64, now: (i64, i64)) -> Active {
+        Active::Ticks { left_rpm: l, right_rpm: r, wl, wr, target: self.geom.ticks_for(target_m), start: now }
+    }
+
+    fn turn_prim(&self, rad: f64, rpm: f64, now: (i64, i64)) -> Active {
+        let s = if rad < 0.0 { -1.0 } else { 1.0 };
+        self.ticks_prim(-s * rpm, s * rpm, -0.5 * s, 0.5 * s, rad.abs() * 0.5 * self.geom.track_m, now)
+    }
+
+    fn start_step(&self, step: &MotionStep, t_s: f64, now: (i64, i64)) -> Active {
+        match step {
+            MotionStep::Drive { left_rpm, right_rpm, seconds } => {
+                Active::Timed { left_rpm: *left_rpm, right_rpm: *right_rpm, end_s: t_s + seconds }
+            }
+            MotionStep::Wait { seconds } => Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s + seconds },
+            MotionStep::Straight { metres, rpm } => {
+                let s = if *metres < 0.0 { -1.0 } else { 1.0 };
+                self.ticks_prim(s * rpm, s * rpm, 0.5 * s, 0.5 * s, metres.abs(), now)
+            }
+            MotionStep::Turn { degrees, rpm } => self.turn_prim(degrees.to_radians(), *rpm, now),
+            MotionStep::Arc { radius_m, degrees, rpm } => {
+                let s = if *degrees < 0.0 { -1.0 } else { 1.0 };
+                let k = 0.5 * self.geom.track_m / radius_m;
+                let target = radius_m * degrees.to_radians().abs();
+                self.ticks_prim(rpm * (1.0 - s * k), rpm * (1.0 + s * k), 0.5, 0.5, target, now)
+            }
+            MotionStep::Waypoints { points, rpm } => Active::Waypoint {
+                points: points.clone(),
+                rpm: *rpm,
+                next: 0,
+                turning: false,
+                inner: Box::new(Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s }),
+            },
+            // Flattened away in `new`; an empty block does nothing.
+            MotionStep::Repeat { .. } => Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s },
+        }
+    }
+
+    /// Advances the waypoint state machine; returns the next inner primitive or None at the end.
+    fn next_waypoint_leg(&self, points: &[P2], rpm: f64, next: &mut usize, turning: &mut bool, now: (i64, i64)) -> Option<Active> {
+        while *next < points.len() {
+            let p = points[*next];
+            let (dx, dy) = (p.0 - self.odom.x_m, p.1 - self.odom.y_m);
+            let dist = dx.hypot(dy);
+            if !*turning {
+                *turning = true;
+                let err = wrap_angle(dy.atan2(dx) - self.odom.theta_rad);
+                if dist > 1e-3 && err.abs() > 0.5f64.to_radians() {
+                    return Some(self.turn_prim(err, rpm, now));
+                }
+            }
+            *turning = false;
+            *next += 1;
+            if dist > 1e-3 {
+                return Some(self.ticks_prim(rpm, rpm, 0.5, 0.5, dist, now));
+            }
+        }
+        None
+    }
+
+    fn finished(a: &Active, t_s: f64, now: (i64, i64)) -> bool {
+        match a {
+            Active::Timed { end_s, .. } => t_s >= end_s - 1e-9,
+            Active::Ticks { wl, wr, target, start, .. } => {
+                wl * (now.0 - start.0) as f64 + wr * (now.1 - start.1) as f64 >= *target
+            }
+            Active::Waypoint { .. } => false,
+        }
+    }
+
+    fn rpms(a: &Active) -> (f64, f64) {
+        match a {
+            Active::Timed { left_rpm, right_rpm, .. } | Active::Ticks { left_rpm, right_rpm, .. } => (*left_rpm, *right_rpm),
+            Active::Waypoint { inner, .. } => Self::rpms(inner),
+        }
+    }
+
+    /// Wheel set points (left, right) in RPM for time `t_s` given the robot's cumulative encoder
+    /// ticks; (0, 0) once the script is done.
+    pub fn command(&mut self, t_s: f64, ticks: (i64, i64)) -> (f64, f64) {
+        let (dl, dr) = (ticks.0 - self.last_ticks.0, ticks.1 - self.last_ticks.1);
+        if dl != 0 || dr != 0 {
+            self.odom = arc_update(self.odom, self.geom.metres_for(dl as f64), self.geom.metres_for(dr as f64), self.geom.track_m);
+            self.last_ticks = ticks;
+        }
+        loop {
+            if self.done {
+                return (0.0, 0.0);
+            }
+            let active = match self.active.take() {
+                Some(a) => a,
+                None => {
+                    if self.next >= self.steps.len() {
+                        self.done = true;
+                        continue;
+                    }
+                    let a = self.start_step(&self.steps[self.next], t_s, ticks);
+                    self.next += 1;
+                    a
+                }
+            };
+            match active {
+                Active::Waypoint { points, rpm, mut next, mut turning, inner } => {
+                    if !Self::finished(&inner, t_s, ticks) {
+                        let cmd = Self::rpms(&inner);
+                        self.active = Some(Active::Waypoint { points, rpm, next, turning, inner });
+                        return cmd;
+                    }
+                    if let Some(leg) = self.next_waypoint_leg(&points, rpm, &mut next, &mut turning, ticks) {
+                        self.active = Some(Active::Waypoint { points, rpm, next, turning, inner: Box::new(leg) });
+                    }
+                }
+                a => {
+                    if !Self::finished(&a, t_s, ticks) {
+                        let cmd = Self::rpms(&a);
+                        self.active = Some(a);
+                        return cmd;
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geom() -> Geometry {
+        Geometry { wheel_diameter_m: 0.08, track_m: 0.2, ticks_per_rev: 1788.0 }
+    }
+
+    #[test]
+    fn repeat_flattens() {
+        let sq = [MotionStep::Repeat {
+            times: 4,
+            steps: vec![MotionStep::Straight { metres: 1.0, rpm: 20.0 }, MotionStep::Turn { degrees: 90.0, rpm: 20.0 }],
+        }];
+        assert_eq!(flatten(&sq).len(), 8);
+    }
+
+    #[test]
+    fn straight_ends_on_ticks_turn_sign() {
+        let mut r = MotionRunner::new(
+            &[MotionStep::Straight { metres: 1.0, rpm: 20.0 }, MotionStep::Turn { degrees: -90.0, rpm: 10.0 }],
+            geom(),
+            Pose2::default(),
+        );
+        let target = geom().ticks_for(1.0).ceil() as i64; // 7114.6 → 7115
+        assert_eq!(r.command(0.0, (0, 0)), (20.0, 20.0));
+        assert_eq!(r.command(1.0, (target - 1, target - 1)), (20.0, 20.0));
+        // Reaching the target switches to the clockwise turn: left forward, right backward.
+        assert_eq!(r.command(2.0, (target, target)), (10.0, -10.0));
+        let odo = r.odometry();
+        assert!((odo.x_m - geom().metres_for(target as f64)).abs() < 1e-12 && odo.y_m.abs() < 1e-12);
+        let turn = geom().ticks_for(std::f64::consts::FRAC_PI_2 * 0.1).ceil() as i64;
+        assert_eq!(r.command(3.0, (target + turn, target - turn)), (0.0, 0.0));
+        assert!(r.is_done());
+        assert!((r.odometry().theta_rad + std::f64::consts::FRAC_PI_2).abs() < 2e-3);
+    }
+}

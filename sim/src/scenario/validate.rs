@@ -1,0 +1,324 @@
+//! Semantic checks after parsing: finite numbers, positive sizes, usable walls, a robot that
+//! does not start inside a wall or a box, existing PNG files, a sane camera and physics rate.
+//! The first problem found is returned as a one-line [`ScenarioError::Invalid`].
+
+use crate::motion::MotionStep;
+use crate::world::{TextureSpec, P2};
+
+use super::{Scenario, ScenarioError};
+
+/// Minimum physics rate, Hz.
+pub const MIN_PHYSICS_HZ: f64 = 100.0;
+
+/// Maximum number of steps after expanding `Repeat` blocks.
+pub const MAX_STEPS: u64 = 1_000_000;
+
+fn flat_len(steps: &[MotionStep]) -> u64 {
+    steps
+        .iter()
+        .map(|s| match s {
+            MotionStep::Repeat { times, steps } => u64::from(*times).saturating_mul(flat_len(steps)),
+            _ => 1,
+        })
+        .fold(0u64, |a, b| a.saturating_add(b))
+}
+
+struct Ctx<'a> {
+    origin: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid { origin: self.origin.to_string(), field: field.into(), message: message.into() }
+    }
+    fn finite(&self, field: &str, v: f64) -> Result<(), ScenarioError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be a finite number, got {v}")))
+        }
+    }
+    fn positive(&self, field: &str, v: f64) -> Result<(), ScenarioError> {
+        self.finite(field, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be > 0, got {v}")))
+        }
+    }
+    fn non_negative(&self, field: &str, v: f64) -> Result<(), ScenarioError> {
+        self.finite(field, v)?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("must be >= 0, got {v}")))
+        }
+    }
+    fn point(&self, field: &str, p: P2) -> Result<(), ScenarioError> {
+        self.finite(&format!("{field}.0"), p.0)?;
+        self.finite(&format!("{field}.1"), p.1)
+    }
+}
+
+/// Distance from point `p` to segment `a`–`b`.
+pub fn point_segment_distance(p: P2, a: P2, b: P2) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 { (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+}
+
+/// Distance from point `p` to a rotated rectangle (0 inside).
+pub fn point_box_distance(p: P2, center: P2, size: P2, yaw_deg: f64) -> f64 {
+    let (s, c) = yaw_deg.to_radians().sin_cos();
+    let (rx, ry) = (p.0 - center.0, p.1 - center.1);
+    let (lx, ly) = (c * rx + s * ry, -s * rx + c * ry);
+    let ox = (lx.abs() - 0.5 * size.0).max(0.0);
+    let oy = (ly.abs() - 0.5 * size.1).max(0.0);
+    ox.hypot(oy)
+}
+
+impl Scenario {
+    /// Checks the parsed scenario; the first problem is returned.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let cx = Ctx { origin: &self.origin };
+        cx.finite("physics_hz", self.physics_hz)?;
+        if self.physics_hz < MIN_PHYSICS_HZ {
+            return Err(cx.err("physics_hz", format!("must be >= {MIN_PHYSICS_HZ} Hz, got {}", self.physics_hz)));
+        }
+        self.validate_world(&cx)?;
+        self.validate_robot(&cx)?;
+        self.validate_camera(&cx)?;
+        self.validate_noise(&cx)?;
+        if self.motion.is_empty() {
+            return Err(cx.err("motion", "the motion script is empty (use Wait(seconds: ...) for a static robot)"));
+        }
+        for (i, s) in self.motion.iter().enumerate() {
+            self.validate_step(&cx, &format!("motion[{i}]"), s)?;
+        }
+        let n = flat_len(&self.motion);
+        if n > MAX_STEPS {
+            return Err(cx.err("motion", format!("the script expands to {n} steps (> {MAX_STEPS})")));
+        }
+        Ok(())
+    }
+
+    fn validate_texture(&self, cx: &Ctx, f: &str, t: &TextureSpec) -> Result<(), ScenarioError> {
+        match t {
+            TextureSpec::Uniform { .. } => Ok(()),
+            TextureSpec::Checker { square_m, margin_m, .. } => {
+                cx.positive(&format!("{f}.square_m"), *square_m)?;
+                cx.non_negative(&format!("{f}.margin_m"), *margin_m)
+            }
+            TextureSpec::Noise { scale_m, octaves, texel_m, .. } => {
+                cx.positive(&format!("{f}.scale_m"), *scale_m)?;
+                cx.positive(&format!("{f}.texel_m"), *texel_m)?;
+                if !(1..=8).contains(octaves) {
+                    return Err(cx.err(format!("{f}.octaves"), format!("must be 1..=8, got {octaves}")));
+                }
+                Ok(())
+            }
+            TextureSpec::Poster { texel_m, tile_m, .. } => {
+                cx.positive(&format!("{f}.texel_m"), *texel_m)?;
+                cx.positive(&format!("{f}.tile_m.0"), tile_m.0)?;
+                cx.positive(&format!("{f}.tile_m.1"), tile_m.1)
+            }
+            TextureSpec::Bricks { brick_m, mortar_m, texel_m, .. } => {
+                cx.positive(&format!("{f}.brick_m.0"), brick_m.0)?;
+                cx.positive(&format!("{f}.brick_m.1"), brick_m.1)?;
+                cx.non_negative(&format!("{f}.mortar_m"), *mortar_m)?;
+                cx.positive(&format!("{f}.texel_m"), *texel_m)
+            }
+            TextureSpec::Png { path, texel_m } => {
+                cx.positive(&format!("{f}.texel_m"), *texel_m)?;
+                let full = self.base_dir.join(path);
+                if !full.is_file() {
+                    return Err(cx.err(format!("{f}.path"), format!("PNG file not found: {}", full.display())));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn validate_world(&self, cx: &Ctx) -> Result<(), ScenarioError> {
+        let w = &self.world;
+        let start = (self.robot.start.x_m, self.robot.start.y_m);
+        let radius = self.robot.footprint_radius_m;
+        for (i, wall) in w.walls.iter().enumerate() {
+            let f = format!("world.walls[{i}]");
+            if wall.points.len() < 2 {
+                return Err(cx.err(format!("{f}.points"), format!("a wall needs at least 2 points, got {}", wall.points.len())));
+            }
+            for (k, p) in wall.points.iter().enumerate() {
+                cx.point(&format!("{f}.points[{k}]"), *p)?;
+            }
+            cx.positive(&format!("{f}.height_m"), wall.height_m)?;
+            self.validate_texture(cx, &format!("{f}.texture"), &wall.texture)?;
+            let n = wall.points.len();
+            let segs = if wall.closed && n > 2 { n } else { n - 1 };
+            for k in 0..segs {
+                let (a, b) = (wall.points[k], wall.points[(k + 1) % n]);
+                if (b.0 - a.0).hypot(b.1 - a.1) < 1e-9 {
+                    return Err(cx.err(format!("{f}.points"), format!("segment {k} ({:?} -> {:?}) has zero length", a, b)));
+                }
+                let d = point_segment_distance(start, a, b);
+                if d < radius {
+                    return Err(cx.err(
+                        "robot.start",
+                        format!("robot spawned inside/overlapping {f} segment {k}: distance {d:.3} m < footprint radius {radius} m"),
+                    ));
+                }
+            }
+        }
+        for (i, b) in w.boxes.iter().enumerate() {
+            let f = format!("world.boxes[{i}]");
+            cx.point(&format!("{f}.center"), b.center)?;
+            cx.positive(&format!("{f}.size.0"), b.size.0)?;
+            cx.positive(&format!("{f}.size.1"), b.size.1)?;
+            cx.finite(&format!("{f}.yaw_deg"), b.yaw_deg)?;
+            cx.positive(&format!("{f}.height_m"), b.height_m)?;
+            self.validate_texture(cx, &format!("{f}.texture"), &b.texture)?;
+            let d = point_box_distance(start, b.center, b.size, b.yaw_deg);
+            if d < radius {
+                return Err(cx.err("robot.start", format!("robot spawned inside/overlapping {f}: distance {d:.3} m < footprint radius {radius} m")));
+            }
+        }
+        for (i, q) in w.quads.iter().enumerate() {
+            let f = format!("world.quads[{i}]");
+            for (k, v) in [q.center.0, q.center.1, q.center.2, q.rpy_deg.0, q.rpy_deg.1, q.rpy_deg.2].into_iter().enumerate() {
+                cx.finite(&format!("{f}.{}", if k < 3 { "center" } else { "rpy_deg" }), v)?;
+            }
+            cx.positive(&format!("{f}.size.0"), q.size.0)?;
+            cx.positive(&format!("{f}.size.1"), q.size.1)?;
+            self.validate_texture(cx, &format!("{f}.texture"), &q.texture)?;
+        }
+        if let Some(t) = &w.floor {
+            self.validate_texture(cx, "world.floor", t)?;
+        }
+        if let Some(c) = &w.ceiling {
+            cx.positive("world.ceiling.height_m", c.height_m)?;
+            self.validate_texture(cx, "world.ceiling.texture", &c.texture)?;
+        }
+        Ok(())
+    }
+
+    fn validate_robot(&self, cx: &Ctx) -> Result<(), ScenarioError> {
+        let r = &self.robot;
+        cx.positive("robot.wheel_diameter_m", r.wheel_diameter_m)?;
+        cx.positive("robot.track_m", r.track_m)?;
+        cx.positive("robot.max_rpm", r.max_rpm)?;
+        cx.non_negative("robot.motor_tau_s", r.motor_tau_s)?;
+        if r.ticks_per_rev == 0 {
+            return Err(cx.err("robot.ticks_per_rev", "must be > 0"));
+        }
+        cx.finite("robot.start.x_m", r.start.x_m)?;
+        cx.finite("robot.start.y_m", r.start.y_m)?;
+        cx.finite("robot.start.theta_deg", r.start.theta_deg)?;
+        cx.non_negative("robot.friction_mu", r.friction_mu)?;
+        cx.positive("robot.mass_kg", r.mass_kg)?;
+        cx.positive("robot.wheel_load_fraction", r.wheel_load_fraction)?;
+        if r.wheel_load_fraction > 1.0 {
+            return Err(cx.err("robot.wheel_load_fraction", format!("must be <= 1, got {}", r.wheel_load_fraction)));
+        }
+        cx.positive("robot.footprint_radius_m", r.footprint_radius_m)?;
+        let p = &r.pid;
+        cx.finite("robot.pid.kp", p.kp)?;
+        cx.finite("robot.pid.ki", p.ki)?;
+        cx.finite("robot.pid.kd", p.kd)?;
+        cx.non_negative("robot.pid.min_duty_pct", p.min_duty_pct)?;
+        cx.positive("robot.pid.max_duty_pct", p.max_duty_pct)?;
+        if p.min_duty_pct > p.max_duty_pct || p.max_duty_pct > 100.0 {
+            return Err(cx.err("robot.pid", format!("need 0 <= min_duty_pct <= max_duty_pct <= 100, got {} and {}", p.min_duty_pct, p.max_duty_pct)));
+        }
+        Ok(())
+    }
+
+    fn validate_camera(&self, cx: &Ctx) -> Result<(), ScenarioError> {
+        let c = &self.camera;
+        if c.width == 0 || c.height == 0 {
+            return Err(cx.err("camera", format!("image size must be non-zero, got {}x{}", c.width, c.height)));
+        }
+        cx.positive("camera.fx", c.fx)?;
+        cx.positive("camera.fy", c.fy)?;
+        for (n, v) in [("cx", c.cx), ("cy", c.cy), ("k1", c.k1), ("k2", c.k2), ("p1", c.p1), ("p2", c.p2), ("k3", c.k3)] {
+            cx.finite(&format!("camera.{n}"), v)?;
+        }
+        cx.positive("camera.rate_hz", c.rate_hz)?;
+        if c.rate_hz > self.physics_hz {
+            return Err(cx.err("camera.rate_hz", format!("{} Hz exceeds physics_hz {}", c.rate_hz, self.physics_hz)));
+        }
+        if c.supersample == 0 {
+            return Err(cx.err("camera.supersample", "must be >= 1"));
+        }
+        cx.non_negative("camera.pixel_noise_sigma", c.pixel_noise_sigma)?;
+        cx.non_negative("camera.vignetting", c.vignetting)?;
+        let m = &c.mount;
+        for (n, v) in [("x_m", m.x_m), ("y_m", m.y_m), ("yaw_deg", m.yaw_deg), ("pitch_deg", m.pitch_deg)] {
+            cx.finite(&format!("camera.mount.{n}"), v)?;
+        }
+        cx.positive("camera.mount.z_m", m.z_m)
+    }
+
+    fn validate_noise(&self, cx: &Ctx) -> Result<(), ScenarioError> {
+        cx.non_negative("noise.encoder_sigma_rpm", self.noise.encoder_sigma_rpm)?;
+        cx.positive("noise.wheel_radius_scale.0", self.noise.wheel_radius_scale.0)?;
+        cx.positive("noise.wheel_radius_scale.1", self.noise.wheel_radius_scale.1)
+    }
+
+    fn rpm_ok(&self, cx: &Ctx, f: &str, rpm: f64) -> Result<(), ScenarioError> {
+        cx.positive(f, rpm)?;
+        if rpm > self.robot.max_rpm {
+            return Err(cx.err(f, format!("{rpm} RPM exceeds robot.max_rpm {}", self.robot.max_rpm)));
+        }
+        Ok(())
+    }
+
+    fn validate_step(&self, cx: &Ctx, f: &str, s: &MotionStep) -> Result<(), ScenarioError> {
+        let max = self.robot.max_rpm;
+        match s {
+            MotionStep::Drive { left_rpm, right_rpm, seconds } => {
+                for (n, v) in [("left_rpm", *left_rpm), ("right_rpm", *right_rpm)] {
+                    cx.finite(&format!("{f}.{n}"), v)?;
+                    if v.abs() > max {
+                        return Err(cx.err(format!("{f}.{n}"), format!("|{v}| RPM exceeds robot.max_rpm {max}")));
+                    }
+                }
+                cx.non_negative(&format!("{f}.seconds"), *seconds)
+            }
+            MotionStep::Straight { metres, rpm } => {
+                cx.finite(&format!("{f}.metres"), *metres)?;
+                self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
+            }
+            MotionStep::Turn { degrees, rpm } => {
+                cx.finite(&format!("{f}.degrees"), *degrees)?;
+                self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
+            }
+            MotionStep::Arc { radius_m, degrees, rpm } => {
+                cx.positive(&format!("{f}.radius_m"), *radius_m)?;
+                cx.finite(&format!("{f}.degrees"), *degrees)?;
+                self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)?;
+                let outer = rpm * (1.0 + 0.5 * self.robot.track_m / radius_m);
+                if outer > max {
+                    return Err(cx.err(f, format!("outer wheel needs {outer:.1} RPM > robot.max_rpm {max}")));
+                }
+                Ok(())
+            }
+            MotionStep::Waypoints { points, rpm } => {
+                if points.is_empty() {
+                    return Err(cx.err(format!("{f}.points"), "no waypoints"));
+                }
+                for (k, p) in points.iter().enumerate() {
+                    cx.point(&format!("{f}.points[{k}]"), *p)?;
+                }
+                self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
+            }
+            MotionStep::Wait { seconds } => cx.non_negative(&format!("{f}.seconds"), *seconds),
+            MotionStep::Repeat { steps, .. } => {
+                for (k, st) in steps.iter().enumerate() {
+                    self.validate_step(cx, &format!("{f}.steps[{k}]"), st)?;
+                }
+                Ok(())
+            }
+        }
+    }
+}

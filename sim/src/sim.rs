@@ -1,0 +1,249 @@
+//! The simulation loop: fixed physics steps, 0.1 s encoder windows, camera-rate frame ticks.
+//!
+//! Per physics step (Δt = 1/physics_hz): the motion script reads the robot's encoder ticks and
+//! sets the wheel set points; the motors turn the wheels at the PID's duty; encoders count the
+//! true wheel rotation; the body moves — exactly by Eq 2.30 in `Kinematic` mode, or in Rapier
+//! under bounded wheel impulses in `Dynamic` mode. Every 0.1 s an encoder window closes
+//! (measured RPM with noise, thesis §5.6) and the 10 Hz wheel PID updates from those readings.
+//! [`Simulation::advance_frame`] runs steps up to the next camera time (frame n at n/rate_hz).
+
+use crate::physics::{ChassisParams, Physics, PhysicsError};
+use crate::motion::{Geometry, MotionRunner};
+use crate::robot::dynamics::SlipModel;
+use crate::robot::encoder::Encoder;
+use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
+use crate::robot::motor::Motor;
+use crate::robot::pid::WheelPid;
+use crate::scenario::{RobotMode, Scenario, ScenarioError};
+use crate::truth::BodyTruth;
+
+/// Length of an encoder window (and of the PID period), seconds.
+pub const ENCODER_WINDOW_S: f64 = 0.1;
+
+const TIME_EPS_S: f64 = 1e-9;
+
+/// Errors creating a simulation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The physics world could not be built.
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+}
+
+/// One encoder window as the robot reads it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EncoderReading {
+    /// End of the window, seconds.
+    pub t_s: f64,
+    /// Window length, seconds.
+    pub dt_s: f64,
+    /// Cumulative left ticks at the end of the window.
+    pub left_ticks: i64,
+    /// Cumulative right ticks at the end of the window.
+    pub right_ticks: i64,
+    /// Measured left wheel speed, RPM: Δticks·60/(N·Δt) + noise.
+    pub left_rpm: f64,
+    /// Measured right wheel speed, RPM.
+    pub right_rpm: f64,
+}
+
+/// What happened up to one camera instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameTick {
+    /// Frame number (0 at t = 0).
+    pub index: u64,
+    /// Frame time, seconds.
+    pub t_s: f64,
+    /// Ground truth at the frame time.
+    pub truth: BodyTruth,
+    /// Encoder windows completed since the previous frame.
+    pub encoders: Vec<EncoderReading>,
+}
+
+enum Body {
+    Kinematic { pose: Pose2, twist: (f64, f64) },
+    Dynamic { physics: Box<Physics>, slip: SlipModel },
+}
+
+/// A running simulation of one scenario (without rendering).
+pub struct Simulation {
+    physics_hz: f64,
+    dt_s: f64,
+    steps: u64,
+    body: Body,
+    motors: [Motor; 2],
+    pids: [WheelPid; 2],
+    encoders: [Encoder; 2],
+    wheel_radius_m: [f64; 2],
+    track_m: f64,
+    runner: MotionRunner,
+    window_start_step: u64,
+    windows_closed: u64,
+    pending: Vec<EncoderReading>,
+    frame_rate_hz: f64,
+    next_frame: u64,
+    finished: bool,
+}
+
+impl Simulation {
+    /// Builds the simulation (validates the scenario first).
+    pub fn new(sc: &Scenario) -> Result<Self, SimError> {
+        sc.validate()?;
+        let r = &sc.robot;
+        let dt_s = 1.0 / sc.physics_hz;
+        let theta = r.start.theta_deg.to_radians();
+        let start = Pose2 { x_m: r.start.x_m, y_m: r.start.y_m, theta_rad: theta };
+        let body = match r.mode {
+            RobotMode::Kinematic => Body::Kinematic { pose: start, twist: (0.0, 0.0) },
+            RobotMode::Dynamic => {
+                let chassis = ChassisParams { mass_kg: r.mass_kg, radius_m: r.footprint_radius_m, x_m: start.x_m, y_m: start.y_m, theta_rad: theta };
+                let physics = Physics::new(&sc.world, chassis, dt_s)?;
+                let slip = SlipModel::new(physics.mass_kg(), physics.inertia_kgm2(), r.track_m, r.friction_mu, r.wheel_load_fraction);
+                Body::Dynamic { physics: Box::new(physics), slip }
+            }
+        };
+        let geom = Geometry { wheel_diameter_m: r.wheel_diameter_m, track_m: r.track_m, ticks_per_rev: f64::from(r.ticks_per_rev) };
+        let sigma = sc.noise.encoder_sigma_rpm;
+        let nominal = 0.5 * r.wheel_diameter_m;
+        Ok(Simulation {
+            physics_hz: sc.physics_hz,
+            dt_s,
+            steps: 0,
+            body,
+            motors: [Motor::new(r.max_rpm, r.motor_tau_s), Motor::new(r.max_rpm, r.motor_tau_s)],
+            pids: [WheelPid::new(r.pid, r.max_rpm), WheelPid::new(r.pid, r.max_rpm)],
+            encoders: [
+                Encoder::new(r.ticks_per_rev, sigma, crate::rng::stream(sc.seed, "encoder.left")),
+                Encoder::new(r.ticks_per_rev, sigma, crate::rng::stream(sc.seed, "encoder.right")),
+            ],
+            wheel_radius_m: [nominal * sc.noise.wheel_radius_scale.0, nominal * sc.noise.wheel_radius_scale.1],
+            track_m: r.track_m,
+            runner: MotionRunner::new(&sc.motion, geom, start),
+            window_start_step: 0,
+            windows_closed: 0,
+            pending: Vec::new(),
+            frame_rate_hz: sc.camera.rate_hz,
+            next_frame: 0,
+            finished: false,
+        })
+    }
+
+    /// Simulation time, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 / self.physics_hz
+    }
+
+    /// Fixed physics step, seconds.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// True once the motion script has finished.
+    pub fn is_done(&self) -> bool {
+        self.runner.is_done()
+    }
+
+    /// True pose of the robot body.
+    pub fn pose(&self) -> Pose2 {
+        let t = self.truth();
+        Pose2 { x_m: t.x_m, y_m: t.y_m, theta_rad: t.theta_rad }
+    }
+
+    /// Full ground truth of the body now.
+    pub fn truth(&self) -> BodyTruth {
+        match &self.body {
+            Body::Kinematic { pose, twist } => BodyTruth { x_m: pose.x_m, y_m: pose.y_m, theta_rad: wrap_angle(pose.theta_rad), v_mps: twist.0, omega_radps: twist.1 },
+            Body::Dynamic { physics, .. } => {
+                let s = physics.state();
+                let (sn, cs) = s.theta_rad.sin_cos();
+                BodyTruth { x_m: s.x_m, y_m: s.y_m, theta_rad: s.theta_rad, v_mps: cs * s.vx_mps + sn * s.vy_mps, omega_radps: s.omega_radps }
+            }
+        }
+    }
+
+    /// Cumulative encoder ticks (left, right), as the robot reads them.
+    pub fn encoder_ticks(&self) -> (i64, i64) {
+        (self.encoders[0].ticks(), self.encoders[1].ticks())
+    }
+
+    /// True cumulative wheel angles (left, right), radians.
+    pub fn wheel_angles_rad(&self) -> (f64, f64) {
+        (self.encoders[0].true_angle_rad(), self.encoders[1].true_angle_rad())
+    }
+
+    /// The robot's own dead-reckoned pose (from ticks, nominal geometry).
+    pub fn odometry(&self) -> Pose2 {
+        self.runner.odometry()
+    }
+
+    /// True when the chassis touches a wall or box (always false in `Kinematic` mode).
+    pub fn in_contact(&self) -> bool {
+        matches!(&self.body, Body::Dynamic { physics, .. } if physics.in_contact())
+    }
+
+    /// One fixed physics step.
+    pub fn step(&mut self) {
+        let t = self.time_s();
+        let cmd = self.runner.command(t, self.encoder_ticks());
+        self.pids[0].set_target(cmd.0);
+        self.pids[1].set_target(cmd.1);
+        let mut dist = [0.0; 2];
+        for i in 0..2 {
+            let dangle = self.motors[i].step(self.pids[i].duty_pct(), self.dt_s);
+            self.encoders[i].advance(dangle);
+            dist[i] = dangle * self.wheel_radius_m[i];
+        }
+        let surface = (dist[0] / self.dt_s, dist[1] / self.dt_s);
+        match &mut self.body {
+            Body::Kinematic { pose, twist } => {
+                *pose = arc_update(*pose, dist[0], dist[1], self.track_m);
+                *twist = body_twist(surface.0, surface.1, self.track_m);
+            }
+            Body::Dynamic { physics, slip } => {
+                let s = physics.state();
+                let imp = slip.impulses((s.x_m, s.y_m, s.theta_rad), (s.vx_mps, s.vy_mps, s.omega_radps), surface, self.dt_s);
+                for w in &imp {
+                    physics.apply_impulse_at_point(w.impulse, w.point);
+                }
+                physics.step();
+            }
+        }
+        self.steps += 1;
+        let window_end = (self.windows_closed + 1) as f64 * ENCODER_WINDOW_S;
+        if self.time_s() >= window_end - TIME_EPS_S {
+            self.close_window();
+        }
+    }
+
+    fn close_window(&mut self) {
+        let dt = (self.steps - self.window_start_step) as f64 / self.physics_hz;
+        let (lt, lr) = self.encoders[0].close_window(dt);
+        let (rt, rr) = self.encoders[1].close_window(dt);
+        self.pids[0].update(lr, dt);
+        self.pids[1].update(rr, dt);
+        self.pending.push(EncoderReading { t_s: self.time_s(), dt_s: dt, left_ticks: lt, right_ticks: rt, left_rpm: lr, right_rpm: rr });
+        self.window_start_step = self.steps;
+        self.windows_closed += 1;
+    }
+
+    /// Runs physics to the next camera time and reports it; `None` after the frame that follows
+    /// the end of the motion script.
+    pub fn advance_frame(&mut self) -> Option<FrameTick> {
+        if self.finished {
+            return None;
+        }
+        let index = self.next_frame;
+        let t_frame = index as f64 / self.frame_rate_hz;
+        while self.time_s() < t_frame - TIME_EPS_S {
+            self.step();
+        }
+        if self.runner.is_done() {
+            self.finished = true;
+        }
+        self.next_frame += 1;
+        Some(FrameTick { index, t_s: self.time_s(), truth: self.truth(), encoders: std::mem::take(&mut self.pending) })
+    }
+}
