@@ -112,10 +112,27 @@ pub fn flatten(steps: &[MotionStep]) -> Vec<MotionStep> {
 /// A primitive the executor runs: set points plus an end condition.
 #[derive(Debug, Clone, PartialEq)]
 enum Active {
-    Timed { left_rpm: f64, right_rpm: f64, end_s: f64 },
+    Timed {
+        left_rpm: f64,
+        right_rpm: f64,
+        end_s: f64,
+    },
     /// Ends when wl·ΔL + wr·ΔR ≥ target (ticks since the start).
-    Ticks { left_rpm: f64, right_rpm: f64, wl: f64, wr: f64, target: f64, start: (i64, i64) },
-    Waypoint { points: Vec<P2>, rpm: f64, next: usize, turning: bool, inner: Box<Active> },
+    Ticks {
+        left_rpm: f64,
+        right_rpm: f64,
+        wl: f64,
+        wr: f64,
+        target: f64,
+        start: (i64, i64),
+    },
+    Waypoint {
+        points: Vec<P2>,
+        rpm: f64,
+        next: usize,
+        turning: bool,
+        inner: Box<Active>,
+    },
 }
 
 /// Executes a script from encoder ticks and time; yields wheel set points.
@@ -133,7 +150,15 @@ pub struct MotionRunner {
 impl MotionRunner {
     /// A runner for `steps`; `start` is the pose the robot believes it starts at.
     pub fn new(steps: &[MotionStep], geom: Geometry, start: Pose2) -> Self {
-        MotionRunner { steps: flatten(steps), next: 0, active: None, geom, odom: start, last_ticks: (0, 0), done: false }
+        MotionRunner {
+            steps: flatten(steps),
+            next: 0,
+            active: None,
+            geom,
+            odom: start,
+            last_ticks: (0, 0),
+            done: false,
+        }
     }
 
     /// True when the whole script has been executed.
@@ -146,46 +171,104 @@ impl MotionRunner {
         self.odom
     }
 
-    fn ticks_prim(&self, l: f64, r: f64, wl: f64, wr: f64, target_m: f64, now: (i64, i64)) -> Active {
-        Active::Ticks { left_rpm: l, right_rpm: r, wl, wr, target: self.geom.ticks_for(target_m), start: now }
+    fn ticks_prim(
+        &self,
+        l: f64,
+        r: f64,
+        wl: f64,
+        wr: f64,
+        target_m: f64,
+        now: (i64, i64),
+    ) -> Active {
+        Active::Ticks {
+            left_rpm: l,
+            right_rpm: r,
+            wl,
+            wr,
+            target: self.geom.ticks_for(target_m),
+            start: now,
+        }
     }
 
     fn turn_prim(&self, rad: f64, rpm: f64, now: (i64, i64)) -> Active {
         let s = if rad < 0.0 { -1.0 } else { 1.0 };
-        self.ticks_prim(-s * rpm, s * rpm, -0.5 * s, 0.5 * s, rad.abs() * 0.5 * self.geom.track_m, now)
+        self.ticks_prim(
+            -s * rpm,
+            s * rpm,
+            -0.5 * s,
+            0.5 * s,
+            rad.abs() * 0.5 * self.geom.track_m,
+            now,
+        )
     }
 
     fn start_step(&self, step: &MotionStep, t_s: f64, now: (i64, i64)) -> Active {
         match step {
-            MotionStep::Drive { left_rpm, right_rpm, seconds } => {
-                Active::Timed { left_rpm: *left_rpm, right_rpm: *right_rpm, end_s: t_s + seconds }
-            }
-            MotionStep::Wait { seconds } => Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s + seconds },
+            MotionStep::Drive {
+                left_rpm,
+                right_rpm,
+                seconds,
+            } => Active::Timed {
+                left_rpm: *left_rpm,
+                right_rpm: *right_rpm,
+                end_s: t_s + seconds,
+            },
+            MotionStep::Wait { seconds } => Active::Timed {
+                left_rpm: 0.0,
+                right_rpm: 0.0,
+                end_s: t_s + seconds,
+            },
             MotionStep::Straight { metres, rpm } => {
                 let s = if *metres < 0.0 { -1.0 } else { 1.0 };
                 self.ticks_prim(s * rpm, s * rpm, 0.5 * s, 0.5 * s, metres.abs(), now)
             }
             MotionStep::Turn { degrees, rpm } => self.turn_prim(degrees.to_radians(), *rpm, now),
-            MotionStep::Arc { radius_m, degrees, rpm } => {
+            MotionStep::Arc {
+                radius_m,
+                degrees,
+                rpm,
+            } => {
                 let s = if *degrees < 0.0 { -1.0 } else { 1.0 };
                 let k = 0.5 * self.geom.track_m / radius_m;
                 let target = radius_m * degrees.to_radians().abs();
-                self.ticks_prim(rpm * (1.0 - s * k), rpm * (1.0 + s * k), 0.5, 0.5, target, now)
+                self.ticks_prim(
+                    rpm * (1.0 - s * k),
+                    rpm * (1.0 + s * k),
+                    0.5,
+                    0.5,
+                    target,
+                    now,
+                )
             }
             MotionStep::Waypoints { points, rpm } => Active::Waypoint {
                 points: points.clone(),
                 rpm: *rpm,
                 next: 0,
                 turning: false,
-                inner: Box::new(Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s }),
+                inner: Box::new(Active::Timed {
+                    left_rpm: 0.0,
+                    right_rpm: 0.0,
+                    end_s: t_s,
+                }),
             },
             // Flattened away in `new`; an empty block does nothing.
-            MotionStep::Repeat { .. } => Active::Timed { left_rpm: 0.0, right_rpm: 0.0, end_s: t_s },
+            MotionStep::Repeat { .. } => Active::Timed {
+                left_rpm: 0.0,
+                right_rpm: 0.0,
+                end_s: t_s,
+            },
         }
     }
 
     /// Advances the waypoint state machine; returns the next inner primitive or None at the end.
-    fn next_waypoint_leg(&self, points: &[P2], rpm: f64, next: &mut usize, turning: &mut bool, now: (i64, i64)) -> Option<Active> {
+    fn next_waypoint_leg(
+        &self,
+        points: &[P2],
+        rpm: f64,
+        next: &mut usize,
+        turning: &mut bool,
+        now: (i64, i64),
+    ) -> Option<Active> {
         while *next < points.len() {
             let p = points[*next];
             let (dx, dy) = (p.0 - self.odom.x_m, p.1 - self.odom.y_m);
@@ -209,16 +292,29 @@ impl MotionRunner {
     fn finished(a: &Active, t_s: f64, now: (i64, i64)) -> bool {
         match a {
             Active::Timed { end_s, .. } => t_s >= end_s - 1e-9,
-            Active::Ticks { wl, wr, target, start, .. } => {
-                wl * (now.0 - start.0) as f64 + wr * (now.1 - start.1) as f64 >= *target
-            }
+            Active::Ticks {
+                wl,
+                wr,
+                target,
+                start,
+                ..
+            } => wl * (now.0 - start.0) as f64 + wr * (now.1 - start.1) as f64 >= *target,
             Active::Waypoint { .. } => false,
         }
     }
 
     fn rpms(a: &Active) -> (f64, f64) {
         match a {
-            Active::Timed { left_rpm, right_rpm, .. } | Active::Ticks { left_rpm, right_rpm, .. } => (*left_rpm, *right_rpm),
+            Active::Timed {
+                left_rpm,
+                right_rpm,
+                ..
+            }
+            | Active::Ticks {
+                left_rpm,
+                right_rpm,
+                ..
+            } => (*left_rpm, *right_rpm),
             Active::Waypoint { inner, .. } => Self::rpms(inner),
         }
     }
@@ -228,7 +324,12 @@ impl MotionRunner {
     pub fn command(&mut self, t_s: f64, ticks: (i64, i64)) -> (f64, f64) {
         let (dl, dr) = (ticks.0 - self.last_ticks.0, ticks.1 - self.last_ticks.1);
         if dl != 0 || dr != 0 {
-            self.odom = arc_update(self.odom, self.geom.metres_for(dl as f64), self.geom.metres_for(dr as f64), self.geom.track_m);
+            self.odom = arc_update(
+                self.odom,
+                self.geom.metres_for(dl as f64),
+                self.geom.metres_for(dr as f64),
+                self.geom.track_m,
+            );
             self.last_ticks = ticks;
         }
         loop {
@@ -248,14 +349,34 @@ impl MotionRunner {
                 }
             };
             match active {
-                Active::Waypoint { points, rpm, mut next, mut turning, inner } => {
+                Active::Waypoint {
+                    points,
+                    rpm,
+                    mut next,
+                    mut turning,
+                    inner,
+                } => {
                     if !Self::finished(&inner, t_s, ticks) {
                         let cmd = Self::rpms(&inner);
-                        self.active = Some(Active::Waypoint { points, rpm, next, turning, inner });
+                        self.active = Some(Active::Waypoint {
+                            points,
+                            rpm,
+                            next,
+                            turning,
+                            inner,
+                        });
                         return cmd;
                     }
-                    if let Some(leg) = self.next_waypoint_leg(&points, rpm, &mut next, &mut turning, ticks) {
-                        self.active = Some(Active::Waypoint { points, rpm, next, turning, inner: Box::new(leg) });
+                    if let Some(leg) =
+                        self.next_waypoint_leg(&points, rpm, &mut next, &mut turning, ticks)
+                    {
+                        self.active = Some(Active::Waypoint {
+                            points,
+                            rpm,
+                            next,
+                            turning,
+                            inner: Box::new(leg),
+                        });
                     }
                 }
                 a => {
@@ -275,14 +396,27 @@ mod tests {
     use super::*;
 
     fn geom() -> Geometry {
-        Geometry { wheel_diameter_m: 0.08, track_m: 0.2, ticks_per_rev: 1788.0 }
+        Geometry {
+            wheel_diameter_m: 0.08,
+            track_m: 0.2,
+            ticks_per_rev: 1788.0,
+        }
     }
 
     #[test]
     fn repeat_flattens() {
         let sq = [MotionStep::Repeat {
             times: 4,
-            steps: vec![MotionStep::Straight { metres: 1.0, rpm: 20.0 }, MotionStep::Turn { degrees: 90.0, rpm: 20.0 }],
+            steps: vec![
+                MotionStep::Straight {
+                    metres: 1.0,
+                    rpm: 20.0,
+                },
+                MotionStep::Turn {
+                    degrees: 90.0,
+                    rpm: 20.0,
+                },
+            ],
         }];
         assert_eq!(flatten(&sq).len(), 8);
     }
@@ -290,7 +424,16 @@ mod tests {
     #[test]
     fn straight_ends_on_ticks_turn_sign() {
         let mut r = MotionRunner::new(
-            &[MotionStep::Straight { metres: 1.0, rpm: 20.0 }, MotionStep::Turn { degrees: -90.0, rpm: 10.0 }],
+            &[
+                MotionStep::Straight {
+                    metres: 1.0,
+                    rpm: 20.0,
+                },
+                MotionStep::Turn {
+                    degrees: -90.0,
+                    rpm: 10.0,
+                },
+            ],
             geom(),
             Pose2::default(),
         );
@@ -300,7 +443,9 @@ mod tests {
         // Reaching the target switches to the clockwise turn: left forward, right backward.
         assert_eq!(r.command(2.0, (target, target)), (10.0, -10.0));
         let odo = r.odometry();
-        assert!((odo.x_m - geom().metres_for(target as f64)).abs() < 1e-12 && odo.y_m.abs() < 1e-12);
+        assert!(
+            (odo.x_m - geom().metres_for(target as f64)).abs() < 1e-12 && odo.y_m.abs() < 1e-12
+        );
         let turn = geom().ticks_for(std::f64::consts::FRAC_PI_2 * 0.1).ceil() as i64;
         assert_eq!(r.command(3.0, (target + turn, target - turn)), (0.0, 0.0));
         assert!(r.is_done());

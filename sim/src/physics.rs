@@ -84,11 +84,16 @@ impl Physics {
         pw.integration_parameters.dt = dt_s as f32;
         for wall in &world.walls {
             let n = wall.points.len();
-            let segs = if wall.closed && n > 2 { n } else { n.saturating_sub(1) };
+            let segs = if wall.closed && n > 2 {
+                n
+            } else {
+                n.saturating_sub(1)
+            };
             for i in 0..segs {
                 let a = wall.points[i];
                 let b = wall.points[(i + 1) % n];
-                let c = ColliderBuilder::segment(v2(a.0, a.1), v2(b.0, b.1)).friction(WALL_FRICTION);
+                let c =
+                    ColliderBuilder::segment(v2(a.0, a.1), v2(b.0, b.1)).friction(WALL_FRICTION);
                 pw.insert_collider(c, None);
             }
         }
@@ -111,8 +116,18 @@ impl Physics {
         let b = &pw.bodies[handle];
         let mass_kg = f64::from(b.mass());
         let inv_i = f64::from(b.mass_properties().effective_world_inv_inertia);
-        let inertia_kgm2 = if inv_i > 0.0 { 1.0 / inv_i } else { 0.5 * chassis.mass_kg * chassis.radius_m.powi(2) };
-        Ok(Physics { world: pw, chassis: handle, chassis_collider: ch, mass_kg, inertia_kgm2 })
+        let inertia_kgm2 = if inv_i > 0.0 {
+            1.0 / inv_i
+        } else {
+            0.5 * chassis.mass_kg * chassis.radius_m.powi(2)
+        };
+        Ok(Physics {
+            world: pw,
+            chassis: handle,
+            chassis_collider: ch,
+            mass_kg,
+            inertia_kgm2,
+        })
     }
 
     /// Chassis mass as Rapier sees it, kg.

@@ -64,14 +64,23 @@ mod tests {
 
     #[test]
     fn streams_are_reproducible_and_independent() {
-        let a: Vec<u64> = (0..4).map(|_| 0).scan(stream(7, "enc"), |r, _: u64| Some(r.next_u64())).collect();
-        let b: Vec<u64> = (0..4).map(|_| 0).scan(stream(7, "enc"), |r, _: u64| Some(r.next_u64())).collect();
+        let a: Vec<u64> = (0..4)
+            .map(|_| 0)
+            .scan(stream(7, "enc"), |r, _: u64| Some(r.next_u64()))
+            .collect();
+        let b: Vec<u64> = (0..4)
+            .map(|_| 0)
+            .scan(stream(7, "enc"), |r, _: u64| Some(r.next_u64()))
+            .collect();
         assert_eq!(a, b);
         let c = stream(7, "pixel").next_u64();
         let d = stream(8, "enc").next_u64();
         let e = indexed_stream(7, "enc", 0).next_u64();
         let f = indexed_stream(7, "enc", 1).next_u64();
         assert!(c != a[0] && d != a[0] && e != a[0] && e != f);
-        assert_eq!(frame_stream(7, "enc", 3).next_u64(), indexed_stream(7, "enc", 3).next_u64());
+        assert_eq!(
+            frame_stream(7, "enc", 3).next_u64(),
+            indexed_stream(7, "enc", 3).next_u64()
+        );
     }
 }

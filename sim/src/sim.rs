@@ -7,8 +7,8 @@
 //! (measured RPM with noise, thesis §5.6) and the 10 Hz wheel PID updates from those readings.
 //! [`Simulation::advance_frame`] runs steps up to the next camera time (frame n at n/rate_hz).
 
-use crate::physics::{ChassisParams, Physics, PhysicsError};
 use crate::motion::{Geometry, MotionRunner};
+use crate::physics::{ChassisParams, Physics, PhysicsError};
 use crate::robot::dynamics::SlipModel;
 use crate::robot::encoder::Encoder;
 use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
@@ -64,8 +64,14 @@ pub struct FrameTick {
 }
 
 enum Body {
-    Kinematic { pose: Pose2, twist: (f64, f64) },
-    Dynamic { physics: Box<Physics>, slip: SlipModel },
+    Kinematic {
+        pose: Pose2,
+        twist: (f64, f64),
+    },
+    Dynamic {
+        physics: Box<Physics>,
+        slip: SlipModel,
+    },
 }
 
 /// A running simulation of one scenario (without rendering).
@@ -95,17 +101,43 @@ impl Simulation {
         let r = &sc.robot;
         let dt_s = 1.0 / sc.physics_hz;
         let theta = r.start.theta_deg.to_radians();
-        let start = Pose2 { x_m: r.start.x_m, y_m: r.start.y_m, theta_rad: theta };
+        let start = Pose2 {
+            x_m: r.start.x_m,
+            y_m: r.start.y_m,
+            theta_rad: theta,
+        };
         let body = match r.mode {
-            RobotMode::Kinematic => Body::Kinematic { pose: start, twist: (0.0, 0.0) },
+            RobotMode::Kinematic => Body::Kinematic {
+                pose: start,
+                twist: (0.0, 0.0),
+            },
             RobotMode::Dynamic => {
-                let chassis = ChassisParams { mass_kg: r.mass_kg, radius_m: r.footprint_radius_m, x_m: start.x_m, y_m: start.y_m, theta_rad: theta };
+                let chassis = ChassisParams {
+                    mass_kg: r.mass_kg,
+                    radius_m: r.footprint_radius_m,
+                    x_m: start.x_m,
+                    y_m: start.y_m,
+                    theta_rad: theta,
+                };
                 let physics = Physics::new(&sc.world, chassis, dt_s)?;
-                let slip = SlipModel::new(physics.mass_kg(), physics.inertia_kgm2(), r.track_m, r.friction_mu, r.wheel_load_fraction);
-                Body::Dynamic { physics: Box::new(physics), slip }
+                let slip = SlipModel::new(
+                    physics.mass_kg(),
+                    physics.inertia_kgm2(),
+                    r.track_m,
+                    r.friction_mu,
+                    r.wheel_load_fraction,
+                );
+                Body::Dynamic {
+                    physics: Box::new(physics),
+                    slip,
+                }
             }
         };
-        let geom = Geometry { wheel_diameter_m: r.wheel_diameter_m, track_m: r.track_m, ticks_per_rev: f64::from(r.ticks_per_rev) };
+        let geom = Geometry {
+            wheel_diameter_m: r.wheel_diameter_m,
+            track_m: r.track_m,
+            ticks_per_rev: f64::from(r.ticks_per_rev),
+        };
         let sigma = sc.noise.encoder_sigma_rpm;
         let nominal = 0.5 * r.wheel_diameter_m;
         Ok(Simulation {
@@ -113,13 +145,30 @@ impl Simulation {
             dt_s,
             steps: 0,
             body,
-            motors: [Motor::new(r.max_rpm, r.motor_tau_s), Motor::new(r.max_rpm, r.motor_tau_s)],
-            pids: [WheelPid::new(r.pid, r.max_rpm), WheelPid::new(r.pid, r.max_rpm)],
-            encoders: [
-                Encoder::new(r.ticks_per_rev, sigma, crate::rng::stream(sc.seed, "encoder.left")),
-                Encoder::new(r.ticks_per_rev, sigma, crate::rng::stream(sc.seed, "encoder.right")),
+            motors: [
+                Motor::new(r.max_rpm, r.motor_tau_s),
+                Motor::new(r.max_rpm, r.motor_tau_s),
             ],
-            wheel_radius_m: [nominal * sc.noise.wheel_radius_scale.0, nominal * sc.noise.wheel_radius_scale.1],
+            pids: [
+                WheelPid::new(r.pid, r.max_rpm),
+                WheelPid::new(r.pid, r.max_rpm),
+            ],
+            encoders: [
+                Encoder::new(
+                    r.ticks_per_rev,
+                    sigma,
+                    crate::rng::stream(sc.seed, "encoder.left"),
+                ),
+                Encoder::new(
+                    r.ticks_per_rev,
+                    sigma,
+                    crate::rng::stream(sc.seed, "encoder.right"),
+                ),
+            ],
+            wheel_radius_m: [
+                nominal * sc.noise.wheel_radius_scale.0,
+                nominal * sc.noise.wheel_radius_scale.1,
+            ],
             track_m: r.track_m,
             runner: MotionRunner::new(&sc.motion, geom, start),
             window_start_step: 0,
@@ -149,17 +198,33 @@ impl Simulation {
     /// True pose of the robot body.
     pub fn pose(&self) -> Pose2 {
         let t = self.truth();
-        Pose2 { x_m: t.x_m, y_m: t.y_m, theta_rad: t.theta_rad }
+        Pose2 {
+            x_m: t.x_m,
+            y_m: t.y_m,
+            theta_rad: t.theta_rad,
+        }
     }
 
     /// Full ground truth of the body now.
     pub fn truth(&self) -> BodyTruth {
         match &self.body {
-            Body::Kinematic { pose, twist } => BodyTruth { x_m: pose.x_m, y_m: pose.y_m, theta_rad: wrap_angle(pose.theta_rad), v_mps: twist.0, omega_radps: twist.1 },
+            Body::Kinematic { pose, twist } => BodyTruth {
+                x_m: pose.x_m,
+                y_m: pose.y_m,
+                theta_rad: wrap_angle(pose.theta_rad),
+                v_mps: twist.0,
+                omega_radps: twist.1,
+            },
             Body::Dynamic { physics, .. } => {
                 let s = physics.state();
                 let (sn, cs) = s.theta_rad.sin_cos();
-                BodyTruth { x_m: s.x_m, y_m: s.y_m, theta_rad: s.theta_rad, v_mps: cs * s.vx_mps + sn * s.vy_mps, omega_radps: s.omega_radps }
+                BodyTruth {
+                    x_m: s.x_m,
+                    y_m: s.y_m,
+                    theta_rad: s.theta_rad,
+                    v_mps: cs * s.vx_mps + sn * s.vy_mps,
+                    omega_radps: s.omega_radps,
+                }
             }
         }
     }
@@ -171,7 +236,10 @@ impl Simulation {
 
     /// True cumulative wheel angles (left, right), radians.
     pub fn wheel_angles_rad(&self) -> (f64, f64) {
-        (self.encoders[0].true_angle_rad(), self.encoders[1].true_angle_rad())
+        (
+            self.encoders[0].true_angle_rad(),
+            self.encoders[1].true_angle_rad(),
+        )
     }
 
     /// The robot's own dead-reckoned pose (from ticks, nominal geometry).
@@ -191,10 +259,10 @@ impl Simulation {
         self.pids[0].set_target(cmd.0);
         self.pids[1].set_target(cmd.1);
         let mut dist = [0.0; 2];
-        for i in 0..2 {
+        for (i, d) in dist.iter_mut().enumerate() {
             let dangle = self.motors[i].step(self.pids[i].duty_pct(), self.dt_s);
             self.encoders[i].advance(dangle);
-            dist[i] = dangle * self.wheel_radius_m[i];
+            *d = dangle * self.wheel_radius_m[i];
         }
         let surface = (dist[0] / self.dt_s, dist[1] / self.dt_s);
         match &mut self.body {
@@ -204,7 +272,12 @@ impl Simulation {
             }
             Body::Dynamic { physics, slip } => {
                 let s = physics.state();
-                let imp = slip.impulses((s.x_m, s.y_m, s.theta_rad), (s.vx_mps, s.vy_mps, s.omega_radps), surface, self.dt_s);
+                let imp = slip.impulses(
+                    (s.x_m, s.y_m, s.theta_rad),
+                    (s.vx_mps, s.vy_mps, s.omega_radps),
+                    surface,
+                    self.dt_s,
+                );
                 for w in &imp {
                     physics.apply_impulse_at_point(w.impulse, w.point);
                 }
@@ -224,7 +297,14 @@ impl Simulation {
         let (rt, rr) = self.encoders[1].close_window(dt);
         self.pids[0].update(lr, dt);
         self.pids[1].update(rr, dt);
-        self.pending.push(EncoderReading { t_s: self.time_s(), dt_s: dt, left_ticks: lt, right_ticks: rt, left_rpm: lr, right_rpm: rr });
+        self.pending.push(EncoderReading {
+            t_s: self.time_s(),
+            dt_s: dt,
+            left_ticks: lt,
+            right_ticks: rt,
+            left_rpm: lr,
+            right_rpm: rr,
+        });
         self.window_start_step = self.steps;
         self.windows_closed += 1;
     }
@@ -244,6 +324,11 @@ impl Simulation {
             self.finished = true;
         }
         self.next_frame += 1;
-        Some(FrameTick { index, t_s: self.time_s(), truth: self.truth(), encoders: std::mem::take(&mut self.pending) })
+        Some(FrameTick {
+            index,
+            t_s: self.time_s(),
+            truth: self.truth(),
+            encoders: std::mem::take(&mut self.pending),
+        })
     }
 }

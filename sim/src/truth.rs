@@ -84,7 +84,11 @@ mod tests {
     #[test]
     fn interpolates_across_the_angle_wrap() {
         let mut tr = TruthTrack::new();
-        let b = |x: f64, th: f64| BodyTruth { x_m: x, theta_rad: th, ..Default::default() };
+        let b = |x: f64, th: f64| BodyTruth {
+            x_m: x,
+            theta_rad: th,
+            ..Default::default()
+        };
         tr.push(0.0, b(0.0, 3.0));
         tr.push(1.0, b(1.0, -3.0));
         tr.push(1.0, b(9.0, 0.0)); // ignored: not later

@@ -17,7 +17,8 @@ fn run(sc: &Scenario) -> Vec<FrameTick> {
 }
 
 fn square() -> Scenario {
-    Scenario::from_path(&common::scenarios_dir().join("thesis_square.ron")).expect("thesis_square loads")
+    Scenario::from_path(&common::scenarios_dir().join("thesis_square.ron"))
+        .expect("thesis_square loads")
 }
 
 #[test]
@@ -30,13 +31,27 @@ fn same_seed_same_everything_other_seed_other_encoders() {
     let mut other = sc.clone();
     other.seed += 1;
     let c = run(&other);
-    let enc = |f: &[FrameTick]| f.iter().flat_map(|t| t.encoders.iter().map(|e| e.left_rpm)).take(100).collect::<Vec<_>>();
+    let enc = |f: &[FrameTick]| {
+        f.iter()
+            .flat_map(|t| t.encoders.iter().map(|e| e.left_rpm))
+            .take(100)
+            .collect::<Vec<_>>()
+    };
     let (ea, ec) = (enc(&a), enc(&c));
     assert_eq!(ea.len(), 100);
-    assert!(ea.iter().zip(&ec).filter(|(x, y)| x != y).count() > 90, "different seed, different encoder noise");
+    assert!(
+        ea.iter().zip(&ec).filter(|(x, y)| x != y).count() > 90,
+        "different seed, different encoder noise"
+    );
     // The closed square: the robot ends near its start (the thesis reports a few cm of error).
     let last = &a[a.len() - 1].truth;
-    eprintln!("thesis square: {} frames, end pose ({:.4}, {:.4}, {:.2} deg)", a.len(), last.x_m, last.y_m, last.theta_rad.to_degrees());
+    eprintln!(
+        "thesis square: {} frames, end pose ({:.4}, {:.4}, {:.2} deg)",
+        a.len(),
+        last.x_m,
+        last.y_m,
+        last.theta_rad.to_degrees()
+    );
     assert!(last.x_m.hypot(last.y_m) < 0.15, "end {:?}", last);
 }
 

@@ -15,26 +15,42 @@ fn mean_sigma(v: &[f64]) -> (f64, f64) {
 
 #[test]
 fn encoder_noise_statistics_at_20_rpm() {
-    // True wheel at exactly 20 RPM, 12 000 windows of 0.1 s, σ = 1.144 RPM (thesis §5.6).
+    // True wheel at exactly 20 RPM, 100 000 windows of 0.1 s, σ = 1.144 RPM (thesis §5.6).
+    // Tick quantization (59.6 ticks per window → 59 or 60) adds a variance of
+    // 0.4·0.6·(60/178.8)² = 0.027 RPM², i.e. an expected spread of 1.1558 RPM (+1.0 %).
     let mut enc = Encoder::new(1788, 1.144, sim::rng::stream(42, "encoder.left"));
     let dangle = 20.0 / 60.0 * std::f64::consts::TAU * 0.005;
     let mut rpm = Vec::new();
-    for _ in 0..12_000 {
+    for _ in 0..100_000 {
         for _ in 0..20 {
             enc.advance(dangle);
         }
         rpm.push(enc.close_window(0.1).1);
     }
     let (m, s) = mean_sigma(&rpm);
-    eprintln!("open-loop encoder: mean {m:.4} RPM, sigma {s:.4} RPM over {} windows", rpm.len());
+    eprintln!(
+        "open-loop encoder: mean {m:.4} RPM, sigma {s:.4} RPM over {} windows",
+        rpm.len()
+    );
     assert!((m - 20.0).abs() < 0.02 * 20.0, "mean {m}");
     assert!((s - 1.144).abs() < 0.02 * 1.144, "sigma {s}");
+    let q = 60.0 / 178.8;
+    let expected = (1.144f64.powi(2) + 0.24 * q * q).sqrt();
+    assert!(
+        (s - expected).abs() < 0.01 * expected,
+        "sigma {s} vs quantization-aware {expected}"
+    );
 }
 
 #[test]
 fn closed_loop_pid_holds_20_rpm_on_average() {
     // The full robot: Drive at 20 RPM for 1000 s (10 000 windows) through the 10 Hz PID.
-    let text = common::scenario_text("", "mode: Kinematic", "Drive(left_rpm: 20.0, right_rpm: 20.0, seconds: 1000.0)", "encoder_sigma_rpm: 1.144");
+    let text = common::scenario_text(
+        "",
+        "mode: Kinematic",
+        "Drive(left_rpm: 20.0, right_rpm: 20.0, seconds: 1000.0)",
+        "encoder_sigma_rpm: 1.144",
+    );
     let sc = common::parse(&text).expect("valid");
     let mut sim = Simulation::new(&sc).expect("sim");
     let mut left = Vec::new();
@@ -58,7 +74,12 @@ fn closed_loop_pid_holds_20_rpm_on_average() {
 
 #[test]
 fn noise_free_readings_are_quantized() {
-    let text = common::scenario_text("", "mode: Kinematic", "Drive(left_rpm: 20.0, right_rpm: -35.0, seconds: 30.0)", "encoder_sigma_rpm: 0.0");
+    let text = common::scenario_text(
+        "",
+        "mode: Kinematic",
+        "Drive(left_rpm: 20.0, right_rpm: -35.0, seconds: 30.0)",
+        "encoder_sigma_rpm: 0.0",
+    );
     let sc = common::parse(&text).expect("valid");
     let mut sim = Simulation::new(&sc).expect("sim");
     let step = 60.0 / (1788.0 * 0.1);
@@ -68,7 +89,10 @@ fn noise_free_readings_are_quantized() {
             assert!((e.dt_s - 0.1).abs() < 1e-12);
             for v in [e.left_rpm, e.right_rpm] {
                 let k = v / step;
-                assert!((k - k.round()).abs() < 1e-9, "{v} RPM is not a multiple of {step}");
+                assert!(
+                    (k - k.round()).abs() < 1e-9,
+                    "{v} RPM is not a multiple of {step}"
+                );
             }
             n += 1;
         }

@@ -15,7 +15,11 @@ fn integrate(p0: Pose2, vl: f64, vr: f64, t: f64, n: usize) -> Pose2 {
 
 #[test]
 fn straight_segment_matches_closed_form() {
-    let p0 = Pose2 { x_m: 0.3, y_m: -0.2, theta_rad: 0.4 };
+    let p0 = Pose2 {
+        x_m: 0.3,
+        y_m: -0.2,
+        theta_rad: 0.4,
+    };
     let p = integrate(p0, 0.0838, 0.0838, 12.0, 2400);
     let d = 0.0838 * 12.0;
     assert!((p.x_m - (0.3 + d * 0.4f64.cos())).abs() < 1e-6);
@@ -26,7 +30,11 @@ fn straight_segment_matches_closed_form() {
 #[test]
 fn in_place_rotation_matches_closed_form() {
     // v_R = −v_L: pure rotation, ω = 2v/l (Eq 2.26), no translation.
-    let p0 = Pose2 { x_m: 1.0, y_m: 2.0, theta_rad: -0.3 };
+    let p0 = Pose2 {
+        x_m: 1.0,
+        y_m: 2.0,
+        theta_rad: -0.3,
+    };
     let v = 0.0838;
     let p = integrate(p0, -v, v, 1.875, 375);
     assert!((p.x_m - 1.0).abs() < 1e-12 && (p.y_m - 2.0).abs() < 1e-12);
@@ -36,16 +44,26 @@ fn in_place_rotation_matches_closed_form() {
 #[test]
 fn arc_matches_closed_form_both_directions() {
     for &(vl, vr) in &[(0.07, 0.1), (0.1, 0.07), (-0.02, 0.09), (0.0, 0.05)] {
-        let p0 = Pose2 { x_m: -0.5, y_m: 0.25, theta_rad: 1.1 };
+        let p0 = Pose2 {
+            x_m: -0.5,
+            y_m: 0.25,
+            theta_rad: 1.1,
+        };
         let t = 9.0;
         let p = integrate(p0, vl, vr, t, 1800);
         // Closed form: circle of radius r (Eq 2.25) about the ICC (Eq 2.27), angle ω t (Eq 2.26).
         let w = (vr - vl) / TRACK;
         let r = TRACK * (vl + vr) / (2.0 * (vr - vl));
-        let (cx, cy) = (p0.x_m - r * p0.theta_rad.sin(), p0.y_m + r * p0.theta_rad.cos());
+        let (cx, cy) = (
+            p0.x_m - r * p0.theta_rad.sin(),
+            p0.y_m + r * p0.theta_rad.cos(),
+        );
         let th = p0.theta_rad + w * t;
         let (x, y) = (cx + r * th.sin(), cy - r * th.cos());
-        assert!((p.x_m - x).abs() < 1e-6 && (p.y_m - y).abs() < 1e-6, "{vl} {vr}: {p:?} vs ({x}, {y})");
+        assert!(
+            (p.x_m - x).abs() < 1e-6 && (p.y_m - y).abs() < 1e-6,
+            "{vl} {vr}: {p:?} vs ({x}, {y})"
+        );
         assert!((p.theta_rad - th).abs() < 1e-9);
     }
 }
@@ -73,8 +91,16 @@ fn arc_run(mode: &str, mu: f64) -> Vec<(f64, f64, f64)> {
 fn slip_model_with_high_friction_follows_kinematics_over_a_1m_arc() {
     let kin = arc_run("Kinematic", 0.8);
     let dyn_ = arc_run("Dynamic", 50.0);
-    assert_eq!(kin.len(), dyn_.len(), "same wheel speeds, same encoder-tick end condition");
-    let max_dev = kin.iter().zip(&dyn_).map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1)).fold(0.0, f64::max);
+    assert_eq!(
+        kin.len(),
+        dyn_.len(),
+        "same wheel speeds, same encoder-tick end condition"
+    );
+    let max_dev = kin
+        .iter()
+        .zip(&dyn_)
+        .map(|(a, b)| (a.0 - b.0).hypot(a.1 - b.1))
+        .fold(0.0, f64::max);
     let (x, y, _) = kin[kin.len() - 1];
     let path = {
         let mut s = 0.0;
@@ -83,7 +109,10 @@ fn slip_model_with_high_friction_follows_kinematics_over_a_1m_arc() {
         }
         s
     };
-    eprintln!("slip-vs-kinematic max deviation over a {path:.3} m arc: {:.3e} m (end {x:.3}, {y:.3})", max_dev);
+    eprintln!(
+        "slip-vs-kinematic max deviation over a {path:.3} m arc: {:.3e} m (end {x:.3}, {y:.3})",
+        max_dev
+    );
     assert!(path > 0.99, "arc length {path}");
     assert!(max_dev < 1e-3, "max deviation {max_dev} m");
 }

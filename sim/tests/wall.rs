@@ -27,11 +27,28 @@ fn robot_stops_at_wall_while_wheels_slip() {
     }
     let (p15, t15) = at_15.expect("reached t = 15 s");
     let (p, t) = (sim.pose(), sim.encoder_ticks());
-    eprintln!("max x {max_x:.5} m (limit {:.3}); ticks 15 s -> 25 s: {:?} -> {:?}", 1.0 - 0.12, t15, t);
-    assert!(max_x <= 1.0 - 0.12 + 2e-3, "passed into the wall: x = {max_x}");
-    assert!(p.x_m > 1.0 - 0.12 - 5e-3, "did not reach the wall: x = {}", p.x_m);
+    eprintln!(
+        "max x {max_x:.5} m (limit {:.3}); ticks 15 s -> 25 s: {:?} -> {:?}",
+        1.0 - 0.12,
+        t15,
+        t
+    );
+    assert!(
+        max_x <= 1.0 - 0.12 + 2e-3,
+        "passed into the wall: x = {max_x}"
+    );
+    assert!(
+        p.x_m > 1.0 - 0.12 - 5e-3,
+        "did not reach the wall: x = {}",
+        p.x_m
+    );
     assert!(sim.in_contact());
     // Stalled body, spinning wheels: ≈ 30 RPM × 10 s = 8940 ticks while the body barely moves.
     assert!((p.x_m - p15.x_m).abs() < 1e-3 && p.y_m.abs() < 0.05);
-    assert!(t.0 - t15.0 > 8500 && t.1 - t15.1 > 8500, "{:?} vs {:?}", t, t15);
+    assert!(
+        t.0 - t15.0 > 8500 && t.1 - t15.1 > 8500,
+        "{:?} vs {:?}",
+        t,
+        t15
+    );
 }

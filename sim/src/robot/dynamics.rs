@@ -122,7 +122,10 @@ impl SlipModel {
                     j[i] = clamp([j[i][0] + ex / kx, j[i][1] + ey / ky]);
                 }
             }
-            slipping = [j[0][0].hypot(j[0][1]) >= limit * (1.0 - 1e-9), j[1][0].hypot(j[1][1]) >= limit * (1.0 - 1e-9)];
+            slipping = [
+                j[0][0].hypot(j[0][1]) >= limit * (1.0 - 1e-9),
+                j[1][0].hypot(j[1][1]) >= limit * (1.0 - 1e-9),
+            ];
         }
         let mut out = [WheelImpulse::default(); 2];
         for i in 0..2 {
@@ -140,7 +143,12 @@ impl SlipModel {
 mod tests {
     use super::*;
 
-    fn apply(model: &SlipModel, th: f64, vel: (f64, f64, f64), imp: &[WheelImpulse; 2]) -> (f64, f64, f64) {
+    fn apply(
+        model: &SlipModel,
+        th: f64,
+        vel: (f64, f64, f64),
+        imp: &[WheelImpulse; 2],
+    ) -> (f64, f64, f64) {
         let (mut vx, mut vy, mut w) = vel;
         for wi in imp {
             vx += wi.impulse.0 / model.mass_kg;
@@ -154,14 +162,29 @@ mod tests {
 
     #[test]
     fn high_friction_reaches_demanded_twist_exactly() {
-        let m = SlipModel::new(1.5, 0.0108, 0.2, 100.0, 0.8);
+        let m = SlipModel::new(1.5, 0.0108, 0.2, 1e6, 0.8);
         let th = 0.7;
-        let dt = 1e-9; // negligible chord correction
+        let dt = 0.005;
         let imp = m.impulses((0.0, 0.0, th), (0.01, -0.02, 0.3), (0.05, 0.09), dt);
         let (vx, vy, w) = apply(&m, th, (0.01, -0.02, 0.3), &imp);
         assert!(!imp[0].slipping && !imp[1].slipping);
-        assert!((vx - 0.07 * th.cos()).abs() < 1e-12 && (vy - 0.07 * th.sin()).abs() < 1e-12);
+        // v* = 0.07 m/s, ω* = 0.2 rad/s; chord over one step: heading θ + ω*Δt/2, |v| = v* sinc.
+        let h: f64 = 0.2 * dt / 2.0;
+        let k = 0.07 * h.sin() / h;
+        assert!((vx - k * (th + h).cos()).abs() < 1e-12 && (vy - k * (th + h).sin()).abs() < 1e-12);
         assert!((w - 0.2).abs() < 1e-12);
+        // Euler with this velocity lands exactly on the Eq 2.30 arc.
+        let exact = crate::robot::kinematics::arc_update(
+            crate::robot::Pose2 {
+                x_m: 0.0,
+                y_m: 0.0,
+                theta_rad: th,
+            },
+            0.05 * dt,
+            0.09 * dt,
+            0.2,
+        );
+        assert!((vx * dt - exact.x_m).abs() < 1e-15 && (vy * dt - exact.y_m).abs() < 1e-15);
     }
 
     #[test]

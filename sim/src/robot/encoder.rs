@@ -59,7 +59,11 @@ impl Encoder {
     pub fn close_window(&mut self, dt_s: f64) -> (i64, f64) {
         let d = (self.ticks - self.window_start_ticks) as f64;
         self.window_start_ticks = self.ticks;
-        let mut rpm = if dt_s > 0.0 { d * self.rpm_step(dt_s) } else { 0.0 };
+        let mut rpm = if dt_s > 0.0 {
+            d * self.rpm_step(dt_s)
+        } else {
+            0.0
+        };
         if self.sigma_rpm > 0.0 {
             let n: f64 = self.rng.sample(StandardNormal);
             rpm += self.sigma_rpm * n;

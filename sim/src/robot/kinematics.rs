@@ -22,7 +22,10 @@ const STRAIGHT_EPS_RAD: f64 = 1e-12;
 
 /// Body twist of Eq 2.26: (forward speed v = (v_L + v_R)/2, yaw rate ω = (v_R − v_L)/l_r).
 pub fn body_twist(v_left_mps: f64, v_right_mps: f64, track_m: f64) -> (f64, f64) {
-    (0.5 * (v_left_mps + v_right_mps), (v_right_mps - v_left_mps) / track_m)
+    (
+        0.5 * (v_left_mps + v_right_mps),
+        (v_right_mps - v_left_mps) / track_m,
+    )
 }
 
 /// Wheel ground speeds (v_L, v_R) producing the body twist (v, ω): inverse of Eq 2.26.
@@ -86,11 +89,18 @@ mod tests {
     #[test]
     fn pivot_about_stationary_wheel() {
         // v_L = 0: the robot rotates about its left wheel (thesis special case 3).
-        let p0 = Pose2 { x_m: 1.0, y_m: 2.0, theta_rad: 0.3 };
+        let p0 = Pose2 {
+            x_m: 1.0,
+            y_m: 2.0,
+            theta_rad: 0.3,
+        };
         let track = 0.2;
         let dr = track * PI / 2.0; // quarter turn about the left wheel
         let p = arc_update(p0, 0.0, dr, track);
-        let wheel = (p0.x_m - 0.1 * p0.theta_rad.sin(), p0.y_m + 0.1 * p0.theta_rad.cos());
+        let wheel = (
+            p0.x_m - 0.1 * p0.theta_rad.sin(),
+            p0.y_m + 0.1 * p0.theta_rad.cos(),
+        );
         let dist = ((p.x_m - wheel.0).powi(2) + (p.y_m - wheel.1).powi(2)).sqrt();
         assert!((dist - 0.1).abs() < 1e-12);
         assert!((p.theta_rad - (0.3 + PI / 2.0)).abs() < 1e-12);

@@ -17,7 +17,11 @@ pub struct Motor {
 impl Motor {
     /// A motor at rest. `tau_s` ≤ 0 means an ideal (instant) motor.
     pub fn new(max_rpm: f64, tau_s: f64) -> Self {
-        Motor { max_rpm, tau_s, omega_radps: 0.0 }
+        Motor {
+            max_rpm,
+            tau_s,
+            omega_radps: 0.0,
+        }
     }
 
     /// Current wheel angular speed, rad/s.
@@ -67,6 +71,10 @@ mod tests {
         let e = (-0.2f64 / 0.05).exp();
         assert!((m.omega_radps() - w_ss * (1.0 - e)).abs() < 1e-12);
         assert!((angle - w_ss * (0.2 - 0.05 * (1.0 - e))).abs() < 1e-12);
-        assert!((Motor::new(100.0, 0.0).step(50.0, 0.1) - 50.0 * std::f64::consts::TAU / 60.0 * 0.1).abs() < 1e-12);
+        assert!(
+            (Motor::new(100.0, 0.0).step(50.0, 0.1) - 50.0 * std::f64::consts::TAU / 60.0 * 0.1)
+                .abs()
+                < 1e-12
+        );
     }
 }

@@ -24,7 +24,14 @@ pub struct WheelPid {
 impl WheelPid {
     /// A controller with zero set point.
     pub fn new(gains: PidSpec, max_rpm: f64) -> Self {
-        WheelPid { gains, max_rpm, target_rpm: 0.0, duty_mag_pct: 0.0, integral: 0.0, e_prev: None }
+        WheelPid {
+            gains,
+            max_rpm,
+            target_rpm: 0.0,
+            duty_mag_pct: 0.0,
+            integral: 0.0,
+            e_prev: None,
+        }
     }
 
     /// Current set point, RPM (signed).
@@ -40,7 +47,11 @@ impl WheelPid {
         self.target_rpm = rpm;
         self.integral = 0.0;
         self.e_prev = None;
-        self.duty_mag_pct = if rpm == 0.0 { 0.0 } else { self.clamp(rpm.abs() / self.max_rpm * 100.0) };
+        self.duty_mag_pct = if rpm == 0.0 {
+            0.0
+        } else {
+            self.clamp(rpm.abs() / self.max_rpm * 100.0)
+        };
     }
 
     fn clamp(&self, u: f64) -> f64 {
@@ -50,14 +61,15 @@ impl WheelPid {
     /// One control update with the measured wheel speed over the last `dt_s`; returns the new
     /// signed duty, %.
     pub fn update(&mut self, measured_rpm: f64, dt_s: f64) -> f64 {
-        if self.target_rpm == 0.0 || !(dt_s > 0.0) || !measured_rpm.is_finite() {
+        if self.target_rpm == 0.0 || dt_s.is_nan() || dt_s <= 0.0 || !measured_rpm.is_finite() {
             return self.duty_pct();
         }
         let dir = self.target_rpm.signum();
         let e = self.target_rpm.abs() - dir * measured_rpm;
         let e_prev = self.e_prev.unwrap_or(e);
         self.integral += 0.5 * (e + e_prev) * dt_s;
-        let du = self.gains.kp * e + self.gains.ki * self.integral + self.gains.kd * (e - e_prev) / dt_s;
+        let du =
+            self.gains.kp * e + self.gains.ki * self.integral + self.gains.kd * (e - e_prev) / dt_s;
         self.duty_mag_pct = self.clamp(self.duty_mag_pct + du);
         self.e_prev = Some(e);
         self.duty_pct()

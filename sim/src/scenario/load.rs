@@ -11,15 +11,24 @@ impl Scenario {
     /// against the file's directory.
     pub fn from_path(path: &Path) -> Result<Scenario, ScenarioError> {
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io { path: origin.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: origin.clone(),
+            message: e.to_string(),
+        })?;
         let base = path.parent().unwrap_or_else(|| Path::new("."));
         Scenario::from_str(&text, &origin, base)
     }
 
     /// Parses and validates scenario `text`; `origin_name` names it in errors and `base_dir` is
     /// where relative paths resolve.
-    pub fn from_str(text: &str, origin_name: &str, base_dir: &Path) -> Result<Scenario, ScenarioError> {
-        let mut sc: Scenario = ron::Options::default().from_str(text).map_err(|e| parse_error(origin_name, &e))?;
+    pub fn from_str(
+        text: &str,
+        origin_name: &str,
+        base_dir: &Path,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut sc: Scenario = ron::Options::default()
+            .from_str(text)
+            .map_err(|e| parse_error(origin_name, &e))?;
         sc.origin = origin_name.to_string();
         sc.base_dir = base_dir.to_path_buf();
         sc.validate()?;
@@ -28,17 +37,28 @@ impl Scenario {
 }
 
 fn quoted_list(items: &[&str]) -> String {
-    items.iter().map(|s| format!("\"{s}\"")).collect::<Vec<_>>().join(", ")
+    items
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn in_outer(outer: &Option<String>) -> String {
-    outer.as_ref().map(|o| format!(" in {o}")).unwrap_or_default()
+    outer
+        .as_ref()
+        .map(|o| format!(" in {o}"))
+        .unwrap_or_default()
 }
 
 /// Turns ron's error into `origin:line:col: message` with the offending field named.
 fn parse_error(origin: &str, e: &SpannedError) -> ScenarioError {
     let message = match &e.code {
-        RonError::NoSuchStructField { expected, found, outer } => format!(
+        RonError::NoSuchStructField {
+            expected,
+            found,
+            outer,
+        } => format!(
             "unknown field \"{found}\"{}, expected one of {}",
             in_outer(outer),
             quoted_list(expected)
@@ -49,12 +69,21 @@ fn parse_error(origin: &str, e: &SpannedError) -> ScenarioError {
         RonError::DuplicateStructField { field, outer } => {
             format!("duplicate field \"{field}\"{}", in_outer(outer))
         }
-        RonError::NoSuchEnumVariant { expected, found, outer } => format!(
+        RonError::NoSuchEnumVariant {
+            expected,
+            found,
+            outer,
+        } => format!(
             "unknown variant \"{found}\"{}, expected one of {}",
             in_outer(outer),
             quoted_list(expected)
         ),
         other => other.to_string(),
     };
-    ScenarioError::Parse { origin: origin.to_string(), line: e.span.start.line, col: e.span.start.col, message: message.replace('\n', " ") }
+    ScenarioError::Parse {
+        origin: origin.to_string(),
+        line: e.span.start.line,
+        col: e.span.start.col,
+        message: message.replace('\n', " "),
+    }
 }

@@ -17,7 +17,9 @@ fn flat_len(steps: &[MotionStep]) -> u64 {
     steps
         .iter()
         .map(|s| match s {
-            MotionStep::Repeat { times, steps } => u64::from(*times).saturating_mul(flat_len(steps)),
+            MotionStep::Repeat { times, steps } => {
+                u64::from(*times).saturating_mul(flat_len(steps))
+            }
             _ => 1,
         })
         .fold(0u64, |a, b| a.saturating_add(b))
@@ -29,7 +31,11 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err(&self, field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-        ScenarioError::Invalid { origin: self.origin.to_string(), field: field.into(), message: message.into() }
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            field: field.into(),
+            message: message.into(),
+        }
     }
     fn finite(&self, field: &str, v: f64) -> Result<(), ScenarioError> {
         if v.is_finite() {
@@ -64,7 +70,11 @@ impl Ctx<'_> {
 pub fn point_segment_distance(p: P2, a: P2, b: P2) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 { (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
 }
 
@@ -81,24 +91,35 @@ pub fn point_box_distance(p: P2, center: P2, size: P2, yaw_deg: f64) -> f64 {
 impl Scenario {
     /// Checks the parsed scenario; the first problem is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let cx = Ctx { origin: &self.origin };
+        let cx = Ctx {
+            origin: &self.origin,
+        };
         cx.finite("physics_hz", self.physics_hz)?;
         if self.physics_hz < MIN_PHYSICS_HZ {
-            return Err(cx.err("physics_hz", format!("must be >= {MIN_PHYSICS_HZ} Hz, got {}", self.physics_hz)));
+            return Err(cx.err(
+                "physics_hz",
+                format!("must be >= {MIN_PHYSICS_HZ} Hz, got {}", self.physics_hz),
+            ));
         }
         self.validate_world(&cx)?;
         self.validate_robot(&cx)?;
         self.validate_camera(&cx)?;
         self.validate_noise(&cx)?;
         if self.motion.is_empty() {
-            return Err(cx.err("motion", "the motion script is empty (use Wait(seconds: ...) for a static robot)"));
+            return Err(cx.err(
+                "motion",
+                "the motion script is empty (use Wait(seconds: ...) for a static robot)",
+            ));
         }
         for (i, s) in self.motion.iter().enumerate() {
             self.validate_step(&cx, &format!("motion[{i}]"), s)?;
         }
         let n = flat_len(&self.motion);
         if n > MAX_STEPS {
-            return Err(cx.err("motion", format!("the script expands to {n} steps (> {MAX_STEPS})")));
+            return Err(cx.err(
+                "motion",
+                format!("the script expands to {n} steps (> {MAX_STEPS})"),
+            ));
         }
         Ok(())
     }
@@ -106,24 +127,41 @@ impl Scenario {
     fn validate_texture(&self, cx: &Ctx, f: &str, t: &TextureSpec) -> Result<(), ScenarioError> {
         match t {
             TextureSpec::Uniform { .. } => Ok(()),
-            TextureSpec::Checker { square_m, margin_m, .. } => {
+            TextureSpec::Checker {
+                square_m, margin_m, ..
+            } => {
                 cx.positive(&format!("{f}.square_m"), *square_m)?;
                 cx.non_negative(&format!("{f}.margin_m"), *margin_m)
             }
-            TextureSpec::Noise { scale_m, octaves, texel_m, .. } => {
+            TextureSpec::Noise {
+                scale_m,
+                octaves,
+                texel_m,
+                ..
+            } => {
                 cx.positive(&format!("{f}.scale_m"), *scale_m)?;
                 cx.positive(&format!("{f}.texel_m"), *texel_m)?;
                 if !(1..=8).contains(octaves) {
-                    return Err(cx.err(format!("{f}.octaves"), format!("must be 1..=8, got {octaves}")));
+                    return Err(cx.err(
+                        format!("{f}.octaves"),
+                        format!("must be 1..=8, got {octaves}"),
+                    ));
                 }
                 Ok(())
             }
-            TextureSpec::Poster { texel_m, tile_m, .. } => {
+            TextureSpec::Poster {
+                texel_m, tile_m, ..
+            } => {
                 cx.positive(&format!("{f}.texel_m"), *texel_m)?;
                 cx.positive(&format!("{f}.tile_m.0"), tile_m.0)?;
                 cx.positive(&format!("{f}.tile_m.1"), tile_m.1)
             }
-            TextureSpec::Bricks { brick_m, mortar_m, texel_m, .. } => {
+            TextureSpec::Bricks {
+                brick_m,
+                mortar_m,
+                texel_m,
+                ..
+            } => {
                 cx.positive(&format!("{f}.brick_m.0"), brick_m.0)?;
                 cx.positive(&format!("{f}.brick_m.1"), brick_m.1)?;
                 cx.non_negative(&format!("{f}.mortar_m"), *mortar_m)?;
@@ -133,7 +171,10 @@ impl Scenario {
                 cx.positive(&format!("{f}.texel_m"), *texel_m)?;
                 let full = self.base_dir.join(path);
                 if !full.is_file() {
-                    return Err(cx.err(format!("{f}.path"), format!("PNG file not found: {}", full.display())));
+                    return Err(cx.err(
+                        format!("{f}.path"),
+                        format!("PNG file not found: {}", full.display()),
+                    ));
                 }
                 Ok(())
             }
@@ -147,7 +188,10 @@ impl Scenario {
         for (i, wall) in w.walls.iter().enumerate() {
             let f = format!("world.walls[{i}]");
             if wall.points.len() < 2 {
-                return Err(cx.err(format!("{f}.points"), format!("a wall needs at least 2 points, got {}", wall.points.len())));
+                return Err(cx.err(
+                    format!("{f}.points"),
+                    format!("a wall needs at least 2 points, got {}", wall.points.len()),
+                ));
             }
             for (k, p) in wall.points.iter().enumerate() {
                 cx.point(&format!("{f}.points[{k}]"), *p)?;
@@ -159,7 +203,10 @@ impl Scenario {
             for k in 0..segs {
                 let (a, b) = (wall.points[k], wall.points[(k + 1) % n]);
                 if (b.0 - a.0).hypot(b.1 - a.1) < 1e-9 {
-                    return Err(cx.err(format!("{f}.points"), format!("segment {k} ({:?} -> {:?}) has zero length", a, b)));
+                    return Err(cx.err(
+                        format!("{f}.points"),
+                        format!("segment {k} ({:?} -> {:?}) has zero length", a, b),
+                    ));
                 }
                 let d = point_segment_distance(start, a, b);
                 if d < radius {
@@ -185,8 +232,21 @@ impl Scenario {
         }
         for (i, q) in w.quads.iter().enumerate() {
             let f = format!("world.quads[{i}]");
-            for (k, v) in [q.center.0, q.center.1, q.center.2, q.rpy_deg.0, q.rpy_deg.1, q.rpy_deg.2].into_iter().enumerate() {
-                cx.finite(&format!("{f}.{}", if k < 3 { "center" } else { "rpy_deg" }), v)?;
+            for (k, v) in [
+                q.center.0,
+                q.center.1,
+                q.center.2,
+                q.rpy_deg.0,
+                q.rpy_deg.1,
+                q.rpy_deg.2,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                cx.finite(
+                    &format!("{f}.{}", if k < 3 { "center" } else { "rpy_deg" }),
+                    v,
+                )?;
             }
             cx.positive(&format!("{f}.size.0"), q.size.0)?;
             cx.positive(&format!("{f}.size.1"), q.size.1)?;
@@ -218,7 +278,10 @@ impl Scenario {
         cx.positive("robot.mass_kg", r.mass_kg)?;
         cx.positive("robot.wheel_load_fraction", r.wheel_load_fraction)?;
         if r.wheel_load_fraction > 1.0 {
-            return Err(cx.err("robot.wheel_load_fraction", format!("must be <= 1, got {}", r.wheel_load_fraction)));
+            return Err(cx.err(
+                "robot.wheel_load_fraction",
+                format!("must be <= 1, got {}", r.wheel_load_fraction),
+            ));
         }
         cx.positive("robot.footprint_radius_m", r.footprint_radius_m)?;
         let p = &r.pid;
@@ -228,7 +291,13 @@ impl Scenario {
         cx.non_negative("robot.pid.min_duty_pct", p.min_duty_pct)?;
         cx.positive("robot.pid.max_duty_pct", p.max_duty_pct)?;
         if p.min_duty_pct > p.max_duty_pct || p.max_duty_pct > 100.0 {
-            return Err(cx.err("robot.pid", format!("need 0 <= min_duty_pct <= max_duty_pct <= 100, got {} and {}", p.min_duty_pct, p.max_duty_pct)));
+            return Err(cx.err(
+                "robot.pid",
+                format!(
+                    "need 0 <= min_duty_pct <= max_duty_pct <= 100, got {} and {}",
+                    p.min_duty_pct, p.max_duty_pct
+                ),
+            ));
         }
         Ok(())
     }
@@ -236,16 +305,30 @@ impl Scenario {
     fn validate_camera(&self, cx: &Ctx) -> Result<(), ScenarioError> {
         let c = &self.camera;
         if c.width == 0 || c.height == 0 {
-            return Err(cx.err("camera", format!("image size must be non-zero, got {}x{}", c.width, c.height)));
+            return Err(cx.err(
+                "camera",
+                format!("image size must be non-zero, got {}x{}", c.width, c.height),
+            ));
         }
         cx.positive("camera.fx", c.fx)?;
         cx.positive("camera.fy", c.fy)?;
-        for (n, v) in [("cx", c.cx), ("cy", c.cy), ("k1", c.k1), ("k2", c.k2), ("p1", c.p1), ("p2", c.p2), ("k3", c.k3)] {
+        for (n, v) in [
+            ("cx", c.cx),
+            ("cy", c.cy),
+            ("k1", c.k1),
+            ("k2", c.k2),
+            ("p1", c.p1),
+            ("p2", c.p2),
+            ("k3", c.k3),
+        ] {
             cx.finite(&format!("camera.{n}"), v)?;
         }
         cx.positive("camera.rate_hz", c.rate_hz)?;
         if c.rate_hz > self.physics_hz {
-            return Err(cx.err("camera.rate_hz", format!("{} Hz exceeds physics_hz {}", c.rate_hz, self.physics_hz)));
+            return Err(cx.err(
+                "camera.rate_hz",
+                format!("{} Hz exceeds physics_hz {}", c.rate_hz, self.physics_hz),
+            ));
         }
         if c.supersample == 0 {
             return Err(cx.err("camera.supersample", "must be >= 1"));
@@ -253,7 +336,12 @@ impl Scenario {
         cx.non_negative("camera.pixel_noise_sigma", c.pixel_noise_sigma)?;
         cx.non_negative("camera.vignetting", c.vignetting)?;
         let m = &c.mount;
-        for (n, v) in [("x_m", m.x_m), ("y_m", m.y_m), ("yaw_deg", m.yaw_deg), ("pitch_deg", m.pitch_deg)] {
+        for (n, v) in [
+            ("x_m", m.x_m),
+            ("y_m", m.y_m),
+            ("yaw_deg", m.yaw_deg),
+            ("pitch_deg", m.pitch_deg),
+        ] {
             cx.finite(&format!("camera.mount.{n}"), v)?;
         }
         cx.positive("camera.mount.z_m", m.z_m)
@@ -261,14 +349,23 @@ impl Scenario {
 
     fn validate_noise(&self, cx: &Ctx) -> Result<(), ScenarioError> {
         cx.non_negative("noise.encoder_sigma_rpm", self.noise.encoder_sigma_rpm)?;
-        cx.positive("noise.wheel_radius_scale.0", self.noise.wheel_radius_scale.0)?;
-        cx.positive("noise.wheel_radius_scale.1", self.noise.wheel_radius_scale.1)
+        cx.positive(
+            "noise.wheel_radius_scale.0",
+            self.noise.wheel_radius_scale.0,
+        )?;
+        cx.positive(
+            "noise.wheel_radius_scale.1",
+            self.noise.wheel_radius_scale.1,
+        )
     }
 
     fn rpm_ok(&self, cx: &Ctx, f: &str, rpm: f64) -> Result<(), ScenarioError> {
         cx.positive(f, rpm)?;
         if rpm > self.robot.max_rpm {
-            return Err(cx.err(f, format!("{rpm} RPM exceeds robot.max_rpm {}", self.robot.max_rpm)));
+            return Err(cx.err(
+                f,
+                format!("{rpm} RPM exceeds robot.max_rpm {}", self.robot.max_rpm),
+            ));
         }
         Ok(())
     }
@@ -276,11 +373,18 @@ impl Scenario {
     fn validate_step(&self, cx: &Ctx, f: &str, s: &MotionStep) -> Result<(), ScenarioError> {
         let max = self.robot.max_rpm;
         match s {
-            MotionStep::Drive { left_rpm, right_rpm, seconds } => {
+            MotionStep::Drive {
+                left_rpm,
+                right_rpm,
+                seconds,
+            } => {
                 for (n, v) in [("left_rpm", *left_rpm), ("right_rpm", *right_rpm)] {
                     cx.finite(&format!("{f}.{n}"), v)?;
                     if v.abs() > max {
-                        return Err(cx.err(format!("{f}.{n}"), format!("|{v}| RPM exceeds robot.max_rpm {max}")));
+                        return Err(cx.err(
+                            format!("{f}.{n}"),
+                            format!("|{v}| RPM exceeds robot.max_rpm {max}"),
+                        ));
                     }
                 }
                 cx.non_negative(&format!("{f}.seconds"), *seconds)
@@ -293,13 +397,20 @@ impl Scenario {
                 cx.finite(&format!("{f}.degrees"), *degrees)?;
                 self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
             }
-            MotionStep::Arc { radius_m, degrees, rpm } => {
+            MotionStep::Arc {
+                radius_m,
+                degrees,
+                rpm,
+            } => {
                 cx.positive(&format!("{f}.radius_m"), *radius_m)?;
                 cx.finite(&format!("{f}.degrees"), *degrees)?;
                 self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)?;
                 let outer = rpm * (1.0 + 0.5 * self.robot.track_m / radius_m);
                 if outer > max {
-                    return Err(cx.err(f, format!("outer wheel needs {outer:.1} RPM > robot.max_rpm {max}")));
+                    return Err(cx.err(
+                        f,
+                        format!("outer wheel needs {outer:.1} RPM > robot.max_rpm {max}"),
+                    ));
                 }
                 Ok(())
             }

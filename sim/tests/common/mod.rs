@@ -7,7 +7,9 @@ use sim::scenario::Scenario;
 
 /// The repository's `scenarios/` directory.
 pub fn scenarios_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("scenarios")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("scenarios")
 }
 
 /// Parses a scenario from text (base dir = the scenarios directory).
