@@ -133,7 +133,22 @@ enum Active {
         turning: bool,
         inner: Box<Active>,
     },
+    /// Drive toward `target` steering on the dead-reckoned bearing (updated at 10 Hz); ends when
+    /// the odometry passes the target along the leg direction `dir`.
+    Leg {
+        target: P2,
+        dir: P2,
+        rpm: f64,
+        next_steer_s: f64,
+        left_rpm: f64,
+        right_rpm: f64,
+    },
 }
+
+/// Heading-feedback gain of waypoint legs: commanded yaw rate = gain · bearing error, 1/s.
+const LEG_HEADING_GAIN: f64 = 1.5;
+/// Steering update period of waypoint legs, seconds (the controller rate).
+const LEG_STEER_PERIOD_S: f64 = 0.1;
 
 /// Executes a script from encoder ticks and time; yields wheel set points.
 #[derive(Debug, Clone)]
@@ -260,6 +275,32 @@ impl MotionRunner {
         }
     }
 
+    /// Updates a leg's steering from the odometry (at most every LEG_STEER_PERIOD_S).
+    fn steer(&self, a: &mut Active, t_s: f64) {
+        if let Active::Leg {
+            target,
+            rpm,
+            next_steer_s,
+            left_rpm,
+            right_rpm,
+            ..
+        } = a
+        {
+            if t_s < *next_steer_s - 1e-9 {
+                return;
+            }
+            *next_steer_s = t_s + LEG_STEER_PERIOD_S;
+            let (dx, dy) = (target.0 - self.odom.x_m, target.1 - self.odom.y_m);
+            let err = wrap_angle(dy.atan2(dx) - self.odom.theta_rad).clamp(-0.5, 0.5);
+            // ω = gain·err → wheel offset ω·l/2, in RPM of the nominal wheel.
+            let v = *rpm / 60.0 * std::f64::consts::PI * self.geom.wheel_diameter_m;
+            let dv = (LEG_HEADING_GAIN * err * 0.5 * self.geom.track_m).clamp(-0.5 * v, 0.5 * v);
+            let d_rpm = dv / (std::f64::consts::PI * self.geom.wheel_diameter_m) * 60.0;
+            *left_rpm = *rpm - d_rpm;
+            *right_rpm = *rpm + d_rpm;
+        }
+    }
+
     /// Advances the waypoint state machine; returns the next inner primitive or None at the end.
     fn next_waypoint_leg(
         &self,
@@ -283,7 +324,14 @@ impl MotionRunner {
             *turning = false;
             *next += 1;
             if dist > 1e-3 {
-                return Some(self.ticks_prim(rpm, rpm, 0.5, 0.5, dist, now));
+                return Some(Active::Leg {
+                    target: p,
+                    dir: (dx / dist, dy / dist),
+                    rpm,
+                    next_steer_s: f64::NEG_INFINITY,
+                    left_rpm: rpm,
+                    right_rpm: rpm,
+                });
             }
         }
         None
@@ -300,6 +348,7 @@ impl MotionRunner {
                 ..
             } => wl * (now.0 - start.0) as f64 + wr * (now.1 - start.1) as f64 >= *target,
             Active::Waypoint { .. } => false,
+            Active::Leg { .. } => false,
         }
     }
 
@@ -316,6 +365,11 @@ impl MotionRunner {
                 ..
             } => (*left_rpm, *right_rpm),
             Active::Waypoint { inner, .. } => Self::rpms(inner),
+            Active::Leg {
+                left_rpm,
+                right_rpm,
+                ..
+            } => (*left_rpm, *right_rpm),
         }
     }
 
@@ -354,9 +408,17 @@ impl MotionRunner {
                     rpm,
                     mut next,
                     mut turning,
-                    inner,
+                    mut inner,
                 } => {
-                    if !Self::finished(&inner, t_s, ticks) {
+                    let leg_done = match inner.as_ref() {
+                        Active::Leg { target, dir, .. } => {
+                            (target.0 - self.odom.x_m) * dir.0 + (target.1 - self.odom.y_m) * dir.1
+                                <= 0.0
+                        }
+                        other => Self::finished(other, t_s, ticks),
+                    };
+                    if !leg_done {
+                        self.steer(&mut inner, t_s);
                         let cmd = Self::rpms(&inner);
                         self.active = Some(Active::Waypoint {
                             points,

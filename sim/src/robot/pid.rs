@@ -6,7 +6,12 @@
 //! magnitude moves by Δu = kp e_k + ki I_k + kd D_k and is clamped to [min_duty, max_duty]
 //! (thesis: kp 0.85, ki 0.01, kd 0.11, 10–100 %). The applied duty is sign(r)·u; a zero set
 //! point gives zero duty. On a new set point the duty restarts from the feed-forward value
-//! |r|/max_rpm·100 and the integral and error memory are cleared (no derivative kick).
+//! |r|/max_rpm·100 and the integral and error memory are cleared (no derivative kick); a speed
+//! change in the same direction is bumpless.
+//!
+//! Stability note: with the thesis gains the loop is stable for motor time constants of about
+//! 0.02 s and more (default 0.05 s); an (almost) instant motor makes it oscillate between the
+//! duty limits, because kd/Δt = 1.1 acts on a one-window measurement delay.
 
 use crate::scenario::PidSpec;
 
@@ -39,19 +44,29 @@ impl WheelPid {
         self.target_rpm
     }
 
-    /// Changes the set point (RPM, signed). An unchanged set point keeps the controller state.
+    /// Changes the set point (RPM, signed). An unchanged set point keeps the controller state;
+    /// a change of speed in the same direction is bumpless (the duty shifts by the feed-forward
+    /// difference, the integral is kept, the derivative memory cleared); a change of direction
+    /// or a stop resets the controller.
     pub fn set_target(&mut self, rpm: f64) {
         if rpm == self.target_rpm {
             return;
         }
-        self.target_rpm = rpm;
-        self.integral = 0.0;
-        self.e_prev = None;
-        self.duty_mag_pct = if rpm == 0.0 {
-            0.0
+        let same_dir =
+            rpm != 0.0 && self.target_rpm != 0.0 && rpm.signum() == self.target_rpm.signum();
+        if same_dir {
+            let shift = (rpm.abs() - self.target_rpm.abs()) / self.max_rpm * 100.0;
+            self.duty_mag_pct = self.clamp(self.duty_mag_pct + shift);
         } else {
-            self.clamp(rpm.abs() / self.max_rpm * 100.0)
-        };
+            self.integral = 0.0;
+            self.duty_mag_pct = if rpm == 0.0 {
+                0.0
+            } else {
+                self.clamp(rpm.abs() / self.max_rpm * 100.0)
+            };
+        }
+        self.target_rpm = rpm;
+        self.e_prev = None;
     }
 
     fn clamp(&self, u: f64) -> f64 {
