@@ -31,6 +31,7 @@ fn err(text: &str) -> String {
         Err(e) => {
             let s = e.to_string();
             assert!(!s.contains('\n'), "multi-line error: {s}");
+            eprintln!("{s}");
             s
         }
     }
@@ -140,4 +141,21 @@ fn malformed_scenarios_give_precise_errors() {
 fn missing_file_is_an_io_error() {
     let r = Scenario::from_path(std::path::Path::new("/nonexistent/x.ron"));
     assert!(matches!(r, Err(ScenarioError::Io { .. })));
+}
+
+#[test]
+fn relative_png_paths_resolve_against_the_base_dir() {
+    // Existence is what validation checks (decoding is the renderer's job): a file that exists
+    // relative to the base directory passes, the same name relative to another one does not.
+    let text = "(name: \"t\", seed: 1, world: (floor: Some(Png(path: \"src/lib.rs\", texel_m: 0.01))), camera: (), motion: [Wait(seconds: 1.0)])";
+    let here = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sc = Scenario::from_str(text, "rel.ron", here).expect("exists relative to sim/");
+    assert_eq!(sc.base_dir, here);
+    let e = Scenario::from_str(text, "rel.ron", &common::scenarios_dir())
+        .expect_err("not in scenarios/");
+    assert!(
+        e.to_string()
+            .starts_with("rel.ron: world.floor.path: PNG file not found"),
+        "{e}"
+    );
 }
