@@ -126,3 +126,25 @@ fn low_friction_slips_and_lags_the_kinematic_model() {
     let dev = (kin[n].0 - slip[n].0).hypot(kin[n].1 - slip[n].1);
     assert!(dev > 5e-3, "a slipping robot must lag (deviation {dev} m)");
 }
+
+proptest::proptest! {
+    /// Rolling (dl, dr) in two pieces with the same ratio equals rolling it at once (the arc of
+    /// Eq 2.30 composes), and the update agrees with the chord form of the same arc.
+    #[test]
+    fn arc_update_composes_and_matches_chord(
+        x in -5.0f64..5.0, y in -5.0f64..5.0, th in -3.2f64..3.2,
+        dl in -1.0f64..1.0, dr in -1.0f64..1.0, split in 0.05f64..0.95,
+    ) {
+        let p0 = Pose2 { x_m: x, y_m: y, theta_rad: th };
+        let once = arc_update(p0, dl, dr, TRACK);
+        let twice = arc_update(arc_update(p0, split * dl, split * dr, TRACK), (1.0 - split) * dl, (1.0 - split) * dr, TRACK);
+        proptest::prop_assert!((once.x_m - twice.x_m).abs() < 1e-9 && (once.y_m - twice.y_m).abs() < 1e-9);
+        proptest::prop_assert!((once.theta_rad - twice.theta_rad).abs() < 1e-12);
+        // Chord form: length d·sin(Δθ/2)/(Δθ/2) at heading θ + Δθ/2.
+        let dth = (dr - dl) / TRACK;
+        let d = 0.5 * (dl + dr);
+        let k = if dth.abs() < 1e-9 { d } else { d * (0.5 * dth).sin() / (0.5 * dth) };
+        let (cx, cy) = (x + k * (th + 0.5 * dth).cos(), y + k * (th + 0.5 * dth).sin());
+        proptest::prop_assert!((once.x_m - cx).abs() < 1e-9 && (once.y_m - cy).abs() < 1e-9);
+    }
+}

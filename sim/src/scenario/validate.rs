@@ -91,9 +91,12 @@ pub fn point_box_distance(p: P2, center: P2, size: P2, yaw_deg: f64) -> f64 {
 impl Scenario {
     /// Checks the parsed scenario; the first problem is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let cx = Ctx {
-            origin: &self.origin,
+        let origin = if self.origin.is_empty() {
+            "<scenario>"
+        } else {
+            self.origin.as_str()
         };
+        let cx = Ctx { origin };
         cx.finite("physics_hz", self.physics_hz)?;
         if self.physics_hz < MIN_PHYSICS_HZ {
             return Err(cx.err(
