@@ -15,7 +15,7 @@ use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
 use crate::robot::motor::Motor;
 use crate::robot::pid::WheelPid;
 use crate::scenario::{RobotMode, Scenario, ScenarioError};
-use crate::truth::BodyTruth;
+use crate::truth::{BodyTruth, TruthTrack};
 
 /// Length of an encoder window (and of the PID period), seconds.
 pub const ENCODER_WINDOW_S: f64 = 0.1;
@@ -92,6 +92,7 @@ pub struct Simulation {
     frame_rate_hz: f64,
     next_frame: u64,
     finished: bool,
+    track: TruthTrack,
 }
 
 impl Simulation {
@@ -177,6 +178,7 @@ impl Simulation {
             frame_rate_hz: sc.camera.rate_hz,
             next_frame: 0,
             finished: false,
+            track: TruthTrack::new(),
         })
     }
 
@@ -227,6 +229,11 @@ impl Simulation {
                 }
             }
         }
+    }
+
+    /// Ground truth recorded at every frame returned so far.
+    pub fn truth_track(&self) -> &TruthTrack {
+        &self.track
     }
 
     /// Cumulative encoder ticks (left, right), as the robot reads them.
@@ -324,6 +331,7 @@ impl Simulation {
             self.finished = true;
         }
         self.next_frame += 1;
+        self.track.push(self.time_s(), self.truth());
         Some(FrameTick {
             index,
             t_s: self.time_s(),

@@ -47,6 +47,7 @@ fn every_scenario_runs_collision_free_with_synchronized_frames() {
             frames += 1;
         }
         assert!(sim.advance_frame().is_none());
+        assert_eq!(sim.truth_track().samples().len() as u64, frames);
         let t = sim.truth();
         eprintln!(
             "{}: {frames} frames, {windows} windows, end ({:.3}, {:.3}, {:.1} deg)",
