@@ -13,6 +13,13 @@
 pub mod camera;
 pub mod camera_model;
 pub mod image_io;
+pub mod motion;
+pub mod physics;
 pub mod render;
+pub mod rng;
+pub mod robot;
+pub mod scenario;
+pub mod sim;
 pub mod texture;
+pub mod truth;
 pub mod world;
