@@ -1,1 +1,93 @@
-//! (under construction)
+//! Feature front-end (thesis §4.1): FAST-9 corners ranked by Harris response and spread over a
+//! grid, steered BRIEF descriptors, and brute-force Hamming matching.
+//!
+//! Pixel coordinates: origin at the top-left pixel centre, x right, y down (image frame).
+//!
+//! * [`fast`] — FAST-9 with OpenCV semantics (§4.1.2); [`spread`] — bucketing and caps.
+//! * [`harris`] — Sobel, structure tensor, Harris / Shi–Tomasi (Eq 4.9–4.17);
+//!   [`subpixel`] — `cornerSubPix`-style refinement.
+//! * [`blur`] — separable smoothing; [`orientation`] — intensity centroid (Eq 4.20–4.22);
+//!   [`brief`] — BRIEF / steered BRIEF (Eq 4.18–4.19, 4.23–4.24).
+//! * [`matching`] — exact cross-checked Hamming matcher.
+
+pub mod blur;
+pub mod brief;
+pub mod fast;
+pub mod harris;
+pub mod matching;
+pub mod orientation;
+pub mod spread;
+pub mod subpixel;
+
+pub use blur::{smooth, Smoothing};
+pub use brief::{BriefConfig, BriefExtractor, Described};
+pub use fast::{detect_fast, fast_score};
+pub use harris::{detect_harris, harris_at, response_image, sobel, HarrisConfig, ResponseKind, Window};
+pub use matching::{match_descriptors, Match, MatchBackend, MatchConfig};
+pub use orientation::compute_orientations;
+pub use spread::{detect_fast_spread, FastConfig};
+pub use subpixel::{refine_corner, refine_corners, Refined, SubPixConfig};
+
+use crate::{Descriptor, GrayImage, SlamError};
+
+/// A detected keypoint.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Keypoint {
+    /// Column in pixels (image frame, x right).
+    pub x: f64,
+    /// Row in pixels (image frame, y down).
+    pub y: f64,
+    /// Detector score (FAST: largest threshold that still makes it a corner).
+    pub score: f32,
+    /// Orientation in radians (intensity centroid, image frame); 0 until computed.
+    pub angle: f32,
+    /// Harris response used for ranking; 0 until computed.
+    pub response: f32,
+}
+
+impl Keypoint {
+    /// A keypoint with zero angle and response.
+    pub fn new(x: f64, y: f64, score: f32) -> Self {
+        Keypoint {
+            x,
+            y,
+            score,
+            angle: 0.0,
+            response: 0.0,
+        }
+    }
+}
+
+/// Detection plus description settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FeatureConfig {
+    /// FAST and spreading (defaults: t = 20, NMS, 1000 keypoints, 8×6 grid).
+    pub fast: FastConfig,
+    /// BRIEF (defaults: S = 31, Gaussian σ = 2 px 7×7, steered).
+    pub brief: BriefConfig,
+}
+
+impl Default for FeatureConfig {
+    fn default() -> Self {
+        FeatureConfig {
+            fast: FastConfig::default(),
+            brief: BriefConfig::default(),
+        }
+    }
+}
+
+/// Detects FAST corners, spreads them, and describes them with (steered) BRIEF. Keypoints too
+/// close to the border for the BRIEF patch are dropped; both outputs have the same length.
+///
+/// Builds the extractor (pattern) on every call; keep a [`BriefExtractor`] to avoid that.
+/// Errors: image smaller than 7×7 or than the patch size ([`SlamError::ImageTooSmall`]).
+pub fn detect_and_describe(
+    img: &GrayImage,
+    cfg: &FeatureConfig,
+) -> Result<(Vec<Keypoint>, Vec<Descriptor>), SlamError> {
+    let extractor = BriefExtractor::new(cfg.brief)?;
+    fast::check_size(img, cfg.brief.patch_size.max(fast::FAST_MIN_SIDE))?;
+    let kps = detect_fast_spread(img, &cfg.fast)?;
+    let d = extractor.describe(img, &kps)?;
+    Ok((d.keypoints, d.descriptors))
+}

@@ -1,0 +1,313 @@
+//! Exact brute-force Hamming matching of binary descriptors (thesis §4.1.3).
+//!
+//! One pass over the query × train distance matrix, blocked for cache (all queries against a
+//! tile of 512 trains), tracks per query the best and second-best distance and per train the
+//! best query. Ties go to the smaller index. Filters, in order: mutual nearest neighbour
+//! (cross-check), `distance ≤ max_distance` (thesis: 40 bits), Lowe ratio `d1 < ratio · d2`
+//! (skipped when there is no second train).
+//!
+//! Kernels (identical results): portable (`u64::count_ones`), scalar with the hardware `popcnt`
+//! instruction, and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8
+//! distances). [`MatchBackend::Auto`] picks the fastest available at run time; the build does not
+//! assume any target CPU.
+
+use crate::{hamming, Descriptor, SlamError};
+
+/// One correspondence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Match {
+    /// Index into the query descriptors.
+    pub query: usize,
+    /// Index into the train descriptors.
+    pub train: usize,
+    /// Hamming distance (bits).
+    pub distance: u32,
+}
+
+/// Matching filters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MatchConfig {
+    /// Keep only mutual nearest neighbours.
+    pub cross_check: bool,
+    /// Largest accepted distance (bits).
+    pub max_distance: u32,
+    /// Lowe ratio: keep when `d1 < ratio · d2`.
+    pub ratio: Option<f32>,
+}
+
+impl Default for MatchConfig {
+    fn default() -> Self {
+        MatchConfig {
+            cross_check: true,
+            max_distance: 40,
+            ratio: None,
+        }
+    }
+}
+
+/// Distance kernel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MatchBackend {
+    /// Fastest available.
+    Auto,
+    /// Plain Rust, any CPU.
+    Portable,
+    /// Scalar with the x86 `popcnt` instruction.
+    Popcnt,
+    /// AVX-512F + AVX-512 VPOPCNTDQ.
+    Avx512,
+}
+
+impl MatchBackend {
+    /// Whether this backend can run on the current CPU.
+    pub fn available(self) -> bool {
+        match self {
+            MatchBackend::Auto | MatchBackend::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            MatchBackend::Popcnt => std::arch::is_x86_feature_detected!("popcnt"),
+            #[cfg(target_arch = "x86_64")]
+            MatchBackend::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    fn resolve(self) -> MatchBackend {
+        match self {
+            MatchBackend::Auto => [MatchBackend::Avx512, MatchBackend::Popcnt]
+                .into_iter()
+                .find(|b| b.available())
+                .unwrap_or(MatchBackend::Portable),
+            b => b,
+        }
+    }
+}
+
+/// Nearest-neighbour tables of one pass.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NearestNeighbours {
+    /// Per query: (best distance, best train, second-best distance or `u32::MAX`).
+    pub rows: Vec<(u32, usize, u32)>,
+    /// Per train: (best distance, best query).
+    pub cols: Vec<(u32, usize)>,
+}
+
+const TILE: usize = 512;
+
+/// Matches `query` against `train` with the fastest kernel.
+pub fn match_descriptors(query: &[Descriptor], train: &[Descriptor], cfg: &MatchConfig) -> Vec<Match> {
+    let nn = nearest_neighbours(query, train, MatchBackend::Auto).unwrap_or_else(|_| {
+        nearest_neighbours(query, train, MatchBackend::Portable).unwrap_or(NearestNeighbours {
+            rows: Vec::new(),
+            cols: Vec::new(),
+        })
+    });
+    filter(&nn, cfg)
+}
+
+/// Matches with an explicit kernel; errors when the CPU lacks it.
+pub fn match_descriptors_with(
+    query: &[Descriptor],
+    train: &[Descriptor],
+    cfg: &MatchConfig,
+    backend: MatchBackend,
+) -> Result<Vec<Match>, SlamError> {
+    Ok(filter(&nearest_neighbours(query, train, backend)?, cfg))
+}
+
+/// Applies the filters of `cfg` to nearest-neighbour tables.
+pub fn filter(nn: &NearestNeighbours, cfg: &MatchConfig) -> Vec<Match> {
+    if nn.cols.is_empty() {
+        return Vec::new();
+    }
+    nn.rows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &(d1, j, d2))| {
+            if cfg.cross_check && nn.cols[j].1 != i {
+                return None;
+            }
+            if d1 > cfg.max_distance {
+                return None;
+            }
+            if let Some(r) = cfg.ratio {
+                if d2 != u32::MAX && (d1 as f32) >= r * d2 as f32 {
+                    return None;
+                }
+            }
+            Some(Match {
+                query: i,
+                train: j,
+                distance: d1,
+            })
+        })
+        .collect()
+}
+
+/// Best/second-best per query and best per train in one blocked pass.
+pub fn nearest_neighbours(
+    query: &[Descriptor],
+    train: &[Descriptor],
+    backend: MatchBackend,
+) -> Result<NearestNeighbours, SlamError> {
+    let backend = backend.resolve();
+    if !backend.available() {
+        return Err(SlamError::InvalidParameter {
+            name: "backend",
+            reason: format!("{backend:?} is not supported by this CPU"),
+        });
+    }
+    if train.is_empty() {
+        return Ok(NearestNeighbours {
+            rows: Vec::new(),
+            cols: Vec::new(),
+        });
+    }
+    Ok(match backend {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: availability checked above.
+        MatchBackend::Avx512 => unsafe { avx512::nn(query, train) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: availability checked above.
+        MatchBackend::Popcnt => unsafe { nn_popcnt(query, train) },
+        _ => nn_scalar(query, train),
+    })
+}
+
+#[inline(always)]
+fn nn_scalar(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
+    let mut rows = vec![(u32::MAX, 0usize, u32::MAX); query.len()];
+    let mut cols = vec![(u32::MAX, 0usize); train.len()];
+    for t0 in (0..train.len()).step_by(TILE) {
+        let tile = &train[t0..(t0 + TILE).min(train.len())];
+        let ctile = &mut cols[t0..t0 + tile.len()];
+        for (i, (q, row)) in query.iter().zip(rows.iter_mut()).enumerate() {
+            let (mut b1, mut bj, mut b2) = *row;
+            for (jj, (t, c)) in tile.iter().zip(ctile.iter_mut()).enumerate() {
+                let d = hamming(q, t);
+                if d < b1 {
+                    b2 = b1;
+                    b1 = d;
+                    bj = t0 + jj;
+                } else if d < b2 {
+                    b2 = d;
+                }
+                if d < c.0 {
+                    *c = (d, i);
+                }
+            }
+            *row = (b1, bj, b2);
+        }
+    }
+    NearestNeighbours { rows, cols }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "popcnt")]
+unsafe fn nn_popcnt(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
+    nn_scalar(query, train)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{NearestNeighbours, TILE};
+    use crate::Descriptor;
+    use std::arch::x86_64::*;
+
+    const PAD: u64 = 1 << 20;
+
+    /// # Safety
+    /// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ; `train` must be non-empty.
+    #[target_feature(enable = "avx512f,avx512vpopcntdq")]
+    pub(super) unsafe fn nn(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
+        let nb = train.len().div_ceil(8);
+        // Transposed trains: block b, word k, lane l = train 8b + l.
+        let mut tt = vec![0u64; nb * 32];
+        let mut pad = vec![0u64; nb * 8];
+        for b in 0..nb {
+            for l in 0..8 {
+                match train.get(8 * b + l) {
+                    Some(t) => (0..4).for_each(|k| tt[b * 32 + k * 8 + l] = t[k]),
+                    None => pad[b * 8 + l] = PAD,
+                }
+            }
+        }
+        let mut col_d = vec![u64::MAX; nb * 8];
+        let mut col_i = vec![0u64; nb * 8];
+        // Row state per query: best, best block, second-best (8 lanes each).
+        let mut rs = vec![u64::MAX; query.len() * 24];
+        for r in rs.chunks_exact_mut(24) {
+            r[8..16].fill(0);
+        }
+        let tile_blocks = TILE / 8;
+        for b0 in (0..nb).step_by(tile_blocks) {
+            let b1e = (b0 + tile_blocks).min(nb);
+            for (i, q) in query.iter().enumerate() {
+                let st = rs.as_mut_ptr().add(i * 24) as *mut i64;
+                let mut best = _mm512_loadu_epi64(st);
+                let mut bidx = _mm512_loadu_epi64(st.add(8));
+                let mut second = _mm512_loadu_epi64(st.add(16));
+                let q0 = _mm512_set1_epi64(q[0] as i64);
+                let q1 = _mm512_set1_epi64(q[1] as i64);
+                let q2 = _mm512_set1_epi64(q[2] as i64);
+                let q3 = _mm512_set1_epi64(q[3] as i64);
+                let qi = _mm512_set1_epi64(i as i64);
+                for b in b0..b1e {
+                    let t = tt.as_ptr().add(b * 32) as *const i64;
+                    let mut d = _mm512_popcnt_epi64(_mm512_xor_si512(q0, _mm512_loadu_epi64(t)));
+                    d = _mm512_add_epi64(
+                        d,
+                        _mm512_popcnt_epi64(_mm512_xor_si512(q1, _mm512_loadu_epi64(t.add(8)))),
+                    );
+                    d = _mm512_add_epi64(
+                        d,
+                        _mm512_popcnt_epi64(_mm512_xor_si512(q2, _mm512_loadu_epi64(t.add(16)))),
+                    );
+                    d = _mm512_add_epi64(
+                        d,
+                        _mm512_popcnt_epi64(_mm512_xor_si512(q3, _mm512_loadu_epi64(t.add(24)))),
+                    );
+                    d = _mm512_add_epi64(d, _mm512_loadu_epi64(pad.as_ptr().add(b * 8) as *const i64));
+                    let cdp = col_d.as_mut_ptr().add(b * 8) as *mut i64;
+                    let cip = col_i.as_mut_ptr().add(b * 8) as *mut i64;
+                    let cd = _mm512_loadu_epi64(cdp);
+                    let mc = _mm512_cmplt_epu64_mask(d, cd);
+                    _mm512_storeu_epi64(cdp, _mm512_min_epu64(d, cd));
+                    _mm512_storeu_epi64(cip, _mm512_mask_mov_epi64(_mm512_loadu_epi64(cip), mc, qi));
+                    let mr = _mm512_cmplt_epu64_mask(d, best);
+                    second = _mm512_min_epu64(second, _mm512_max_epu64(best, d));
+                    best = _mm512_min_epu64(best, d);
+                    bidx = _mm512_mask_mov_epi64(bidx, mr, _mm512_set1_epi64(b as i64));
+                }
+                _mm512_storeu_epi64(st, best);
+                _mm512_storeu_epi64(st.add(8), bidx);
+                _mm512_storeu_epi64(st.add(16), second);
+            }
+        }
+        let rows = rs
+            .chunks_exact(24)
+            .map(|r| {
+                let mut bl = 0;
+                for l in 1..8 {
+                    let (d, j) = (r[l], r[8 + l] * 8 + l as u64);
+                    if d < r[bl] || (d == r[bl] && j < r[8 + bl] * 8 + bl as u64) {
+                        bl = l;
+                    }
+                }
+                let mut d2 = r[16 + bl];
+                for l in (0..8).filter(|&l| l != bl) {
+                    d2 = d2.min(r[l]);
+                }
+                let d2 = if d2 > 256 { u32::MAX } else { d2 as u32 };
+                (r[bl] as u32, (r[8 + bl] * 8 + bl as u64) as usize, d2)
+            })
+            .collect();
+        let cols = (0..train.len())
+            .map(|j| (col_d[j] as u32, col_i[j] as usize))
+            .collect();
+        NearestNeighbours { rows, cols }
+    }
+}
