@@ -54,7 +54,10 @@ fn weights(s: &Smoothing) -> Option<(Vec<u32>, u32)> {
                 })
                 .collect();
             let total: f64 = f.iter().sum();
-            let mut w: Vec<u32> = f.iter().map(|v| (v / total * 256.0).round() as u32).collect();
+            let mut w: Vec<u32> = f
+                .iter()
+                .map(|v| (v / total * 256.0).round() as u32)
+                .collect();
             let sum: u32 = w.iter().sum();
             // Put the rounding remainder on the centre tap so that the weights sum to 256.
             w[radius] = (w[radius] + 256).saturating_sub(sum);

@@ -145,7 +145,11 @@ impl BriefExtractor {
     }
 
     /// Smooths the image, computes orientations on the raw image when steered, and describes.
-    pub fn describe(&self, img: &GrayImage, keypoints: &[Keypoint]) -> Result<Described, SlamError> {
+    pub fn describe(
+        &self,
+        img: &GrayImage,
+        keypoints: &[Keypoint],
+    ) -> Result<Described, SlamError> {
         self.check(img)?;
         let mut kps = keypoints.to_vec();
         if self.cfg.steered {
@@ -220,4 +224,3 @@ impl BriefExtractor {
         super::fast::check_size(img, self.cfg.patch_size)
     }
 }
-

@@ -33,7 +33,11 @@ pub fn sobel(img: &GrayImage) -> Result<Gradients, SlamError> {
     let mut gx = vec![0f32; w * h];
     let mut gy = vec![0f32; w * h];
     for y in 1..h - 1 {
-        let (r0, r1, r2) = (&d[(y - 1) * w..y * w], &d[y * w..(y + 1) * w], &d[(y + 1) * w..]);
+        let (r0, r1, r2) = (
+            &d[(y - 1) * w..y * w],
+            &d[y * w..(y + 1) * w],
+            &d[(y + 1) * w..],
+        );
         for x in 1..w - 1 {
             let p = |r: &[u8], i: usize| r[i] as i32;
             let sx = (p(r0, x + 1) - p(r0, x - 1))
@@ -298,7 +302,11 @@ pub fn detect_harris(img: &GrayImage, cfg: &HarrisConfig) -> Result<Vec<Keypoint
             'n: for dy in -r..=r {
                 for dx in -r..=r {
                     let (xx, yy) = (x as isize + dx, y as isize + dy);
-                    if (dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize
+                    if (dx == 0 && dy == 0)
+                        || xx < 0
+                        || yy < 0
+                        || xx >= w as isize
+                        || yy >= h as isize
                     {
                         continue;
                     }

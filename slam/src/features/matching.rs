@@ -98,7 +98,11 @@ pub struct NearestNeighbours {
 const TILE: usize = 512;
 
 /// Matches `query` against `train` with the fastest kernel.
-pub fn match_descriptors(query: &[Descriptor], train: &[Descriptor], cfg: &MatchConfig) -> Vec<Match> {
+pub fn match_descriptors(
+    query: &[Descriptor],
+    train: &[Descriptor],
+    cfg: &MatchConfig,
+) -> Vec<Match> {
     let nn = nearest_neighbours(query, train, MatchBackend::Auto).unwrap_or_else(|_| {
         nearest_neighbours(query, train, MatchBackend::Portable).unwrap_or(NearestNeighbours {
             rows: Vec::new(),
@@ -270,13 +274,19 @@ mod avx512 {
                         d,
                         _mm512_popcnt_epi64(_mm512_xor_si512(q3, _mm512_loadu_epi64(t.add(24)))),
                     );
-                    d = _mm512_add_epi64(d, _mm512_loadu_epi64(pad.as_ptr().add(b * 8) as *const i64));
+                    d = _mm512_add_epi64(
+                        d,
+                        _mm512_loadu_epi64(pad.as_ptr().add(b * 8) as *const i64),
+                    );
                     let cdp = col_d.as_mut_ptr().add(b * 8) as *mut i64;
                     let cip = col_i.as_mut_ptr().add(b * 8) as *mut i64;
                     let cd = _mm512_loadu_epi64(cdp);
                     let mc = _mm512_cmplt_epu64_mask(d, cd);
                     _mm512_storeu_epi64(cdp, _mm512_min_epu64(d, cd));
-                    _mm512_storeu_epi64(cip, _mm512_mask_mov_epi64(_mm512_loadu_epi64(cip), mc, qi));
+                    _mm512_storeu_epi64(
+                        cip,
+                        _mm512_mask_mov_epi64(_mm512_loadu_epi64(cip), mc, qi),
+                    );
                     let mr = _mm512_cmplt_epu64_mask(d, best);
                     second = _mm512_min_epu64(second, _mm512_max_epu64(best, d));
                     best = _mm512_min_epu64(best, d);

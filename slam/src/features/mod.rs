@@ -22,7 +22,9 @@ pub mod subpixel;
 pub use blur::{smooth, Smoothing};
 pub use brief::{BriefConfig, BriefExtractor, Described};
 pub use fast::{detect_fast, fast_score};
-pub use harris::{detect_harris, harris_at, response_image, sobel, HarrisConfig, ResponseKind, Window};
+pub use harris::{
+    detect_harris, harris_at, response_image, sobel, HarrisConfig, ResponseKind, Window,
+};
 pub use matching::{match_descriptors, Match, MatchBackend, MatchConfig};
 pub use orientation::compute_orientations;
 pub use spread::{detect_fast_spread, FastConfig};
@@ -91,3 +93,6 @@ pub fn detect_and_describe(
     let d = extractor.describe(img, &kps)?;
     Ok((d.keypoints, d.descriptors))
 }
+
+#[cfg(test)]
+mod tests;

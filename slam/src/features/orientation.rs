@@ -61,7 +61,11 @@ pub fn centroid_angle(img: &GrayImage, x: usize, y: usize, umax: &[usize]) -> Op
 
 /// Sets `angle` of every keypoint whose disc fits in the image; returns, per keypoint, whether
 /// its angle was computed (others keep their angle).
-pub fn compute_orientations(img: &GrayImage, keypoints: &mut [Keypoint], radius: usize) -> Vec<bool> {
+pub fn compute_orientations(
+    img: &GrayImage,
+    keypoints: &mut [Keypoint],
+    radius: usize,
+) -> Vec<bool> {
     let umax = disc_half_widths(radius);
     keypoints
         .iter_mut()

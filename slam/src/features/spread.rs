@@ -3,8 +3,8 @@
 //!
 //! All FAST corners get `response = harris_at(x, y)` (7×7 box window, k = 0.04). With a grid of
 //! `cols × rows` cells and a cap of `max` keypoints, every cell first keeps its best
-//! `ceil(max / cells)` corners; if fewer than `max` survive overall, the budget left by sparse
-//! cells is refilled with the best remaining corners anywhere. Without a grid the best `max`
+//! `max(1, floor(max / cells))` corners; the budget left (rounding, sparse cells) is then
+//! filled with the best remaining corners anywhere. Without a grid the best `max`
 //! corners are kept. Ranking ties go to the earlier (row-major) corner; output is row-major.
 
 use super::fast::detect_fast;
@@ -38,12 +38,7 @@ impl Default for FastConfig {
 
 /// Orders indices by descending response, ties by index.
 fn rank(kps: &[Keypoint], idx: &mut [usize]) {
-    idx.sort_by(|&a, &b| {
-        kps[b]
-            .response
-            .total_cmp(&kps[a].response)
-            .then(a.cmp(&b))
-    });
+    idx.sort_by(|&a, &b| kps[b].response.total_cmp(&kps[a].response).then(a.cmp(&b)));
 }
 
 /// FAST corners with Harris responses, bucketed and capped (see the module docs).
@@ -70,7 +65,7 @@ pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypo
                     reason: "needs at least one column and one row".into(),
                 });
             }
-            let cap = max.div_ceil(gc * gr);
+            let cap = (max / (gc * gr)).max(1);
             let (w, h) = (img.width(), img.height());
             let mut cells: Vec<Vec<usize>> = vec![Vec::new(); gc * gr];
             for (i, kp) in kps.iter().enumerate() {
@@ -83,7 +78,7 @@ pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypo
                 rank(&kps, cell);
                 chosen.extend(cell.iter().take(cap));
             }
-            // More than max survivors (cap rounding): keep the best max of them.
+            // More than max survivors (more cells than keypoints): keep the best max of them.
             rank(&kps, &mut chosen);
             for &i in chosen.iter().take(max) {
                 keep[i] = true;
