@@ -25,7 +25,9 @@ pub use fast::{detect_fast, fast_score};
 pub use harris::{
     detect_harris, harris_at, response_image, sobel, HarrisConfig, ResponseKind, Window,
 };
-pub use matching::{match_descriptors, Match, MatchBackend, MatchConfig};
+pub use matching::{
+    match_descriptors, match_descriptors_with, nearest_neighbours, Match, MatchBackend, MatchConfig,
+};
 pub use orientation::compute_orientations;
 pub use spread::{detect_fast_spread, FastConfig};
 pub use subpixel::{refine_corner, refine_corners, Refined, SubPixConfig};
