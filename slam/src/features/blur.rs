@@ -1,8 +1,9 @@
 //! Fast separable smoothing of 8-bit images (the pre-filter of BRIEF, thesis §4.1.3).
 //!
 //! Box or Gaussian kernel, applied as a vertical then a horizontal 1-D pass with integer
-//! weights (the Gaussian is quantised to weights summing to 256 per pass; the box uses exact
-//! unit weights) and one final rounding. Borders are reflected without repeating the edge pixel
+//! weights: the Gaussian is quantised to weights summing to 256 per pass (16-bit arithmetic,
+//! rounded to 8 bits after each pass, so within ±1 gray level of the exact filter); the box uses
+//! exact unit weights, a running sum and one final rounding. Borders are reflected without repeating the edge pixel
 //! (OpenCV's `BORDER_REFLECT_101`).
 
 use crate::GrayImage;
@@ -76,34 +77,79 @@ pub fn smooth(img: &GrayImage, s: &Smoothing) -> GrayImage {
         return img.clone();
     }
     let (w, h) = (img.width(), img.height());
+    let mut out = GrayImage::filled(w, h, 0);
+    if ksum == 256 {
+        gaussian_u16(img, &k, out.data_mut());
+    } else {
+        box_u32(img, r, out.data_mut());
+    }
+    out
+}
+
+/// Reflect-101 padding of `buf[r..r + w]` into its `r` cells on each side.
+fn pad<T: Copy>(buf: &mut [T], r: usize, w: usize) {
+    for i in 0..r {
+        buf[r - 1 - i] = buf[r + reflect(-(i as isize) - 1, w)];
+        buf[r + w + i] = buf[r + reflect((w + i) as isize, w)];
+    }
+}
+
+/// Weights summing to 256: both passes fit u16 (≤ 255 · 256) and round back to u8, which
+/// lets the compiler vectorise them with 16-bit multiplies.
+fn gaussian_u16(img: &GrayImage, k: &[u32], out: &mut [u8]) {
+    let (w, h) = (img.width(), img.height());
+    let r = k.len() / 2;
     let d = img.data();
-    let inv = 1.0 / (ksum as f32 * ksum as f32);
-    let mut out = vec![0u8; w * h];
-    let mut acc = vec![0u32; w + 2 * r];
+    let k16: Vec<u16> = k.iter().map(|&v| v as u16).collect();
+    let mut acc = vec![0u16; w];
+    let mut vrow = vec![0u8; w + 2 * r];
     for y in 0..h {
-        // Vertical pass into the padded accumulator (centre part).
-        let mid = &mut acc[r..r + w];
-        mid.fill(0);
-        for (j, &kw) in k.iter().enumerate() {
+        acc.fill(0);
+        for (j, &kw) in k16.iter().enumerate() {
             let yy = reflect(y as isize + j as isize - r as isize, h);
-            let row = &d[yy * w..(yy + 1) * w];
-            for (a, &p) in mid.iter_mut().zip(row) {
-                *a += kw * p as u32;
+            for (a, &p) in acc.iter_mut().zip(&d[yy * w..(yy + 1) * w]) {
+                *a += kw * p as u16;
             }
         }
-        for i in 0..r {
-            acc[r - 1 - i] = acc[r + reflect(-(i as isize) - 1, w)];
-            acc[r + w + i] = acc[r + reflect((w + i) as isize, w)];
+        for (v, &a) in vrow[r..r + w].iter_mut().zip(&acc) {
+            *v = ((a as u32 + 128) >> 8) as u8;
         }
-        // Horizontal pass.
-        let o = &mut out[y * w..(y + 1) * w];
-        for (x, ov) in o.iter_mut().enumerate() {
-            let win = &acc[x..x + 2 * r + 1];
-            let s: u32 = win.iter().zip(&k).map(|(a, b)| a * b).sum();
-            *ov = (s as f32 * inv + 0.5) as u8;
+        pad(&mut vrow, r, w);
+        acc.fill(0);
+        for (j, &kw) in k16.iter().enumerate() {
+            for (a, &p) in acc.iter_mut().zip(&vrow[j..j + w]) {
+                *a += kw * p as u16;
+            }
+        }
+        for (o, &a) in out[y * w..(y + 1) * w].iter_mut().zip(&acc) {
+            *o = ((a as u32 + 128) >> 8) as u8;
         }
     }
-    GrayImage::from_fn(w, h, |x, y| out[y * w + x])
+}
+
+/// Exact box average (unit weights), one final rounding.
+fn box_u32(img: &GrayImage, r: usize, out: &mut [u8]) {
+    let (w, h) = (img.width(), img.height());
+    let d = img.data();
+    let n = 2 * r + 1;
+    let inv = 1.0 / (n * n) as f32;
+    let mut acc = vec![0u32; w + 2 * r];
+    for y in 0..h {
+        acc[r..r + w].fill(0);
+        for j in 0..n {
+            let yy = reflect(y as isize + j as isize - r as isize, h);
+            for (a, &p) in acc[r..r + w].iter_mut().zip(&d[yy * w..(yy + 1) * w]) {
+                *a += p as u32;
+            }
+        }
+        pad(&mut acc, r, w);
+        let mut s: u32 = acc[..n - 1].iter().sum();
+        for (x, o) in out[y * w..(y + 1) * w].iter_mut().enumerate() {
+            s += acc[x + n - 1];
+            *o = (s as f32 * inv + 0.5) as u8;
+            s -= acc[x];
+        }
+    }
 }
 
 #[cfg(test)]

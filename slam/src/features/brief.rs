@@ -75,7 +75,7 @@ pub struct BriefExtractor {
 impl BriefExtractor {
     /// Draws the pattern. Errors when the patch size is even or outside 5–127.
     pub fn new(cfg: BriefConfig) -> Result<Self, SlamError> {
-        if cfg.patch_size % 2 == 0 || !(5..=127).contains(&cfg.patch_size) {
+        if cfg.patch_size.is_multiple_of(2) || !(5..=127).contains(&cfg.patch_size) {
             return Err(SlamError::InvalidParameter {
                 name: "patch_size",
                 reason: format!("{} is not odd in 5..=127", cfg.patch_size),
@@ -168,15 +168,15 @@ impl BriefExtractor {
         self.check(smoothed)?;
         let (w, h) = (smoothed.width(), smoothed.height());
         let half = self.border() as f64;
-        let offsets: Vec<Vec<[isize; 2]>> = self
+        let offsets: Vec<Vec<[i32; 2]>> = self
             .patterns
             .iter()
             .map(|p| {
                 p.iter()
                     .map(|t| {
                         [
-                            t[0] as isize + t[1] as isize * w as isize,
-                            t[2] as isize + t[3] as isize * w as isize,
+                            t[0] as i32 + t[1] as i32 * w as i32,
+                            t[2] as i32 + t[3] as i32 * w as i32,
                         ]
                     })
                     .collect()
@@ -201,18 +201,9 @@ impl BriefExtractor {
                 0
             };
             let c = y as usize * w + x as usize;
-            let offs = &offsets[bin];
-            let mut desc = [0u64; 4];
-            for (word, chunk) in desc.iter_mut().zip(offs.chunks_exact(64)) {
-                let mut bits = 0u64;
-                for (b, o) in chunk.iter().enumerate() {
-                    // Every offset lies within S/2 of the centre, which is S/2 inside the image.
-                    let p1 = d[(c as isize + o[0]) as usize];
-                    let p2 = d[(c as isize + o[1]) as usize];
-                    bits |= ((p1 < p2) as u64) << b;
-                }
-                *word = bits;
-            }
+            // SAFETY: every pattern offset is within S/2 of the centre in x and y, and the
+            // centre is at least S/2 inside the image, so all reads are in bounds.
+            let desc = unsafe { describe_at(d, c, &offsets[bin]) };
             out.keypoints.push(*kp);
             out.descriptors.push(desc);
             out.kept.push(i);
@@ -221,6 +212,34 @@ impl BriefExtractor {
     }
 
     fn check(&self, img: &GrayImage) -> Result<(), SlamError> {
-        super::fast::check_size(img, self.cfg.patch_size)
+        super::fast::check_size(img, self.cfg.patch_size)?;
+        // Pixel offsets are i32: reject absurdly wide images instead of overflowing.
+        if img.width() > (i32::MAX as usize) / 256 {
+            return Err(SlamError::InvalidParameter {
+                name: "image width",
+                reason: "too wide for 32-bit pattern offsets".into(),
+            });
+        }
+        Ok(())
     }
+}
+
+/// The 256 tests at linear index `c`.
+///
+/// # Safety
+/// `c + o[0]` and `c + o[1]` must be valid indices of `d` for every offset pair.
+#[inline]
+unsafe fn describe_at(d: &[u8], c: usize, offs: &[[i32; 2]]) -> Descriptor {
+    let base = d.as_ptr().add(c);
+    let mut desc = [0u64; 4];
+    for (word, chunk) in desc.iter_mut().zip(offs.chunks_exact(64)) {
+        let mut bits = 0u64;
+        for (b, o) in chunk.iter().enumerate() {
+            let p1 = *base.offset(o[0] as isize);
+            let p2 = *base.offset(o[1] as isize);
+            bits |= ((p1 < p2) as u64) << b;
+        }
+        *word = bits;
+    }
+    desc
 }

@@ -295,7 +295,7 @@ pub fn detect_harris(img: &GrayImage, cfg: &HarrisConfig) -> Result<Vec<Keypoint
     for y in b..h - b {
         for x in b..w - b {
             let v = resp.get(x, y);
-            if !(v > cfg.threshold) {
+            if v.partial_cmp(&cfg.threshold) != Some(std::cmp::Ordering::Greater) {
                 continue;
             }
             let mut is_max = true;

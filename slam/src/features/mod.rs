@@ -63,21 +63,12 @@ impl Keypoint {
 }
 
 /// Detection plus description settings.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct FeatureConfig {
     /// FAST and spreading (defaults: t = 20, NMS, 1000 keypoints, 8×6 grid).
     pub fast: FastConfig,
     /// BRIEF (defaults: S = 31, Gaussian σ = 2 px 7×7, steered).
     pub brief: BriefConfig,
-}
-
-impl Default for FeatureConfig {
-    fn default() -> Self {
-        FeatureConfig {
-            fast: FastConfig::default(),
-            brief: BriefConfig::default(),
-        }
-    }
 }
 
 /// Detects FAST corners, spreads them, and describes them with (steered) BRIEF. Keypoints too

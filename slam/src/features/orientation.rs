@@ -29,9 +29,16 @@ pub fn disc_half_widths(radius: usize) -> Vec<usize> {
         .collect()
 }
 
-/// Intensity-centroid angle at integer pixel (x, y), or `None` when the disc leaves the image.
+/// Largest supported moment radius (keeps the row sums exact in 32-bit integers).
+pub const MAX_ORIENTATION_RADIUS: usize = 127;
+
+/// Intensity-centroid angle at integer pixel (x, y), or `None` when the disc leaves the image
+/// or its radius (`umax.len() − 1`) exceeds [`MAX_ORIENTATION_RADIUS`].
 pub fn centroid_angle(img: &GrayImage, x: usize, y: usize, umax: &[usize]) -> Option<f32> {
     let r = umax.len().checked_sub(1)?;
+    if r > MAX_ORIENTATION_RADIUS || umax.iter().any(|&u| u > r) {
+        return None;
+    }
     let (w, h) = (img.width(), img.height());
     if x < r || y < r || x + r >= w || y + r >= h {
         return None;
@@ -46,15 +53,16 @@ pub fn centroid_angle(img: &GrayImage, x: usize, y: usize, umax: &[usize]) -> Op
     for (v, &u) in umax.iter().enumerate().skip(1) {
         let below = &d[c + v * w - u..=c + v * w + u];
         let above = &d[c - v * w - u..=c - v * w + u];
-        let mut vsum = 0i64;
-        let mut usum = 0i64;
+        // i32 is exact here: |usum| ≤ 2 r² · 510 and |vsum| ≤ (2r + 1) · 255 for r ≤ 127.
+        let mut vsum = 0i32;
+        let mut usum = 0i32;
         for (i, (&b, &a)) in below.iter().zip(above).enumerate() {
-            let (b, a) = (b as i64, a as i64);
+            let (b, a) = (b as i32, a as i32);
             vsum += b - a;
-            usum += (i as i64 - u as i64) * (b + a);
+            usum += (i as i32 - u as i32) * (b + a);
         }
-        m10 += usum;
-        m01 += v as i64 * vsum;
+        m10 += usum as i64;
+        m01 += v as i64 * vsum as i64;
     }
     Some((m01 as f64).atan2(m10 as f64) as f32)
 }

@@ -45,6 +45,14 @@ fn rank(kps: &[Keypoint], idx: &mut [usize]) {
 ///
 /// Errors: image smaller than 7×7; a grid with zero cells.
 pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypoint>, SlamError> {
+    if let Some((gc, gr)) = cfg.grid {
+        if gc == 0 || gr == 0 || gc.checked_mul(gr).is_none() {
+            return Err(SlamError::InvalidParameter {
+                name: "grid",
+                reason: format!("{gc}x{gr} is not a valid grid"),
+            });
+        }
+    }
     let mut kps = detect_fast(img, cfg.threshold, cfg.nms)?;
     for kp in kps.iter_mut() {
         kp.response = harris_at(img, kp.x as usize, kp.y as usize);
@@ -57,35 +65,26 @@ pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypo
     }
     let mut keep = vec![false; kps.len()];
     let mut n_kept = 0;
-    match cfg.grid {
-        Some((gc, gr)) => {
-            if gc == 0 || gr == 0 {
-                return Err(SlamError::InvalidParameter {
-                    name: "grid",
-                    reason: "needs at least one column and one row".into(),
-                });
-            }
-            let cap = (max / (gc * gr)).max(1);
-            let (w, h) = (img.width(), img.height());
-            let mut cells: Vec<Vec<usize>> = vec![Vec::new(); gc * gr];
-            for (i, kp) in kps.iter().enumerate() {
-                let cx = (kp.x as usize * gc / w).min(gc - 1);
-                let cy = (kp.y as usize * gr / h).min(gr - 1);
-                cells[cy * gc + cx].push(i);
-            }
-            let mut chosen = Vec::new();
-            for cell in cells.iter_mut() {
-                rank(&kps, cell);
-                chosen.extend(cell.iter().take(cap));
-            }
-            // More than max survivors (more cells than keypoints): keep the best max of them.
-            rank(&kps, &mut chosen);
-            for &i in chosen.iter().take(max) {
-                keep[i] = true;
-                n_kept += 1;
-            }
+    if let Some((gc, gr)) = cfg.grid {
+        let cap = (max / (gc * gr)).max(1);
+        let (w, h) = (img.width(), img.height());
+        let mut cells: Vec<Vec<usize>> = vec![Vec::new(); gc * gr];
+        for (i, kp) in kps.iter().enumerate() {
+            let cx = (kp.x as usize * gc / w).min(gc - 1);
+            let cy = (kp.y as usize * gr / h).min(gr - 1);
+            cells[cy * gc + cx].push(i);
         }
-        None => {}
+        let mut chosen = Vec::new();
+        for cell in cells.iter_mut() {
+            rank(&kps, cell);
+            chosen.extend(cell.iter().take(cap));
+        }
+        // More than max survivors (more cells than keypoints): keep the best max of them.
+        rank(&kps, &mut chosen);
+        for &i in chosen.iter().take(max) {
+            keep[i] = true;
+            n_kept += 1;
+        }
     }
     if n_kept < max {
         let mut rest: Vec<usize> = (0..kps.len()).filter(|&i| !keep[i]).collect();

@@ -4,6 +4,7 @@ mod brief;
 mod fast;
 mod harris;
 mod matching;
+mod pipeline;
 mod subpixel;
 
 use crate::GrayImage;
