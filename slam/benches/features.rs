@@ -165,6 +165,13 @@ fn cpu_report(d: &Data) {
     cpu_time("fast9_t10_nms", n, || {
         black_box(detect_fast(black_box(&d.img), 10, true).ok());
     });
+    let fc = FastConfig {
+        threshold: 10,
+        ..FastConfig::default()
+    };
+    cpu_time("fast_spread_1000_grid8x6 (FAST+Harris)", n, || {
+        black_box(detect_fast_spread(black_box(&d.img), &fc).ok());
+    });
     let s = d.extractor.config().smoothing;
     cpu_time("blur_gaussian7x7", n, || {
         black_box(smooth(black_box(&d.img), &s));

@@ -142,7 +142,11 @@ pub fn fast_score(img: &GrayImage, x: usize, y: usize, threshold: u8) -> Option<
     Some(unsafe { corner_score(data, p, &off, t) } as u8)
 }
 
-/// FAST-9 corners with optional 3×3 non-maximum suppression (see the module docs).
+/// FAST-9 corners with optional 3×3 non-maximum suppression (see the module docs), in
+/// row-major order. With `nms = true` the corner set and scores equal OpenCV's
+/// `FastFeatureDetector(threshold, true, TYPE_9_16)` (cross-checked exactly on textured, noise
+/// and blocky images). With `nms = false` the set equals OpenCV's, and the score is still
+/// computed (OpenCV reports 0 there).
 ///
 /// Errors with [`SlamError::ImageTooSmall`] for images smaller than 7×7. A flat image gives no
 /// corners.
