@@ -29,7 +29,7 @@ pub use matching::{
     match_descriptors, match_descriptors_with, nearest_neighbours, Match, MatchBackend, MatchConfig,
 };
 pub use orientation::compute_orientations;
-pub use spread::{detect_fast_spread, FastConfig};
+pub use spread::{detect_fast_spread, detect_fast_spread_within, FastConfig};
 pub use subpixel::{refine_corner, refine_corners, Refined, SubPixConfig};
 
 use crate::{Descriptor, GrayImage, SlamError};
@@ -71,20 +71,46 @@ pub struct FeatureConfig {
     pub brief: BriefConfig,
 }
 
-/// Detects FAST corners, spreads them, and describes them with (steered) BRIEF. Keypoints too
-/// close to the border for the BRIEF patch are dropped; both outputs have the same length.
+/// Detects FAST corners, drops those too close to the border for the BRIEF patch, spreads and
+/// caps the rest, and describes them with (steered) BRIEF; both outputs have the same length.
 ///
-/// Builds the extractor (pattern) on every call; keep a [`BriefExtractor`] to avoid that.
+/// Builds the extractor (pattern) on every call; keep a [`FeatureExtractor`] to avoid that.
 /// Errors: image smaller than 7×7 or than the patch size ([`SlamError::ImageTooSmall`]).
 pub fn detect_and_describe(
     img: &GrayImage,
     cfg: &FeatureConfig,
 ) -> Result<(Vec<Keypoint>, Vec<Descriptor>), SlamError> {
-    let extractor = BriefExtractor::new(cfg.brief)?;
-    fast::check_size(img, cfg.brief.patch_size.max(fast::FAST_MIN_SIDE))?;
-    let kps = detect_fast_spread(img, &cfg.fast)?;
-    let d = extractor.describe(img, &kps)?;
-    Ok((d.keypoints, d.descriptors))
+    FeatureExtractor::new(*cfg)?.extract(img)
+}
+
+/// A reusable detector + descriptor (the BRIEF pattern is drawn once).
+#[derive(Debug, Clone)]
+pub struct FeatureExtractor {
+    cfg: FeatureConfig,
+    brief: BriefExtractor,
+}
+
+impl FeatureExtractor {
+    /// Validates the configuration and draws the BRIEF pattern.
+    pub fn new(cfg: FeatureConfig) -> Result<Self, SlamError> {
+        Ok(FeatureExtractor {
+            brief: BriefExtractor::new(cfg.brief)?,
+            cfg,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FeatureConfig {
+        &self.cfg
+    }
+
+    /// Keypoints and descriptors of one image (see [`detect_and_describe`]).
+    pub fn extract(&self, img: &GrayImage) -> Result<(Vec<Keypoint>, Vec<Descriptor>), SlamError> {
+        fast::check_size(img, self.cfg.brief.patch_size.max(fast::FAST_MIN_SIDE))?;
+        let kps = detect_fast_spread_within(img, &self.cfg.fast, self.brief.border())?;
+        let d = self.brief.describe(img, &kps)?;
+        Ok((d.keypoints, d.descriptors))
+    }
 }
 
 #[cfg(test)]

@@ -45,6 +45,17 @@ fn rank(kps: &[Keypoint], idx: &mut [usize]) {
 ///
 /// Errors: image smaller than 7×7; a grid with zero cells.
 pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypoint>, SlamError> {
+    detect_fast_spread_within(img, cfg, 0)
+}
+
+/// As [`detect_fast_spread`], but corners closer than `border` pixels to the image border are
+/// discarded before ranking, so that the cap counts only usable keypoints (e.g. `border` = the
+/// BRIEF half patch).
+pub fn detect_fast_spread_within(
+    img: &GrayImage,
+    cfg: &FastConfig,
+    border: usize,
+) -> Result<Vec<Keypoint>, SlamError> {
     if let Some((gc, gr)) = cfg.grid {
         if gc == 0 || gr == 0 || gc.checked_mul(gr).is_none() {
             return Err(SlamError::InvalidParameter {
@@ -54,6 +65,11 @@ pub fn detect_fast_spread(img: &GrayImage, cfg: &FastConfig) -> Result<Vec<Keypo
         }
     }
     let mut kps = detect_fast(img, cfg.threshold, cfg.nms)?;
+    if border > super::fast::FAST_BORDER {
+        let (xm, ym) = ((img.width() - 1) as f64, (img.height() - 1) as f64);
+        let b = border as f64;
+        kps.retain(|k| k.x >= b && k.y >= b && k.x + b <= xm && k.y + b <= ym);
+    }
     for kp in kps.iter_mut() {
         kp.response = harris_at(img, kp.x as usize, kp.y as usize);
     }

@@ -32,7 +32,7 @@ fn detect_and_describe_errors_flat_and_shift() {
     let (ka, da) = detect_and_describe(&a, &fc).unwrap();
     let (kb, db) = detect_and_describe(&b, &fc).unwrap();
     assert_eq!(ka.len(), da.len());
-    assert!(ka.len() > 300 && ka.len() <= 500, "{}", ka.len());
+    assert_eq!(ka.len(), 500);
     assert!(ka
         .iter()
         .all(|k| k.x >= 15.0 && k.y >= 15.0 && k.x <= 304.0 && k.y <= 224.0));
