@@ -1,4 +1,4 @@
-use super::super::fast::{detect_fast, fast_score, CIRCLE};
+use super::super::fast::{detect_fast, detect_fast_impl, fast_score, CIRCLE};
 use super::super::spread::{detect_fast_spread, FastConfig};
 use super::texture;
 use crate::{GrayImage, SlamError};
@@ -115,7 +115,12 @@ fn matches_brute_force_reference_on_random_images() {
     for trial in 0..6 {
         let (w, h) = (40 + trial * 7, 33 + trial * 3);
         let img = if trial % 2 == 0 {
-            GrayImage::from_fn(w, h, |_, _| rng.random_range(0..=255u32) as u8)
+            // Full range, including 0 and 255, to exercise the saturated bounds.
+            GrayImage::from_fn(w, h, |_, _| match rng.random_range(0..10u32) {
+                0 => 0,
+                1 => 255,
+                _ => rng.random_range(0..=255u32) as u8,
+            })
         } else {
             // Blocky image: plateaus exercise the strict comparisons and NMS ties.
             let levels: Vec<u8> = (0..100)
@@ -123,13 +128,37 @@ fn matches_brute_force_reference_on_random_images() {
                 .collect();
             GrayImage::from_fn(w, h, |x, y| levels[(x / 3 + 10 * (y / 4)) % 100])
         };
-        for t in [0u8, 5, 25, 80] {
+        for t in [0u8, 5, 25, 80, 250] {
             for nms in [false, true] {
-                assert_eq!(
-                    as_tuples(&img, t, nms),
-                    naive(&img, t, nms),
-                    "trial {trial} t {t}"
-                );
+                let want = naive(&img, t, nms);
+                assert_eq!(as_tuples(&img, t, nms), want, "trial {trial} t {t}");
+                let scalar: Vec<_> = detect_fast_impl(&img, t, nms, false)
+                    .unwrap()
+                    .iter()
+                    .map(|k| (k.x as usize, k.y as usize, k.score as i32))
+                    .collect();
+                assert_eq!(scalar, want, "scalar trial {trial} t {t}");
+            }
+        }
+    }
+    // SIMD and scalar scores agree on every corner (and on arbitrary pixels they both equal
+    // max(t, best arc) − 1, which is what the scalar code computes).
+    let noise = GrayImage::from_fn(60, 50, |_, _| rng.random_range(0..=255u32) as u8);
+    let off: Vec<isize> = (0..25)
+        .map(|k| CIRCLE[k % 16].0 as isize + CIRCLE[k % 16].1 as isize * 60)
+        .collect();
+    let off: [isize; 25] = off.try_into().unwrap();
+    for y in 3..47 {
+        for x in 3..57 {
+            for t in [0i32, 7, 40] {
+                // SAFETY: (x, y) is 3 pixels inside the 60×50 image.
+                let (a, b) = unsafe {
+                    (
+                        super::super::fast::corner_score_scalar(noise.data(), y * 60 + x, &off, t),
+                        super::super::fast::corner_score_any(noise.data(), y * 60 + x, &off, t),
+                    )
+                };
+                assert_eq!(a, b, "({x}, {y}) t {t}");
             }
         }
     }
