@@ -9,7 +9,9 @@
 //! Kernels (identical results): portable (`u64::count_ones`), scalar with the hardware `popcnt`
 //! instruction, and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8
 //! distances). [`MatchBackend::Auto`] picks the fastest available at run time; the build does not
-//! assume any target CPU.
+//! assume any target CPU. There is no AVX2 kernel: without a vector popcount, the nibble-lookup
+//! popcount plus the horizontal sums cost about as many µops per distance as four scalar
+//! `popcnt`s, so the scalar `popcnt` kernel is the fallback.
 
 use crate::{hamming, Descriptor, SlamError};
 

@@ -32,6 +32,17 @@ pub fn disc_half_widths(radius: usize) -> Vec<usize> {
 /// Largest supported moment radius (keeps the row sums exact in 32-bit integers).
 pub const MAX_ORIENTATION_RADIUS: usize = 127;
 
+/// `RAMP[i] = i − 127`: the column offsets u of a disc row.
+const RAMP: [i16; 2 * MAX_ORIENTATION_RADIUS + 1] = {
+    let mut r = [0i16; 2 * MAX_ORIENTATION_RADIUS + 1];
+    let mut i = 0;
+    while i < r.len() {
+        r[i] = i as i16 - MAX_ORIENTATION_RADIUS as i16;
+        i += 1;
+    }
+    r
+};
+
 /// Intensity-centroid angle at integer pixel (x, y), or `None` when the disc leaves the image
 /// or its radius (`umax.len() − 1`) exceeds [`MAX_ORIENTATION_RADIUS`].
 pub fn centroid_angle(img: &GrayImage, x: usize, y: usize, umax: &[usize]) -> Option<f32> {
@@ -54,12 +65,13 @@ pub fn centroid_angle(img: &GrayImage, x: usize, y: usize, umax: &[usize]) -> Op
         let below = &d[c + v * w - u..=c + v * w + u];
         let above = &d[c - v * w - u..=c - v * w + u];
         // i32 is exact here: |usum| ≤ 2 r² · 510 and |vsum| ≤ (2r + 1) · 255 for r ≤ 127.
+        // 16-bit products summed in 32 bits (vectorises to pmaddwd).
+        let ramp = &RAMP[MAX_ORIENTATION_RADIUS - u..=MAX_ORIENTATION_RADIUS + u];
         let mut vsum = 0i32;
         let mut usum = 0i32;
-        for (i, (&b, &a)) in below.iter().zip(above).enumerate() {
-            let (b, a) = (b as i32, a as i32);
-            vsum += b - a;
-            usum += (i as i32 - u as i32) * (b + a);
+        for ((&b, &a), &du) in below.iter().zip(above).zip(ramp) {
+            vsum += b as i32 - a as i32;
+            usum += du as i32 * (b as i16 + a as i16) as i32;
         }
         m10 += usum as i64;
         m01 += v as i64 * vsum as i64;
