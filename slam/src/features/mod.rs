@@ -30,7 +30,7 @@ pub use matching::{
 };
 pub use orientation::compute_orientations;
 pub use spread::{detect_fast_spread, detect_fast_spread_within, FastConfig};
-pub use subpixel::{refine_corner, refine_corners, Refined, SubPixConfig};
+pub use subpixel::{refine_corner, refine_corners, Refined, SubPixConfig, SubPixMethod};
 
 use crate::{Descriptor, GrayImage, SlamError};
 
