@@ -8,13 +8,13 @@
 //! The thesis square is `Repeat(times: 4, steps: [Straight(metres: 1.0, rpm: 20), Turn(degrees:
 //! 90, rpm: 20)])`.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
 use crate::world::P2;
 
 /// One step of the motion script.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum MotionStep {
     /// Fixed wheel set points for a duration.

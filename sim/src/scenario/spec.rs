@@ -3,16 +3,17 @@
 //! Frames and units: world x forward, y left, z up, metres; angles in degrees in the file
 //! (`theta_deg`, `degrees`), radians inside the simulator. Every struct rejects unknown fields.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::camera::CameraSpec;
 use crate::motion::MotionStep;
 use crate::world::WorldSpec;
 
 /// A complete scenario (one RON file).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Human-readable scenario name.
@@ -34,6 +35,13 @@ pub struct Scenario {
     /// Physics rate, Hz (≥ 100; default 200).
     #[serde(default = "default_physics_hz")]
     pub physics_hz: f64,
+    /// Accuracy gates checked by the harness (`twin run --check`): metric name → bound.
+    #[serde(default)]
+    pub gates: BTreeMap<String, GateBound>,
+    /// Configuration of the SLAM under test. Opaque to the simulator (which knows nothing of
+    /// the SLAM); the harness reads it.
+    #[serde(default)]
+    pub slam: Option<ron::Value>,
     /// Directory against which relative paths (PNG textures) resolve: the scenario file's
     /// directory (set by the loader, not read from the file).
     #[serde(skip)]
@@ -43,12 +51,41 @@ pub struct Scenario {
     pub origin: String,
 }
 
+/// A gate's bound on a metric.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+pub enum GateBound {
+    /// The metric must not exceed this.
+    Max(f64),
+    /// The metric must be at least this.
+    Min(f64),
+    /// The metric must lie in [lo, hi].
+    Range(f64, f64),
+}
+
+impl GateBound {
+    /// Lower bound, if any.
+    pub fn min(&self) -> Option<f64> {
+        match *self {
+            GateBound::Min(v) | GateBound::Range(v, _) => Some(v),
+            GateBound::Max(_) => None,
+        }
+    }
+
+    /// Upper bound, if any.
+    pub fn max(&self) -> Option<f64> {
+        match *self {
+            GateBound::Max(v) | GateBound::Range(_, v) => Some(v),
+            GateBound::Min(_) => None,
+        }
+    }
+}
+
 fn default_physics_hz() -> f64 {
     200.0
 }
 
 /// How the robot body moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 pub enum RobotMode {
     /// Rapier rigid body driven by bounded wheel traction/grip impulses: wheels can slip and
     /// the robot stops at walls.
@@ -59,7 +96,7 @@ pub enum RobotMode {
 }
 
 /// Start pose of the robot (axle midpoint on the floor).
-#[derive(Debug, Clone, Copy, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct StartPose {
     /// World x, metres.
@@ -74,7 +111,7 @@ pub struct StartPose {
 }
 
 /// Wheel-speed PID gains (thesis Appendix: kp 0.85, ki 0.01, kd 0.11 at 10 Hz).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PidSpec {
     /// Proportional gain, % duty per RPM.
@@ -107,7 +144,7 @@ impl Default for PidSpec {
 }
 
 /// The differential-drive robot (thesis §5.1: 80 mm wheels, DC motors with encoders).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
     /// Nominal wheel diameter, metres (thesis 0.080).
@@ -168,7 +205,7 @@ impl Default for RobotSpec {
 }
 
 /// Sensor noise and calibration errors (the `noise:` section).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseSpec {
     /// σ of the Gaussian noise added to each measured wheel RPM (thesis 1.1440 RPM).

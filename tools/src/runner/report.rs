@@ -204,7 +204,7 @@ pub fn check_gates(
             let pass = value.is_finite()
                 && b.min.is_none_or(|m| value >= m)
                 && b.max.is_none_or(|m| value <= m);
-            let bound = match (b.min, b.max) {
+            let bound = match (b.min(), b.max()) {
                 (Some(lo), Some(hi)) => format!("{lo} ≤ x ≤ {hi}"),
                 (Some(lo), None) => format!("≥ {lo}"),
                 (None, Some(hi)) => format!("≤ {hi}"),
