@@ -14,7 +14,7 @@
 //! Modules: [`ransac`] (generic driver, Eq 3.43–3.46), [`normalize`] (Hartley),
 //! [`fundamental`] (8-point F), [`essential`] (E from F, correction, decomposition,
 //! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition),
-//! [`gric`] (model selection, pure rotation), [`triangulate`], and [`two_view`] (the pipeline).
+//! [`gric`] (model selection, pure rotation), [`refine`] (Sampson LM), [`triangulate`], and [`two_view`] (the pipeline).
 
 pub mod essential;
 pub mod five_point;
@@ -24,6 +24,7 @@ pub mod homography;
 mod linalg;
 pub mod normalize;
 pub mod ransac;
+pub mod refine;
 pub mod triangulate;
 pub mod two_view;
 
@@ -39,5 +40,6 @@ pub use homography::{
 };
 pub use linalg::skew;
 pub use ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
+pub use refine::refine_relative_pose;
 pub use triangulate::{triangulate_dlt, triangulate_normalized};
 pub use two_view::{estimate_two_view, ModelKind, Solver, TwoViewConfig, TwoViewResult};

@@ -18,12 +18,17 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::essential::{correct_essential, essential_from_fundamental, recover_pose};
+use super::essential::{
+    correct_essential, count_in_front, essential_from_fundamental, recover_pose,
+};
 use super::five_point::EssentialProblem;
 use super::fundamental::{sampson_sq, FundamentalProblem};
 use super::gric::{gric_fundamental, gric_homography, median_parallax_deg, rotation_fit};
 use super::homography::{pose_from_homography, transfer_error_sq, HomographyProblem};
+use super::linalg::skew;
 use super::ransac::{ransac, RansacConfig};
+use super::refine::refine_relative_pose;
+use super::triangulate::depths;
 use crate::camera::Calibration;
 use crate::error::SlamError;
 
@@ -72,6 +77,9 @@ pub struct TwoViewConfig {
     /// Optional plane normal (camera-1 frame, pointing from the camera towards the plane) that
     /// resolves the two-fold homography decomposition ambiguity.
     pub plane_normal_prior: Option<[f64; 3]>,
+    /// Refine epipolar poses by Levenberg–Marquardt on the inliers' Sampson distances and
+    /// re-classify the inliers ([`super::refine`]).
+    pub refine: bool,
 }
 
 impl Default for TwoViewConfig {
@@ -86,6 +94,7 @@ impl Default for TwoViewConfig {
             sigma_px: 0.5,
             min_parallax_deg: 0.1,
             plane_normal_prior: None,
+            refine: true,
         }
     }
 }
@@ -254,6 +263,28 @@ pub fn estimate_two_view(
                 (fk, pose.r, pose.t_unit, f.inliers, pose.n_in_front, false)
             }
         }
+    };
+    let (r, t, inliers, n_in_front) = if cfg.refine && model != ModelKind::Homography {
+        // Refine, re-classify with the refined F in undistorted pixels, refine again.
+        let (k1i, k2i) = (cal1.k_inv(), cal2.k_inv());
+        let th2 = cfg.threshold_px * cfg.threshold_px;
+        let (mut r, mut t, mut mask) = (r, t, inliers);
+        for _ in 0..3 {
+            (r, t) = refine_relative_pose(&r, &t, &n1, &n2, Some(&mask), 50);
+            let f = k2i.transpose() * skew(&t) * r * k1i;
+            // Inliers: Sampson distance within the threshold and in front of both cameras
+            // (an epipolar-consistent match sliding the wrong way along its line is an outlier).
+            mask = (0..u1.len())
+                .map(|i| {
+                    sampson_sq(&f, &u1[i], &u2[i]) <= th2
+                        && matches!(depths(&r, &t, &n1[i], &n2[i]), Some((z1, z2)) if z1 > 0.0 && z2 > 0.0)
+                })
+                .collect();
+        }
+        let nf = count_in_front(&r, &t, &n1, &n2, Some(&mask));
+        (r, t, mask, nf)
+    } else {
+        (r, t, inliers, n_in_front)
     };
     let n_inliers = inliers.iter().filter(|&&b| b).count();
     if n_inliers < cfg.min_inliers {
