@@ -1,32 +1,28 @@
 mod geometry_synth;
 use geometry_synth::*;
-use nalgebra::Vector3;
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use slam::geometry::*;
 use slam::Calibration;
+use std::time::Instant;
 
 #[test]
 fn scratch() {
     let cal = Calibration::thesis();
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
-    for _ in 0..10 {
-        let nrm = Vector3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.4..0.4), 1.0).normalize();
-        let d = rng.random_range(2.0..4.0);
-        let b = rng.random_range(0.2..0.5);
-        let (r, t) = generic_motion(&mut rng, 0.15, b);
-        let s = make_scene(&mut rng, &cal, r, t, 200, 0.5, 0.2, Structure::Plane(nrm, d));
-        let u1: Vec<_> = s.x1.iter().map(|p| cal.undistort_pixel(*p)).collect();
-        let u2: Vec<_> = s.x2.iter().map(|p| cal.undistort_pixel(*p)).collect();
-        let n1: Vec<_> = s.x1.iter().map(|p| cal.pixel_to_normalized(*p)).collect();
-        let n2: Vec<_> = s.x2.iter().map(|p| cal.pixel_to_normalized(*p)).collect();
-        let a: Vec<_> = (0..200).filter(|&i| s.inlier[i]).map(|i| u1[i]).collect();
-        let bb: Vec<_> = (0..200).filter(|&i| s.inlier[i]).map(|i| u2[i]).collect();
-        let h = dlt_homography(&a, &bb).unwrap();
-        let hn = cal.k_inv() * h * cal.k();
-        let p = pose_from_homography(&hn, &n1, &n2, Some(&s.inlier), Some(&nrm)).unwrap();
-        let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &TwoViewConfig { plane_normal_prior: Some([nrm.x, nrm.y, nrm.z]), ..Default::default() }).unwrap();
-        println!("oracle DLT: R {:.3} t {:.3} | pipeline {:?} R {:.3} t {:.3} nin {} | |t/d| {:.3}", rot_err(&p.decomposition.r, &r).to_degrees(), dir_err(&p.t_unit, &t).to_degrees(),
-           res.model, rot_err(&res.r, &r).to_degrees(), dir_err(&res.t_unit, &t).to_degrees(), res.n_inliers, t.norm()/d);
-    }
+    let mut rng = ChaCha8Rng::seed_from_u64(42);
+    let (r, t) = robot_motion(0.3, 0.05);
+    let s = make_scene(&mut rng, &cal, r, t, 4500, 0.5, 0.2, Structure::Depths(1.0, 6.0));
+    let u1: Vec<_> = s.x1.iter().map(|p| cal.undistort_pixel(*p)).collect();
+    let u2: Vec<_> = s.x2.iter().map(|p| cal.undistort_pixel(*p)).collect();
+    let n1: Vec<_> = s.x1.iter().map(|p| cal.pixel_to_normalized(*p)).collect();
+    let n2: Vec<_> = s.x2.iter().map(|p| cal.pixel_to_normalized(*p)).collect();
+    let t0 = Instant::now();
+    let rf = ransac_fundamental(&u1, &u2, &RansacConfig { threshold: 1.0, ..Default::default() }).unwrap();
+    let t1 = Instant::now();
+    let re = ransac_essential(&n1, &n2, &RansacConfig { threshold: 1.0 / 813.0, ..Default::default() }).unwrap();
+    let t2 = Instant::now();
+    let mut k = 0;
+    for i in 0..1000 { k += five_point(&n1[i..i + 5], &n2[i..i + 5]).len(); }
+    let t3 = Instant::now();
+    println!("F: {:?} iters {} nin {} | E: {:?} iters {} nin {} | 5pt solver {:?}/call ({k})", t1 - t0, rf.iterations, rf.n_inliers, t2 - t1, re.iterations, re.n_inliers, (t3 - t2) / 1000);
 }

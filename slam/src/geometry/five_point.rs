@@ -113,12 +113,14 @@ pub fn five_point(x1n: &[Vector2<f64>], x2n: &[Vector2<f64>]) -> Vec<Matrix3<f64
         .map(|i| epipolar_row(x1n[i].x, x1n[i].y, x2n[i].x, x2n[i].y))
         .collect();
     match nullspace9(&rows, 4) {
-        Some(basis) => solve_from_basis(&basis),
+        Some(basis) => solve_from_basis(&basis, 3),
         None => Vec::new(),
     }
 }
 
-fn solve_from_basis(b: &[[f64; 9]]) -> Vec<Matrix3<f64>> {
+/// Solves the 10 cubic constraints for the nullspace basis `b`; `polish_steps` Gauss–Newton
+/// steps refine each root.
+fn solve_from_basis(b: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
     // E[i][j] = x b0 + y b1 + z b2 + b3 (row-major index 3i + j).
     let e: [[[f64; 4]; 3]; 3] =
         std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|k| b[k][3 * i + j])));
@@ -188,7 +190,7 @@ fn solve_from_basis(b: &[[f64; 9]]) -> Vec<Matrix3<f64>> {
         if ev.im.abs() > 1e-8 * (1.0 + ev.re.abs()) {
             continue;
         }
-        if let Some((x, y, z)) = solve_yz(&g, ev.re).map(|(y, z)| polish(&c, ev.re, y, z)) {
+        if let Some((x, y, z)) = solve_yz(&g, ev.re).map(|(y, z)| polish(&c, ev.re, y, z, polish_steps)) {
             let mut v = [0.0; 9];
             for (k, vk) in v.iter_mut().enumerate() {
                 *vk = x * b[0][k] + y * b[1][k] + z * b[2][k] + b[3][k];
@@ -203,9 +205,15 @@ fn solve_from_basis(b: &[[f64; 9]]) -> Vec<Matrix3<f64>> {
     out
 }
 
-/// Gauss–Newton polish of a root (x, y, z) of the 10 cubic constraints (3 steps).
-fn polish(c: &SMatrix<f64, 10, 20>, mut x: f64, mut y: f64, mut z: f64) -> (f64, f64, f64) {
-    for _ in 0..3 {
+/// Gauss–Newton polish of a root (x, y, z) of the 10 cubic constraints.
+fn polish(
+    c: &SMatrix<f64, 10, 20>,
+    mut x: f64,
+    mut y: f64,
+    mut z: f64,
+    steps: usize,
+) -> (f64, f64, f64) {
+    for _ in 0..steps {
         let pw = |v: f64, e: usize| -> f64 { (0..e).fold(1.0, |a, _| a * v) };
         let mut m = SMatrix::<f64, 20, 1>::zeros();
         let mut dm = SMatrix::<f64, 20, 3>::zeros();
@@ -259,6 +267,7 @@ fn solve_yz(g: &SMatrix<f64, 10, 10>, x: f64) -> Option<(f64, f64)> {
 /// RANSAC problem for E with the 5-point minimal solver.
 pub struct EssentialProblem {
     n: Soa,
+    n_shuffled: Soa,
     h: Soa,
     t1: Matrix3<f64>,
     t2t: Matrix3<f64>,
@@ -282,8 +291,10 @@ impl EssentialProblem {
         let (a, b) = (hartley(x1n)?, hartley(x2n)?);
         let h1: Vec<_> = x1n.iter().map(|p| a.apply(p)).collect();
         let h2: Vec<_> = x2n.iter().map(|p| b.apply(p)).collect();
+        let n = Soa::new(x1n, x2n);
         Ok(EssentialProblem {
-            n: Soa::new(x1n, x2n),
+            n_shuffled: n.shuffled(),
+            n,
             h: Soa::new(&h1, &h2),
             t1: a.matrix(),
             t2t: b.matrix().transpose(),
@@ -302,7 +313,7 @@ impl RansacProblem for EssentialProblem {
     fn fit_minimal(&self, s: &[usize]) -> Vec<Matrix3<f64>> {
         let rows: Vec<[f64; 9]> = s.iter().map(|&i| self.n.row(i)).collect();
         match nullspace9(&rows, 4) {
-            Some(basis) => solve_from_basis(&basis),
+            Some(basis) => solve_from_basis(&basis, 0),
             None => Vec::new(),
         }
     }
@@ -318,7 +329,7 @@ impl RansacProblem for EssentialProblem {
         self.n.sampson_sq(e, i)
     }
     fn cost(&self, e: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        self.n.sampson_cost(e, thresh_sq, bail_out)
+        self.n_shuffled.sampson_cost(e, thresh_sq, bail_out)
     }
 }
 

@@ -64,6 +64,28 @@ impl Soa {
         }
     }
 
+    /// A copy in a fixed pseudo-random order (for early rejection on a prefix); deterministic.
+    pub fn shuffled(&self) -> Self {
+        let n = self.len();
+        let mut idx: Vec<usize> = (0..n).collect();
+        // Fisher–Yates with a fixed SplitMix64 stream.
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        for i in (1..n).rev() {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            idx.swap(i, (z % (i as u64 + 1)) as usize);
+        }
+        Soa {
+            u1: idx.iter().map(|&i| self.u1[i]).collect(),
+            v1: idx.iter().map(|&i| self.v1[i]).collect(),
+            u2: idx.iter().map(|&i| self.u2[i]).collect(),
+            v2: idx.iter().map(|&i| self.v2[i]).collect(),
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.u1.len()
     }
@@ -120,7 +142,13 @@ impl Soa {
                 };
             }
             total += block;
-            if total > bail_out {
+            // Exact bail-out, plus a statistical one on the (shuffled) prefix: a model whose
+            // partial cost exceeds the best model's pro-rata cost by 3 standard deviations
+            // (each term lies in [0, τ²]) is rejected early (cf. the T(d,d) / SPRT tests).
+            let m = end as f64;
+            if total > bail_out
+                || (end < n && total > bail_out * m / n as f64 + 1.5 * thresh_sq * m.sqrt())
+            {
                 return None;
             }
             start = end;
@@ -179,6 +207,7 @@ pub fn eight_point(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Result<Matrix3<f
 pub struct FundamentalProblem {
     norm: Soa,
     px: Soa,
+    px_shuffled: Soa,
     t1: Matrix3<f64>,
     t2t: Matrix3<f64>,
 }
@@ -190,9 +219,11 @@ impl FundamentalProblem {
         let (n1, n2) = (hartley(x1)?, hartley(x2)?);
         let a: Vec<_> = x1.iter().map(|p| n1.apply(p)).collect();
         let b: Vec<_> = x2.iter().map(|p| n2.apply(p)).collect();
+        let px = Soa::new(x1, x2);
         Ok(FundamentalProblem {
             norm: Soa::new(&a, &b),
-            px: Soa::new(x1, x2),
+            px_shuffled: px.shuffled(),
+            px,
             t1: n1.matrix(),
             t2t: n2.matrix().transpose(),
         })
@@ -231,7 +262,7 @@ impl RansacProblem for FundamentalProblem {
         self.px.sampson_sq(f, i)
     }
     fn cost(&self, f: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        self.px.sampson_cost(f, thresh_sq, bail_out)
+        self.px_shuffled.sampson_cost(f, thresh_sq, bail_out)
     }
 }
 

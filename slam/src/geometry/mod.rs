@@ -13,7 +13,7 @@
 //!
 //! Modules: [`ransac`] (generic driver, Eq 3.43–3.46), [`normalize`] (Hartley),
 //! [`fundamental`] (8-point F), [`essential`] (E from F, correction, decomposition,
-//! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition),
+//! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition), [`homography_refine`] (transfer-error LM),
 //! [`gric`] (model selection, pure rotation), [`refine`] (Sampson LM), [`triangulate`], and [`two_view`] (the pipeline).
 
 pub mod essential;
@@ -21,6 +21,7 @@ pub mod five_point;
 pub mod fundamental;
 pub mod gric;
 pub mod homography;
+pub mod homography_refine;
 mod linalg;
 pub mod normalize;
 pub mod ransac;
@@ -38,6 +39,7 @@ pub use homography::{
     decompose_homography, dlt_homography, pose_from_homography, ransac_homography,
     HomographyDecomposition, HomographyPose,
 };
+pub use homography_refine::refine_homography;
 pub use linalg::skew;
 pub use ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
 pub use refine::refine_relative_pose;

@@ -11,7 +11,9 @@
 //! inlier count but also prefers tighter fits; partial sums allow an early bail-out as soon as a
 //! model's cost exceeds the best one. Minimal solvers may return several models (5-point,
 //! 7-point); degenerate samples (a solver returning nothing, or [`RansacProblem::is_degenerate`])
-//! are skipped. After sampling, the best model is refit by least squares on its inliers and the
+//! are skipped. Every new best model is locally optimized (LO-RANSAC, Chum et al. 2003: a
+//! least-squares refit on up to 512 of its inliers, re-classified, up to 3 rounds), which makes the inlier ratio used by the
+//! stopping rule close to the true one. After sampling, the best model is refit by least squares on its inliers and the
 //! data re-classified, repeated while the cost decreases (at most 4 times).
 //!
 //! Sampling uses a `ChaCha8Rng` seeded from the configuration, so results are reproducible.
@@ -110,6 +112,11 @@ pub fn required_iterations(w: f64, s: usize, p: f64, max_iters: usize) -> usize 
     }
 }
 
+/// Largest inlier subset used by the local optimization step.
+const LO_MAX: usize = 512;
+/// Maximum number of refit / re-classify rounds of the local optimization.
+const LO_ROUNDS: usize = 3;
+
 fn classify<P: RansacProblem>(p: &P, m: &P::Model, thresh_sq: f64) -> (Vec<bool>, usize, f64) {
     let mut mask = vec![false; p.num_data()];
     let (mut n, mut cost) = (0, 0.0);
@@ -182,8 +189,29 @@ pub fn ransac<P: RansacProblem>(
         for m in models {
             if let Some(c) = problem.cost(&m, thresh_sq, best_cost) {
                 if c < best_cost {
+                    // Local optimization (LO-RANSAC): least-squares refit on a strided subset
+                    // of at most LO_MAX inliers; keep it when it lowers the cost.
+                    let (mut m, mut c) = (m, c);
+                    let (mut mask, mut n_in, _) = classify(problem, &m, thresh_sq);
+                    for _ in 0..LO_ROUNDS {
+                        if n_in <= 2 * s {
+                            break;
+                        }
+                        let idx: Vec<usize> = (0..n).filter(|&i| mask[i]).collect();
+                        let step = idx.len().div_ceil(LO_MAX);
+                        let sub: Vec<usize> = idx.iter().step_by(step).copied().collect();
+                        let Some(lo) = problem.fit_refine(&sub) else {
+                            break;
+                        };
+                        match problem.cost(&lo, thresh_sq, c) {
+                            Some(c_lo) if c_lo < c => {
+                                (m, c) = (lo, c_lo);
+                                (mask, n_in, _) = classify(problem, &m, thresh_sq);
+                            }
+                            _ => break,
+                        }
+                    }
                     best_cost = c;
-                    let (_, n_in, _) = classify(problem, &m, thresh_sq);
                     target = target.min(required_iterations(
                         n_in as f64 / n as f64,
                         s,

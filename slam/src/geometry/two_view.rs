@@ -24,6 +24,7 @@ use super::essential::{
 use super::five_point::EssentialProblem;
 use super::fundamental::{sampson_sq, FundamentalProblem};
 use super::gric::{gric_fundamental, gric_homography, median_parallax_deg, rotation_fit};
+use super::homography_refine::refine_homography;
 use super::homography::{pose_from_homography, transfer_error_sq, HomographyProblem};
 use super::linalg::skew;
 use super::ransac::{ransac, RansacConfig};
@@ -248,7 +249,12 @@ pub fn estimate_two_view(
                 let Some(Ok(h)) = hres else {
                     return Err(SlamError::Numerical("homography result missing".into()));
                 };
-                let h_n = k2.try_inverse().unwrap_or_else(|| cal2.k_inv()) * h.model.0 * k1;
+                let h_n = cal2.k_inv() * h.model.0 * k1;
+                let h_n = if cfg.refine {
+                    refine_homography(&h_n, &n1, &n2, Some(&h.inliers), 30)
+                } else {
+                    h_n
+                };
                 let prior = cfg.plane_normal_prior.map(Vector3::from);
                 let hp = pose_from_homography(&h_n, &n1, &n2, Some(&h.inliers), prior.as_ref())?;
                 let hk = ModelKind::Homography;
