@@ -17,9 +17,9 @@
 use nalgebra::{Matrix3, SMatrix, Schur, Vector2};
 
 use super::essential::correct_essential;
-use super::fundamental::{epipolar_row, Soa};
+use super::fundamental::{epipolar_row, Matches};
 use super::linalg::{accumulate, mat3_from_row_major, nullspace9, smallest_eigvec, Matrix9};
-use super::normalize::hartley;
+use super::normalize::{hartley, Normalization};
 use super::ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
 use crate::error::SlamError;
 
@@ -264,11 +264,11 @@ fn solve_yz(g: &SMatrix<f64, 10, 10>, x: f64) -> Option<(f64, f64)> {
     (w[3].is_finite() && w[4].is_finite()).then_some((w[3], w[4]))
 }
 
-/// RANSAC problem for E with the 5-point minimal solver.
+/// RANSAC problem for E with the 5-point minimal solver (matches stored once, scrambled).
 pub struct EssentialProblem {
-    n: Soa,
-    n_shuffled: Soa,
-    h: Soa,
+    m: Matches,
+    n1: Normalization,
+    n2: Normalization,
     t1: Matrix3<f64>,
     t2t: Matrix3<f64>,
 }
@@ -288,16 +288,13 @@ impl EssentialProblem {
                 needed: 5,
             });
         }
-        let (a, b) = (hartley(x1n)?, hartley(x2n)?);
-        let h1: Vec<_> = x1n.iter().map(|p| a.apply(p)).collect();
-        let h2: Vec<_> = x2n.iter().map(|p| b.apply(p)).collect();
-        let n = Soa::new(x1n, x2n);
+        let (n1, n2) = (hartley(x1n)?, hartley(x2n)?);
         Ok(EssentialProblem {
-            n_shuffled: n.shuffled(),
-            n,
-            h: Soa::new(&h1, &h2),
-            t1: a.matrix(),
-            t2t: b.matrix().transpose(),
+            m: Matches::new(x1n, x2n),
+            n1,
+            n2,
+            t1: n1.matrix(),
+            t2t: n2.matrix().transpose(),
         })
     }
 }
@@ -308,10 +305,16 @@ impl RansacProblem for EssentialProblem {
         5
     }
     fn num_data(&self) -> usize {
-        self.n.len()
+        self.m.len()
     }
     fn fit_minimal(&self, s: &[usize]) -> Vec<Matrix3<f64>> {
-        let rows: Vec<[f64; 9]> = s.iter().map(|&i| self.n.row(i)).collect();
+        let rows: Vec<[f64; 9]> = s
+            .iter()
+            .map(|&i| {
+                let (a, b, c, d) = self.m.get(i);
+                epipolar_row(a, b, c, d)
+            })
+            .collect();
         match nullspace9(&rows, 4) {
             Some(basis) => solve_from_basis(&basis, 0),
             None => Vec::new(),
@@ -319,17 +322,29 @@ impl RansacProblem for EssentialProblem {
     }
     fn fit_refine(&self, idx: &[usize]) -> Option<Matrix3<f64>> {
         let mut ata = Matrix9::zeros();
+        let (s1, s2) = (self.n1.scale, self.n2.scale);
+        let (c1, c2) = (self.n1.centroid, self.n2.centroid);
         for &i in idx {
-            accumulate(&mut ata, &self.h.row(i));
+            let (a, b, c, d) = self.m.get(i);
+            let row = epipolar_row(
+                s1 * (a - c1.x),
+                s1 * (b - c1.y),
+                s2 * (c - c2.x),
+                s2 * (d - c2.y),
+            );
+            accumulate(&mut ata, &row);
         }
         let e = mat3_from_row_major(&smallest_eigvec(ata)?);
         correct_essential(&(self.t2t * e * self.t1))
     }
     fn residual_sq(&self, e: &Matrix3<f64>, i: usize) -> f64 {
-        self.n.sampson_sq(e, i)
+        self.m.sampson_sq(e, i)
+    }
+    fn classify(&self, e: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        self.m.classify(e, thresh_sq, mask)
     }
     fn cost(&self, e: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        self.n_shuffled.sampson_cost(e, thresh_sq, bail_out)
+        self.m.soa.sampson_cost(e, thresh_sq, bail_out)
     }
 }
 

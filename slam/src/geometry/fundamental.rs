@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, Vector2};
 use super::linalg::{
     accumulate, mat3_from_row_major, nullspace9, smallest_eigvec, unit_frobenius, Matrix9,
 };
-use super::normalize::hartley;
+use super::normalize::{hartley, Normalization};
 use super::ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
 use crate::error::SlamError;
 
@@ -45,6 +45,121 @@ pub fn sampson_sq(m: &Matrix3<f64>, x1: &Vector2<f64>, x2: &Vector2<f64>) -> f64
     }
 }
 
+/// Row-major copy of a 3×3 matrix.
+#[inline]
+fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
+    std::array::from_fn(|k| m[(k / 3, k % 3)])
+}
+
+/// Squared Sampson distance with F given row-major.
+#[inline(always)]
+fn sampson_kernel(f: &[f64; 9], x: f64, y: f64, xp: f64, yp: f64) -> f64 {
+    let a = f[0] * x + f[1] * y + f[2];
+    let b = f[3] * x + f[4] * y + f[5];
+    let c = f[6] * x + f[7] * y + f[8];
+    let a2 = f[0] * xp + f[3] * yp + f[6];
+    let b2 = f[1] * xp + f[4] * yp + f[7];
+    let e = xp * a + yp * b + c;
+    e * e / (a * a + b * b + a2 * a2 + b2 * b2)
+}
+
+/// Matches stored once, in a fixed scrambled order (the stride permutation i ↦ (i·P) mod n,
+/// P ≈ 0.618 n coprime to n) so that a prefix is a fair sample for early rejection; `perm` maps
+/// a stored position to the caller's index and `inv` back. Deterministic.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Matches {
+    pub soa: Soa,
+    perm: Vec<u32>,
+    inv: Vec<u32>,
+}
+
+impl Matches {
+    pub fn new(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Self {
+        let n = x1.len().min(x2.len());
+        let mut m = Matches {
+            soa: Soa {
+                u1: Vec::with_capacity(n),
+                v1: Vec::with_capacity(n),
+                u2: Vec::with_capacity(n),
+                v2: Vec::with_capacity(n),
+            },
+            perm: Vec::with_capacity(n),
+            inv: vec![0; n],
+        };
+        if n == 0 {
+            return m;
+        }
+        let gcd = |mut a: usize, mut b: usize| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        };
+        let mut p = ((n as f64 * 0.618_033_988_75) as usize).max(1);
+        while gcd(p, n) != 1 {
+            p += 1;
+        }
+        let mut i = 0;
+        for k in 0..n {
+            m.soa.u1.push(x1[i].x);
+            m.soa.v1.push(x1[i].y);
+            m.soa.u2.push(x2[i].x);
+            m.soa.v2.push(x2[i].y);
+            m.perm.push(i as u32);
+            m.inv[i] = k as u32;
+            i += p;
+            if i >= n {
+                i -= n;
+            }
+        }
+        m
+    }
+
+    pub fn len(&self) -> usize {
+        self.perm.len()
+    }
+
+    /// The match with caller index `i`: (u1, v1, u2, v2).
+    #[inline]
+    pub fn get(&self, i: usize) -> (f64, f64, f64, f64) {
+        let k = self.inv[i] as usize;
+        (self.soa.u1[k], self.soa.v1[k], self.soa.u2[k], self.soa.v2[k])
+    }
+
+    pub fn sampson_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {
+        let (a, b, c, d) = self.get(i);
+        sampson_sq(m, &Vector2::new(a, b), &Vector2::new(c, d))
+    }
+
+    /// Inlier mask in the caller's order; returns (count, MSAC cost).
+    pub fn classify(&self, m: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        let f = row_major(m);
+        let s = &self.soa;
+        let (mut count, mut cost) = (0, 0.0);
+        let n = self.len().min(mask.len());
+        let mut k = 0;
+        while k + 4 <= n {
+            let d = s.sampson4(&f, k);
+            for (l, &dl) in d.iter().enumerate() {
+                let inl = dl <= thresh_sq;
+                mask[self.perm[k + l] as usize] = inl;
+                count += inl as usize;
+                cost += if inl { dl } else { thresh_sq };
+            }
+            k += 4;
+        }
+        while k < n {
+            let d = sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]);
+            let inl = d <= thresh_sq;
+            mask[self.perm[k] as usize] = inl;
+            count += inl as usize;
+            cost += if inl { d } else { thresh_sq };
+            k += 1;
+        }
+        (count, cost)
+    }
+}
+
 /// Matches in structure-of-arrays form, for tight residual loops.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Soa {
@@ -55,94 +170,43 @@ pub(crate) struct Soa {
 }
 
 impl Soa {
-    pub fn new(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Self {
-        Soa {
-            u1: x1.iter().map(|p| p.x).collect(),
-            v1: x1.iter().map(|p| p.y).collect(),
-            u2: x2.iter().map(|p| p.x).collect(),
-            v2: x2.iter().map(|p| p.y).collect(),
-        }
-    }
-
-    /// A copy in a fixed pseudo-random order (for early rejection on a prefix); deterministic.
-    pub fn shuffled(&self) -> Self {
-        let n = self.len();
-        let mut idx: Vec<usize> = (0..n).collect();
-        // Fisher–Yates with a fixed SplitMix64 stream.
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        for i in (1..n).rev() {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            idx.swap(i, (z % (i as u64 + 1)) as usize);
-        }
-        Soa {
-            u1: idx.iter().map(|&i| self.u1[i]).collect(),
-            v1: idx.iter().map(|&i| self.v1[i]).collect(),
-            u2: idx.iter().map(|&i| self.u2[i]).collect(),
-            v2: idx.iter().map(|&i| self.v2[i]).collect(),
-        }
-    }
-
     pub fn len(&self) -> usize {
         self.u1.len()
     }
 
-    pub fn row(&self, i: usize) -> [f64; 9] {
-        epipolar_row(self.u1[i], self.v1[i], self.u2[i], self.v2[i])
-    }
-
-    #[inline]
-    pub fn sampson_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {
-        sampson_sq(
-            m,
-            &Vector2::new(self.u1[i], self.v1[i]),
-            &Vector2::new(self.u2[i], self.v2[i]),
-        )
+    /// Squared Sampson distances of 4 consecutive matches starting at `k` (4 lanes, so that
+    /// the compiler can vectorize).
+    #[inline(always)]
+    fn sampson4(&self, f: &[f64; 9], k: usize) -> [f64; 4] {
+        let (u1, v1) = (&self.u1[k..k + 4], &self.v1[k..k + 4]);
+        let (u2, v2) = (&self.u2[k..k + 4], &self.v2[k..k + 4]);
+        std::array::from_fn(|l| sampson_kernel(f, u1[l], v1[l], u2[l], v2[l]))
     }
 
     /// MSAC cost Σ min(d², τ²) of the Sampson distances with bail-out every 64 matches.
     pub fn sampson_cost(&self, m: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        let f: [f64; 9] = [
-            m[(0, 0)],
-            m[(0, 1)],
-            m[(0, 2)],
-            m[(1, 0)],
-            m[(1, 1)],
-            m[(1, 2)],
-            m[(2, 0)],
-            m[(2, 1)],
-            m[(2, 2)],
-        ];
-        let mut total = 0.0;
+        let f = row_major(m);
         let n = self.len();
-        let mut start = 0;
-        while start < n {
-            let end = (start + 64).min(n);
-            let (u1, v1) = (&self.u1[start..end], &self.v1[start..end]);
-            let (u2, v2) = (&self.u2[start..end], &self.v2[start..end]);
-            let mut block = 0.0;
-            for k in 0..u1.len() {
-                let (x, y, xp, yp) = (u1[k], v1[k], u2[k], v2[k]);
-                let a = f[0] * x + f[1] * y + f[2];
-                let b = f[3] * x + f[4] * y + f[5];
-                let c = f[6] * x + f[7] * y + f[8];
-                let a2 = f[0] * xp + f[3] * yp + f[6];
-                let b2 = f[1] * xp + f[4] * yp + f[7];
-                let e = xp * a + yp * b + c;
-                let den = a * a + b * b + a2 * a2 + b2 * b2;
-                // e² ≤ τ² den ⇔ d² ≤ τ² (no division in the common case).
-                let e2 = e * e;
-                block += if e2 < thresh_sq * den {
-                    e2 / den
-                } else {
-                    thresh_sq
-                };
+        let mut total = 0.0;
+        let mut k = 0;
+        while k < n {
+            let end = (k + 64).min(n);
+            let mut acc = [0.0; 4];
+            while k + 4 <= end {
+                let d = self.sampson4(&f, k);
+                for l in 0..4 {
+                    // Branch-free truncation; NaN (den = 0) maps to τ².
+                    acc[l] += if d[l] < thresh_sq { d[l] } else { thresh_sq };
+                }
+                k += 4;
             }
-            total += block;
-            // Exact bail-out, plus a statistical one on the (shuffled) prefix: a model whose
+            while k < end {
+                let d = sampson_kernel(&f, self.u1[k], self.v1[k], self.u2[k], self.v2[k]);
+                acc[0] += if d < thresh_sq { d } else { thresh_sq };
+                k += 1;
+            }
+            total += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            // Exact bail-out, plus a statistical one on the (scrambled) prefix: a model whose
             // partial cost exceeds the best model's pro-rata cost by 3 standard deviations
             // (each term lies in [0, τ²]) is rejected early (cf. the T(d,d) / SPRT tests).
             let m = end as f64;
@@ -151,7 +215,6 @@ impl Soa {
             {
                 return None;
             }
-            start = end;
         }
         Some(total)
     }
@@ -203,30 +266,41 @@ pub fn eight_point(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Result<Matrix3<f
     }
 }
 
-/// RANSAC problem for F: Hartley-normalized points for fitting, pixels for residuals.
+/// RANSAC problem for F: matches stored once (scrambled, pixels); Hartley normalization is
+/// applied on the fly when fitting.
 pub struct FundamentalProblem {
-    norm: Soa,
-    px: Soa,
-    px_shuffled: Soa,
+    m: Matches,
+    n1: Normalization,
+    n2: Normalization,
     t1: Matrix3<f64>,
     t2t: Matrix3<f64>,
 }
 
 impl FundamentalProblem {
-    /// Prepares the problem (normalizes once).
+    /// Prepares the problem (normalization computed once).
     pub fn new(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Result<Self, SlamError> {
         check_input(x1, x2, 8)?;
         let (n1, n2) = (hartley(x1)?, hartley(x2)?);
-        let a: Vec<_> = x1.iter().map(|p| n1.apply(p)).collect();
-        let b: Vec<_> = x2.iter().map(|p| n2.apply(p)).collect();
-        let px = Soa::new(x1, x2);
         Ok(FundamentalProblem {
-            norm: Soa::new(&a, &b),
-            px_shuffled: px.shuffled(),
-            px,
+            m: Matches::new(x1, x2),
+            n1,
+            n2,
             t1: n1.matrix(),
             t2t: n2.matrix().transpose(),
         })
+    }
+
+    #[inline]
+    fn row(&self, i: usize) -> [f64; 9] {
+        let (a, b, c, d) = self.m.get(i);
+        let (s1, s2) = (self.n1.scale, self.n2.scale);
+        let (c1, c2) = (self.n1.centroid, self.n2.centroid);
+        epipolar_row(
+            s1 * (a - c1.x),
+            s1 * (b - c1.y),
+            s2 * (c - c2.x),
+            s2 * (d - c2.y),
+        )
     }
 
     fn denormalize(&self, f: &[f64; 9]) -> Option<Matrix3<f64>> {
@@ -242,10 +316,10 @@ impl RansacProblem for FundamentalProblem {
         8
     }
     fn num_data(&self) -> usize {
-        self.px.len()
+        self.m.len()
     }
     fn fit_minimal(&self, s: &[usize]) -> Vec<Matrix3<f64>> {
-        let rows: Vec<[f64; 9]> = s.iter().map(|&i| self.norm.row(i)).collect();
+        let rows: Vec<[f64; 9]> = s.iter().map(|&i| self.row(i)).collect();
         nullspace9(&rows, 1)
             .and_then(|b| self.denormalize(&b[0]))
             .into_iter()
@@ -254,15 +328,18 @@ impl RansacProblem for FundamentalProblem {
     fn fit_refine(&self, idx: &[usize]) -> Option<Matrix3<f64>> {
         let mut ata = Matrix9::zeros();
         for &i in idx {
-            accumulate(&mut ata, &self.norm.row(i));
+            accumulate(&mut ata, &self.row(i));
         }
         self.denormalize(&smallest_eigvec(ata)?)
     }
     fn residual_sq(&self, f: &Matrix3<f64>, i: usize) -> f64 {
-        self.px.sampson_sq(f, i)
+        self.m.sampson_sq(f, i)
+    }
+    fn classify(&self, f: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        self.m.classify(f, thresh_sq, mask)
     }
     fn cost(&self, f: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        self.px_shuffled.sampson_cost(f, thresh_sq, bail_out)
+        self.m.soa.sampson_cost(f, thresh_sq, bail_out)
     }
 }
 

@@ -72,12 +72,19 @@ pub fn hartley(points: &[Vector2<f64>]) -> Result<Normalization, SlamError> {
         return Err(SlamError::NonFinite("point coordinates"));
     }
     let n = points.len() as f64;
-    let centroid = points.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
-    let mean_dist = points.iter().map(|p| (p - centroid).norm()).sum::<f64>() / n;
-    let extent = points
-        .iter()
-        .fold(0.0_f64, |m, p| m.max(p.x.abs()).max(p.y.abs()));
-    if !(mean_dist > 1e-12 * extent.max(1e-300)) {
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for p in points {
+        sx += p.x;
+        sy += p.y;
+    }
+    let centroid = Vector2::new(sx / n, sy / n);
+    let mut sd = 0.0;
+    for p in points {
+        let (dx, dy) = (p.x - centroid.x, p.y - centroid.y);
+        sd += (dx * dx + dy * dy).sqrt();
+    }
+    let mean_dist = sd / n;
+    if !(mean_dist > 1e-12 * centroid.norm().max(1e-300)) {
         return Err(SlamError::Degenerate("coincident points"));
     }
     Ok(Normalization {

@@ -12,9 +12,9 @@
 //! model's cost exceeds the best one. Minimal solvers may return several models (5-point,
 //! 7-point); degenerate samples (a solver returning nothing, or [`RansacProblem::is_degenerate`])
 //! are skipped. Every new best model is locally optimized (LO-RANSAC, Chum et al. 2003: a
-//! least-squares refit on up to 512 of its inliers, re-classified, up to 3 rounds), which makes the inlier ratio used by the
+//! least-squares refit on up to 512 of its inliers, re-classified, up to 2 rounds), which makes the inlier ratio used by the
 //! stopping rule close to the true one. After sampling, the best model is refit by least squares on its inliers and the
-//! data re-classified, repeated while the cost decreases (at most 4 times).
+//! data re-classified, repeated while the cost decreases (at most twice).
 //!
 //! Sampling uses a `ChaCha8Rng` seeded from the configuration, so results are reproducible.
 
@@ -41,6 +41,22 @@ pub trait RansacProblem {
     fn fit_refine(&self, inliers: &[usize]) -> Option<Self::Model>;
     /// Squared residual of datum `i` under `model` (same units as the threshold, squared).
     fn residual_sq(&self, model: &Self::Model, i: usize) -> f64;
+    /// Inlier mask (eᵢ² ≤ τ²), returning the inlier count and the MSAC cost. Problems may
+    /// override this with a tight loop.
+    fn classify(&self, model: &Self::Model, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        let (mut n, mut cost) = (0, 0.0);
+        for (i, flag) in mask.iter_mut().enumerate() {
+            let r = self.residual_sq(model, i);
+            *flag = r <= thresh_sq;
+            if *flag {
+                n += 1;
+                cost += r;
+            } else {
+                cost += thresh_sq;
+            }
+        }
+        (n, cost)
+    }
     /// MSAC cost Σ min(eᵢ², τ²), stopping early (returning `None`) once it exceeds `bail_out`.
     /// Problems may override this with a tight loop over flat arrays.
     fn cost(&self, model: &Self::Model, thresh_sq: f64, bail_out: f64) -> Option<f64> {
@@ -115,21 +131,13 @@ pub fn required_iterations(w: f64, s: usize, p: f64, max_iters: usize) -> usize 
 /// Largest inlier subset used by the local optimization step.
 const LO_MAX: usize = 512;
 /// Maximum number of refit / re-classify rounds of the local optimization.
-const LO_ROUNDS: usize = 3;
+const LO_ROUNDS: usize = 2;
+/// Maximum number of final refit (all inliers) / re-classify rounds.
+const FINAL_ROUNDS: usize = 2;
 
 fn classify<P: RansacProblem>(p: &P, m: &P::Model, thresh_sq: f64) -> (Vec<bool>, usize, f64) {
     let mut mask = vec![false; p.num_data()];
-    let (mut n, mut cost) = (0, 0.0);
-    for (i, flag) in mask.iter_mut().enumerate() {
-        let r = p.residual_sq(m, i);
-        if r <= thresh_sq {
-            *flag = true;
-            n += 1;
-            cost += r;
-        } else {
-            cost += thresh_sq;
-        }
-    }
+    let (n, cost) = p.classify(m, thresh_sq, &mut mask);
     (mask, n, cost)
 }
 
@@ -227,7 +235,7 @@ pub fn ransac<P: RansacProblem>(
         return Err(SlamError::NoConsensus { inliers: 0, needed });
     };
     let (mut mask, mut n_in, mut cost) = classify(problem, &model, thresh_sq);
-    for _ in 0..4 {
+    for _ in 0..FINAL_ROUNDS {
         if n_in <= s {
             break;
         }
