@@ -26,7 +26,16 @@ fn data() -> Data {
     let cal = Calibration::thesis();
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     let (r, t) = robot_motion(0.3, 0.05);
-    let s = make_scene(&mut rng, &cal, r, t, 4500, 0.5, 0.2, Structure::Depths(1.0, 6.0));
+    let s = make_scene(
+        &mut rng,
+        &cal,
+        r,
+        t,
+        4500,
+        0.5,
+        0.2,
+        Structure::Depths(1.0, 6.0),
+    );
     Data {
         u1: s.x1.iter().map(|p| cal.undistort_pixel(*p)).collect(),
         u2: s.x2.iter().map(|p| cal.undistort_pixel(*p)).collect(),

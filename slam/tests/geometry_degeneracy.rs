@@ -19,11 +19,25 @@ fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
     let mut t_errs = Vec::new();
     for trial in 0..TRIALS {
         // A wall-like oblique plane 2–4 m ahead, generic motion.
-        let nrm = Vector3::new(rng.random_range(-0.4..0.4), rng.random_range(-0.4..0.4), 1.0).normalize();
+        let nrm = Vector3::new(
+            rng.random_range(-0.4..0.4),
+            rng.random_range(-0.4..0.4),
+            1.0,
+        )
+        .normalize();
         let d = rng.random_range(2.0..4.0);
         let b = rng.random_range(0.2..0.5);
         let (r, t) = generic_motion(&mut rng, 0.15, b);
-        let s = make_scene(&mut rng, &cal, r, t, 200, 0.5, 0.2, Structure::Plane(nrm, d));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            t,
+            200,
+            0.5,
+            0.2,
+            Structure::Plane(nrm, d),
+        );
         let cfg = TwoViewConfig {
             seed: trial as u64,
             plane_normal_prior: Some([nrm.x, nrm.y, nrm.z]),
@@ -32,7 +46,10 @@ fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
         let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
         if res.model == ModelKind::Homography {
             chose_h += 1;
-            let (er, et) = (rot_err(&res.r, &r).to_degrees(), dir_err(&res.t_unit, &t).to_degrees());
+            let (er, et) = (
+                rot_err(&res.r, &r).to_degrees(),
+                dir_err(&res.t_unit, &t).to_degrees(),
+            );
             worst_r = worst_r.max(er);
             t_errs.push(et);
             pose_ok += (er < 0.5) as usize;
@@ -42,7 +59,16 @@ fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
     for trial in 0..TRIALS {
         let b = rng.random_range(0.2..0.5);
         let (r, t) = generic_motion(&mut rng, 0.15, b);
-        let s = make_scene(&mut rng, &cal, r, t, 200, 0.5, 0.2, Structure::Depths(1.0, 4.0));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            t,
+            200,
+            0.5,
+            0.2,
+            Structure::Depths(1.0, 4.0),
+        );
         let cfg = TwoViewConfig {
             seed: trial as u64,
             ..Default::default()
@@ -68,7 +94,16 @@ fn pure_rotation_is_flagged() {
     let mut parallax = Vec::new();
     for trial in 0..TRIALS {
         let r = random_rotation(&mut rng, 0.1);
-        let s = make_scene(&mut rng, &cal, r, Vector3::zeros(), 200, 0.5, 0.2, Structure::Depths(1.0, 4.0));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            Vector3::zeros(),
+            200,
+            0.5,
+            0.2,
+            Structure::Depths(1.0, 4.0),
+        );
         let cfg = TwoViewConfig {
             seed: trial as u64,
             ..Default::default()
@@ -92,7 +127,16 @@ fn adversarial_inputs_give_typed_errors() {
     let cfg = TwoViewConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(13);
     let (r, t) = robot_motion(0.1, 0.05);
-    let s = make_scene(&mut rng, &cal, r, t, 100, 0.5, 0.0, Structure::Depths(1.0, 4.0));
+    let s = make_scene(
+        &mut rng,
+        &cal,
+        r,
+        t,
+        100,
+        0.5,
+        0.0,
+        Structure::Depths(1.0, 4.0),
+    );
     // Too few.
     for solver in [Solver::EightPointF, Solver::FivePointE, Solver::Gric] {
         let c = TwoViewConfig { solver, ..cfg };
@@ -102,7 +146,10 @@ fn adversarial_inputs_give_typed_errors() {
     // NaN.
     let mut x1 = s.x1.clone();
     x1[3].x = f64::NAN;
-    assert!(matches!(estimate_two_view(&x1, &s.x2, &cal, &cal, &cfg), Err(SlamError::NonFinite(_))));
+    assert!(matches!(
+        estimate_two_view(&x1, &s.x2, &cal, &cal, &cfg),
+        Err(SlamError::NonFinite(_))
+    ));
     // Coincident.
     let same = vec![Vector2::new(100.0, 200.0); 50];
     assert_eq!(
@@ -110,7 +157,9 @@ fn adversarial_inputs_give_typed_errors() {
         Err(SlamError::Degenerate("coincident points"))
     );
     // Collinear.
-    let line: Vec<_> = (0..50).map(|i| Vector2::new(10.0 + 10.0 * i as f64, 20.0 + 5.0 * i as f64)).collect();
+    let line: Vec<_> = (0..50)
+        .map(|i| Vector2::new(10.0 + 10.0 * i as f64, 20.0 + 5.0 * i as f64))
+        .collect();
     assert_eq!(
         estimate_two_view(&line, &s.x2[..50], &cal, &cal, &cfg),
         Err(SlamError::Degenerate("collinear points"))
@@ -118,10 +167,18 @@ fn adversarial_inputs_give_typed_errors() {
     // All outliers: independent random points in both images.
     let mut no_consensus = 0;
     for trial in 0..20 {
-        let a: Vec<_> = (0..200).map(|_| Vector2::new(rng.random_range(0.0..640.0), rng.random_range(0.0..480.0))).collect();
-        let b: Vec<_> = (0..200).map(|_| Vector2::new(rng.random_range(0.0..640.0), rng.random_range(0.0..480.0))).collect();
+        let a: Vec<_> = (0..200)
+            .map(|_| Vector2::new(rng.random_range(0.0..640.0), rng.random_range(0.0..480.0)))
+            .collect();
+        let b: Vec<_> = (0..200)
+            .map(|_| Vector2::new(rng.random_range(0.0..640.0), rng.random_range(0.0..480.0)))
+            .collect();
         for solver in [Solver::EightPointF, Solver::FivePointE, Solver::Gric] {
-            let c = TwoViewConfig { solver, seed: trial, ..cfg };
+            let c = TwoViewConfig {
+                solver,
+                seed: trial,
+                ..cfg
+            };
             match estimate_two_view(&a, &b, &cal, &cal, &c) {
                 Err(SlamError::NoConsensus { .. }) => no_consensus += 1,
                 other => println!("all-outlier trial {trial} {solver:?}: {other:?}"),

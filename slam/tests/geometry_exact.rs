@@ -6,8 +6,8 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use slam::geometry::{
-    correct_essential, decompose_homography, eight_point, essential_from_fundamental,
-    five_point, pose_from_homography, recover_pose, skew,
+    correct_essential, decompose_homography, eight_point, essential_from_fundamental, five_point,
+    pose_from_homography, recover_pose, skew,
 };
 use slam::Calibration;
 
@@ -33,7 +33,16 @@ fn eight_point_f_is_exact_and_pose_recovered() {
         } else {
             robot_motion(0.05 + 0.001 * trial as f64, 0.03)
         };
-        let s = make_scene(&mut rng, &cal, r, t, 30, 0.0, 0.0, Structure::Depths(1.0, 4.0));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            t,
+            30,
+            0.0,
+            0.0,
+            Structure::Depths(1.0, 4.0),
+        );
         let n = if trial % 3 == 0 { 8 } else { 30 };
         let f = eight_point(&s.x1[..n], &s.x2[..n]).unwrap();
         for (a, b) in s.x1.iter().zip(&s.x2) {
@@ -41,7 +50,8 @@ fn eight_point_f_is_exact_and_pose_recovered() {
             worst_ep = worst_ep.max((b.transpose() * f * a)[0].abs() / (a.norm() * b.norm()));
         }
         let e = correct_essential(&essential_from_fundamental(&f, &cal.k(), &cal.k())).unwrap();
-        let pose = recover_pose(&e, &normalized(&cal, &s.x1), &normalized(&cal, &s.x2), None).unwrap();
+        let pose =
+            recover_pose(&e, &normalized(&cal, &s.x1), &normalized(&cal, &s.x2), None).unwrap();
         assert_eq!(pose.n_in_front, s.x1.len());
         worst_r = worst_r.max(rot_err(&pose.r, &r));
         worst_t = worst_t.max(dir_err(&pose.t_unit, &t));
@@ -67,7 +77,16 @@ fn five_point_contains_the_exact_solution() {
         } else {
             robot_motion(0.05, 0.05)
         };
-        let s = make_scene(&mut rng, &cal, r, t, 20, 0.0, 0.0, Structure::Depths(1.0, 4.0));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            t,
+            20,
+            0.0,
+            0.0,
+            Structure::Depths(1.0, 4.0),
+        );
         let (x1, x2) = (normalized(&cal, &s.x1), normalized(&cal, &s.x2));
         let sols = five_point(&x1[..5], &x2[..5]);
         n_sols += sols.len();
@@ -100,12 +119,8 @@ fn homography_decomposition_is_exact_on_a_plane() {
     let (mut worst_r, mut worst_t, mut worst_n, mut ambiguous) = (0.0_f64, 0.0_f64, 0.0_f64, 0);
     for trial in 0..50 {
         // Oblique plane in front of the camera; generic motion.
-        let nrm = Vector3::new(
-            0.3 * (trial as f64).sin(),
-            -0.4 + 0.01 * trial as f64,
-            1.0,
-        )
-        .normalize();
+        let nrm =
+            Vector3::new(0.3 * (trial as f64).sin(), -0.4 + 0.01 * trial as f64, 1.0).normalize();
         let d = 3.0;
         let (r, t) = generic_motion(&mut rng, 0.2, 0.4);
         let s = make_scene(&mut rng, &cal, r, t, 40, 0.0, 0.0, Structure::Plane(nrm, d));
@@ -113,15 +128,27 @@ fn homography_decomposition_is_exact_on_a_plane() {
         let h_true: Matrix3<f64> = r + t * nrm.transpose() / d;
         let cands = decompose_homography(&(h_true * 2.7));
         // The true decomposition is among the candidates.
-        let hit = cands
-            .iter()
-            .any(|c| rot_err(&c.r, &r) < 1e-9 && (c.t_over_d - t / d).norm() < 1e-9 && (c.n - nrm).norm() < 1e-9);
+        let hit = cands.iter().any(|c| {
+            rot_err(&c.r, &r) < 1e-9
+                && (c.t_over_d - t / d).norm() < 1e-9
+                && (c.n - nrm).norm() < 1e-9
+        });
         if !hit {
             let svd = (h_true * 2.7).svd(false, false);
             for c in &cands {
-                println!("cand R err {:.3e} t {:?} n {:?}", rot_err(&c.r, &r), c.t_over_d, c.n);
+                println!(
+                    "cand R err {:.3e} t {:?} n {:?}",
+                    rot_err(&c.r, &r),
+                    c.t_over_d,
+                    c.n
+                );
             }
-            println!("true t/d {:?} n {:?} sv {:?}", t / d, nrm, svd.singular_values);
+            println!(
+                "true t/d {:?} n {:?} sv {:?}",
+                t / d,
+                nrm,
+                svd.singular_values
+            );
         }
         assert!(hit, "trial {trial}: true decomposition not found");
         let pose = pose_from_homography(&(h_true * -1.3), &x1, &x2, None, Some(&nrm)).unwrap();
@@ -130,6 +157,8 @@ fn homography_decomposition_is_exact_on_a_plane() {
         worst_t = worst_t.max(dir_err(&pose.t_unit, &t));
         worst_n = worst_n.max((pose.decomposition.n - nrm).norm());
     }
-    println!("homography exact: R err {worst_r:.2e} rad, t err {worst_t:.2e} rad, n err {worst_n:.2e}");
+    println!(
+        "homography exact: R err {worst_r:.2e} rad, t err {worst_t:.2e} rad, n err {worst_n:.2e}"
+    );
     assert!(worst_r < 1e-6 && worst_t < 1e-6 && worst_n < 1e-6 && ambiguous == 0);
 }

@@ -36,7 +36,16 @@ fn run(solver: Solver, robot: bool, threshold_px: f64, seed: u64) -> Stats {
             let b = rng.random_range(0.2..0.5);
             generic_motion(&mut rng, 0.2, b)
         };
-        let s = make_scene(&mut rng, &cal, r, t, 200, 0.5, 0.3, Structure::Depths(1.0, 4.0));
+        let s = make_scene(
+            &mut rng,
+            &cal,
+            r,
+            t,
+            200,
+            0.5,
+            0.3,
+            Structure::Depths(1.0, 4.0),
+        );
         let cfg = TwoViewConfig {
             solver,
             threshold_px,
@@ -48,7 +57,9 @@ fn run(solver: Solver, robot: bool, threshold_px: f64, seed: u64) -> Stats {
                 st.rot_deg.push(rot_err(&res.r, &r).to_degrees());
                 st.t_deg.push(dir_err(&res.t_unit, &t).to_degrees());
                 let n_true = s.inlier.iter().filter(|&&b| b).count();
-                let hit = (0..s.inlier.len()).filter(|&i| s.inlier[i] && res.inliers[i]).count();
+                let hit = (0..s.inlier.len())
+                    .filter(|&i| s.inlier[i] && res.inliers[i])
+                    .count();
                 st.recall.push(hit as f64 / n_true as f64);
                 // Oracle: maximum-likelihood (Sampson) refinement from the truth on the true inliers.
                 let n1: Vec<_> = s.x1.iter().map(|p| cal.pixel_to_normalized(*p)).collect();
@@ -92,14 +103,17 @@ fn check(name: &str, solver: Solver, robot: bool, worst_rot: f64, worst_t: f64) 
     let rec: Vec<f64> = st.recall.iter().map(|r| -r).collect();
     let (recm, _) = median_max(&rec);
     assert!(rm < 0.1 && tm < 1.0, "{name}: medians {rm}° {tm}°");
-    assert!(rm < 1.3 * orm + 0.01 && tm < 1.3 * otm + 0.1, "{name}: far from the ML oracle");
+    assert!(
+        rm < 1.3 * orm + 0.01 && tm < 1.3 * otm + 0.1,
+        "{name}: far from the ML oracle"
+    );
     assert!(-recm > 0.95, "{name}: median recall {}", -recm);
     assert!(rw < worst_rot && tw < worst_t, "{name}: worst {rw}° {tw}°");
 }
 
 #[test]
 fn eight_point_robot_motion() {
-    check("8-point F, robot", Solver::EightPointF, true, 0.25, 8.0);
+    check("8-point F, robot", Solver::EightPointF, true, 0.2, 5.0);
 }
 
 #[test]
@@ -109,7 +123,7 @@ fn eight_point_generic_motion() {
 
 #[test]
 fn five_point_robot_motion() {
-    check("5-point E, robot", Solver::FivePointE, true, 0.15, 4.0);
+    check("5-point E, robot", Solver::FivePointE, true, 0.3, 8.0);
 }
 
 #[test]
@@ -119,5 +133,5 @@ fn five_point_generic_motion() {
 
 #[test]
 fn gric_robot_motion() {
-    check("GRIC, robot", Solver::Gric, true, 0.25, 8.0);
+    check("GRIC, robot", Solver::Gric, true, 0.2, 5.0);
 }

@@ -90,7 +90,9 @@ pub fn count_in_front(
 ) -> usize {
     (0..x1n.len())
         .filter(|&i| mask.is_none_or(|m| m[i]))
-        .filter(|&i| matches!(depths(r, t, &x1n[i], &x2n[i]), Some((z1, z2)) if z1 > 0.0 && z2 > 0.0))
+        .filter(
+            |&i| matches!(depths(r, t, &x1n[i], &x2n[i]), Some((z1, z2)) if z1 > 0.0 && z2 > 0.0),
+        )
         .count()
 }
 

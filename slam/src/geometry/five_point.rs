@@ -136,7 +136,11 @@ fn solve_from_basis(b: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
     let tr = add(&add(&eet[0][0], &eet[1][1], 1.0), &eet[2][2], 1.0);
     let mut c = SMatrix::<f64, 10, 20>::zeros();
     let minor = |a: usize, b: usize, cc: usize, d: usize| {
-        add(&mul_lin(&ep[1][a], &e[2][b]), &mul_lin(&ep[1][cc], &e[2][d]), -1.0)
+        add(
+            &mul_lin(&ep[1][a], &e[2][b]),
+            &mul_lin(&ep[1][cc], &e[2][d]),
+            -1.0,
+        )
     };
     let det = add(
         &add(
@@ -190,7 +194,9 @@ fn solve_from_basis(b: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
         if ev.im.abs() > 1e-8 * (1.0 + ev.re.abs()) {
             continue;
         }
-        if let Some((x, y, z)) = solve_yz(&g, ev.re).map(|(y, z)| polish(&c, ev.re, y, z, polish_steps)) {
+        if let Some((x, y, z)) =
+            solve_yz(&g, ev.re).map(|(y, z)| polish(&c, ev.re, y, z, polish_steps))
+        {
             let mut v = [0.0; 9];
             for (k, vk) in v.iter_mut().enumerate() {
                 *vk = x * b[0][k] + y * b[1][k] + z * b[2][k] + b[3][k];

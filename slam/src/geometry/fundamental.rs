@@ -123,7 +123,12 @@ impl Matches {
     #[inline]
     pub fn get(&self, i: usize) -> (f64, f64, f64, f64) {
         let k = self.inv[i] as usize;
-        (self.soa.u1[k], self.soa.v1[k], self.soa.u2[k], self.soa.v2[k])
+        (
+            self.soa.u1[k],
+            self.soa.v1[k],
+            self.soa.u2[k],
+            self.soa.v2[k],
+        )
     }
 
     pub fn sampson_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {

@@ -28,7 +28,13 @@ pub fn gric(residuals_sq: &[f64], sigma: f64, d: usize, k: usize) -> f64 {
     let s2 = sigma * sigma;
     let data: f64 = residuals_sq
         .iter()
-        .map(|&e| if e.is_finite() { (e / s2).min(cap) } else { cap })
+        .map(|&e| {
+            if e.is_finite() {
+                (e / s2).min(cap)
+            } else {
+                cap
+            }
+        })
         .sum();
     data + l1 * d as f64 * n + l2 * k as f64
 }
@@ -102,8 +108,8 @@ mod tests {
         assert!((gric_homography(&z, 1.0) - ph).abs() < 1e-9);
         // Outliers are capped at λ₃ (r − d).
         let big = vec![1e9; 10];
-        assert!((gric(&big, 1.0, 3, 7) - gric(&vec![2.0; 10], 1.0, 3, 7)).abs() < 1e-9);
-        assert!((gric(&big, 1.0, 2, 8) - gric(&vec![4.0; 10], 1.0, 2, 8)).abs() < 1e-9);
+        assert!((gric(&big, 1.0, 3, 7) - gric(&[2.0; 10], 1.0, 3, 7)).abs() < 1e-9);
+        assert!((gric(&big, 1.0, 2, 8) - gric(&[4.0; 10], 1.0, 2, 8)).abs() < 1e-9);
     }
 
     #[test]

@@ -330,7 +330,11 @@ pub fn pose_from_homography(
     let tn = c.t_over_d.norm();
     Ok(HomographyPose {
         decomposition: c,
-        t_unit: if tn > 0.0 { c.t_over_d / tn } else { Vector3::zeros() },
+        t_unit: if tn > 0.0 {
+            c.t_over_d / tn
+        } else {
+            Vector3::zeros()
+        },
         n_in_front: scored[pick].0,
         ambiguous,
     })

@@ -136,7 +136,12 @@ mod tests {
                 - transfer_residuals(&hm, &x1, &x2).unwrap().0)
                 / (2.0 * eps);
             for r in 0..4 {
-                assert!((fd[r] - j[(r, k)]).abs() < 1e-7, "entry {k} row {r}: {} vs {}", fd[r], j[(r, k)]);
+                assert!(
+                    (fd[r] - j[(r, k)]).abs() < 1e-7,
+                    "entry {k} row {r}: {} vs {}",
+                    fd[r],
+                    j[(r, k)]
+                );
             }
         }
     }

@@ -16,6 +16,9 @@
 //! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition), [`homography_refine`] (transfer-error LM),
 //! [`gric`] (model selection, pure rotation), [`refine`] (Sampson LM), [`triangulate`], and [`two_view`] (the pipeline).
 
+// `!(x > y)` is used deliberately throughout: it is true for NaN, which must be rejected.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod essential;
 pub mod five_point;
 pub mod fundamental;
@@ -42,6 +45,6 @@ pub use homography::{
 pub use homography_refine::refine_homography;
 pub use linalg::skew;
 pub use ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
-pub use refine::refine_relative_pose;
+pub use refine::{refine_relative_pose, refine_relative_pose_robust};
 pub use triangulate::{triangulate_dlt, triangulate_normalized};
 pub use two_view::{estimate_two_view, ModelKind, Solver, TwoViewConfig, TwoViewResult};

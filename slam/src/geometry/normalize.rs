@@ -122,7 +122,10 @@ mod tests {
     #[test]
     fn coincident_and_nan_are_rejected() {
         let pts = vec![Vector2::new(3.0, 4.0); 10];
-        assert_eq!(hartley(&pts), Err(SlamError::Degenerate("coincident points")));
+        assert_eq!(
+            hartley(&pts),
+            Err(SlamError::Degenerate("coincident points"))
+        );
         let bad = vec![Vector2::new(f64::NAN, 4.0), Vector2::new(1.0, 2.0)];
         assert!(matches!(hartley(&bad), Err(SlamError::NonFinite(_))));
     }

@@ -170,7 +170,7 @@ pub fn ransac<P: RansacProblem>(
     let thresh_sq = cfg.threshold * cfg.threshold;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let max_iters = cfg.max_iters.max(1);
-    let mut best: Option<(P::Model, f64)> = None;
+    let mut best: Option<(P::Model, f64, Vec<bool>, usize)> = None;
     let mut best_cost = f64::INFINITY;
     let mut target = max_iters;
     let (mut iters, mut draws) = (0usize, 0usize);
@@ -226,15 +226,14 @@ pub fn ransac<P: RansacProblem>(
                         cfg.confidence,
                         max_iters,
                     ));
-                    best = Some((m, c));
+                    best = Some((m, c, mask, n_in));
                 }
             }
         }
     }
-    let Some((mut model, _)) = best else {
+    let Some((mut model, mut cost, mut mask, mut n_in)) = best else {
         return Err(SlamError::NoConsensus { inliers: 0, needed });
     };
-    let (mut mask, mut n_in, mut cost) = classify(problem, &model, thresh_sq);
     for _ in 0..FINAL_ROUNDS {
         if n_in <= s {
             break;

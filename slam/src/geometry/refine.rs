@@ -6,6 +6,7 @@
 //! B = two unit vectors orthogonal to t). Residual of match i: rᵢ = eᵢ / √Dᵢ with
 //! eᵢ = x̃2ᵀ E x̃1 and Dᵢ = (E x̃1)₁² + (E x̃1)₂² + (Eᵀ x̃2)₁² + (Eᵀ x̃2)₂². Analytic derivatives:
 //! ∂E/∂ωₖ = [t]× [gₖ]× R, ∂E/∂δⱼ = [bⱼ]× R, ∂r = ∂e/√D − e ∂D / (2 D^{3/2}).
+//! Optionally the Cauchy loss ρ(r²) = c² ln(1 + r²/c²) replaces r² (IRLS weights).
 //! Linear algebra methods such as the 8-point F are biased by the algebraic cost; this step
 //! brings the estimate close to the maximum-likelihood one.
 
@@ -60,16 +61,32 @@ pub(crate) fn tangent_basis(t: &Vector3<f64>) -> [Vector3<f64>; 2] {
     [b1, t.cross(&b1).normalize()]
 }
 
-fn cost(r: &Matrix3<f64>, t: &Vector3<f64>, x1: &[Vector2<f64>], x2: &[Vector2<f64>], idx: &[usize]) -> f64 {
+/// Robust cost Σ ρ(rᵢ²): ρ(s) = s (least squares) or the Cauchy ρ(s) = c² ln(1 + s / c²).
+fn cost(
+    r: &Matrix3<f64>,
+    t: &Vector3<f64>,
+    x1: &[Vector2<f64>],
+    x2: &[Vector2<f64>],
+    idx: &[usize],
+    c2: Option<f64>,
+) -> f64 {
     let e = skew(t) * r;
     idx.iter()
         .map(|&i| super::fundamental::sampson_sq(&e, &x1[i], &x2[i]))
-        .map(|v| if v.is_finite() { v } else { 0.0 })
+        .map(|v| if v.is_finite() { rho(v, c2) } else { 0.0 })
         .sum()
 }
 
-/// Refines (R, t̂) on the masked normalized matches; returns the refined pose (unit t) — the
-/// input when nothing improves. At most `max_iters` Levenberg–Marquardt steps.
+#[inline]
+fn rho(s: f64, c2: Option<f64>) -> f64 {
+    match c2 {
+        Some(c2) => c2 * (s / c2).ln_1p(),
+        None => s,
+    }
+}
+
+/// Refines (R, t̂) on the masked normalized matches by least squares; returns the refined pose
+/// (unit t) — the input when nothing improves. At most `max_iters` Levenberg–Marquardt steps.
 pub fn refine_relative_pose(
     r0: &Matrix3<f64>,
     t0: &Vector3<f64>,
@@ -78,6 +95,21 @@ pub fn refine_relative_pose(
     mask: Option<&[bool]>,
     max_iters: usize,
 ) -> (Matrix3<f64>, Vector3<f64>) {
+    refine_relative_pose_robust(r0, t0, x1n, x2n, mask, max_iters, None)
+}
+
+/// As [`refine_relative_pose`], with an optional Cauchy loss of scale `cauchy_scale`
+/// (normalized units; iteratively reweighted, wᵢ = 1 / (1 + rᵢ² / c²)) that down-weights the
+/// few outliers that pass the inlier threshold.
+pub fn refine_relative_pose_robust(
+    r0: &Matrix3<f64>,
+    t0: &Vector3<f64>,
+    x1n: &[Vector2<f64>],
+    x2n: &[Vector2<f64>],
+    mask: Option<&[bool]>,
+    max_iters: usize,
+    cauchy_scale: Option<f64>,
+) -> (Matrix3<f64>, Vector3<f64>) {
     let idx: Vec<usize> = (0..x1n.len().min(x2n.len()))
         .filter(|&i| mask.is_none_or(|m| m.get(i).copied().unwrap_or(false)))
         .collect();
@@ -85,8 +117,11 @@ pub fn refine_relative_pose(
     if idx.len() < 6 || !(tn > 0.0) || !r0.iter().chain(t0.iter()).all(|v| v.is_finite()) {
         return (*r0, *t0);
     }
+    let c2 = cauchy_scale
+        .filter(|c| *c > 0.0 && c.is_finite())
+        .map(|c| c * c);
     let (mut r, mut t) = (*r0, t0 / tn);
-    let mut c = cost(&r, &t, x1n, x2n, &idx);
+    let mut c = cost(&r, &t, x1n, x2n, &idx, c2);
     let mut lambda = 1e-3;
     for _ in 0..max_iters {
         let basis = tangent_basis(&t);
@@ -94,8 +129,9 @@ pub fn refine_relative_pose(
         let mut jtr = SVector::<f64, 5>::zeros();
         for &i in &idx {
             if let Some((res, g)) = residual_and_jacobian(&r, &t, &basis, &x1n[i], &x2n[i]) {
-                jtj += g * g.transpose();
-                jtr += g * res;
+                let w = c2.map_or(1.0, |c2| 1.0 / (1.0 + res * res / c2));
+                jtj += g * g.transpose() * w;
+                jtr += g * (res * w);
             }
         }
         let mut improved = false;
@@ -111,7 +147,7 @@ pub fn refine_relative_pose(
             let w = Vector3::new(step[0], step[1], step[2]);
             let r_new = Rotation3::new(w).matrix() * r;
             let t_new = (t + basis[0] * step[3] + basis[1] * step[4]).normalize();
-            let c_new = cost(&r_new, &t_new, x1n, x2n, &idx);
+            let c_new = cost(&r_new, &t_new, x1n, x2n, &idx, c2);
             if c_new < c && c_new.is_finite() {
                 let rel = (c - c_new) / c.max(1e-300);
                 (r, t, c) = (r_new, t_new, c_new);
@@ -151,7 +187,11 @@ mod tests {
                 residual_and_jacobian(&rr, &tt, &basis, &x1, &x2).unwrap().0
             };
             let fd = (eval(h) - eval(-h)) / (2.0 * h);
-            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "param {k}: {fd} vs {}", g[k]);
+            assert!(
+                (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
+                "param {k}: {fd} vs {}",
+                g[k]
+            );
         }
     }
 }

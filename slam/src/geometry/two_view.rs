@@ -24,14 +24,17 @@ use super::essential::{
 use super::five_point::EssentialProblem;
 use super::fundamental::{sampson_sq, FundamentalProblem};
 use super::gric::{gric_fundamental, gric_homography, median_parallax_deg, rotation_fit};
-use super::homography_refine::refine_homography;
 use super::homography::{pose_from_homography, transfer_error_sq, HomographyProblem};
+use super::homography_refine::refine_homography;
 use super::linalg::skew;
 use super::ransac::{ransac, RansacConfig};
-use super::refine::refine_relative_pose;
+use super::refine::refine_relative_pose_robust;
 use super::triangulate::depths;
 use crate::camera::Calibration;
 use crate::error::SlamError;
+
+/// Cauchy scale of the pose refinement, in units of the image noise σ.
+const CAUCHY_SIGMAS: f64 = 1.5;
 
 /// Which estimator to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -134,7 +137,11 @@ fn check_points(x1: &[Vector2<f64>], x2: &[Vector2<f64>], needed: usize) -> Resu
             reason: format!("lengths differ: {} vs {}", x1.len(), x2.len()),
         });
     }
-    if x1.iter().chain(x2).any(|p| !p.x.is_finite() || !p.y.is_finite()) {
+    if x1
+        .iter()
+        .chain(x2)
+        .any(|p| !p.x.is_finite() || !p.y.is_finite())
+    {
         return Err(SlamError::NonFinite("pixel coordinates"));
     }
     if x1.len() < needed {
@@ -179,7 +186,11 @@ pub fn estimate_two_view(
 ) -> Result<TwoViewResult, SlamError> {
     cal1.validate()?;
     cal2.validate()?;
-    let needed = if cfg.solver == Solver::FivePointE { 5 } else { 8 };
+    let needed = if cfg.solver == Solver::FivePointE {
+        5
+    } else {
+        8
+    };
     check_points(x1_px, x2_px, needed)?;
     if !(cfg.sigma_px > 0.0 && cfg.min_parallax_deg >= 0.0) {
         return Err(SlamError::InvalidParameter {
@@ -191,7 +202,11 @@ pub fn estimate_two_view(
     let u2: Vec<_> = x2_px.iter().map(|p| cal2.undistort_pixel(*p)).collect();
     let n1: Vec<_> = x1_px.iter().map(|p| cal1.pixel_to_normalized(*p)).collect();
     let n2: Vec<_> = x2_px.iter().map(|p| cal2.pixel_to_normalized(*p)).collect();
-    if n1.iter().chain(&n2).any(|p| !p.x.is_finite() || !p.y.is_finite()) {
+    if n1
+        .iter()
+        .chain(&n2)
+        .any(|p| !p.x.is_finite() || !p.y.is_finite())
+    {
         return Err(SlamError::NonFinite("undistorted coordinates"));
     }
     let rcfg = RansacConfig {
@@ -274,9 +289,11 @@ pub fn estimate_two_view(
         // Refine, re-classify with the refined F in undistorted pixels, refine again.
         let (k1i, k2i) = (cal1.k_inv(), cal2.k_inv());
         let th2 = cfg.threshold_px * cfg.threshold_px;
+        let f_mean = 0.25 * (cal1.fx + cal1.fy + cal2.fx + cal2.fy);
+        let cauchy = Some(CAUCHY_SIGMAS * cfg.sigma_px / f_mean);
         let (mut r, mut t, mut mask) = (r, t, inliers);
         for _ in 0..3 {
-            (r, t) = refine_relative_pose(&r, &t, &n1, &n2, Some(&mask), 50);
+            (r, t) = refine_relative_pose_robust(&r, &t, &n1, &n2, Some(&mask), 50, cauchy);
             let f = k2i.transpose() * skew(&t) * r * k1i;
             // Inliers: Sampson distance within the threshold and in front of both cameras
             // (an epipolar-consistent match sliding the wrong way along its line is an outlier).

@@ -30,7 +30,11 @@ pub enum Structure {
 pub fn rot_err(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     let m = a * b.transpose();
     let c = (m.trace() - 1.0) * 0.5;
-    let v = Vector3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]);
+    let v = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    );
     (0.5 * v.norm()).atan2(c)
 }
 
@@ -63,14 +67,22 @@ pub fn random_unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
 pub fn robot_motion(fwd_m: f64, yaw_rad: f64) -> (Matrix3<f64>, Vector3<f64>) {
     let ry = *Rotation3::from_axis_angle(&Vector3::y_axis(), yaw_rad).matrix();
     // Camera-2 centre in camera-1 coordinates (chord of the arc).
-    let c = Vector3::new(fwd_m * (0.5 * yaw_rad).sin(), 0.0, fwd_m * (0.5 * yaw_rad).cos());
+    let c = Vector3::new(
+        fwd_m * (0.5 * yaw_rad).sin(),
+        0.0,
+        fwd_m * (0.5 * yaw_rad).cos(),
+    );
     let r = ry.transpose();
     (r, -(r * c))
 }
 
 /// Generic motion: random rotation up to `max_angle`, translation of length `baseline` in a
 /// random direction.
-pub fn generic_motion(rng: &mut ChaCha8Rng, max_angle: f64, baseline: f64) -> (Matrix3<f64>, Vector3<f64>) {
+pub fn generic_motion(
+    rng: &mut ChaCha8Rng,
+    max_angle: f64,
+    baseline: f64,
+) -> (Matrix3<f64>, Vector3<f64>) {
     (random_rotation(rng, max_angle), random_unit(rng) * baseline)
 }
 
@@ -89,7 +101,13 @@ pub fn make_scene(
 ) -> Scene {
     let (w, h) = (cal.width as f64, cal.height as f64);
     let noise = Normal::new(0.0, noise_px.max(1e-300)).unwrap();
-    let mut s = Scene { x1: vec![], x2: vec![], inlier: vec![], r, t };
+    let mut s = Scene {
+        x1: vec![],
+        x2: vec![],
+        inlier: vec![],
+        r,
+        t,
+    };
     let n_out = (n as f64 * outlier_frac).round() as usize;
     let mut tries = 0;
     while s.x1.len() < n && tries < 1000 * n {
