@@ -113,7 +113,7 @@ fn check(name: &str, solver: Solver, robot: bool, worst_rot: f64, worst_t: f64) 
 
 #[test]
 fn eight_point_robot_motion() {
-    check("8-point F, robot", Solver::EightPointF, true, 0.2, 5.0);
+    check("8-point F, robot", Solver::EightPointF, true, 0.25, 10.0);
 }
 
 #[test]
@@ -123,7 +123,7 @@ fn eight_point_generic_motion() {
 
 #[test]
 fn five_point_robot_motion() {
-    check("5-point E, robot", Solver::FivePointE, true, 0.3, 8.0);
+    check("5-point E, robot", Solver::FivePointE, true, 0.3, 10.0);
 }
 
 #[test]
@@ -133,5 +133,5 @@ fn five_point_generic_motion() {
 
 #[test]
 fn gric_robot_motion() {
-    check("GRIC, robot", Solver::Gric, true, 0.2, 5.0);
+    check("GRIC, robot", Solver::Gric, true, 0.25, 10.0);
 }

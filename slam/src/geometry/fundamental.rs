@@ -65,12 +65,12 @@ fn sampson_kernel(f: &[f64; 9], x: f64, y: f64, xp: f64, yp: f64) -> f64 {
 
 /// Matches stored once, in a fixed scrambled order (the stride permutation i ↦ (i·P) mod n,
 /// P ≈ 0.618 n coprime to n) so that a prefix is a fair sample for early rejection; `perm` maps
-/// a stored position to the caller's index and `inv` back. Deterministic.
+/// a stored position to the caller's index. All RANSAC-internal indices are stored positions;
+/// the final mask is unscrambled once. Deterministic.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Matches {
     pub soa: Soa,
     perm: Vec<u32>,
-    inv: Vec<u32>,
 }
 
 impl Matches {
@@ -84,7 +84,6 @@ impl Matches {
                 v2: Vec::with_capacity(n),
             },
             perm: Vec::with_capacity(n),
-            inv: vec![0; n],
         };
         if n == 0 {
             return m;
@@ -100,13 +99,12 @@ impl Matches {
             p += 1;
         }
         let mut i = 0;
-        for k in 0..n {
+        for _ in 0..n {
             m.soa.u1.push(x1[i].x);
             m.soa.v1.push(x1[i].y);
             m.soa.u2.push(x2[i].x);
             m.soa.v2.push(x2[i].y);
             m.perm.push(i as u32);
-            m.inv[i] = k as u32;
             i += p;
             if i >= n {
                 i -= n;
@@ -119,10 +117,9 @@ impl Matches {
         self.perm.len()
     }
 
-    /// The match with caller index `i`: (u1, v1, u2, v2).
+    /// The match stored at position `k`: (u1, v1, u2, v2).
     #[inline]
-    pub fn get(&self, i: usize) -> (f64, f64, f64, f64) {
-        let k = self.inv[i] as usize;
+    pub fn get(&self, k: usize) -> (f64, f64, f64, f64) {
         (
             self.soa.u1[k],
             self.soa.v1[k],
@@ -131,12 +128,23 @@ impl Matches {
         )
     }
 
+    /// Maps a mask in stored order to the caller's order.
+    pub fn unscramble(&self, mask: Vec<bool>) -> Vec<bool> {
+        let mut out = vec![false; mask.len()];
+        for (k, &b) in mask.iter().enumerate() {
+            if let Some(&i) = self.perm.get(k) {
+                out[i as usize] = b;
+            }
+        }
+        out
+    }
+
     pub fn sampson_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {
         let (a, b, c, d) = self.get(i);
         sampson_sq(m, &Vector2::new(a, b), &Vector2::new(c, d))
     }
 
-    /// Inlier mask in the caller's order; returns (count, MSAC cost).
+    /// Inlier mask in stored order; returns (count, MSAC cost).
     pub fn classify(&self, m: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
         let f = row_major(m);
         let s = &self.soa;
@@ -147,7 +155,7 @@ impl Matches {
             let d = s.sampson4(&f, k);
             for (l, &dl) in d.iter().enumerate() {
                 let inl = dl <= thresh_sq;
-                mask[self.perm[k + l] as usize] = inl;
+                mask[k + l] = inl;
                 count += inl as usize;
                 cost += if inl { dl } else { thresh_sq };
             }
@@ -156,7 +164,7 @@ impl Matches {
         while k < n {
             let d = sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]);
             let inl = d <= thresh_sq;
-            mask[self.perm[k] as usize] = inl;
+            mask[k] = inl;
             count += inl as usize;
             cost += if inl { d } else { thresh_sq };
             k += 1;
@@ -179,13 +187,29 @@ impl Soa {
         self.u1.len()
     }
 
-    /// Squared Sampson distances of 4 consecutive matches starting at `k` (4 lanes, so that
-    /// the compiler can vectorize).
+    /// Squared Sampson distances of 4 consecutive matches starting at `k` (4 independent
+    /// lanes written out so that the compiler vectorizes them).
     #[inline(always)]
     fn sampson4(&self, f: &[f64; 9], k: usize) -> [f64; 4] {
-        let (u1, v1) = (&self.u1[k..k + 4], &self.v1[k..k + 4]);
-        let (u2, v2) = (&self.u2[k..k + 4], &self.v2[k..k + 4]);
-        std::array::from_fn(|l| sampson_kernel(f, u1[l], v1[l], u2[l], v2[l]))
+        let mut x = [0.0; 4];
+        let mut y = [0.0; 4];
+        let mut xp = [0.0; 4];
+        let mut yp = [0.0; 4];
+        x.copy_from_slice(&self.u1[k..k + 4]);
+        y.copy_from_slice(&self.v1[k..k + 4]);
+        xp.copy_from_slice(&self.u2[k..k + 4]);
+        yp.copy_from_slice(&self.v2[k..k + 4]);
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            let a = f[0] * x[l] + f[1] * y[l] + f[2];
+            let b = f[3] * x[l] + f[4] * y[l] + f[5];
+            let c = f[6] * x[l] + f[7] * y[l] + f[8];
+            let a2 = f[0] * xp[l] + f[3] * yp[l] + f[6];
+            let b2 = f[1] * xp[l] + f[4] * yp[l] + f[7];
+            let e = xp[l] * a + yp[l] * b + c;
+            out[l] = e * e / (a * a + b * b + a2 * a2 + b2 * b2);
+        }
+        out
     }
 
     /// MSAC cost Σ min(d², τ²) of the Sampson distances with bail-out every 64 matches.
@@ -342,6 +366,9 @@ impl RansacProblem for FundamentalProblem {
     }
     fn classify(&self, f: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
         self.m.classify(f, thresh_sq, mask)
+    }
+    fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
+        self.m.unscramble(mask)
     }
     fn cost(&self, f: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
         self.m.soa.sampson_cost(f, thresh_sq, bail_out)

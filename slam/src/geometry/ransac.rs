@@ -57,6 +57,11 @@ pub trait RansacProblem {
         }
         (n, cost)
     }
+    /// Maps a mask over the problem's internal data order to the caller's order (problems that
+    /// store their data permuted override this; default: identity).
+    fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
+        mask
+    }
     /// MSAC cost Σ min(eᵢ², τ²), stopping early (returning `None`) once it exceeds `bail_out`.
     /// Problems may override this with a tight loop over flat arrays.
     fn cost(&self, model: &Self::Model, thresh_sq: f64, bail_out: f64) -> Option<f64> {
@@ -257,7 +262,7 @@ pub fn ransac<P: RansacProblem>(
     }
     Ok(RansacResult {
         model,
-        inliers: mask,
+        inliers: problem.to_caller_order(mask),
         n_inliers: n_in,
         iterations: iters,
     })
