@@ -198,3 +198,30 @@ fn adversarial_inputs_give_typed_errors() {
         Err(SlamError::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn same_input_and_seed_give_identical_output() {
+    let cal = Calibration::thesis();
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let (r, t) = robot_motion(0.08, 0.03);
+    let s = make_scene(
+        &mut rng,
+        &cal,
+        r,
+        t,
+        200,
+        0.5,
+        0.3,
+        Structure::Depths(1.0, 4.0),
+    );
+    for solver in [Solver::EightPointF, Solver::FivePointE, Solver::Gric] {
+        let cfg = TwoViewConfig {
+            solver,
+            seed: 5,
+            ..Default::default()
+        };
+        let a = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
+        let b = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
+        assert_eq!(a, b);
+    }
+}

@@ -352,6 +352,9 @@ impl RansacProblem for EssentialProblem {
     fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
         self.m.unscramble(mask)
     }
+    fn random_order(&self) -> bool {
+        true
+    }
     fn cost(&self, e: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
         self.m.soa.sampson_cost(e, thresh_sq, bail_out)
     }

@@ -57,6 +57,11 @@ pub trait RansacProblem {
         }
         (n, cost)
     }
+    /// True when the data are stored in a random order, so that any prefix is an unbiased
+    /// sample (enables prefix-only classification in the local optimization; default: false).
+    fn random_order(&self) -> bool {
+        false
+    }
     /// Maps a mask over the problem's internal data order to the caller's order (problems that
     /// store their data permuted override this; default: identity).
     fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
@@ -140,6 +145,32 @@ const LO_ROUNDS: usize = 2;
 /// Maximum number of final refit (all inliers) / re-classify rounds.
 const FINAL_ROUNDS: usize = 2;
 
+/// Inliers of a model for the local optimization and the inlier ratio for the stopping rule:
+/// when the data are stored in random order, only a prefix holding `LO_MAX` inliers is scanned
+/// (an unbiased sample); otherwise all data are classified.
+fn inlier_sample<P: RansacProblem>(p: &P, m: &P::Model, thresh_sq: f64) -> (Vec<usize>, f64) {
+    let n = p.num_data();
+    let mut idx = Vec::with_capacity(LO_MAX.min(n));
+    if p.random_order() {
+        let mut scanned = 0;
+        for i in 0..n {
+            scanned += 1;
+            if p.residual_sq(m, i) <= thresh_sq {
+                idx.push(i);
+                if idx.len() >= LO_MAX {
+                    break;
+                }
+            }
+        }
+        let ratio = idx.len() as f64 / scanned.max(1) as f64;
+        (idx, ratio)
+    } else {
+        let (mask, n_in, _) = classify(p, m, thresh_sq);
+        idx.extend((0..n).filter(|&i| mask[i]));
+        (idx, n_in as f64 / n.max(1) as f64)
+    }
+}
+
 fn classify<P: RansacProblem>(p: &P, m: &P::Model, thresh_sq: f64) -> (Vec<bool>, usize, f64) {
     let mut mask = vec![false; p.num_data()];
     let (n, cost) = p.classify(m, thresh_sq, &mut mask);
@@ -175,7 +206,7 @@ pub fn ransac<P: RansacProblem>(
     let thresh_sq = cfg.threshold * cfg.threshold;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let max_iters = cfg.max_iters.max(1);
-    let mut best: Option<(P::Model, f64, Vec<bool>, usize)> = None;
+    let mut best: Option<(P::Model, f64)> = None;
     let mut best_cost = f64::INFINITY;
     let mut target = max_iters;
     let (mut iters, mut draws) = (0usize, 0usize);
@@ -205,12 +236,11 @@ pub fn ransac<P: RansacProblem>(
                     // Local optimization (LO-RANSAC): least-squares refit on a strided subset
                     // of at most LO_MAX inliers; keep it when it lowers the cost.
                     let (mut m, mut c) = (m, c);
-                    let (mut mask, mut n_in, _) = classify(problem, &m, thresh_sq);
+                    let (mut idx, mut ratio) = inlier_sample(problem, &m, thresh_sq);
                     for _ in 0..LO_ROUNDS {
-                        if n_in <= 2 * s {
+                        if idx.len() <= 2 * s {
                             break;
                         }
-                        let idx: Vec<usize> = (0..n).filter(|&i| mask[i]).collect();
                         let step = idx.len().div_ceil(LO_MAX);
                         let sub: Vec<usize> = idx.iter().step_by(step).copied().collect();
                         let Some(lo) = problem.fit_refine(&sub) else {
@@ -219,26 +249,22 @@ pub fn ransac<P: RansacProblem>(
                         match problem.cost(&lo, thresh_sq, c) {
                             Some(c_lo) if c_lo < c => {
                                 (m, c) = (lo, c_lo);
-                                (mask, n_in, _) = classify(problem, &m, thresh_sq);
+                                (idx, ratio) = inlier_sample(problem, &m, thresh_sq);
                             }
                             _ => break,
                         }
                     }
                     best_cost = c;
-                    target = target.min(required_iterations(
-                        n_in as f64 / n as f64,
-                        s,
-                        cfg.confidence,
-                        max_iters,
-                    ));
-                    best = Some((m, c, mask, n_in));
+                    target = target.min(required_iterations(ratio, s, cfg.confidence, max_iters));
+                    best = Some((m, c));
                 }
             }
         }
     }
-    let Some((mut model, mut cost, mut mask, mut n_in)) = best else {
+    let Some((mut model, _)) = best else {
         return Err(SlamError::NoConsensus { inliers: 0, needed });
     };
+    let (mut mask, mut n_in, mut cost) = classify(problem, &model, thresh_sq);
     for _ in 0..FINAL_ROUNDS {
         if n_in <= s {
             break;
