@@ -355,6 +355,15 @@ impl RansacProblem for EssentialProblem {
     fn random_order(&self) -> bool {
         true
     }
+    fn inlier_prefix(
+        &self,
+        model: &Matrix3<f64>,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        self.m.inlier_prefix(model, thresh_sq, max, out)
+    }
     fn cost(&self, e: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
         self.m.soa.sampson_cost(e, thresh_sq, bail_out)
     }

@@ -144,6 +144,39 @@ impl Matches {
         sampson_sq(m, &Vector2::new(a, b), &Vector2::new(c, d))
     }
 
+    /// Indices of the first `max` inliers in stored order; returns the number scanned.
+    pub fn inlier_prefix(
+        &self,
+        m: &Matrix3<f64>,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        let f = row_major(m);
+        let n = self.len();
+        let mut k = 0;
+        while k + 4 <= n {
+            let d = self.soa.sampson4(&f, k);
+            for (l, &dl) in d.iter().enumerate() {
+                if dl <= thresh_sq {
+                    out.push(k + l);
+                }
+            }
+            k += 4;
+            if out.len() >= max {
+                return k;
+            }
+        }
+        while k < n {
+            let s = &self.soa;
+            if sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]) <= thresh_sq {
+                out.push(k);
+            }
+            k += 1;
+        }
+        n
+    }
+
     /// Inlier mask in stored order; returns (count, MSAC cost).
     pub fn classify(&self, m: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
         let f = row_major(m);
@@ -372,6 +405,15 @@ impl RansacProblem for FundamentalProblem {
     }
     fn random_order(&self) -> bool {
         true
+    }
+    fn inlier_prefix(
+        &self,
+        model: &Matrix3<f64>,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        self.m.inlier_prefix(model, thresh_sq, max, out)
     }
     fn cost(&self, f: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
         self.m.soa.sampson_cost(f, thresh_sq, bail_out)

@@ -62,6 +62,25 @@ pub trait RansacProblem {
     fn random_order(&self) -> bool {
         false
     }
+    /// Appends to `out` the indices of the first inliers (in storage order) until `max` are
+    /// found; returns the number of data scanned. Problems may override this with a tight loop.
+    fn inlier_prefix(
+        &self,
+        model: &Self::Model,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        for i in 0..self.num_data() {
+            if self.residual_sq(model, i) <= thresh_sq {
+                out.push(i);
+                if out.len() >= max {
+                    return i + 1;
+                }
+            }
+        }
+        self.num_data()
+    }
     /// Maps a mask over the problem's internal data order to the caller's order (problems that
     /// store their data permuted override this; default: identity).
     fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
@@ -152,16 +171,7 @@ fn inlier_sample<P: RansacProblem>(p: &P, m: &P::Model, thresh_sq: f64) -> (Vec<
     let n = p.num_data();
     let mut idx = Vec::with_capacity(LO_MAX.min(n));
     if p.random_order() {
-        let mut scanned = 0;
-        for i in 0..n {
-            scanned += 1;
-            if p.residual_sq(m, i) <= thresh_sq {
-                idx.push(i);
-                if idx.len() >= LO_MAX {
-                    break;
-                }
-            }
-        }
+        let scanned = p.inlier_prefix(m, thresh_sq, LO_MAX, &mut idx);
         let ratio = idx.len() as f64 / scanned.max(1) as f64;
         (idx, ratio)
     } else {
