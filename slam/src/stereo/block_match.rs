@@ -1,0 +1,479 @@
+//! Block matching on rectified rows (thesis §4.3.3, Eq 4.117–4.119): for every left pixel, the
+//! S×S block is compared with right blocks shifted by the disparity d ∈ [min_disp, max_disp)
+//! (right pixel `x − d` on the same row) and the cheapest shift is kept.
+//!
+//! Two searches share the same cost and the same checks:
+//! - [`Search::Exhaustive`]: every disparity, with incremental box sums — per disparity a running
+//!   column sum over the S rows (one add and one subtract per new row) and a running horizontal
+//!   sum over S columns, so a cost costs O(1) per (pixel, disparity) whatever S.
+//! - [`Search::Diamond`]: the diamond search of Zhu and Ma, see [`super::diamond`].
+//!
+//! Checks (a pixel failing any of them is marked invalid — never guessed):
+//! 1. texture: the mean absolute horizontal gradient `|L(x+1,y) − L(x−1,y)|` over the block must
+//!    reach `min_texture` (gray levels), rejecting flat blocks;
+//! 2. range: the whole disparity range must be evaluable (the right block inside the image), and
+//!    the minimum must not lie on the first or last disparity (no proof of a local minimum);
+//! 3. uniqueness: the best cost C1 and the best cost C2 among disparities at least 2 away must
+//!    satisfy `C2 > (1 + uniqueness) · C1` (ambiguous minima are rejected);
+//! 4. left–right consistency: searching from the matched right pixel back into the left image
+//!    gives `d_RL` with `|d_LR − d_RL| ≤ 1`.
+//!
+//! Sub-pixel refinement fits a parabola through the costs at d − 1, d, d + 1:
+//! `d* = d + (C₋ − C₊) / (2 (C₋ − 2C + C₊))`, clamped to ±0.5.
+
+use super::cost::{block_cost, pixel_cost, Cost};
+use super::diamond::match_diamond;
+use crate::error::SlamError;
+use crate::image::GrayImage;
+
+/// The search strategy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Search {
+    /// All disparities of the range (incremental box sums).
+    Exhaustive,
+    /// Diamond search of Zhu and Ma over (d, dy) with |dy| ≤ `max_dy` (0 or 1; 0 = rectified
+    /// rows only, the pattern then degenerates to ±2 / ±1 steps along the row).
+    Diamond {
+        /// Largest vertical offset searched (allowance for residual misrectification): 0 or 1.
+        max_dy: usize,
+    },
+}
+
+/// Block-matching parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockMatchConfig {
+    /// Block side S in pixels: odd, ≥ 3, ≤ 255.
+    pub block: usize,
+    /// Smallest disparity searched (inclusive), pixels.
+    pub min_disp: i32,
+    /// Largest disparity searched (exclusive), pixels.
+    pub max_disp: i32,
+    /// Cost function.
+    pub cost: Cost,
+    /// Search strategy.
+    pub search: Search,
+    /// Minimum mean absolute horizontal gradient in the block (gray levels); 0 disables.
+    pub min_texture: f32,
+    /// Uniqueness margin u: require C2 > (1 + u) C1.
+    pub uniqueness: f32,
+    /// Parabola sub-pixel refinement.
+    pub subpixel: bool,
+    /// Left–right consistency check (|d_LR − d_RL| ≤ 1).
+    pub lr_check: bool,
+}
+
+impl Default for BlockMatchConfig {
+    /// Block 9, disparities [0, 64), SAD, exhaustive, texture 2, uniqueness 0.05, sub-pixel, LR.
+    fn default() -> Self {
+        BlockMatchConfig {
+            block: 9,
+            min_disp: 0,
+            max_disp: 64,
+            cost: Cost::Sad,
+            search: Search::Exhaustive,
+            min_texture: 2.0,
+            uniqueness: 0.05,
+            subpixel: true,
+            lr_check: true,
+        }
+    }
+}
+
+/// A disparity image: right pixel = (x − d, y + dy). Invalid pixels have `valid = false` and
+/// `values = 0`; no NaN anywhere.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disparity {
+    /// Width, pixels.
+    pub width: usize,
+    /// Height, pixels.
+    pub height: usize,
+    /// Disparity (sub-pixel when enabled) per pixel, row-major.
+    pub values: Vec<f32>,
+    /// Validity mask.
+    pub valid: Vec<bool>,
+    /// Normalized cost (Eq 4.117–4.119) of the chosen match, 0 when invalid.
+    pub cost: Vec<f32>,
+    /// Vertical offset of the chosen match (always 0 except for a band diamond search).
+    pub dy: Vec<i8>,
+    /// Number of block-cost evaluations (exhaustive: candidates; diamond: distinct candidates
+    /// visited, both directions of the LR check included).
+    pub evaluations: u64,
+}
+
+impl Disparity {
+    /// Disparity at (x, y) when valid.
+    pub fn get(&self, x: usize, y: usize) -> Option<f32> {
+        let i = y * self.width + x;
+        (x < self.width && y < self.height && self.valid[i]).then(|| self.values[i])
+    }
+
+    /// Number of valid pixels.
+    pub fn valid_count(&self) -> usize {
+        self.valid.iter().filter(|&&v| v).count()
+    }
+
+    fn empty(width: usize, height: usize) -> Self {
+        let n = width * height;
+        Disparity {
+            width,
+            height,
+            values: vec![0.0; n],
+            valid: vec![false; n],
+            cost: vec![0.0; n],
+            dy: vec![0; n],
+            evaluations: 0,
+        }
+    }
+}
+
+/// Image geometry of a matching run: the evaluable pixel rectangle and the disparity range.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Geometry {
+    pub w: usize,
+    pub r: usize,
+    pub x_lo: usize,
+    pub x_hi: usize,
+    pub y_lo: usize,
+    pub y_hi: usize,
+    pub dmin: i32,
+    pub dmax: i32,
+}
+
+/// Block sums of the horizontal gradient magnitude (integral image).
+pub(crate) struct Texture {
+    integral: Vec<u32>,
+    w1: usize,
+    threshold: u32,
+}
+
+impl Texture {
+    fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
+        let (w, h) = (img.width(), img.height());
+        let w1 = w + 1;
+        let mut integral = vec![0u32; w1 * (h + 1)];
+        for y in 0..h {
+            let row = img.row(y);
+            let mut acc = 0u32;
+            for x in 0..w {
+                if x > 0 && x + 1 < w {
+                    acc += row[x + 1].abs_diff(row[x - 1]) as u32;
+                }
+                integral[(y + 1) * w1 + x + 1] = integral[y * w1 + x + 1] + acc;
+            }
+        }
+        let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
+        Texture {
+            integral,
+            w1,
+            threshold,
+        }
+    }
+
+    /// Whether the block centred at (x, y), radius r, is textured enough.
+    #[inline]
+    pub fn ok(&self, x: usize, y: usize, r: usize) -> bool {
+        let (x0, y0, x1, y1) = (x - r, y - r, x + r + 1, y + r + 1);
+        let i = &self.integral;
+        let s = i[y1 * self.w1 + x1] + i[y0 * self.w1 + x0]
+            - i[y0 * self.w1 + x1]
+            - i[y1 * self.w1 + x0];
+        s >= self.threshold
+    }
+}
+
+/// Uniqueness, range-edge and sub-pixel logic shared by both searches. `cm`/`cp` are the exact
+/// costs at d − 1 and d + 1. Returns the refined disparity, or `None` when rejected.
+pub(crate) fn refine(
+    cfg: &BlockMatchConfig,
+    d: i32,
+    c: u32,
+    second: u32,
+    cm: Option<u32>,
+    cp: Option<u32>,
+) -> Option<f32> {
+    if d <= cfg.min_disp || d >= cfg.max_disp - 1 {
+        return None;
+    }
+    if (second as f64) <= (1.0 + cfg.uniqueness as f64) * c as f64 {
+        return None;
+    }
+    let (cm, cp) = (cm? as f64, cp? as f64);
+    let c = c as f64;
+    let mut offset = 0.0;
+    if cfg.subpixel {
+        let denom = cm - 2.0 * c + cp;
+        if denom > 0.0 {
+            offset = (0.5 * (cm - cp) / denom).clamp(-0.5, 0.5);
+        }
+    }
+    Some((d as f64 + offset) as f32)
+}
+
+fn validate(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+) -> Result<Geometry, SlamError> {
+    if left.width() != right.width() || left.height() != right.height() {
+        return Err(SlamError::InvalidParameter {
+            name: "right",
+            reason: format!(
+                "left image is {}x{} but right image is {}x{}",
+                left.width(),
+                left.height(),
+                right.width(),
+                right.height()
+            ),
+        });
+    }
+    if cfg.block % 2 == 0 || cfg.block < 3 || cfg.block > 255 {
+        return Err(SlamError::InvalidParameter {
+            name: "block",
+            reason: format!("block size must be odd and in [3, 255], got {}", cfg.block),
+        });
+    }
+    if cfg.min_disp >= cfg.max_disp {
+        return Err(SlamError::InvalidParameter {
+            name: "disparity range",
+            reason: format!("empty range [{}, {})", cfg.min_disp, cfg.max_disp),
+        });
+    }
+    if !(cfg.min_texture.is_finite() && cfg.uniqueness.is_finite()) {
+        return Err(SlamError::NonFinite("min_texture / uniqueness"));
+    }
+    if cfg.min_texture < 0.0 || cfg.uniqueness < 0.0 {
+        return Err(SlamError::InvalidParameter {
+            name: "min_texture / uniqueness",
+            reason: "must be non-negative".into(),
+        });
+    }
+    let max_dy = match cfg.search {
+        Search::Exhaustive => 0,
+        Search::Diamond { max_dy } if max_dy <= 1 => max_dy,
+        Search::Diamond { max_dy } => {
+            return Err(SlamError::InvalidParameter {
+                name: "max_dy",
+                reason: format!("must be 0 or 1, got {max_dy}"),
+            })
+        }
+    };
+    let (w, h) = (left.width(), left.height());
+    let r = cfg.block / 2;
+    let x_lo = r + cfg.max_disp.saturating_sub(1).max(0) as usize;
+    let right_margin = r + cfg.min_disp.saturating_neg().max(0) as usize;
+    let v_margin = r + max_dy;
+    if w <= x_lo + right_margin || h <= 2 * v_margin {
+        let needed_w = x_lo + right_margin + 1;
+        return Err(SlamError::ImageTooSmall {
+            width: w,
+            height: h,
+            min: needed_w.max(2 * v_margin + 1),
+        });
+    }
+    Ok(Geometry {
+        w,
+        r,
+        x_lo,
+        x_hi: w - right_margin,
+        y_lo: v_margin,
+        y_hi: h - v_margin,
+        dmin: cfg.min_disp,
+        dmax: cfg.max_disp,
+    })
+}
+
+/// Computes the disparity of every left pixel (see the module docs for the checks).
+///
+/// Errors: images of different sizes, an even / too small / too large block, an empty
+/// disparity range, `max_dy > 1`, negative or non-finite thresholds, or an image too small to
+/// hold one block plus the disparity range.
+pub fn match_blocks(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+) -> Result<Disparity, SlamError> {
+    let geo = validate(left, right, cfg)?;
+    let tex = Texture::new(left, cfg.block, cfg.min_texture);
+    let mut out = Disparity::empty(left.width(), left.height());
+    match (cfg.search, cfg.cost.squared()) {
+        (Search::Exhaustive, false) => exhaustive::<false>(left, right, cfg, &geo, &tex, &mut out),
+        (Search::Exhaustive, true) => exhaustive::<true>(left, right, cfg, &geo, &tex, &mut out),
+        (Search::Diamond { max_dy }, false) => {
+            match_diamond::<false>(left, right, cfg, &geo, &tex, max_dy as i32, &mut out)
+        }
+        (Search::Diamond { max_dy }, true) => {
+            match_diamond::<true>(left, right, cfg, &geo, &tex, max_dy as i32, &mut out)
+        }
+    }
+    Ok(out)
+}
+
+/// Adds (`ADD`) or subtracts one image row's per-pixel costs to the running column sums.
+/// Column sums are laid out `[column][k]` with `d = dmax − 1 − k`, so that the right pixels of
+/// one column are contiguous (`x − dmax + 1 + k`).
+fn update_columns<const SQ: bool, const ADD: bool>(
+    colsum: &mut [u32],
+    lrow: &[u8],
+    rrow: &[u8],
+    c_lo: usize,
+    c_hi: usize,
+    nd: usize,
+    dmax: i32,
+) {
+    for c in c_lo..c_hi {
+        let l = lrow[c];
+        let r0 = (c as i64 - dmax as i64 + 1) as usize;
+        let rs = &rrow[r0..r0 + nd];
+        let cs = &mut colsum[(c - c_lo) * nd..(c - c_lo + 1) * nd];
+        for (s, &rv) in cs.iter_mut().zip(rs) {
+            if ADD {
+                *s += pixel_cost::<SQ>(l, rv);
+            } else {
+                *s -= pixel_cost::<SQ>(l, rv);
+            }
+        }
+    }
+}
+
+fn exhaustive<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    out: &mut Disparity,
+) {
+    let nd = (g.dmax - g.dmin) as usize;
+    let r = g.r;
+    let (c_lo, c_hi) = (g.x_lo - r, g.x_hi + r);
+    let ncols = g.x_hi - g.x_lo;
+    let mut colsum = vec![0u32; (c_hi - c_lo) * nd];
+    let mut rowcost = vec![0u32; ncols * nd];
+    let (ld, rd) = (left.data(), right.data());
+    let row = |y: usize| y * g.w..(y + 1) * g.w;
+    for yy in g.y_lo - r..=g.y_lo + r {
+        let (lr, rr) = (&ld[row(yy)], &rd[row(yy)]);
+        update_columns::<SQ, true>(&mut colsum, lr, rr, c_lo, c_hi, nd, g.dmax);
+    }
+    for y in g.y_lo..g.y_hi {
+        if y > g.y_lo {
+            let (yn, yo) = (y + r, y - r - 1);
+            update_columns::<SQ, true>(
+                &mut colsum,
+                &ld[row(yn)],
+                &rd[row(yn)],
+                c_lo,
+                c_hi,
+                nd,
+                g.dmax,
+            );
+            update_columns::<SQ, false>(
+                &mut colsum,
+                &ld[row(yo)],
+                &rd[row(yo)],
+                c_lo,
+                c_hi,
+                nd,
+                g.dmax,
+            );
+        }
+        // Horizontal running sums: rowcost[x] = Σ_{c = x−r}^{x+r} colsum[c].
+        let (first, rest) = rowcost.split_at_mut(nd);
+        first.fill(0);
+        for c in 0..2 * r + 1 {
+            for (a, &b) in first.iter_mut().zip(&colsum[c * nd..(c + 1) * nd]) {
+                *a += b;
+            }
+        }
+        let mut prev: &[u32] = first;
+        for (i, cur) in rest.chunks_exact_mut(nd).enumerate() {
+            // Output column x = x_lo + i + 1 adds column x + r and drops x − r − 1.
+            let add = &colsum[(i + 2 * r + 1) * nd..(i + 2 * r + 2) * nd];
+            let sub = &colsum[i * nd..(i + 1) * nd];
+            for k in 0..nd {
+                cur[k] = prev[k] + add[k] - sub[k];
+            }
+            prev = cur;
+        }
+        out.evaluations += (ncols * nd) as u64;
+        for x in g.x_lo..g.x_hi {
+            if !tex.ok(x, y, r) {
+                continue;
+            }
+            let costs = &rowcost[(x - g.x_lo) * nd..(x - g.x_lo + 1) * nd];
+            let (kb, cb) = argmin(costs);
+            let second = costs
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| k.abs_diff(kb) >= 2)
+                .map(|(_, &c)| c)
+                .min()
+                .unwrap_or(u32::MAX);
+            let d = g.dmax - 1 - kb as i32;
+            let cm = costs.get(kb + 1).copied();
+            let cp = kb.checked_sub(1).map(|k| costs[k]);
+            let Some(value) = refine(cfg, d, cb, second, cm, cp) else {
+                continue;
+            };
+            if cfg.lr_check {
+                // Right pixel xr: its cost at disparity d' is the left cost of pixel xr + d'.
+                let xr = x as i64 - d as i64;
+                let mut best = (u32::MAX, d);
+                for dd in g.dmin..g.dmax {
+                    let xl = xr + dd as i64;
+                    if xl < g.x_lo as i64 || xl >= g.x_hi as i64 {
+                        continue;
+                    }
+                    let k = (g.dmax - 1 - dd) as usize;
+                    let c = rowcost[(xl as usize - g.x_lo) * nd + k];
+                    if c < best.0 {
+                        best = (c, dd);
+                    }
+                }
+                if (best.1 - d).abs() > 1 {
+                    continue;
+                }
+            }
+            let i = y * g.w + x;
+            out.values[i] = value;
+            out.valid[i] = true;
+            out.cost[i] = cfg.cost.normalize(cb, cfg.block);
+        }
+    }
+}
+
+/// Index and value of the first minimum.
+fn argmin(costs: &[u32]) -> (usize, u32) {
+    let mut best = (0, u32::MAX);
+    for (k, &c) in costs.iter().enumerate() {
+        if c < best.1 {
+            best = (k, c);
+        }
+    }
+    best
+}
+
+/// Direct (non-incremental) raw cost of one candidate; used by the diamond search and tests.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn direct_cost<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    r: usize,
+    x: usize,
+    y: usize,
+    d: i32,
+    dy: i32,
+    limit: u32,
+) -> u32 {
+    let xr = (x as i64 - d as i64) as usize;
+    let yr = (y as i64 + dy as i64) as usize;
+    block_cost::<SQ>(
+        left.data(),
+        right.data(),
+        left.width(),
+        (x, y),
+        (xr, yr),
+        r,
+        limit,
+    )
+}

@@ -1,0 +1,289 @@
+//! Diamond search of Zhu and Ma (2000) for block matching (thesis §4.3.3, Figure 18).
+//!
+//! What is implemented, precisely. The search runs over the 2D candidate grid (d, dy) — right
+//! pixel (x − d, y + dy) — restricted to the epipolar band `d ∈ [min_disp, max_disp)`,
+//! `|dy| ≤ max_dy` with `max_dy ∈ {0, 1}` (1 tolerates one row of residual misrectification):
+//! 1. Start: the cheapest of the *predictors* — the integer matches of the left neighbour
+//!    (x − 1, y) and of the pixels above (x, y − 1), (x + 1, y − 1), when those were valid. With
+//!    no valid predictor (first pixel of a row, after a flat or rejected run) every disparity of
+//!    the range at dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at
+//!    the zero motion vector of video coding; for stereo a spatial predictor plays that role, the
+//!    window centre being meaningless for a disparity. This is the only deviation from the paper.
+//! 2. Large diamond search pattern (LDSP, 9 points: the centre, (±2, 0), (0, ±2), (±1, ±1)):
+//!    evaluated around the centre; if the cheapest point is not the centre the pattern is
+//!    recentred on it and repeated (already evaluated points are cached, so each step costs only
+//!    the 3 or 5 new points of the paper).
+//! 3. When the centre is the minimum, the small diamond pattern (SDSP, 5 points: centre,
+//!    (±1, 0), (0, ±1)) is evaluated once and its minimum is the match.
+//!
+//! Points outside the band are skipped, so with `max_dy = 0` the LDSP degenerates to
+//! {d − 2, d, d + 2} and the SDSP to {d − 1, d, d + 1}; with `max_dy = 1` the LDSP keeps 7 points
+//! (the (0, ±2) vertices fall outside the band) and the SDSP all 5.
+//!
+//! Block costs are evaluated with partial distortion elimination: the row-by-row sum stops as soon
+//! as it exceeds `(1 + uniqueness)` times the current best, giving a lower bound that is enough to
+//! discard the candidate and to prove the uniqueness test; the costs needed by the sub-pixel
+//! parabola (d ± 1 of the final match) are always exact. The uniqueness test only sees the visited
+//! candidates at least 2 disparities away (typically the LDSP points at d ± 2) — weaker than the
+//! exhaustive test, so the left–right check carries more of the rejection: it runs a 1D diamond
+//! search from the matched right pixel back into the left image, started at the left match.
+
+use super::block_match::{direct_cost, refine, BlockMatchConfig, Disparity, Geometry, Texture};
+use super::cost::block_cost;
+use crate::image::GrayImage;
+
+const LDSP: [(i32, i32); 8] = [
+    (2, 0),
+    (-2, 0),
+    (0, 2),
+    (0, -2),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+const SDSP: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
+
+#[derive(Clone, Copy, Default)]
+struct Entry {
+    stamp: u32,
+    value: u32,
+    exact: bool,
+}
+
+/// The candidate window: d ∈ [d_lo, d_hi), |dy| ≤ dy_max.
+#[derive(Clone, Copy)]
+struct Window {
+    d_lo: i32,
+    d_hi: i32,
+    dy_max: i32,
+}
+
+impl Window {
+    fn contains(&self, (d, dy): (i32, i32)) -> bool {
+        d >= self.d_lo && d < self.d_hi && dy.abs() <= self.dy_max
+    }
+}
+
+struct Found {
+    d: i32,
+    dy: i32,
+    cost: u32,
+    second: u32,
+    cm: Option<u32>,
+    cp: Option<u32>,
+}
+
+/// Per-search cache of evaluated candidates (generation-stamped, no clearing per pixel).
+struct Searcher {
+    memo: Vec<Entry>,
+    stamp: u32,
+    visited: Vec<(i32, i32)>,
+    dmin: i32,
+    max_dy: i32,
+    evaluations: u64,
+    uniqueness: f64,
+}
+
+impl Searcher {
+    fn index(&self, (d, dy): (i32, i32)) -> usize {
+        ((d - self.dmin) * (2 * self.max_dy + 1) + dy + self.max_dy) as usize
+    }
+
+    fn begin(&mut self) {
+        if self.stamp == u32::MAX {
+            self.memo.fill(Entry::default());
+            self.stamp = 0;
+        }
+        self.stamp += 1;
+        self.visited.clear();
+    }
+
+    /// The limit above which a candidate is certainly worse than `best` and not ambiguous.
+    fn limit(&self, best: u32) -> u32 {
+        if best == u32::MAX {
+            return u32::MAX;
+        }
+        ((best as f64 * (1.0 + self.uniqueness)).floor() + 1.0).min(u32::MAX as f64) as u32
+    }
+
+    fn get<F: FnMut(i32, i32, u32) -> u32>(
+        &mut self,
+        p: (i32, i32),
+        limit: u32,
+        eval: &mut F,
+    ) -> u32 {
+        let i = self.index(p);
+        let e = self.memo[i];
+        if e.stamp == self.stamp && (e.exact || e.value >= limit) {
+            return e.value;
+        }
+        if e.stamp != self.stamp {
+            self.visited.push(p);
+        }
+        let value = eval(p.0, p.1, limit);
+        self.evaluations += 1;
+        self.memo[i] = Entry {
+            stamp: self.stamp,
+            value,
+            exact: value < limit,
+        };
+        value
+    }
+
+    fn search<F: FnMut(i32, i32, u32) -> u32>(
+        &mut self,
+        win: Window,
+        starts: &[(i32, i32)],
+        eval: &mut F,
+    ) -> Found {
+        self.begin();
+        let mut centre = ((win.d_lo + win.d_hi) / 2, 0);
+        let mut cost = u32::MAX;
+        for &s in starts.iter().filter(|s| win.contains(**s)) {
+            let v = self.get(s, self.limit(cost), eval);
+            if v < cost {
+                centre = s;
+                cost = v;
+            }
+        }
+        if cost == u32::MAX {
+            cost = self.get(centre, u32::MAX, eval);
+        }
+        // Large diamond until the centre is the minimum (bounded: the cost strictly decreases).
+        for _ in 0..(win.d_hi - win.d_lo + 8) {
+            let mut best = (centre, cost);
+            for off in LDSP {
+                let p = (centre.0 + off.0, centre.1 + off.1);
+                if win.contains(p) {
+                    let v = self.get(p, self.limit(best.1), eval);
+                    if v < best.1 {
+                        best = (p, v);
+                    }
+                }
+            }
+            if best.0 == centre {
+                break;
+            }
+            (centre, cost) = best;
+        }
+        // Small diamond, exact costs.
+        let mut best = (centre, cost);
+        for off in SDSP {
+            let p = (centre.0 + off.0, centre.1 + off.1);
+            if win.contains(p) {
+                let v = self.get(p, u32::MAX, eval);
+                if v < best.1 {
+                    best = (p, v);
+                }
+            }
+        }
+        let ((d, dy), cost) = best;
+        let mut exact_at =
+            |p: (i32, i32), s: &mut Self| win.contains(p).then(|| s.get(p, u32::MAX, eval));
+        let cm = exact_at((d - 1, dy), self);
+        let cp = exact_at((d + 1, dy), self);
+        let second = self
+            .visited
+            .iter()
+            .filter(|p| (p.0 - d).abs() >= 2)
+            .map(|&p| self.memo[self.index(p)].value)
+            .min()
+            .unwrap_or(u32::MAX);
+        Found {
+            d,
+            dy,
+            cost,
+            second,
+            cm,
+            cp,
+        }
+    }
+}
+
+/// Diamond-search block matching (see the module docs); fills `out`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn match_diamond<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    max_dy: i32,
+    out: &mut Disparity,
+) {
+    let nd = (g.dmax - g.dmin) as usize;
+    let mut s = Searcher {
+        memo: vec![Entry::default(); nd * (2 * max_dy as usize + 1)],
+        stamp: 0,
+        visited: Vec::with_capacity(64),
+        dmin: g.dmin,
+        max_dy,
+        evaluations: 0,
+        uniqueness: cfg.uniqueness as f64,
+    };
+    let band = Window {
+        d_lo: g.dmin,
+        d_hi: g.dmax,
+        dy_max: max_dy,
+    };
+    let seed: Vec<(i32, i32)> = (g.dmin..g.dmax).map(|d| (d, 0)).collect();
+    let mut raw_prev: Vec<Option<(i32, i32)>> = vec![None; g.w];
+    let mut raw_cur: Vec<Option<(i32, i32)>> = vec![None; g.w];
+    let mut starts: Vec<(i32, i32)> = Vec::with_capacity(4);
+    let r = g.r;
+    let (ld, rd, w) = (left.data(), right.data(), g.w);
+    for y in g.y_lo..g.y_hi {
+        std::mem::swap(&mut raw_prev, &mut raw_cur);
+        raw_cur.fill(None);
+        for x in g.x_lo..g.x_hi {
+            if !tex.ok(x, y, r) {
+                continue;
+            }
+            starts.clear();
+            for p in [raw_cur[x - 1], raw_prev[x], raw_prev[x + 1]]
+                .into_iter()
+                .flatten()
+            {
+                if !starts.contains(&p) {
+                    starts.push(p);
+                }
+            }
+            let mut eval =
+                |d: i32, dy: i32, lim: u32| direct_cost::<SQ>(left, right, r, x, y, d, dy, lim);
+            let f = if starts.is_empty() {
+                s.search(band, &seed, &mut eval)
+            } else {
+                s.search(band, &starts, &mut eval)
+            };
+            let Some(value) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
+                continue;
+            };
+            if cfg.lr_check {
+                // Right pixel (xr, yr); candidate d' compares the left block at (xr + d', y).
+                let xr = (x as i64 - f.d as i64) as usize;
+                let yr = (y as i64 + f.dy as i64) as usize;
+                let win = Window {
+                    d_lo: g.dmin.max(r as i32 - xr as i32),
+                    d_hi: g.dmax.min((w - r) as i32 - xr as i32),
+                    dy_max: 0,
+                };
+                let mut eval_r = |dd: i32, _dy: i32, lim: u32| {
+                    let xl = (xr as i64 + dd as i64) as usize;
+                    block_cost::<SQ>(ld, rd, w, (xl, y), (xr, yr), r, lim)
+                };
+                let back = s.search(win, &[(f.d, 0)], &mut eval_r);
+                if (back.d - f.d).abs() > 1 {
+                    continue;
+                }
+            }
+            let i = y * w + x;
+            out.values[i] = value;
+            out.valid[i] = true;
+            out.cost[i] = cfg.cost.normalize(f.cost, cfg.block);
+            out.dy[i] = f.dy as i8;
+            raw_cur[x] = Some((f.d, f.dy));
+        }
+    }
+    out.evaluations = s.evaluations;
+}
