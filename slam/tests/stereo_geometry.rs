@@ -12,8 +12,18 @@ use slam::{Calibration, GrayImage, SlamError};
 
 #[test]
 fn triangulation_is_exact_with_different_focal_lengths() {
-    let cam1 = Pinhole { fx: 500.0, fy: 505.0, cx: 320.0, cy: 240.0 };
-    let cam2 = Pinhole { fx: 650.0, fy: 640.0, cx: 300.5, cy: 250.0 };
+    let cam1 = Pinhole {
+        fx: 500.0,
+        fy: 505.0,
+        cx: 320.0,
+        cy: 240.0,
+    };
+    let cam2 = Pinhole {
+        fx: 650.0,
+        fy: 640.0,
+        cx: 300.5,
+        cy: 250.0,
+    };
     let b = 0.12;
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut worst: f64 = 0.0;
@@ -40,7 +50,10 @@ fn triangulation_is_exact_with_different_focal_lengths() {
 #[test]
 fn triangulation_rejects_bad_input() {
     let r = triangulate_depth(300.0, 320.0, 500.0, 310.0, 320.0, 500.0, 0.1);
-    assert!(matches!(r, Err(SlamError::Degenerate(_))), "negative disparity");
+    assert!(
+        matches!(r, Err(SlamError::Degenerate(_))),
+        "negative disparity"
+    );
     let r = triangulate_depth(330.0, 320.0, 500.0, 310.0, 320.0, 500.0, -0.1);
     assert!(matches!(r, Err(SlamError::InvalidParameter { .. })));
     let r = triangulate_depth(330.0, 320.0, 0.0, 310.0, 320.0, 500.0, 0.1);
@@ -99,7 +112,10 @@ fn visible_points(
     out
 }
 
-fn check_rows(rig: &RectifiedRig, pts: &[(Vector3<f64>, Vector2<f64>, Vector2<f64>)]) -> (f64, f64) {
+fn check_rows(
+    rig: &RectifiedRig,
+    pts: &[(Vector3<f64>, Vector2<f64>, Vector2<f64>)],
+) -> (f64, f64) {
     let f = rig.focal_px();
     let (mut worst_row, mut worst_depth): (f64, f64) = (0.0, 0.0);
     for (p, a, b) in pts {
@@ -137,7 +153,10 @@ fn rectification_puts_correspondences_on_one_row() {
 fn remap_tables_invert_rectify_point() {
     let (left, right, r, t) = misaligned_rig();
     let rig = rectify_rig(&left, &right, &r, &t).unwrap();
-    for (side, table) in [(StereoSide::Left, &rig.map_left), (StereoSide::Right, &rig.map_right)] {
+    for (side, table) in [
+        (StereoSide::Left, &rig.map_left),
+        (StereoSide::Right, &rig.map_right),
+    ] {
         let frac = table.valid_fraction();
         assert!(frac > 0.8, "valid fraction {frac}");
         let mut worst: f64 = 0.0;
@@ -148,7 +167,9 @@ fn remap_tables_invert_rectify_point() {
                     continue;
                 }
                 let [sx, sy] = table.src[i];
-                let back = rig.rectify_point(side, Vector2::new(sx as f64, sy as f64)).unwrap();
+                let back = rig
+                    .rectify_point(side, Vector2::new(sx as f64, sy as f64))
+                    .unwrap();
                 worst = worst.max((back - Vector2::new(u as f64, v as f64)).norm());
             }
         }
@@ -197,12 +218,23 @@ fn rectification_from_an_essential_matrix() {
     let (pl, pr): (Vec<_>, Vec<_>) = pts.iter().map(|(_, a, b)| (*a, *b)).unzip();
     // Any scale and sign of E.
     let e = -3.7 * skew(&t) * r.matrix();
-    let x1: Vec<_> = pl.iter().take(8).map(|p| left.pixel_to_normalized(*p)).collect();
-    let x2: Vec<_> = pr.iter().take(8).map(|p| right.pixel_to_normalized(*p)).collect();
+    let x1: Vec<_> = pl
+        .iter()
+        .take(8)
+        .map(|p| left.pixel_to_normalized(*p))
+        .collect();
+    let x2: Vec<_> = pr
+        .iter()
+        .take(8)
+        .map(|p| right.pixel_to_normalized(*p))
+        .collect();
     let (r_est, t_est) = decompose_essential(&e, &x1, &x2).unwrap();
     let r_err = (r_est.matrix() - r.matrix()).norm();
     assert!(r_err < 1e-9, "rotation error {r_err}");
-    assert!((t_est - t.normalize()).norm() < 1e-9, "translation direction error");
+    assert!(
+        (t_est - t.normalize()).norm() < 1e-9,
+        "translation direction error"
+    );
     let rig = rectify_from_essential(&left, &right, &e, &pl[..8], &pr[..8]).unwrap();
     assert!((rig.baseline_m - 1.0).abs() < 1e-12);
     let (worst_row, _) = check_rows(&rig, &pts);
@@ -223,7 +255,10 @@ fn degenerate_rigs_are_errors() {
     let e = rectify_rig(&cal, &cal, &r, &Vector3::zeros());
     assert!(matches!(e, Err(SlamError::Degenerate(_))));
     let e = rectify_rig(&cal, &cal, &r, &Vector3::new(0.0, 0.0, -0.2));
-    assert!(matches!(e, Err(SlamError::Degenerate(_))), "forward baseline");
+    assert!(
+        matches!(e, Err(SlamError::Degenerate(_))),
+        "forward baseline"
+    );
     let e = rectify_rig(&cal, &cal, &r, &Vector3::new(f64::NAN, 0.0, 0.0));
     assert!(matches!(e, Err(SlamError::NonFinite(_))));
     let bad = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);

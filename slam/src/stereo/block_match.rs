@@ -147,7 +147,7 @@ pub(crate) struct Texture {
 }
 
 impl Texture {
-    fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
+    pub(crate) fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
         let (w, h) = (img.width(), img.height());
         let w1 = w + 1;
         let mut integral = vec![0u32; w1 * (h + 1)];

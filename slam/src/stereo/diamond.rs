@@ -25,8 +25,10 @@
 //! discard the candidate and to prove the uniqueness test; the costs needed by the sub-pixel
 //! parabola (d ± 1 of the final match) are always exact. The uniqueness test only sees the visited
 //! candidates at least 2 disparities away (typically the LDSP points at d ± 2) — weaker than the
-//! exhaustive test, so the left–right check carries more of the rejection: it runs a 1D diamond
-//! search from the matched right pixel back into the left image, started at the left match.
+//! exhaustive test, so the left–right check carries more of the rejection. That check is a
+//! genuine two-map check: a separate right-reference pass (the same diamond search, its own
+//! predictors taken from the right image's neighbours) gives `d_RL` for every right pixel, and a
+//! left match d survives only if `|d − d_RL(x − d, y + dy)| ≤ 1`.
 
 use super::block_match::{direct_cost, refine, BlockMatchConfig, Disparity, Geometry, Texture};
 use super::cost::block_cost;
@@ -201,7 +203,64 @@ impl Searcher {
     }
 }
 
+/// Rows and columns of reference pixels visited by one pass.
+struct Span {
+    x_lo: usize,
+    x_hi: usize,
+    y_lo: usize,
+    y_hi: usize,
+}
+
+/// One raster pass of diamond searches over a reference image. `window(x)` is the candidate
+/// window of column x, `eval(x, y, d, dy, limit)` the block cost, `tex` the texture test of the
+/// reference image; `accept(x, y, &found)` consumes a result and tells whether it may serve as a
+/// predictor for the neighbours.
+#[allow(clippy::too_many_arguments)]
+fn pass(
+    s: &mut Searcher,
+    span: &Span,
+    w: usize,
+    r: usize,
+    tex: &Texture,
+    window: impl Fn(usize) -> Window,
+    mut eval: impl FnMut(usize, usize, i32, i32, u32) -> u32,
+    mut accept: impl FnMut(usize, usize, &Found) -> bool,
+) {
+    let mut raw_prev: Vec<Option<(i32, i32)>> = vec![None; w + 1];
+    let mut raw_cur: Vec<Option<(i32, i32)>> = vec![None; w + 1];
+    let mut starts: Vec<(i32, i32)> = Vec::with_capacity(64);
+    for y in span.y_lo..span.y_hi {
+        std::mem::swap(&mut raw_prev, &mut raw_cur);
+        raw_cur.fill(None);
+        for x in span.x_lo..span.x_hi {
+            if !tex.ok(x, y, r) {
+                continue;
+            }
+            let win = window(x);
+            starts.clear();
+            let preds = [raw_cur[x.saturating_sub(1)], raw_prev[x], raw_prev[x + 1]];
+            for p in preds.into_iter().flatten() {
+                if win.contains(p) && !starts.contains(&p) {
+                    starts.push(p);
+                }
+            }
+            if starts.is_empty() {
+                // No valid predictor: one-pixel exhaustive seed along dy = 0.
+                starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
+            }
+            let f = s.search(win, &starts, &mut |d, dy, lim| eval(x, y, d, dy, lim));
+            if accept(x, y, &f) {
+                raw_cur[x] = Some((f.d, f.dy));
+            }
+        }
+    }
+}
+
 /// Diamond-search block matching (see the module docs); fills `out`.
+///
+/// Two independent passes: the right-reference pass (right pixel (xr, yr) against left blocks
+/// at (xr + d, yr − dy)) gives the raw right→left disparities; the left-reference pass then
+/// matches every left pixel and keeps it only if the right pass at its match agrees within 1.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn match_diamond<const SQ: bool>(
     left: &GrayImage,
@@ -222,68 +281,67 @@ pub(crate) fn match_diamond<const SQ: bool>(
         evaluations: 0,
         uniqueness: cfg.uniqueness as f64,
     };
+    let (r, w) = (g.r, g.w);
+    let (ld, rd) = (left.data(), right.data());
+    // Right-reference pass over every right pixel a left match can land on.
+    let mut right_raw: Vec<Option<i32>> = vec![None; w * left.height()];
+    if cfg.lr_check {
+        let tex_r = Texture::new(right, cfg.block, cfg.min_texture);
+        let span = Span {
+            x_lo: (g.x_lo as i64 - g.dmax as i64 + 1).max(r as i64) as usize,
+            x_hi: (g.x_hi as i64 - g.dmin as i64).min((w - r) as i64) as usize,
+            y_lo: g.y_lo,
+            y_hi: g.y_hi,
+        };
+        let window = |xr: usize| Window {
+            d_lo: g.dmin.max(r as i32 - xr as i32),
+            d_hi: g.dmax.min((w - r) as i32 - xr as i32),
+            dy_max: max_dy,
+        };
+        let eval = |xr: usize, yr: usize, d: i32, dy: i32, lim: u32| {
+            let xl = (xr as i64 + d as i64) as usize;
+            let yl = (yr as i64 - dy as i64) as usize;
+            block_cost::<SQ>(ld, rd, w, (xl, yl), (xr, yr), r, lim)
+        };
+        let accept = |xr: usize, yr: usize, f: &Found| {
+            right_raw[yr * w + xr] = Some(f.d);
+            refine(cfg, f.d, f.cost, f.second, f.cm, f.cp).is_some()
+        };
+        pass(&mut s, &span, w, r, &tex_r, window, eval, accept);
+    }
+    let span = Span {
+        x_lo: g.x_lo,
+        x_hi: g.x_hi,
+        y_lo: g.y_lo,
+        y_hi: g.y_hi,
+    };
     let band = Window {
         d_lo: g.dmin,
         d_hi: g.dmax,
         dy_max: max_dy,
     };
-    let seed: Vec<(i32, i32)> = (g.dmin..g.dmax).map(|d| (d, 0)).collect();
-    let mut raw_prev: Vec<Option<(i32, i32)>> = vec![None; g.w];
-    let mut raw_cur: Vec<Option<(i32, i32)>> = vec![None; g.w];
-    let mut starts: Vec<(i32, i32)> = Vec::with_capacity(4);
-    let r = g.r;
-    let (ld, rd, w) = (left.data(), right.data(), g.w);
-    for y in g.y_lo..g.y_hi {
-        std::mem::swap(&mut raw_prev, &mut raw_cur);
-        raw_cur.fill(None);
-        for x in g.x_lo..g.x_hi {
-            if !tex.ok(x, y, r) {
-                continue;
+    let eval = |x: usize, y: usize, d: i32, dy: i32, lim: u32| {
+        direct_cost::<SQ>(left, right, r, x, y, d, dy, lim)
+    };
+    let accept = |x: usize, y: usize, f: &Found| {
+        let Some(value) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
+            return false;
+        };
+        if cfg.lr_check {
+            let xr = (x as i64 - f.d as i64) as usize;
+            let yr = (y as i64 + f.dy as i64) as usize;
+            match right_raw[yr * w + xr] {
+                Some(d_rl) if (d_rl - f.d).abs() <= 1 => {}
+                _ => return false,
             }
-            starts.clear();
-            for p in [raw_cur[x - 1], raw_prev[x], raw_prev[x + 1]]
-                .into_iter()
-                .flatten()
-            {
-                if !starts.contains(&p) {
-                    starts.push(p);
-                }
-            }
-            let mut eval =
-                |d: i32, dy: i32, lim: u32| direct_cost::<SQ>(left, right, r, x, y, d, dy, lim);
-            let f = if starts.is_empty() {
-                s.search(band, &seed, &mut eval)
-            } else {
-                s.search(band, &starts, &mut eval)
-            };
-            let Some(value) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
-                continue;
-            };
-            if cfg.lr_check {
-                // Right pixel (xr, yr); candidate d' compares the left block at (xr + d', y).
-                let xr = (x as i64 - f.d as i64) as usize;
-                let yr = (y as i64 + f.dy as i64) as usize;
-                let win = Window {
-                    d_lo: g.dmin.max(r as i32 - xr as i32),
-                    d_hi: g.dmax.min((w - r) as i32 - xr as i32),
-                    dy_max: 0,
-                };
-                let mut eval_r = |dd: i32, _dy: i32, lim: u32| {
-                    let xl = (xr as i64 + dd as i64) as usize;
-                    block_cost::<SQ>(ld, rd, w, (xl, y), (xr, yr), r, lim)
-                };
-                let back = s.search(win, &[(f.d, 0)], &mut eval_r);
-                if (back.d - f.d).abs() > 1 {
-                    continue;
-                }
-            }
-            let i = y * w + x;
-            out.values[i] = value;
-            out.valid[i] = true;
-            out.cost[i] = cfg.cost.normalize(f.cost, cfg.block);
-            out.dy[i] = f.dy as i8;
-            raw_cur[x] = Some((f.d, f.dy));
         }
-    }
+        let i = y * w + x;
+        out.values[i] = value;
+        out.valid[i] = true;
+        out.cost[i] = cfg.cost.normalize(f.cost, cfg.block);
+        out.dy[i] = f.dy as i8;
+        true
+    };
+    pass(&mut s, &span, w, r, tex, |_| band, eval, accept);
     out.evaluations = s.evaluations;
 }
