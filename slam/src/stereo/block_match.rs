@@ -226,7 +226,7 @@ fn validate(
             ),
         });
     }
-    if cfg.block % 2 == 0 || cfg.block < 3 || cfg.block > 255 {
+    if cfg.block.is_multiple_of(2) || cfg.block < 3 || cfg.block > 255 {
         return Err(SlamError::InvalidParameter {
             name: "block",
             reason: format!("block size must be odd and in [3, 255], got {}", cfg.block),

@@ -1,0 +1,106 @@
+//! Stereo block matching speed: 640×480, disparities [0, 64), block 9, SAD, single thread.
+//! Exhaustive search (incremental box sums) vs diamond search (Zhu–Ma, both passes of the LR
+//! check included); goal: diamond ≥ 3× faster. Also the rectification resampling of one image.
+//!
+//! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
+//! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
+
+use std::sync::OnceLock;
+
+use nalgebra::{Rotation3, Vector3};
+use slam::stereo::{match_blocks, rectify_rig, remap_bilinear, BlockMatchConfig, Search};
+use slam::{Calibration, GrayImage};
+
+const W: usize = 640;
+const H: usize = 480;
+const F: f64 = 600.0;
+const B: f64 = 0.1;
+
+fn main() {
+    divan::main();
+}
+
+fn hash(i: i64, j: i64, seed: u64) -> f64 {
+    let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+fn noise(s: f64, t: f64) -> f64 {
+    let mut v = 0.0;
+    for (k, (cell, amp)) in [(0.03, 0.5), (0.015, 0.3), (0.008, 0.2)].iter().enumerate() {
+        let (x, y) = (s / cell, t / cell);
+        let (i, j) = (x.floor(), y.floor());
+        let (fx, fy) = (x - i, y - j);
+        let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
+        let (i, j, seed) = (i as i64, j as i64, k as u64 + 1);
+        let top = hash(i, j, seed) * (1.0 - sx) + hash(i + 1, j, seed) * sx;
+        let bottom = hash(i, j + 1, seed) * (1.0 - sx) + hash(i + 1, j + 1, seed) * sx;
+        v += amp * (top * (1.0 - sy) + bottom * sy);
+    }
+    v
+}
+
+/// Camera at (cam_x, 0, 0) looking along +z; board |X| ≤ 0.4, |Y| ≤ 0.3 at Z = 1.5, wall at 3.
+fn render(cam_x: f64) -> GrayImage {
+    GrayImage::from_fn(W, H, |u, v| {
+        let (xn, yn) = ((u as f64 - 319.5) / F, (v as f64 - 239.5) / F);
+        let xb = cam_x + xn * 1.5;
+        let (s, t) = if xb.abs() <= 0.4 && (yn * 1.5).abs() <= 0.3 {
+            (xb, yn * 1.5)
+        } else {
+            (cam_x + xn * 3.0 + 10.0, yn * 3.0)
+        };
+        (20.0 + 215.0 * noise(s, t)).round() as u8
+    })
+}
+
+fn pair() -> &'static (GrayImage, GrayImage) {
+    static PAIR: OnceLock<(GrayImage, GrayImage)> = OnceLock::new();
+    PAIR.get_or_init(|| (render(0.0), render(B)))
+}
+
+fn cfg(search: Search) -> BlockMatchConfig {
+    BlockMatchConfig {
+        block: 9,
+        min_disp: 0,
+        max_disp: 64,
+        search,
+        ..BlockMatchConfig::default()
+    }
+}
+
+fn run(bencher: divan::Bencher, search: Search) {
+    let (l, r) = pair();
+    let c = cfg(search);
+    bencher.bench(|| {
+        match_blocks(divan::black_box(l), divan::black_box(r), &c).map(|d| d.valid_count())
+    });
+}
+
+#[divan::bench(sample_count = 10)]
+fn exhaustive_sad_640x480_d64_b9(bencher: divan::Bencher) {
+    run(bencher, Search::Exhaustive);
+}
+
+#[divan::bench(sample_count = 10)]
+fn diamond_sad_640x480_d64_b9(bencher: divan::Bencher) {
+    run(bencher, Search::Diamond { max_dy: 0 });
+}
+
+#[divan::bench(sample_count = 10)]
+fn diamond_band_dy1_sad_640x480_d64_b9(bencher: divan::Bencher) {
+    run(bencher, Search::Diamond { max_dy: 1 });
+}
+
+#[divan::bench(sample_count = 10)]
+fn remap_bilinear_640x480(bencher: divan::Bencher) {
+    let cal = Calibration::thesis();
+    let r = Rotation3::from_axis_angle(&Vector3::y_axis(), 1f64.to_radians());
+    let rig = rectify_rig(&cal, &cal, &r, &Vector3::new(-0.1, 0.0, 0.0)).expect("valid rig");
+    let (l, _) = pair();
+    bencher.bench(|| remap_bilinear(divan::black_box(l), &rig.map_left).map(|i| i.width()));
+}
