@@ -17,6 +17,23 @@ const F: f64 = 600.0;
 const B: f64 = 0.1;
 
 fn main() {
+    // Work counts of the benchmarked configurations (printed once, before the timings).
+    let (l, r) = pair();
+    for search in [
+        Search::Exhaustive,
+        Search::Diamond { max_dy: 0 },
+        Search::Diamond { max_dy: 1 },
+    ] {
+        if let Ok(d) = match_blocks(l, r, &cfg(search)) {
+            let px = (W * H) as f64;
+            println!(
+                "{search:?}: valid {:.1} %, candidates/pixel {:.1} ({:.1} incremental)",
+                100.0 * d.valid_count() as f64 / px,
+                d.evaluations as f64 / px,
+                d.shifted as f64 / px
+            );
+        }
+    }
     divan::main();
 }
 

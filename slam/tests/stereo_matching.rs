@@ -83,7 +83,7 @@ impl Plane {
     /// Distance along `dir` from `c` to the plane (inside its bounds), if in front.
     fn intersect(&self, c: &Vector3<f64>, dir: &Vector3<f64>) -> Option<f64> {
         let lambda = (self.h - self.n.dot(c)) / self.n.dot(dir);
-        if !(lambda > 0.0) {
+        if lambda.is_nan() || lambda <= 0.0 {
             return None;
         }
         let p = c + dir * lambda;
@@ -277,11 +277,12 @@ fn diamond_agrees_with_exhaustive() {
             let per_px = |d: &Disparity| d.evaluations as f64 / ((W - 72) * (H - 8)) as f64;
             println!(
                 "{name:12} {cost:?}: diamond = exhaustive on {:.2} % of {both} pixels valid in both; \
-                 valid {} vs {}; candidates/pixel {:.1} vs {:.1}",
+                 valid {} vs {}; candidates/pixel {:.1} ({:.0} % incremental) vs {:.1}",
                 100.0 * rate,
                 di.valid_count(),
                 ex.valid_count(),
                 per_px(&di),
+                100.0 * di.shifted as f64 / di.evaluations as f64,
                 per_px(&ex)
             );
             assert!(rate >= 0.98, "{name} {cost:?}: agreement {rate}");

@@ -21,7 +21,7 @@
 //! Sub-pixel refinement fits a parabola through the costs at d − 1, d, d + 1:
 //! `d* = d + (C₋ − C₊) / (2 (C₋ − 2C + C₊))`, clamped to ±0.5.
 
-use super::cost::{block_cost, pixel_cost, Cost};
+use super::cost::{pixel_cost, Cost};
 use super::diamond::match_diamond;
 use crate::error::SlamError;
 use crate::image::GrayImage;
@@ -98,6 +98,9 @@ pub struct Disparity {
     /// Number of block-cost evaluations (exhaustive: candidates; diamond: distinct candidates
     /// visited, both directions of the LR check included).
     pub evaluations: u64,
+    /// Of the diamond's evaluations, those obtained incrementally from the previous pixel's
+    /// cost of the same candidate (one block column added, one removed); 0 for exhaustive.
+    pub shifted: u64,
 }
 
 impl Disparity {
@@ -122,6 +125,7 @@ impl Disparity {
             cost: vec![0.0; n],
             dy: vec![0; n],
             evaluations: 0,
+            shifted: 0,
         }
     }
 }
@@ -308,28 +312,35 @@ pub fn match_blocks(
     Ok(out)
 }
 
-/// Adds (`ADD`) or subtracts one image row's per-pixel costs to the running column sums.
-/// Column sums are laid out `[column][k]` with `d = dmax − 1 − k`, so that the right pixels of
-/// one column are contiguous (`x − dmax + 1 + k`).
-fn update_columns<const SQ: bool, const ADD: bool>(
+/// Moves the running column sums one row down: adds the per-pixel costs of the new image row
+/// (`ln`, `rn`) and removes those of the row leaving the block (`lo`, `ro`); `None` for the old
+/// row during initialisation. Column sums are laid out `[column][k]` with `d = dmax − 1 − k`, so
+/// that the right pixels of one column are contiguous (`x − dmax + 1 + k`).
+#[allow(clippy::too_many_arguments)]
+fn update_columns<const SQ: bool>(
     colsum: &mut [u32],
-    lrow: &[u8],
-    rrow: &[u8],
+    (ln, rn): (&[u8], &[u8]),
+    old: Option<(&[u8], &[u8])>,
     c_lo: usize,
     c_hi: usize,
     nd: usize,
     dmax: i32,
 ) {
     for c in c_lo..c_hi {
-        let l = lrow[c];
         let r0 = (c as i64 - dmax as i64 + 1) as usize;
-        let rs = &rrow[r0..r0 + nd];
         let cs = &mut colsum[(c - c_lo) * nd..(c - c_lo + 1) * nd];
-        for (s, &rv) in cs.iter_mut().zip(rs) {
-            if ADD {
-                *s += pixel_cost::<SQ>(l, rv);
-            } else {
-                *s -= pixel_cost::<SQ>(l, rv);
+        let (a, rs) = (ln[c], &rn[r0..r0 + nd]);
+        match old {
+            Some((lo, ro)) => {
+                let (b, os) = (lo[c], &ro[r0..r0 + nd]);
+                for ((s, &x), &y) in cs.iter_mut().zip(rs).zip(os) {
+                    *s = *s + pixel_cost::<SQ>(a, x) - pixel_cost::<SQ>(b, y);
+                }
+            }
+            None => {
+                for (s, &x) in cs.iter_mut().zip(rs) {
+                    *s += pixel_cost::<SQ>(a, x);
+                }
             }
         }
     }
@@ -352,30 +363,15 @@ fn exhaustive<const SQ: bool>(
     let (ld, rd) = (left.data(), right.data());
     let row = |y: usize| y * g.w..(y + 1) * g.w;
     for yy in g.y_lo - r..=g.y_lo + r {
-        let (lr, rr) = (&ld[row(yy)], &rd[row(yy)]);
-        update_columns::<SQ, true>(&mut colsum, lr, rr, c_lo, c_hi, nd, g.dmax);
+        let new = (&ld[row(yy)], &rd[row(yy)]);
+        update_columns::<SQ>(&mut colsum, new, None, c_lo, c_hi, nd, g.dmax);
     }
     for y in g.y_lo..g.y_hi {
         if y > g.y_lo {
             let (yn, yo) = (y + r, y - r - 1);
-            update_columns::<SQ, true>(
-                &mut colsum,
-                &ld[row(yn)],
-                &rd[row(yn)],
-                c_lo,
-                c_hi,
-                nd,
-                g.dmax,
-            );
-            update_columns::<SQ, false>(
-                &mut colsum,
-                &ld[row(yo)],
-                &rd[row(yo)],
-                c_lo,
-                c_hi,
-                nd,
-                g.dmax,
-            );
+            let new = (&ld[row(yn)], &rd[row(yn)]);
+            let old = (&ld[row(yo)], &rd[row(yo)]);
+            update_columns::<SQ>(&mut colsum, new, Some(old), c_lo, c_hi, nd, g.dmax);
         }
         // Horizontal running sums: rowcost[x] = Σ_{c = x−r}^{x+r} colsum[c].
         let (first, rest) = rowcost.split_at_mut(nd);
@@ -390,8 +386,8 @@ fn exhaustive<const SQ: bool>(
             // Output column x = x_lo + i + 1 adds column x + r and drops x − r − 1.
             let add = &colsum[(i + 2 * r + 1) * nd..(i + 2 * r + 2) * nd];
             let sub = &colsum[i * nd..(i + 1) * nd];
-            for k in 0..nd {
-                cur[k] = prev[k] + add[k] - sub[k];
+            for ((c, &p), (&a, &s)) in cur.iter_mut().zip(prev).zip(add.iter().zip(sub)) {
+                *c = p + a - s;
             }
             prev = cur;
         }
@@ -451,29 +447,4 @@ fn argmin(costs: &[u32]) -> (usize, u32) {
         }
     }
     best
-}
-
-/// Direct (non-incremental) raw cost of one candidate; used by the diamond search and tests.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn direct_cost<const SQ: bool>(
-    left: &GrayImage,
-    right: &GrayImage,
-    r: usize,
-    x: usize,
-    y: usize,
-    d: i32,
-    dy: i32,
-    limit: u32,
-) -> u32 {
-    let xr = (x as i64 - d as i64) as usize;
-    let yr = (y as i64 + dy as i64) as usize;
-    block_cost::<SQ>(
-        left.data(),
-        right.data(),
-        left.width(),
-        (x, y),
-        (xr, yr),
-        r,
-        limit,
-    )
 }

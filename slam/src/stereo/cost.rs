@@ -62,6 +62,10 @@ pub(crate) fn block_cost<const SQ: bool>(
     limit: u32,
 ) -> u32 {
     let s = 2 * r + 1;
+    #[cfg(target_arch = "x86_64")]
+    if !SQ && s <= 16 {
+        return sad_sse2(left, right, width, (xl, yl), (xr, yr), r, limit);
+    }
     let mut sum = 0u32;
     for i in 0..s {
         let lo = (yl + i - r) * width + xl - r;
@@ -77,4 +81,111 @@ pub(crate) fn block_cost<const SQ: bool>(
         }
     }
     sum
+}
+
+/// SAD of blocks up to 16 wide with SSE2 (baseline on x86-64): per row, one 16-byte load per
+/// image masked to the block width and one `psadbw`. Same result and early-exit semantics as the
+/// scalar loop; rows whose 16-byte load would leave a buffer fall back to the scalar sum.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn sad_sse2(
+    left: &[u8],
+    right: &[u8],
+    width: usize,
+    (xl, yl): (usize, usize),
+    (xr, yr): (usize, usize),
+    r: usize,
+    limit: u32,
+) -> u32 {
+    use std::arch::x86_64::{
+        __m128i, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128, _mm_sad_epu8, _mm_srli_si128,
+    };
+    static MASKS: [u8; 32] = {
+        let mut m = [0u8; 32];
+        let mut i = 0;
+        while i < 16 {
+            m[i] = 0xFF;
+            i += 1;
+        }
+        m
+    };
+    let s = 2 * r + 1;
+    debug_assert!(s <= 16);
+    // SAFETY: SSE2 is part of the x86-64 baseline; every 16-byte load below is bounds-checked
+    // against the slice it reads (`mask` reads MASKS[16 − s .. 32 − s] ⊂ MASKS).
+    unsafe {
+        let mask = _mm_loadu_si128(MASKS.as_ptr().add(16 - s) as *const __m128i);
+        let mut sum = 0u32;
+        for i in 0..s {
+            let lo = (yl + i - r) * width + xl - r;
+            let ro = (yr + i - r) * width + xr - r;
+            if lo + 16 <= left.len() && ro + 16 <= right.len() {
+                let a = _mm_and_si128(
+                    _mm_loadu_si128(left.as_ptr().add(lo) as *const __m128i),
+                    mask,
+                );
+                let b = _mm_and_si128(
+                    _mm_loadu_si128(right.as_ptr().add(ro) as *const __m128i),
+                    mask,
+                );
+                let d = _mm_sad_epu8(a, b);
+                let hi = _mm_srli_si128(d, 8);
+                sum += (_mm_cvtsi128_si32(d) + _mm_cvtsi128_si32(hi)) as u32;
+            } else {
+                sum += left[lo..lo + s]
+                    .iter()
+                    .zip(&right[ro..ro + s])
+                    .map(|(&a, &b)| a.abs_diff(b) as u32)
+                    .sum::<u32>();
+            }
+            if sum >= limit {
+                return sum;
+            }
+        }
+        sum
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SIMD SAD equals the scalar definition for every block size it handles.
+    #[test]
+    fn block_cost_matches_the_definition() {
+        let mut state = 7u32;
+        let mut next = move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 24) as u8
+        };
+        let (w, h) = (40, 40);
+        let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        for r in 1..=9 {
+            // Includes blocks touching the last row and column (scalar fallback there).
+            for (xl, yl, xr, yr) in [
+                (20, 20, 17, 21),
+                (w - 1 - r, h - 1 - r, w - 1 - r, h - 1 - r),
+                (r, r, r, r),
+            ] {
+                let mut sad = 0u32;
+                let mut ssd = 0u32;
+                for i in 0..2 * r + 1 {
+                    for j in 0..2 * r + 1 {
+                        let a = left[(yl + i - r) * w + xl + j - r];
+                        let b = right[(yr + i - r) * w + xr + j - r];
+                        sad += a.abs_diff(b) as u32;
+                        ssd += (a.abs_diff(b) as u32).pow(2);
+                    }
+                }
+                let got = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r, u32::MAX);
+                assert_eq!(got, sad, "SAD r={r}");
+                let got = block_cost::<true>(&left, &right, w, (xl, yl), (xr, yr), r, u32::MAX);
+                assert_eq!(got, ssd, "SSD r={r}");
+                // Early exit returns a lower bound ≥ limit, never more than the full sum.
+                let part = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r, sad / 2);
+                assert!(part >= sad / 2 && part <= sad);
+            }
+        }
+    }
 }

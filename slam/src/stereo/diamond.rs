@@ -30,8 +30,8 @@
 //! predictors taken from the right image's neighbours) gives `d_RL` for every right pixel, and a
 //! left match d survives only if `|d − d_RL(x − d, y + dy)| ≤ 1`.
 
-use super::block_match::{direct_cost, refine, BlockMatchConfig, Disparity, Geometry, Texture};
-use super::cost::block_cost;
+use super::block_match::{refine, BlockMatchConfig, Disparity, Geometry, Texture};
+use super::cost::{block_cost, pixel_cost};
 use crate::image::GrayImage;
 
 const LDSP: [(i32, i32); 8] = [
@@ -76,28 +76,110 @@ struct Found {
     cp: Option<u32>,
 }
 
-/// Per-search cache of evaluated candidates (generation-stamped, no clearing per pixel).
+/// Block costs of one reference pixel (x, y). `right_ref = false`: left block (x, y) against
+/// right block (x − d, y + dy); `true`: right block (x, y) against left block (x + d, y − dy).
+struct PixelCost<'a, const SQ: bool> {
+    ld: &'a [u8],
+    rd: &'a [u8],
+    w: usize,
+    r: usize,
+    x: usize,
+    y: usize,
+    right_ref: bool,
+}
+
+impl<const SQ: bool> PixelCost<'_, SQ> {
+    /// Block centres (left, right) of candidate (d, dy).
+    #[inline]
+    fn centres(&self, d: i32, dy: i32) -> ((usize, usize), (usize, usize)) {
+        let (x, y) = (self.x as i64, self.y as i64);
+        let (d, dy) = (d as i64, dy as i64);
+        let (l, r) = if self.right_ref {
+            ((x + d, y - dy), (x, y))
+        } else {
+            ((x, y), (x - d, y + dy))
+        };
+        ((l.0 as usize, l.1 as usize), (r.0 as usize, r.1 as usize))
+    }
+
+    /// Full block cost, with partial distortion elimination at `limit`.
+    #[inline]
+    fn block(&self, d: i32, dy: i32, limit: u32) -> u32 {
+        let (l, r) = self.centres(d, dy);
+        block_cost::<SQ>(self.ld, self.rd, self.w, l, r, self.r, limit)
+    }
+
+    /// Cost of one block column at horizontal offset `dx` from the block centres.
+    #[inline]
+    fn column(&self, l: (usize, usize), r: (usize, usize), dx: isize) -> u32 {
+        let (w, rad) = (self.w, self.r);
+        let lc = (l.0 as isize + dx) as usize;
+        let rc = (r.0 as isize + dx) as usize;
+        (0..2 * rad + 1)
+            .map(|i| {
+                let a = self.ld[(l.1 + i - rad) * w + lc];
+                let b = self.rd[(r.1 + i - rad) * w + rc];
+                pixel_cost::<SQ>(a, b)
+            })
+            .sum()
+    }
+
+    /// Exact cost from the exact cost of the same candidate at the previous pixel (x − 1, y):
+    /// both blocks moved one column right, so add the new right column and drop the old left one.
+    #[inline]
+    fn shift(&self, prev: u32, d: i32, dy: i32) -> u32 {
+        let (l, r) = self.centres(d, dy);
+        let rad = self.r as isize;
+        prev + self.column(l, r, rad) - self.column(l, r, -rad - 1)
+    }
+}
+
+/// Per-search cache of evaluated candidates (generation-stamped, no clearing per pixel), plus
+/// the previous pixel's cache for incremental (shifted) costs.
 struct Searcher {
     memo: Vec<Entry>,
+    memo_prev: Vec<Entry>,
     stamp: u32,
+    adjacent: bool,
     visited: Vec<(i32, i32)>,
     dmin: i32,
     max_dy: i32,
     evaluations: u64,
+    shifted: u64,
     uniqueness: f64,
 }
 
 impl Searcher {
+    fn new(nd: usize, dmin: i32, max_dy: i32, uniqueness: f64) -> Self {
+        let n = nd * (2 * max_dy as usize + 1);
+        Searcher {
+            memo: vec![Entry::default(); n],
+            memo_prev: vec![Entry::default(); n],
+            stamp: 1,
+            adjacent: false,
+            visited: Vec::with_capacity(64),
+            dmin,
+            max_dy,
+            evaluations: 0,
+            shifted: 0,
+            uniqueness,
+        }
+    }
+
     fn index(&self, (d, dy): (i32, i32)) -> usize {
         ((d - self.dmin) * (2 * self.max_dy + 1) + dy + self.max_dy) as usize
     }
 
-    fn begin(&mut self) {
-        if self.stamp == u32::MAX {
+    /// Starts a search; `adjacent` when the previous search was the pixel just to the left.
+    fn begin(&mut self, adjacent: bool) {
+        if self.stamp >= u32::MAX - 2 {
             self.memo.fill(Entry::default());
-            self.stamp = 0;
+            self.memo_prev.fill(Entry::default());
+            self.stamp = 1;
         }
+        std::mem::swap(&mut self.memo, &mut self.memo_prev);
         self.stamp += 1;
+        self.adjacent = adjacent;
         self.visited.clear();
     }
 
@@ -109,12 +191,7 @@ impl Searcher {
         ((best as f64 * (1.0 + self.uniqueness)).floor() + 1.0).min(u32::MAX as f64) as u32
     }
 
-    fn get<F: FnMut(i32, i32, u32) -> u32>(
-        &mut self,
-        p: (i32, i32),
-        limit: u32,
-        eval: &mut F,
-    ) -> u32 {
+    fn get<const SQ: bool>(&mut self, p: (i32, i32), limit: u32, pc: &PixelCost<SQ>) -> u32 {
         let i = self.index(p);
         let e = self.memo[i];
         if e.stamp == self.stamp && (e.exact || e.value >= limit) {
@@ -123,34 +200,42 @@ impl Searcher {
         if e.stamp != self.stamp {
             self.visited.push(p);
         }
-        let value = eval(p.0, p.1, limit);
+        let prev = self.memo_prev[i];
+        let (value, exact) = if self.adjacent && prev.exact && prev.stamp + 1 == self.stamp {
+            self.shifted += 1;
+            (pc.shift(prev.value, p.0, p.1), true)
+        } else {
+            let v = pc.block(p.0, p.1, limit);
+            (v, v < limit)
+        };
         self.evaluations += 1;
         self.memo[i] = Entry {
             stamp: self.stamp,
             value,
-            exact: value < limit,
+            exact,
         };
         value
     }
 
-    fn search<F: FnMut(i32, i32, u32) -> u32>(
+    fn search<const SQ: bool>(
         &mut self,
         win: Window,
         starts: &[(i32, i32)],
-        eval: &mut F,
+        adjacent: bool,
+        pc: &PixelCost<SQ>,
     ) -> Found {
-        self.begin();
+        self.begin(adjacent);
         let mut centre = ((win.d_lo + win.d_hi) / 2, 0);
         let mut cost = u32::MAX;
         for &s in starts.iter().filter(|s| win.contains(**s)) {
-            let v = self.get(s, self.limit(cost), eval);
+            let v = self.get(s, self.limit(cost), pc);
             if v < cost {
                 centre = s;
                 cost = v;
             }
         }
         if cost == u32::MAX {
-            cost = self.get(centre, u32::MAX, eval);
+            cost = self.get(centre, u32::MAX, pc);
         }
         // Large diamond until the centre is the minimum (bounded: the cost strictly decreases).
         for _ in 0..(win.d_hi - win.d_lo + 8) {
@@ -158,7 +243,7 @@ impl Searcher {
             for off in LDSP {
                 let p = (centre.0 + off.0, centre.1 + off.1);
                 if win.contains(p) {
-                    let v = self.get(p, self.limit(best.1), eval);
+                    let v = self.get(p, self.limit(best.1), pc);
                     if v < best.1 {
                         best = (p, v);
                     }
@@ -174,17 +259,19 @@ impl Searcher {
         for off in SDSP {
             let p = (centre.0 + off.0, centre.1 + off.1);
             if win.contains(p) {
-                let v = self.get(p, u32::MAX, eval);
+                let v = self.get(p, u32::MAX, pc);
                 if v < best.1 {
                     best = (p, v);
                 }
             }
         }
         let ((d, dy), cost) = best;
-        let mut exact_at =
-            |p: (i32, i32), s: &mut Self| win.contains(p).then(|| s.get(p, u32::MAX, eval));
-        let cm = exact_at((d - 1, dy), self);
-        let cp = exact_at((d + 1, dy), self);
+        let cm = win
+            .contains((d - 1, dy))
+            .then(|| self.get((d - 1, dy), u32::MAX, pc));
+        let cp = win
+            .contains((d + 1, dy))
+            .then(|| self.get((d + 1, dy), u32::MAX, pc));
         let second = self
             .visited
             .iter()
@@ -211,27 +298,29 @@ struct Span {
     y_hi: usize,
 }
 
-/// One raster pass of diamond searches over a reference image. `window(x)` is the candidate
-/// window of column x, `eval(x, y, d, dy, limit)` the block cost, `tex` the texture test of the
-/// reference image; `accept(x, y, &found)` consumes a result and tells whether it may serve as a
-/// predictor for the neighbours.
+/// One raster pass of diamond searches over a reference image (`right_ref` selects which).
+/// `window(x)` is the candidate window of column x, `tex` the texture test of the reference
+/// image; `accept(x, y, &found)` consumes a result and tells whether it may serve as a predictor
+/// for the neighbours.
 #[allow(clippy::too_many_arguments)]
-fn pass(
+fn pass<const SQ: bool>(
     s: &mut Searcher,
     span: &Span,
-    w: usize,
+    (left, right): (&GrayImage, &GrayImage),
     r: usize,
+    right_ref: bool,
     tex: &Texture,
     window: impl Fn(usize) -> Window,
-    mut eval: impl FnMut(usize, usize, i32, i32, u32) -> u32,
     mut accept: impl FnMut(usize, usize, &Found) -> bool,
 ) {
+    let w = left.width();
     let mut raw_prev: Vec<Option<(i32, i32)>> = vec![None; w + 1];
     let mut raw_cur: Vec<Option<(i32, i32)>> = vec![None; w + 1];
     let mut starts: Vec<(i32, i32)> = Vec::with_capacity(64);
     for y in span.y_lo..span.y_hi {
         std::mem::swap(&mut raw_prev, &mut raw_cur);
         raw_cur.fill(None);
+        let mut last: Option<usize> = None;
         for x in span.x_lo..span.x_hi {
             if !tex.ok(x, y, r) {
                 continue;
@@ -248,7 +337,18 @@ fn pass(
                 // No valid predictor: one-pixel exhaustive seed along dy = 0.
                 starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
             }
-            let f = s.search(win, &starts, &mut |d, dy, lim| eval(x, y, d, dy, lim));
+            let pc = PixelCost::<SQ> {
+                ld: left.data(),
+                rd: right.data(),
+                w,
+                r,
+                x,
+                y,
+                right_ref,
+            };
+            let adjacent = last == Some(x.wrapping_sub(1));
+            let f = s.search(win, &starts, adjacent, &pc);
+            last = Some(x);
             if accept(x, y, &f) {
                 raw_cur[x] = Some((f.d, f.dy));
             }
@@ -261,6 +361,8 @@ fn pass(
 /// Two independent passes: the right-reference pass (right pixel (xr, yr) against left blocks
 /// at (xr + d, yr − dy)) gives the raw right→left disparities; the left-reference pass then
 /// matches every left pixel and keeps it only if the right pass at its match agrees within 1.
+/// Costs of a candidate already evaluated exactly at the previous pixel of the row are updated
+/// incrementally (one block column in, one out) instead of being recomputed.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn match_diamond<const SQ: bool>(
     left: &GrayImage,
@@ -272,17 +374,8 @@ pub(crate) fn match_diamond<const SQ: bool>(
     out: &mut Disparity,
 ) {
     let nd = (g.dmax - g.dmin) as usize;
-    let mut s = Searcher {
-        memo: vec![Entry::default(); nd * (2 * max_dy as usize + 1)],
-        stamp: 0,
-        visited: Vec::with_capacity(64),
-        dmin: g.dmin,
-        max_dy,
-        evaluations: 0,
-        uniqueness: cfg.uniqueness as f64,
-    };
+    let mut s = Searcher::new(nd, g.dmin, max_dy, cfg.uniqueness as f64);
     let (r, w) = (g.r, g.w);
-    let (ld, rd) = (left.data(), right.data());
     // Right-reference pass over every right pixel a left match can land on.
     let mut right_raw: Vec<Option<i32>> = vec![None; w * left.height()];
     if cfg.lr_check {
@@ -298,16 +391,20 @@ pub(crate) fn match_diamond<const SQ: bool>(
             d_hi: g.dmax.min((w - r) as i32 - xr as i32),
             dy_max: max_dy,
         };
-        let eval = |xr: usize, yr: usize, d: i32, dy: i32, lim: u32| {
-            let xl = (xr as i64 + d as i64) as usize;
-            let yl = (yr as i64 - dy as i64) as usize;
-            block_cost::<SQ>(ld, rd, w, (xl, yl), (xr, yr), r, lim)
-        };
         let accept = |xr: usize, yr: usize, f: &Found| {
             right_raw[yr * w + xr] = Some(f.d);
             refine(cfg, f.d, f.cost, f.second, f.cm, f.cp).is_some()
         };
-        pass(&mut s, &span, w, r, &tex_r, window, eval, accept);
+        pass::<SQ>(
+            &mut s,
+            &span,
+            (left, right),
+            r,
+            true,
+            &tex_r,
+            window,
+            accept,
+        );
     }
     let span = Span {
         x_lo: g.x_lo,
@@ -319,9 +416,6 @@ pub(crate) fn match_diamond<const SQ: bool>(
         d_lo: g.dmin,
         d_hi: g.dmax,
         dy_max: max_dy,
-    };
-    let eval = |x: usize, y: usize, d: i32, dy: i32, lim: u32| {
-        direct_cost::<SQ>(left, right, r, x, y, d, dy, lim)
     };
     let accept = |x: usize, y: usize, f: &Found| {
         let Some(value) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
@@ -342,6 +436,51 @@ pub(crate) fn match_diamond<const SQ: bool>(
         out.dy[i] = f.dy as i8;
         true
     };
-    pass(&mut s, &span, w, r, tex, |_| band, eval, accept);
+    pass::<SQ>(
+        &mut s,
+        &span,
+        (left, right),
+        r,
+        false,
+        tex,
+        |_| band,
+        accept,
+    );
     out.evaluations = s.evaluations;
+    out.shifted = s.shifted;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The incremental column update reproduces the full block cost exactly, both references.
+    #[test]
+    fn shifted_cost_equals_direct_cost() {
+        let mut state = 12345u32;
+        let mut next = move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 24) as u8
+        };
+        let (w, h) = (60, 30);
+        let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        for right_ref in [false, true] {
+            for (d, dy) in [(0, 0), (5, 1), (12, -1), (3, 0)] {
+                let at = |x: usize| PixelCost::<true> {
+                    ld: &left,
+                    rd: &right,
+                    w,
+                    r: 3,
+                    x,
+                    y: 10,
+                    right_ref,
+                };
+                let x0 = 20;
+                let prev = at(x0).block(d, dy, u32::MAX);
+                let shifted = at(x0 + 1).shift(prev, d, dy);
+                assert_eq!(shifted, at(x0 + 1).block(d, dy, u32::MAX));
+            }
+        }
+    }
 }
