@@ -115,13 +115,20 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
         let (w, rad) = (self.w, self.r);
         let lc = (l.0 as isize + dx) as usize;
         let rc = (r.0 as isize + dx) as usize;
-        (0..2 * rad + 1)
-            .map(|i| {
-                let a = self.ld[(l.1 + i - rad) * w + lc];
-                let b = self.rd[(r.1 + i - rad) * w + rc];
-                pixel_cost::<SQ>(a, b)
-            })
+        let a = self.ld[(l.1 - rad) * w + lc..].iter().step_by(w);
+        let b = self.rd[(r.1 - rad) * w + rc..].iter().step_by(w);
+        a.zip(b)
+            .take(2 * rad + 1)
+            .map(|(&a, &b)| pixel_cost::<SQ>(a, b))
             .sum()
+    }
+
+    /// Whether the incremental update is cheaper than a full block: always, except for SAD
+    /// blocks up to 16 wide on x86-64, whose full SSE2 cost (one `psadbw` per row) beats two
+    /// strided columns.
+    #[inline]
+    fn shift_pays(&self) -> bool {
+        SQ || !cfg!(target_arch = "x86_64") || 2 * self.r + 1 > 16
     }
 
     /// Exact cost from the exact cost of the same candidate at the previous pixel (x − 1, y):
@@ -201,13 +208,14 @@ impl Searcher {
             self.visited.push(p);
         }
         let prev = self.memo_prev[i];
-        let (value, exact) = if self.adjacent && prev.exact && prev.stamp + 1 == self.stamp {
-            self.shifted += 1;
-            (pc.shift(prev.value, p.0, p.1), true)
-        } else {
-            let v = pc.block(p.0, p.1, limit);
-            (v, v < limit)
-        };
+        let (value, exact) =
+            if self.adjacent && prev.exact && prev.stamp + 1 == self.stamp && pc.shift_pays() {
+                self.shifted += 1;
+                (pc.shift(prev.value, p.0, p.1), true)
+            } else {
+                let v = pc.block(p.0, p.1, limit);
+                (v, v < limit)
+            };
         self.evaluations += 1;
         self.memo[i] = Entry {
             stamp: self.stamp,
