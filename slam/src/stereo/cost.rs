@@ -98,7 +98,8 @@ fn sad_sse2(
     limit: u32,
 ) -> u32 {
     use std::arch::x86_64::{
-        __m128i, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128, _mm_sad_epu8, _mm_srli_si128,
+        __m128i, _mm_add_epi64, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128, _mm_sad_epu8,
+        _mm_setzero_si128, _mm_srli_si128,
     };
     static MASKS: [u8; 32] = {
         let mut m = [0u8; 32];
@@ -116,6 +117,7 @@ fn sad_sse2(
     unsafe {
         let mask = _mm_loadu_si128(MASKS.as_ptr().add(16 - s) as *const __m128i);
         let mut sum = 0u32;
+        let mut acc = _mm_setzero_si128();
         for i in 0..s {
             let lo = (yl + i - r) * width + xl - r;
             let ro = (yr + i - r) * width + xr - r;
@@ -128,10 +130,19 @@ fn sad_sse2(
                     _mm_loadu_si128(right.as_ptr().add(ro) as *const __m128i),
                     mask,
                 );
-                let d = _mm_sad_epu8(a, b);
-                let hi = _mm_srli_si128(d, 8);
-                sum += (_mm_cvtsi128_si32(d) + _mm_cvtsi128_si32(hi)) as u32;
+                acc = _mm_add_epi64(acc, _mm_sad_epu8(a, b));
+                // Early-exit test every third row (and at the end): the horizontal reduction
+                // costs about as much as a row.
+                if i % 3 != 2 && i + 1 != s {
+                    continue;
+                }
+                let hi = _mm_srli_si128(acc, 8);
+                sum += (_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(hi)) as u32;
+                acc = _mm_setzero_si128();
             } else {
+                let hi = _mm_srli_si128(acc, 8);
+                sum += (_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(hi)) as u32;
+                acc = _mm_setzero_si128();
                 sum += left[lo..lo + s]
                     .iter()
                     .zip(&right[ro..ro + s])
