@@ -29,7 +29,14 @@ impl DepthImage {
     }
 }
 
-fn check(f_px: f64, baseline_m: f64) -> Result<(), SlamError> {
+fn check(disp: &Disparity, f_px: f64, baseline_m: f64) -> Result<(), SlamError> {
+    let n = disp.width * disp.height;
+    if disp.values.len() != n || disp.valid.len() != n {
+        return Err(SlamError::InvalidParameter {
+            name: "disp",
+            reason: "values/valid lengths do not match width x height".into(),
+        });
+    }
     if !(f_px.is_finite() && baseline_m.is_finite()) {
         return Err(SlamError::NonFinite("focal length / baseline"));
     }
@@ -48,7 +55,7 @@ pub fn disparity_to_depth(
     f_px: f64,
     baseline_m: f64,
 ) -> Result<DepthImage, SlamError> {
-    check(f_px, baseline_m)?;
+    check(disp, f_px, baseline_m)?;
     let n = disp.width * disp.height;
     let mut depth_m = vec![0.0f32; n];
     let mut valid = vec![false; n];
@@ -75,7 +82,7 @@ pub fn point_cloud(
     baseline_m: f64,
 ) -> Result<Vec<Vector3<f64>>, SlamError> {
     let (fx, fy, cx, cy) = (k_new[(0, 0)], k_new[(1, 1)], k_new[(0, 2)], k_new[(1, 2)]);
-    check(fx, baseline_m)?;
+    check(disp, fx, baseline_m)?;
     if !(fy.is_finite() && fy > 0.0 && cx.is_finite() && cy.is_finite()) {
         return Err(SlamError::InvalidParameter {
             name: "k_new",

@@ -334,6 +334,9 @@ fn pass<const SQ: bool>(
                 continue;
             }
             let win = window(x);
+            if win.d_lo >= win.d_hi {
+                continue;
+            }
             starts.clear();
             let preds = [raw_cur[x.saturating_sub(1)], raw_prev[x], raw_prev[x + 1]];
             for p in preds.into_iter().flatten() {

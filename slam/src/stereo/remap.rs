@@ -98,7 +98,14 @@ pub fn remap_bilinear(src: &GrayImage, table: &RemapTable) -> Result<GrayImage, 
             ),
         });
     }
-    let mut data = vec![0u8; table.width * table.height];
+    let n = table.width * table.height;
+    if table.src.len() != n || table.valid.len() != n {
+        return Err(SlamError::InvalidParameter {
+            name: "table",
+            reason: "src/valid lengths do not match width x height".into(),
+        });
+    }
+    let mut data = vec![0u8; n];
     for (i, out) in data.iter_mut().enumerate() {
         if table.valid[i] {
             let [x, y] = table.src[i];

@@ -1,0 +1,151 @@
+//! Exhaustive block matching with incremental box sums (thesis §4.3.3, Eq 4.117–4.119).
+//!
+//! Every disparity of the range is scored for every pixel, at O(1) per (pixel, disparity)
+//! whatever the block size S: per disparity, a running *column* sum over the S rows of the block
+//! is moved down one row at a time (one per-pixel cost added for the entering row, one removed
+//! for the leaving row), and the block cost of a row of pixels is a running *horizontal* sum of S
+//! column sums (one added, one removed per step along the row). Left–right consistency is free:
+//! the right pixel xr's cost at disparity d is the left cost of pixel xr + d, already in the row's
+//! cost table. The checks and sub-pixel refinement are those of [`super::block_match`].
+
+use super::block_match::{refine, BlockMatchConfig, Disparity, Geometry, Texture};
+use super::cost::pixel_cost;
+use crate::image::GrayImage;
+
+/// Moves the running column sums one row down: adds the per-pixel costs of the new image row
+/// (`ln`, `rn`) and removes those of the row leaving the block (`lo`, `ro`); `None` for the old
+/// row during initialisation. Column sums are laid out `[column][k]` with `d = dmax − 1 − k`, so
+/// that the right pixels of one column are contiguous (`x − dmax + 1 + k`).
+#[allow(clippy::too_many_arguments)]
+fn update_columns<const SQ: bool>(
+    colsum: &mut [u32],
+    (ln, rn): (&[u8], &[u8]),
+    old: Option<(&[u8], &[u8])>,
+    c_lo: usize,
+    c_hi: usize,
+    nd: usize,
+    dmax: i32,
+) {
+    for c in c_lo..c_hi {
+        let r0 = (c as i64 - dmax as i64 + 1) as usize;
+        let cs = &mut colsum[(c - c_lo) * nd..(c - c_lo + 1) * nd];
+        let (a, rs) = (ln[c], &rn[r0..r0 + nd]);
+        match old {
+            Some((lo, ro)) => {
+                let (b, os) = (lo[c], &ro[r0..r0 + nd]);
+                for ((s, &x), &y) in cs.iter_mut().zip(rs).zip(os) {
+                    *s = *s + pixel_cost::<SQ>(a, x) - pixel_cost::<SQ>(b, y);
+                }
+            }
+            None => {
+                for (s, &x) in cs.iter_mut().zip(rs) {
+                    *s += pixel_cost::<SQ>(a, x);
+                }
+            }
+        }
+    }
+}
+
+/// Exhaustive search over the evaluable rectangle of `g`; fills `out`.
+pub(crate) fn exhaustive<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    out: &mut Disparity,
+) {
+    let nd = (g.dmax - g.dmin) as usize;
+    let r = g.r;
+    let (c_lo, c_hi) = (g.x_lo - r, g.x_hi + r);
+    let ncols = g.x_hi - g.x_lo;
+    let mut colsum = vec![0u32; (c_hi - c_lo) * nd];
+    let mut rowcost = vec![0u32; ncols * nd];
+    let (ld, rd) = (left.data(), right.data());
+    let row = |y: usize| y * g.w..(y + 1) * g.w;
+    for yy in g.y_lo - r..=g.y_lo + r {
+        let new = (&ld[row(yy)], &rd[row(yy)]);
+        update_columns::<SQ>(&mut colsum, new, None, c_lo, c_hi, nd, g.dmax);
+    }
+    for y in g.y_lo..g.y_hi {
+        if y > g.y_lo {
+            let (yn, yo) = (y + r, y - r - 1);
+            let new = (&ld[row(yn)], &rd[row(yn)]);
+            let old = (&ld[row(yo)], &rd[row(yo)]);
+            update_columns::<SQ>(&mut colsum, new, Some(old), c_lo, c_hi, nd, g.dmax);
+        }
+        // Horizontal running sums: rowcost[x] = Σ_{c = x−r}^{x+r} colsum[c].
+        let (first, rest) = rowcost.split_at_mut(nd);
+        first.fill(0);
+        for c in 0..2 * r + 1 {
+            for (a, &b) in first.iter_mut().zip(&colsum[c * nd..(c + 1) * nd]) {
+                *a += b;
+            }
+        }
+        let mut prev: &[u32] = first;
+        for (i, cur) in rest.chunks_exact_mut(nd).enumerate() {
+            // Output column x = x_lo + i + 1 adds column x + r and drops x − r − 1.
+            let add = &colsum[(i + 2 * r + 1) * nd..(i + 2 * r + 2) * nd];
+            let sub = &colsum[i * nd..(i + 1) * nd];
+            for ((c, &p), (&a, &s)) in cur.iter_mut().zip(prev).zip(add.iter().zip(sub)) {
+                *c = p + a - s;
+            }
+            prev = cur;
+        }
+        out.evaluations += (ncols * nd) as u64;
+        for x in g.x_lo..g.x_hi {
+            if !tex.ok(x, y, r) {
+                continue;
+            }
+            let costs = &rowcost[(x - g.x_lo) * nd..(x - g.x_lo + 1) * nd];
+            let (kb, cb) = argmin(costs);
+            let second = costs
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| k.abs_diff(kb) >= 2)
+                .map(|(_, &c)| c)
+                .min()
+                .unwrap_or(u32::MAX);
+            let d = g.dmax - 1 - kb as i32;
+            let cm = costs.get(kb + 1).copied();
+            let cp = kb.checked_sub(1).map(|k| costs[k]);
+            let Some(value) = refine(cfg, d, cb, second, cm, cp) else {
+                continue;
+            };
+            if cfg.lr_check {
+                // Right pixel xr: its cost at disparity d' is the left cost of pixel xr + d'.
+                let xr = x as i64 - d as i64;
+                let mut best = (u32::MAX, d);
+                for dd in g.dmin..g.dmax {
+                    let xl = xr + dd as i64;
+                    if xl < g.x_lo as i64 || xl >= g.x_hi as i64 {
+                        continue;
+                    }
+                    let k = (g.dmax - 1 - dd) as usize;
+                    let c = rowcost[(xl as usize - g.x_lo) * nd + k];
+                    if c < best.0 {
+                        best = (c, dd);
+                    }
+                }
+                if (best.1 - d).abs() > 1 {
+                    continue;
+                }
+            }
+            let i = y * g.w + x;
+            out.values[i] = value;
+            out.valid[i] = true;
+            out.cost[i] = cfg.cost.normalize(cb, cfg.block);
+        }
+    }
+}
+
+/// Index and value of the first minimum.
+fn argmin(costs: &[u32]) -> (usize, u32) {
+    let mut best = (0, u32::MAX);
+    for (k, &c) in costs.iter().enumerate() {
+        if c < best.1 {
+            best = (k, c);
+        }
+    }
+    best
+}
