@@ -91,8 +91,11 @@ fn cfg(search: Search) -> BlockMatchConfig {
 }
 
 fn run(bencher: divan::Bencher, search: Search) {
+    run_cfg(bencher, cfg(search));
+}
+
+fn run_cfg(bencher: divan::Bencher, c: BlockMatchConfig) {
     let (l, r) = pair();
-    let c = cfg(search);
     bencher.bench(|| {
         match_blocks(divan::black_box(l), divan::black_box(r), &c).map(|d| d.valid_count())
     });
@@ -111,6 +114,31 @@ fn diamond_sad_640x480_d64_b9(bencher: divan::Bencher) {
 #[divan::bench(sample_count = 10)]
 fn diamond_band_dy1_sad_640x480_d64_b9(bencher: divan::Bencher) {
     run(bencher, Search::Diamond { max_dy: 1 });
+}
+
+/// Without the left–right check: the diamond then runs a single (left-reference) pass.
+#[divan::bench(sample_count = 10)]
+fn exhaustive_sad_no_lr_640x480_d64_b9(bencher: divan::Bencher) {
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            lr_check: false,
+            ..cfg(Search::Exhaustive)
+        },
+    );
+}
+
+/// Without the left–right check: the diamond then runs a single (left-reference) pass.
+#[divan::bench(sample_count = 10)]
+fn diamond_sad_no_lr_640x480_d64_b9(bencher: divan::Bencher) {
+    let c = cfg(Search::Diamond { max_dy: 0 });
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            lr_check: false,
+            ..c
+        },
+    );
 }
 
 #[divan::bench(sample_count = 10)]

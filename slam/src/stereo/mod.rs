@@ -14,7 +14,7 @@
 //!
 //! Modules: [`triangulate`] (Eq 4.64–4.71), [`rectify`] (Eq 4.108–4.116), [`remap`]
 //! (rectification look-up tables and bilinear resampling), [`essential`] (rectification of an
-//! uncalibrated rig from E = [t]×R), [`block_match`], [`exhaustive`] and [`diamond`] (Eq 4.117–4.119,
+//! uncalibrated rig from `E = [t]× R`), [`block_match`], [`exhaustive`] and [`diamond`] (Eq 4.117–4.119,
 //! incremental box sums, diamond search of Zhu and Ma), [`depth`] (Z = f b / d, point clouds).
 
 pub mod block_match;
