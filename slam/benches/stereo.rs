@@ -19,15 +19,20 @@ const B: f64 = 0.1;
 fn main() {
     // Work counts of the benchmarked configurations (printed once, before the timings).
     let (l, r) = pair();
-    for search in [
-        Search::Exhaustive,
-        Search::Diamond { max_dy: 0 },
-        Search::Diamond { max_dy: 1 },
+    for (search, lr_check) in [
+        (Search::Exhaustive, true),
+        (Search::Diamond { max_dy: 0 }, true),
+        (Search::Diamond { max_dy: 0 }, false),
+        (Search::Diamond { max_dy: 1 }, true),
     ] {
-        if let Ok(d) = match_blocks(l, r, &cfg(search)) {
+        let c = BlockMatchConfig {
+            lr_check,
+            ..cfg(search)
+        };
+        if let Ok(d) = match_blocks(l, r, &c) {
             let px = (W * H) as f64;
             println!(
-                "{search:?}: valid {:.1} %, candidates/pixel {:.1} ({:.1} incremental)",
+                "{search:?} lr_check {lr_check}: valid {:.1} %, candidates/pixel {:.1} ({:.1} incremental)",
                 100.0 * d.valid_count() as f64 / px,
                 d.evaluations as f64 / px,
                 d.shifted as f64 / px

@@ -3,10 +3,10 @@
 //! What is implemented, precisely. The search runs over the 2D candidate grid (d, dy) — right
 //! pixel (x − d, y + dy) — restricted to the epipolar band `d ∈ [min_disp, max_disp)`,
 //! `|dy| ≤ max_dy` with `max_dy ∈ {0, 1}` (1 tolerates one row of residual misrectification):
-//! 1. Start: the cheapest of the *predictors* — the integer matches of the left neighbour
-//!    (x − 1, y) and of the pixels above (x, y − 1), (x + 1, y − 1), when those were valid. With
-//!    no valid predictor (first pixel of a row, after a flat or rejected run) every disparity of
-//!    the range at dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at
+//! 1. Start: the cheapest of the *predictors* — the integer match of the nearest valid pixel to
+//!    the left on the same row and those of the pixels above (x, y − 1), (x + 1, y − 1) when
+//!    valid. With no valid predictor (no valid pixel yet on the row and none above) every
+//!    disparity of the range at dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at
 //!    the zero motion vector of video coding; for stereo a spatial predictor plays that role, the
 //!    window centre being meaningless for a disparity. This is the only deviation from the paper.
 //! 2. Large diamond search pattern (LDSP, 9 points: the centre, (±2, 0), (0, ±2), (±1, ±1)):
@@ -329,6 +329,7 @@ fn pass<const SQ: bool>(
         std::mem::swap(&mut raw_prev, &mut raw_cur);
         raw_cur.fill(None);
         let mut last: Option<usize> = None;
+        let mut last_valid: Option<(i32, i32)> = None;
         for x in span.x_lo..span.x_hi {
             if !tex.ok(x, y, r) {
                 continue;
@@ -338,7 +339,7 @@ fn pass<const SQ: bool>(
                 continue;
             }
             starts.clear();
-            let preds = [raw_cur[x.saturating_sub(1)], raw_prev[x], raw_prev[x + 1]];
+            let preds = [last_valid, raw_prev[x], raw_prev[x + 1]];
             for p in preds.into_iter().flatten() {
                 if win.contains(p) && !starts.contains(&p) {
                     starts.push(p);
@@ -362,6 +363,7 @@ fn pass<const SQ: bool>(
             last = Some(x);
             if accept(x, y, &f) {
                 raw_cur[x] = Some((f.d, f.dy));
+                last_valid = raw_cur[x];
             }
         }
     }

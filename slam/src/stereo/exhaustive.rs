@@ -61,6 +61,7 @@ pub(crate) fn exhaustive<const SQ: bool>(
     let ncols = g.x_hi - g.x_lo;
     let mut colsum = vec![0u32; (c_hi - c_lo) * nd];
     let mut rowcost = vec![0u32; ncols * nd];
+    let mut right_best: Vec<(u32, i32)> = vec![(u32::MAX, 0); g.w];
     let (ld, rd) = (left.data(), right.data());
     let row = |y: usize| y * g.w..(y + 1) * g.w;
     for yy in g.y_lo - r..=g.y_lo + r {
@@ -93,6 +94,22 @@ pub(crate) fn exhaustive<const SQ: bool>(
             prev = cur;
         }
         out.evaluations += (ncols * nd) as u64;
+        if cfg.lr_check {
+            // Right pixel xr's cost at disparity d is the left cost of pixel xr + d: one pass over
+            // the row's costs in memory order keeps, per right pixel, the first (smallest-d)
+            // minimum over the evaluable left pixels.
+            right_best.fill((u32::MAX, 0));
+            for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
+                let x = g.x_lo + i;
+                for (k, &c) in costs.iter().enumerate() {
+                    let d = g.dmax - 1 - k as i32;
+                    let slot = &mut right_best[(x as i64 - d as i64) as usize];
+                    if c < slot.0 || (c == slot.0 && d < slot.1) {
+                        *slot = (c, d);
+                    }
+                }
+            }
+        }
         for x in g.x_lo..g.x_hi {
             if !tex.ok(x, y, r) {
                 continue;
@@ -112,24 +129,8 @@ pub(crate) fn exhaustive<const SQ: bool>(
             let Some(value) = refine(cfg, d, cb, second, cm, cp) else {
                 continue;
             };
-            if cfg.lr_check {
-                // Right pixel xr: its cost at disparity d' is the left cost of pixel xr + d'.
-                let xr = x as i64 - d as i64;
-                let mut best = (u32::MAX, d);
-                for dd in g.dmin..g.dmax {
-                    let xl = xr + dd as i64;
-                    if xl < g.x_lo as i64 || xl >= g.x_hi as i64 {
-                        continue;
-                    }
-                    let k = (g.dmax - 1 - dd) as usize;
-                    let c = rowcost[(xl as usize - g.x_lo) * nd + k];
-                    if c < best.0 {
-                        best = (c, dd);
-                    }
-                }
-                if (best.1 - d).abs() > 1 {
-                    continue;
-                }
+            if cfg.lr_check && (right_best[(x as i64 - d as i64) as usize].1 - d).abs() > 1 {
+                continue;
             }
             let i = y * g.w + x;
             out.values[i] = value;
