@@ -2,6 +2,13 @@
 //! Exhaustive search (incremental box sums) vs diamond search (Zhu–Ma, both passes of the LR
 //! check included); goal: diamond ≥ 3× faster. Also the rectification resampling of one image.
 //!
+//! `main` first prints the work counts (block-cost evaluations per pixel). The diamond visits
+//! about 5.5× fewer candidates than the exhaustive search, but it is *not* 3× faster: the
+//! exhaustive search costs O(1) vectorised adds per (pixel, disparity) thanks to the running box
+//! sums, while each diamond candidate is a full S×S block (or two S-pixel columns) plus search
+//! bookkeeping. The goal holds against a brute-force exhaustive search (S² per candidate), not
+//! against the incremental one.
+//!
 //! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
 //! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
 

@@ -6,9 +6,10 @@
 //! 1. Start: the cheapest of the *predictors* — the integer match of the nearest valid pixel to
 //!    the left on the same row and those of the pixels above (x, y − 1), (x + 1, y − 1) when
 //!    valid. With no valid predictor (no valid pixel yet on the row and none above) every
-//!    disparity of the range at dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at
-//!    the zero motion vector of video coding; for stereo a spatial predictor plays that role, the
-//!    window centre being meaningless for a disparity. This is the only deviation from the paper.
+//!    disparity of the range at dy = 0 is a start candidate (a one-pixel exhaustive seed).
+//!    Zhu and Ma start at the zero motion vector of video coding; for stereo a spatial predictor
+//!    plays that role, the window centre being meaningless for a disparity. This is the only
+//!    deviation from the paper.
 //! 2. Large diamond search pattern (LDSP, 9 points: the centre, (±2, 0), (0, ±2), (±1, ±1)):
 //!    evaluated around the centre; if the cheapest point is not the centre the pattern is
 //!    recentred on it and repeated (already evaluated points are cached, so each step costs only
@@ -17,13 +18,17 @@
 //!    (±1, 0), (0, ±1)) is evaluated once and its minimum is the match.
 //!
 //! Points outside the band are skipped, so with `max_dy = 0` the LDSP degenerates to
-//! {d − 2, d, d + 2} and the SDSP to {d − 1, d, d + 1}; with `max_dy = 1` the LDSP keeps 7 points
-//! (the (0, ±2) vertices fall outside the band) and the SDSP all 5.
+//! {d − 2, d, d + 2} and the SDSP to {d − 1, d, d + 1}; with `max_dy = 1` an LDSP centred on
+//! dy = 0 keeps 7 points (the (0, ±2) vertices fall outside the band), one centred on dy = ±1
+//! keeps 5, and the SDSP keeps 5 or 4.
 //!
 //! Block costs are evaluated with partial distortion elimination: the row-by-row sum stops as soon
 //! as it exceeds `(1 + uniqueness)` times the current best, giving a lower bound that is enough to
 //! discard the candidate and to prove the uniqueness test; the costs needed by the sub-pixel
-//! parabola (d ± 1 of the final match) are always exact. The uniqueness test only sees the visited
+//! parabola (d ± 1 of the final match) are always exact. A candidate already costed exactly at the
+//! previous pixel of the row is updated incrementally (one block column in, one out) when that is
+//! cheaper than a full block (MSE, or blocks wider than 16; SAD up to 16 wide uses one SSE2
+//! `psadbw` per row instead). The uniqueness test only sees the visited
 //! candidates at least 2 disparities away (typically the LDSP points at d ± 2) — weaker than the
 //! exhaustive test, so the left–right check carries more of the rejection. That check is a
 //! genuine two-map check: a separate right-reference pass (the same diamond search, its own
