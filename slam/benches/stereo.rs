@@ -6,8 +6,8 @@
 //! about 5.5× fewer candidates than the exhaustive search, but it is *not* 3× faster: the
 //! exhaustive search costs O(1) vectorised adds per (pixel, disparity) thanks to the running box
 //! sums, while each diamond candidate is a full S×S block (or two S-pixel columns) plus search
-//! bookkeeping. The goal holds against a brute-force exhaustive search (S² per candidate), not
-//! against the incremental one.
+//! bookkeeping. The goal is in reach only against a brute-force exhaustive search (a full S×S
+//! block per candidate: 64 full blocks per pixel against ≈ 9), which is not benchmarked here.
 //!
 //! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
 //! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
