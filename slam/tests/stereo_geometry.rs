@@ -269,3 +269,34 @@ fn degenerate_rigs_are_errors() {
         Err(SlamError::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn random_rigs_rectify_to_common_rows() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let deg = std::f64::consts::PI / 180.0;
+    let mut worst: f64 = 0.0;
+    for k in 0..12 {
+        let (left, right, _, _) = misaligned_rig();
+        let mut ang = || rng.random_range(-3.0..3.0) * deg;
+        let r = Rotation3::from_euler_angles(ang(), ang(), ang());
+        // Mostly sideways baselines, one diagonal (45° up-right) and one to the left (the rectified
+        // images are then rotated by 180°: the rectified x axis always points to camera 2).
+        let c2 = match k {
+            0 => Vector3::new(0.1, -0.1, 0.0),
+            1 => Vector3::new(-0.15, 0.0, 0.0),
+            _ => Vector3::new(
+                rng.random_range(0.05..0.3),
+                rng.random_range(-0.01..0.01),
+                rng.random_range(-0.01..0.01),
+            ),
+        };
+        let t = -(r * c2);
+        let rig = rectify_rig(&left, &right, &r, &t).unwrap();
+        let pts = visible_points(&left, &right, &r, &t, 100);
+        let (row, depth) = check_rows(&rig, &pts);
+        assert!(row < 0.01, "rig {k}: row difference {row}");
+        assert!(depth < 1e-6, "rig {k}: depth error {depth}");
+        worst = worst.max(row);
+    }
+    println!("12 random rigs: worst row difference {worst:.2e} px");
+}

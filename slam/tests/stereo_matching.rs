@@ -432,3 +432,31 @@ fn bad_input_gives_typed_errors() {
     );
     assert!(matches!(nan, Err(SlamError::NonFinite(_))));
 }
+
+/// Adds zero-mean Gaussian noise (σ gray levels) and rounds/clamps back to 8 bits.
+fn noisy(img: &GrayImage, sigma: f64, seed: u64) -> GrayImage {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let normal = rand_distr::Normal::new(0.0, sigma).unwrap();
+    let mut out = img.clone();
+    for p in out.data_mut() {
+        let v: f64 = rng.sample(normal);
+        *p = (*p as f64 + v).round().clamp(0.0, 255.0) as u8;
+    }
+    out
+}
+
+#[test]
+fn noisy_images_still_give_accurate_depth() {
+    // Independent sensor noise σ = 3 gray levels in each image.
+    for (name, plane) in scenes() {
+        let (l, r) = plane.pair(0.0);
+        let (l, r) = (noisy(&l, 3.0, 1), noisy(&r, 3.0, 2));
+        for search in [Search::Exhaustive, Search::Diamond { max_dy: 0 }] {
+            let c = cfg(Cost::Sad, search);
+            let d = match_blocks(&l, &r, &c).unwrap();
+            let what = format!("SAD {search:?} σ=3");
+            assert_good(name, &what, &score(&plane, &d, &c));
+        }
+    }
+}

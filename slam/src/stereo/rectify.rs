@@ -10,6 +10,9 @@
 //!   and to the old optical axis `z = (0, 0, 1)` of camera 1 (Eq 4.109–4.110);
 //! - `r3 = r1 × r2` (Eq 4.111).
 //!
+//! (If camera 2 is physically to the *left* of camera 1, the rectified x axis points left and the
+//! rectified images come out rotated by 180°; swap the cameras to keep them upright.)
+//!
 //! Camera 1 is rotated by `r1_rect = R_rect` and camera 2 by `r2_rect = R_rect Rᵀ`; both then
 //! share the orientation of the rectified frame and camera 2 sits at `(b, 0, 0)` in it, with
 //! `b = |t|`. The pixel homographies of Eq 4.113–4.114 (`A R_rect A⁻¹`, `A R_rect R⁻¹ A⁻¹`) are
