@@ -460,3 +460,31 @@ fn noisy_images_still_give_accurate_depth() {
         }
     }
 }
+
+#[test]
+fn periodic_texture_is_rejected_as_ambiguous() {
+    // Vertical stripes of period 10 px: SAD has equal minima every 10 px of disparity.
+    let stripes = |x: f64| (128.0 + 80.0 * (2.0 * std::f64::consts::PI * x / 10.0).sin()) as u8;
+    let l = GrayImage::from_fn(W, H, |x, _| stripes(x as f64));
+    let r = GrayImage::from_fn(W, H, |x, _| stripes(x as f64 + 23.0));
+    let ex = match_blocks(&l, &r, &cfg(Cost::Sad, Search::Exhaustive)).unwrap();
+    let di = match_blocks(&l, &r, &cfg(Cost::Sad, Search::Diamond { max_dy: 0 })).unwrap();
+    println!(
+        "periodic stripes: exhaustive accepts {} pixels, diamond {} (of {})",
+        ex.valid_count(),
+        di.valid_count(),
+        W * H
+    );
+    assert_eq!(
+        ex.valid_count(),
+        0,
+        "exhaustive must see the repeated minima"
+    );
+    // The diamond has no valid predictor on this image, so every search starts from the
+    // one-pixel exhaustive seed, which sees the repeated minima too.
+    assert_eq!(
+        di.valid_count(),
+        0,
+        "diamond seeded exhaustively must reject as well"
+    );
+}

@@ -14,7 +14,8 @@
 //! 2. range: the whole disparity range must be evaluable (the right block inside the image), and
 //!    the minimum must not lie on the first or last disparity (no proof of a local minimum);
 //! 3. uniqueness: the best cost C1 and the best cost C2 among disparities at least 2 away must
-//!    satisfy `C2 > (1 + uniqueness) · C1` (ambiguous minima are rejected);
+//!    satisfy `C2 > (1 + uniqueness) · C1 + uniqueness_floor · S²` (ambiguous minima are
+//!    rejected; the absolute floor matters when C1 ≈ 0, e.g. on exactly repeated texture);
 //! 4. left–right consistency: searching from the matched right pixel back into the left image
 //!    gives `d_RL` with `|d_LR − d_RL| ≤ 1`.
 //!
@@ -55,8 +56,11 @@ pub struct BlockMatchConfig {
     pub search: Search,
     /// Minimum mean absolute horizontal gradient in the block (gray levels); 0 disables.
     pub min_texture: f32,
-    /// Uniqueness margin u: require C2 > (1 + u) C1.
+    /// Uniqueness margin u: require C2 > (1 + u) C1 + floor · S².
     pub uniqueness: f32,
+    /// Absolute uniqueness margin per block pixel, in per-pixel cost units (gray levels for
+    /// SAD/MAD, squared gray levels for MSE).
+    pub uniqueness_floor: f32,
     /// Parabola sub-pixel refinement.
     pub subpixel: bool,
     /// Left–right consistency check (|d_LR − d_RL| ≤ 1).
@@ -64,7 +68,8 @@ pub struct BlockMatchConfig {
 }
 
 impl Default for BlockMatchConfig {
-    /// Block 9, disparities [0, 64), SAD, exhaustive, texture 2, uniqueness 0.05, sub-pixel, LR.
+    /// Block 9, disparities [0, 64), SAD, exhaustive, texture 2, uniqueness 0.05 with floor 1,
+    /// sub-pixel, LR.
     fn default() -> Self {
         BlockMatchConfig {
             block: 9,
@@ -74,6 +79,7 @@ impl Default for BlockMatchConfig {
             search: Search::Exhaustive,
             min_texture: 2.0,
             uniqueness: 0.05,
+            uniqueness_floor: 1.0,
             subpixel: true,
             lr_check: true,
         }
@@ -186,6 +192,13 @@ impl Texture {
     }
 }
 
+/// The raw cost a second minimum must exceed for the best cost `c` to be unique.
+#[inline]
+pub(crate) fn uniqueness_bound(cfg: &BlockMatchConfig, c: u32) -> f64 {
+    let floor = cfg.uniqueness_floor as f64 * (cfg.block * cfg.block) as f64;
+    (1.0 + cfg.uniqueness as f64) * c as f64 + floor
+}
+
 /// Uniqueness, range-edge and sub-pixel logic shared by both searches. `cm`/`cp` are the exact
 /// costs at d − 1 and d + 1. Returns the refined disparity, or `None` when rejected.
 pub(crate) fn refine(
@@ -199,7 +212,7 @@ pub(crate) fn refine(
     if d <= cfg.min_disp || d >= cfg.max_disp - 1 {
         return None;
     }
-    if (second as f64) <= (1.0 + cfg.uniqueness as f64) * c as f64 {
+    if (second as f64) <= uniqueness_bound(cfg, c) {
         return None;
     }
     let (cm, cp) = (cm? as f64, cp? as f64);
@@ -243,12 +256,15 @@ fn validate(
             reason: format!("empty range [{}, {})", cfg.min_disp, cfg.max_disp),
         });
     }
-    if !(cfg.min_texture.is_finite() && cfg.uniqueness.is_finite()) {
-        return Err(SlamError::NonFinite("min_texture / uniqueness"));
+    let finite = [cfg.min_texture, cfg.uniqueness, cfg.uniqueness_floor];
+    if !finite.iter().all(|v| v.is_finite()) {
+        return Err(SlamError::NonFinite(
+            "min_texture / uniqueness / uniqueness_floor",
+        ));
     }
-    if cfg.min_texture < 0.0 || cfg.uniqueness < 0.0 {
+    if finite.iter().any(|&v| v < 0.0) {
         return Err(SlamError::InvalidParameter {
-            name: "min_texture / uniqueness",
+            name: "min_texture / uniqueness / uniqueness_floor",
             reason: "must be non-negative".into(),
         });
     }

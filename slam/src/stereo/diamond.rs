@@ -23,7 +23,7 @@
 //! keeps 5, and the SDSP keeps 5 or 4.
 //!
 //! Block costs are evaluated with partial distortion elimination: the row-by-row sum stops as soon
-//! as it exceeds `(1 + uniqueness)` times the current best, giving a lower bound that is enough to
+//! as it exceeds the uniqueness bound of the current best, giving a lower bound that is enough to
 //! discard the candidate and to prove the uniqueness test; the costs needed by the sub-pixel
 //! parabola (d ± 1 of the final match) are always exact. A candidate already costed exactly at the
 //! previous pixel of the row is updated incrementally (one block column in, one out) when that is
@@ -34,8 +34,16 @@
 //! genuine two-map check: a separate right-reference pass (the same diamond search, its own
 //! predictors taken from the right image's neighbours) gives `d_RL` for every right pixel, and a
 //! left match d survives only if `|d − d_RL(x − d, y + dy)| ≤ 1`.
+//!
+//! Known limitation (inherent to any local search): on *repetitive* texture whose repeated minima
+//! lie outside the visited path, neither the uniqueness nor the LR check can see the ambiguity,
+//! and the diamond accepts one of the equal minima (the one its predictor leads to), where the
+//! exhaustive search rejects the pixel. Use [`Search::Exhaustive`](super::Search::Exhaustive)
+//! when such texture is expected.
 
-use super::block_match::{refine, BlockMatchConfig, Disparity, Geometry, Texture};
+use super::block_match::{
+    refine, uniqueness_bound, BlockMatchConfig, Disparity, Geometry, Texture,
+};
 use super::cost::{block_cost, pixel_cost};
 use crate::image::GrayImage;
 
@@ -158,11 +166,11 @@ struct Searcher {
     max_dy: i32,
     evaluations: u64,
     shifted: u64,
-    uniqueness: f64,
+    cfg: BlockMatchConfig,
 }
 
 impl Searcher {
-    fn new(nd: usize, dmin: i32, max_dy: i32, uniqueness: f64) -> Self {
+    fn new(nd: usize, dmin: i32, max_dy: i32, cfg: BlockMatchConfig) -> Self {
         let n = nd * (2 * max_dy as usize + 1);
         Searcher {
             memo: vec![Entry::default(); n],
@@ -174,7 +182,7 @@ impl Searcher {
             max_dy,
             evaluations: 0,
             shifted: 0,
-            uniqueness,
+            cfg,
         }
     }
 
@@ -200,7 +208,7 @@ impl Searcher {
         if best == u32::MAX {
             return u32::MAX;
         }
-        ((best as f64 * (1.0 + self.uniqueness)).floor() + 1.0).min(u32::MAX as f64) as u32
+        (uniqueness_bound(&self.cfg, best).floor() + 1.0).min(u32::MAX as f64) as u32
     }
 
     fn get<const SQ: bool>(&mut self, p: (i32, i32), limit: u32, pc: &PixelCost<SQ>) -> u32 {
@@ -392,7 +400,7 @@ pub(crate) fn match_diamond<const SQ: bool>(
     out: &mut Disparity,
 ) {
     let nd = (g.dmax - g.dmin) as usize;
-    let mut s = Searcher::new(nd, g.dmin, max_dy, cfg.uniqueness as f64);
+    let mut s = Searcher::new(nd, g.dmin, max_dy, *cfg);
     let (r, w) = (g.r, g.w);
     // Right-reference pass over every right pixel a left match can land on.
     let mut right_raw: Vec<Option<i32>> = vec![None; w * left.height()];
