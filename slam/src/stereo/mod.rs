@@ -18,6 +18,7 @@
 //! incremental box sums, diamond search of Zhu and Ma), [`depth`] (Z = f b / d, point clouds).
 
 pub mod block_match;
+mod candidate;
 pub mod cost;
 pub mod depth;
 pub mod diamond;

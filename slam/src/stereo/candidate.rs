@@ -1,0 +1,105 @@
+//! Block costs of the candidates of one reference pixel, for the diamond search: the full S×S
+//! cost (Eq 4.117–4.119, raw sums, see [`super::cost`]) and its incremental update from the
+//! previous pixel of the row (one block column in, one out — exact, integer arithmetic).
+
+use super::cost::{block_cost, pixel_cost};
+
+/// Block costs of one reference pixel (x, y). `right_ref = false`: left block (x, y) against
+/// right block (x − d, y + dy); `true`: right block (x, y) against left block (x + d, y − dy).
+pub(crate) struct PixelCost<'a, const SQ: bool> {
+    pub ld: &'a [u8],
+    pub rd: &'a [u8],
+    pub w: usize,
+    pub r: usize,
+    pub x: usize,
+    pub y: usize,
+    pub right_ref: bool,
+}
+
+impl<const SQ: bool> PixelCost<'_, SQ> {
+    /// Block centres (left, right) of candidate (d, dy).
+    #[inline]
+    fn centres(&self, d: i32, dy: i32) -> ((usize, usize), (usize, usize)) {
+        let (x, y) = (self.x as i64, self.y as i64);
+        let (d, dy) = (d as i64, dy as i64);
+        let (l, r) = if self.right_ref {
+            ((x + d, y - dy), (x, y))
+        } else {
+            ((x, y), (x - d, y + dy))
+        };
+        ((l.0 as usize, l.1 as usize), (r.0 as usize, r.1 as usize))
+    }
+
+    /// Full block cost, with partial distortion elimination at `limit`.
+    #[inline]
+    pub fn block(&self, d: i32, dy: i32, limit: u32) -> u32 {
+        let (l, r) = self.centres(d, dy);
+        block_cost::<SQ>(self.ld, self.rd, self.w, l, r, self.r, limit)
+    }
+
+    /// Cost of one block column at horizontal offset `dx` from the block centres.
+    #[inline]
+    fn column(&self, l: (usize, usize), r: (usize, usize), dx: isize) -> u32 {
+        let (w, rad) = (self.w, self.r);
+        let lc = (l.0 as isize + dx) as usize;
+        let rc = (r.0 as isize + dx) as usize;
+        let a = self.ld[(l.1 - rad) * w + lc..].iter().step_by(w);
+        let b = self.rd[(r.1 - rad) * w + rc..].iter().step_by(w);
+        a.zip(b)
+            .take(2 * rad + 1)
+            .map(|(&a, &b)| pixel_cost::<SQ>(a, b))
+            .sum()
+    }
+
+    /// Whether the incremental update is cheaper than a full block: always, except for SAD
+    /// blocks up to 16 wide on x86-64, whose full SSE2 cost (one `psadbw` per row) beats two
+    /// strided columns.
+    #[inline]
+    pub fn shift_pays(&self) -> bool {
+        SQ || !cfg!(target_arch = "x86_64") || 2 * self.r + 1 > 16
+    }
+
+    /// Exact cost from the exact cost of the same candidate at the previous pixel (x − 1, y):
+    /// both blocks moved one column right, so add the new right column and drop the old left one.
+    #[inline]
+    pub fn shift(&self, prev: u32, d: i32, dy: i32) -> u32 {
+        let (l, r) = self.centres(d, dy);
+        let rad = self.r as isize;
+        prev + self.column(l, r, rad) - self.column(l, r, -rad - 1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The incremental column update reproduces the full block cost exactly, both references.
+    #[test]
+    fn shifted_cost_equals_direct_cost() {
+        let mut state = 12345u32;
+        let mut next = move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 24) as u8
+        };
+        let (w, h) = (60, 30);
+        let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        for right_ref in [false, true] {
+            for (d, dy) in [(0, 0), (5, 1), (12, -1), (3, 0)] {
+                let at = |x: usize| PixelCost::<true> {
+                    ld: &left,
+                    rd: &right,
+                    w,
+                    r: 3,
+                    x,
+                    y: 10,
+                    right_ref,
+                };
+                let x0 = 20;
+                let prev = at(x0).block(d, dy, u32::MAX);
+                let shifted = at(x0 + 1).shift(prev, d, dy);
+                assert_eq!(shifted, at(x0 + 1).block(d, dy, u32::MAX));
+            }
+        }
+    }
+}
