@@ -71,6 +71,13 @@ fn distorted_misaligned_rig_rectify_match_depth() {
     let rig = rectify_rig(&left, &right, &r, &t).unwrap();
     let rl = remap_bilinear(&img_l, &rig.map_left).unwrap();
     let rr = remap_bilinear(&img_r, &rig.map_right).unwrap();
+    assert_eq!(
+        rig.rectify_images(&img_l, &img_r).unwrap(),
+        (rl.clone(), rr.clone())
+    );
+    assert!(rig
+        .rectify_images(&img_r, &GrayImage::filled(10, 10, 0))
+        .is_err());
     let f = rig.focal_px();
     let cfg = BlockMatchConfig {
         max_disp: 64,

@@ -30,9 +30,10 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 
-use super::remap::RemapTable;
+use super::remap::{remap_bilinear, RemapTable};
 use crate::camera::Calibration;
 use crate::error::SlamError;
+use crate::image::GrayImage;
 
 /// Which camera of the pair.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +84,20 @@ impl RectifiedRig {
             StereoSide::Right => (&self.cal_right, &self.r2_rect),
         };
         rectify_point(cal, rot, &self.k_new, uv)
+    }
+
+    /// Resamples an original (distorted) left/right image pair into the rectified pair
+    /// (bilinear; pixels without a source are black). Errors when an image size differs from
+    /// its calibration.
+    pub fn rectify_images(
+        &self,
+        left: &GrayImage,
+        right: &GrayImage,
+    ) -> Result<(GrayImage, GrayImage), SlamError> {
+        Ok((
+            remap_bilinear(left, &self.map_left)?,
+            remap_bilinear(right, &self.map_right)?,
+        ))
     }
 
     /// A point in the left rectified camera frame expressed in the original camera-1 frame.
