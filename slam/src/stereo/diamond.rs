@@ -143,7 +143,8 @@ impl Searcher {
         if best == u32::MAX {
             return u32::MAX;
         }
-        (uniqueness_bound(&self.cfg, best).floor() + 1.0).min(u32::MAX as f64) as u32
+        // Truncation is floor for the non-negative bound (and avoids a libm call).
+        (uniqueness_bound(&self.cfg, best) as u64 + 1).min(u32::MAX as u64) as u32
     }
 
     fn get<const SQ: bool>(&mut self, p: (i32, i32), limit: u32, pc: &PixelCost<SQ>) -> u32 {
