@@ -17,7 +17,7 @@ fn every_scenario_runs_collision_free_with_synchronized_frames() {
     entries.sort();
     for p in entries
         .into_iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .filter(|p| common::is_robot_scenario(p))
     {
         let sc = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{e}"));
         let mut sim = Simulation::new(&sc).expect("sim");

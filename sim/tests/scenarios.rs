@@ -15,7 +15,7 @@ fn every_scenario_file_loads() {
         .collect();
     entries.sort();
     for p in entries {
-        if p.extension().is_some_and(|e| e == "ron") {
+        if common::is_robot_scenario(&p) {
             let sc = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{e}"));
             assert!(!sc.name.is_empty());
             assert_eq!(sc.base_dir, common::scenarios_dir());

@@ -23,6 +23,7 @@ pub mod image;
 pub mod odometry;
 pub mod place;
 pub mod stereo;
+pub mod vo;
 
 pub use camera::Calibration;
 pub use descriptor::{hamming, Descriptor};

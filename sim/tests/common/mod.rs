@@ -23,3 +23,10 @@ pub fn scenario_text(walls: &str, robot: &str, motion: &str, noise: &str) -> Str
         "(name: \"t\", seed: 9, world: (walls: [{walls}]), robot: ({robot}), camera: (), motion: [{motion}], noise: ({noise}))"
     )
 }
+
+/// True for robot scenario files (the calibration scenario is another file type).
+#[allow(dead_code)]
+pub fn is_robot_scenario(p: &std::path::Path) -> bool {
+    p.extension().is_some_and(|e| e == "ron")
+        && std::fs::read_to_string(p).is_ok_and(|t| !t.contains("CalibrationScene("))
+}
