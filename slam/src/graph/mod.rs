@@ -1,1 +1,76 @@
-//! (under construction)
+//! # 2D pose-graph SLAM (§3.3, §5.6)
+//!
+//! Nodes are robot poses `w_T_i ∈ SE(2)` ([`Se2`], world x forward, y left, θ counter-clockwise,
+//! metres / radians); edges are relative-pose measurements `z_ij` with information Ω
+//! ([`Edge`], error Eq 5.2, Jacobians Eq 5.8–5.9). [`optimize`] minimizes `χ² = Σ eᵀΩe` by
+//! Gauss–Newton (Eq 3.34–3.42, 5.11) or Levenberg–Marquardt on the sparse normal equations,
+//! with pose 0 fixed as the gauge and optional robust kernels ([`RobustKernel`], IRLS) so that
+//! wrong loop closures cannot wreck the map. [`io`] reads g2o / TORO files and writes g2o.
+//!
+//! ```
+//! use slam::graph::{optimize, Edge, PoseGraph, Se2, SolverOptions};
+//! use nalgebra::Matrix3;
+//! let truth = [Se2::new(0.0, 0.0, 0.0), Se2::new(1.0, 0.0, 0.5), Se2::new(1.5, 1.0, 1.2)];
+//! let info = Matrix3::identity();
+//! let edges = vec![
+//!     Edge::new(0, 1, truth[0].between(&truth[1]), info),
+//!     Edge::new(1, 2, truth[1].between(&truth[2]), info),
+//!     Edge::new(0, 2, truth[0].between(&truth[2]), info),
+//! ];
+//! let start = vec![truth[0], Se2::new(0.8, 0.2, 0.3), Se2::new(1.0, 1.4, 1.0)];
+//! let mut graph = PoseGraph::new(start, edges);
+//! let report = optimize(&mut graph, &SolverOptions::default()).unwrap();
+//! assert!(report.chi2_final < 1e-12);
+//! assert!((graph.poses[2].x - 1.5).abs() < 1e-6);
+//! ```
+
+pub mod edge;
+#[allow(clippy::module_inception)]
+pub mod graph;
+pub mod io;
+pub mod robust;
+pub mod se2;
+pub mod solver;
+
+pub use edge::{Edge, EdgeKind};
+pub use graph::{EdgeCounts, PoseGraph};
+pub use io::{parse_graph, read_graph_file, write_g2o, write_toro, Format, ParsedGraph};
+pub use robust::RobustKernel;
+pub use se2::{normalize_angle, Se2};
+pub use solver::{dense_normal_equations, optimize, Method, SolveReport, Solver, SolverOptions};
+
+/// Errors of the pose-graph module.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GraphError {
+    /// Malformed graph file.
+    #[error("parse error at line {line}: {msg}")]
+    Parse {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        msg: String,
+    },
+    /// The file could not be read.
+    #[error("i/o error: {0}")]
+    Io(String),
+    /// The graph or the options are unusable (bad indices, not connected, bad information …).
+    #[error("invalid graph: {0}")]
+    Invalid(String),
+    /// The solver failed (singular / indeterminate normal equations, non-finite cost).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+}
+
+impl From<GraphError> for crate::SlamError {
+    fn from(e: GraphError) -> Self {
+        match e {
+            GraphError::Parse { line, msg } => crate::SlamError::Parse { line, msg },
+            GraphError::Io(m) => crate::SlamError::Numerical(format!("i/o: {m}")),
+            GraphError::Invalid(m) => crate::SlamError::InvalidParameter {
+                name: "graph",
+                reason: m,
+            },
+            GraphError::Numerical(m) => crate::SlamError::Numerical(m),
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! Pose-graph edges: the error function of Eq 5.2 and its analytic Jacobians (Eq 5.8–5.9).
+//!
+//! An edge i → j carries a measurement `z_ij = (t_ij, θ_ij)` of pose j seen from pose i and its
+//! 3×3 information matrix Ω (inverse covariance, x–y–θ order). The error is
+//!
+//! `e_ij = [ R_ijᵀ (R_iᵀ (t_j − t_i) − t_ij) ;  normalize(θ_j − θ_i − θ_ij) ]`   (Eq 5.2)
+//!
+//! and, with the state parametrized additively as `(x, y, θ)` per pose,
+//!
+//! `A_ij = ∂e/∂x_i = [ −R_ijᵀ R_iᵀ , R_ijᵀ ∂R_iᵀ/∂θ_i (t_j − t_i) ; 0ᵀ , −1 ]`   (Eq 5.8)
+//! `B_ij = ∂e/∂x_j = [  R_ijᵀ R_iᵀ , 0 ; 0ᵀ , 1 ]`                             (Eq 5.9)
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::se2::{normalize_angle, Se2};
+
+/// What an edge came from, for reporting (the solver treats both alike, except that robust
+/// kernels may be restricted to loop edges).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EdgeKind {
+    /// Consecutive poses (`to == from + 1`): wheel / visual odometry.
+    Odometry,
+    /// Any other pair: a loop closure.
+    Loop,
+}
+
+/// A relative-pose constraint between poses `from` (i) and `to` (j), indices into
+/// [`super::PoseGraph::poses`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Edge {
+    /// Index i of the reference pose.
+    pub from: usize,
+    /// Index j of the observed pose.
+    pub to: usize,
+    /// The measurement `z_ij` (pose j in frame i).
+    pub measurement: Se2,
+    /// Information matrix Ω (symmetric positive definite, x–y–θ order).
+    pub information: Matrix3<f64>,
+    /// Odometry or loop closure.
+    pub kind: EdgeKind,
+}
+
+impl Edge {
+    /// An edge whose kind is inferred from the indices (`to == from + 1` ⇒ odometry).
+    pub fn new(from: usize, to: usize, measurement: Se2, information: Matrix3<f64>) -> Self {
+        let kind = if to == from + 1 {
+            EdgeKind::Odometry
+        } else {
+            EdgeKind::Loop
+        };
+        Self {
+            from,
+            to,
+            measurement,
+            information,
+            kind,
+        }
+    }
+
+    /// The error `e_ij` of Eq 5.2 for poses `pi` (node i) and `pj` (node j).
+    #[inline]
+    pub fn error(&self, pi: &Se2, pj: &Se2) -> Vector3<f64> {
+        let z = &self.measurement;
+        // R_iᵀ (t_j − t_i) − t_ij
+        let (ci, si) = pi.cos_sin();
+        let dx = pj.x - pi.x;
+        let dy = pj.y - pi.y;
+        let lx = ci * dx + si * dy - z.x;
+        let ly = -si * dx + ci * dy - z.y;
+        let (cz, sz) = z.cos_sin();
+        Vector3::new(
+            cz * lx + sz * ly,
+            -sz * lx + cz * ly,
+            normalize_angle(pj.theta - pi.theta - z.theta),
+        )
+    }
+
+    /// The squared Mahalanobis error `eᵀ Ω e` of this edge.
+    #[inline]
+    pub fn chi2(&self, pi: &Se2, pj: &Se2) -> f64 {
+        let e = self.error(pi, pj);
+        e.dot(&(self.information * e))
+    }
+
+    /// The error and the Jacobians `(e, A_ij, B_ij)` of Eq 5.2, 5.8 and 5.9.
+    #[inline]
+    pub fn linearize(&self, pi: &Se2, pj: &Se2) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+        let z = &self.measurement;
+        let (ci, si) = pi.cos_sin();
+        let (cz, sz) = z.cos_sin();
+        let dx = pj.x - pi.x;
+        let dy = pj.y - pi.y;
+        let lx = ci * dx + si * dy - z.x;
+        let ly = -si * dx + ci * dy - z.y;
+        let e = Vector3::new(
+            cz * lx + sz * ly,
+            -sz * lx + cz * ly,
+            normalize_angle(pj.theta - pi.theta - z.theta),
+        );
+        // M = R_ijᵀ R_iᵀ = R(θ_i + θ_ij)ᵀ.
+        let (cm, sm) = ((pi.theta + z.theta).cos(), (pi.theta + z.theta).sin());
+        // ∂R_iᵀ/∂θ_i (t_j − t_i) = [−s c; −c −s] d, then rotated by R_ijᵀ.
+        let gx = -si * dx + ci * dy;
+        let gy = -ci * dx - si * dy;
+        let dtx = cz * gx + sz * gy;
+        let dty = -sz * gx + cz * gy;
+        let a = Matrix3::new(-cm, -sm, dtx, sm, -cm, dty, 0.0, 0.0, -1.0);
+        let b = Matrix3::new(cm, sm, 0.0, -sm, cm, 0.0, 0.0, 0.0, 1.0);
+        (e, a, b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_pose(rng: &mut ChaCha8Rng) -> Se2 {
+        Se2::new(
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-10.0..10.0),
+            rng.random_range(-3.1..3.1),
+        )
+    }
+
+    #[test]
+    fn jacobians_match_central_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let h = 1e-6;
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let pi = random_pose(&mut rng);
+            let pj = random_pose(&mut rng);
+            // A measurement close to the truth so the angle error stays away from the ±π cut.
+            let truth = pi.between(&pj);
+            let z = Se2::new(
+                truth.x + rng.random_range(-1.0..1.0),
+                truth.y + rng.random_range(-1.0..1.0),
+                truth.theta + rng.random_range(-0.5..0.5),
+            );
+            let edge = Edge::new(0, 5, z, Matrix3::identity());
+            let (e, a, b) = edge.linearize(&pi, &pj);
+            assert!((e - edge.error(&pi, &pj)).norm() < 1e-15);
+            for k in 0..3 {
+                let bump = |p: &Se2, d: f64| {
+                    let mut q = *p;
+                    match k {
+                        0 => q.x += d,
+                        1 => q.y += d,
+                        _ => q.theta += d,
+                    }
+                    q
+                };
+                let num_a = (edge.error(&bump(&pi, h), &pj) - edge.error(&bump(&pi, -h), &pj))
+                    / (2.0 * h);
+                let num_b = (edge.error(&pi, &bump(&pj, h)) - edge.error(&pi, &bump(&pj, -h)))
+                    / (2.0 * h);
+                worst = worst
+                    .max((num_a - a.column(k)).amax())
+                    .max((num_b - b.column(k)).amax());
+            }
+        }
+        assert!(worst < 1e-7, "worst Jacobian deviation {worst:e}");
+    }
+
+    #[test]
+    fn zero_error_at_exact_measurement() {
+        let pi = Se2::new(1.0, 2.0, 3.0);
+        let pj = Se2::new(-4.0, 0.5, -2.5);
+        let edge = Edge::new(3, 4, pi.between(&pj), Matrix3::identity() * 2.0);
+        assert!(edge.error(&pi, &pj).norm() < 1e-14);
+        assert_eq!(edge.kind, EdgeKind::Odometry);
+        assert_eq!(Edge::new(4, 3, Se2::identity(), Matrix3::identity()).kind, EdgeKind::Loop);
+    }
+}
