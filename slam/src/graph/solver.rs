@@ -14,8 +14,10 @@
 //!
 //! - Gauss–Newton (the thesis's method): `Δx = −H⁻¹ b`, every step accepted.
 //! - Levenberg–Marquardt: `(H + λ D) Δx = −b` with `D = clamp(diag H, 1e−6, 1e32)`; a step is
-//!   accepted only if it lowers the cost, and λ follows Nielsen's gain-ratio rule
-//!   (`λ ← λ·max(1/3, 1 − (2ρ − 1)³)` on success, `λ ← λν, ν ← 2ν` on failure).
+//!   accepted only if it lowers the cost (gain ratio ρ = actual / predicted decrease > 0), with
+//!   Marquardt's schedule `λ ← λ/10` on success, `λ ← 10λ` on a rejected step. `λ₀ = 1e-9`: the
+//!   soft (long-wavelength) modes of a pose graph have eigenvalues far below `diag H`, so a
+//!   larger relative damping slows the first iterations badly.
 //!
 //! Robust kernels ([`RobustKernel`]) are applied by IRLS: the weight `w = ρ'(eᵀΩe)` scales each
 //! edge's Ω at every linearization, and the cost minimized is `Σ ρ(eᵀΩe)`.
@@ -66,7 +68,7 @@ pub struct SolverOptions {
 }
 
 impl Default for SolverOptions {
-    /// LM, ≤ 100 iterations, relative tolerance 1e-9, step tolerance 1e-12, no kernel, λ₀ = 1e-4.
+    /// LM, ≤ 100 iterations, relative tolerance 1e-9, step tolerance 1e-12, no kernel, λ₀ = 1e-9.
     fn default() -> Self {
         Self {
             method: Method::LevenbergMarquardt,
@@ -75,7 +77,7 @@ impl Default for SolverOptions {
             step_tolerance: 1e-12,
             robust: RobustKernel::None,
             robust_loops_only: true,
-            initial_lambda: 1e-4,
+            initial_lambda: 1e-9,
         }
     }
 }
@@ -96,6 +98,9 @@ pub struct SolveReport {
     /// A convergence criterion was met (false: iteration limit or LM damping blew up).
     pub converged: bool,
 }
+
+/// Factor by which λ shrinks after a successful step (and 1/factor after a rejected one).
+const LAMBDA_SHRINK: f64 = 0.1;
 
 /// Scatter indices of one edge into the CSC value array of H and into b.
 #[derive(Debug, Clone, Copy)]
@@ -273,7 +278,6 @@ impl Solver {
         }
         let mut cost_now = cost_initial;
         let mut lambda = opts.initial_lambda;
-        let mut nu = 2.0;
         self.assemble(graph, opts.robust, &robust_mask);
         'outer: while report.iterations < opts.max_iterations {
             report.iterations += 1;
@@ -292,8 +296,7 @@ impl Solver {
                             )))
                         }
                         Method::LevenbergMarquardt => {
-                            lambda *= nu;
-                            nu *= 2.0;
+                            lambda /= LAMBDA_SHRINK;
                             if lambda > 1e32 {
                                 break 'outer;
                             }
@@ -327,7 +330,7 @@ impl Solver {
                         graph.poses.copy_from_slice(&self.candidate);
                         let decrease = (cost_now - cost_new) / cost_now;
                         cost_now = cost_new;
-                        if tiny_step || (decrease >= 0.0 && decrease < opts.relative_tolerance) {
+                        if tiny_step || decrease.abs() < opts.relative_tolerance {
                             report.converged = true;
                             break 'outer;
                         }
@@ -346,12 +349,22 @@ impl Solver {
                             predicted += -self.b[j] * d + lambda * dj * d * d;
                         }
                         let rho = (cost_now - cost_new) / predicted;
+                        let change = (cost_now - cost_new) / cost_now;
+                        if cost_new.is_finite() && change.abs() < opts.relative_tolerance {
+                            // At the minimum to within the tolerance (even a rejected step
+                            // would not change the cost meaningfully).
+                            if cost_new < cost_now {
+                                graph.poses.copy_from_slice(&self.candidate);
+                                cost_now = cost_new;
+                            }
+                            report.converged = true;
+                            break 'outer;
+                        }
                         if cost_new.is_finite() && cost_new < cost_now && rho > 0.0 {
                             graph.poses.copy_from_slice(&self.candidate);
                             let decrease = (cost_now - cost_new) / cost_now;
                             cost_now = cost_new;
-                            lambda *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
-                            nu = 2.0;
+                            lambda = (lambda * LAMBDA_SHRINK).max(1e-15);
                             if decrease < opts.relative_tolerance {
                                 report.converged = true;
                                 break 'outer;
@@ -359,8 +372,7 @@ impl Solver {
                             self.assemble(graph, opts.robust, &robust_mask);
                             break;
                         }
-                        lambda *= nu;
-                        nu *= 2.0;
+                        lambda /= LAMBDA_SHRINK;
                         if lambda > 1e32 {
                             // No descent possible: at a (numerical) minimum.
                             report.converged = true;
