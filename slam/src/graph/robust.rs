@@ -33,13 +33,15 @@ impl Default for RobustKernel {
 }
 
 impl RobustKernel {
-    /// Default widths: Huber `k = √7.815` (95 % of χ²₃), Cauchy `k = 1`, DCS `Φ = 1`
-    /// (Agarwal et al.'s recommendation).
+    /// Default widths: Huber `k = √7.815` (95 % of χ²₃), Cauchy `k = 1`, DCS `Φ = 10`
+    /// (Agarwal et al. use Φ = 1; with 3-dof edges, whose inlier χ² averages 3, Φ = 1 already
+    /// down-weights correct loops ×4 and, in the synthetic tests, lets the estimate drift; Φ = 10
+    /// leaves inliers (χ² < 10, 98 % of them) untouched).
     pub const DEFAULT_HUBER: f64 = 2.795_533_9;
     /// Default Cauchy width.
     pub const DEFAULT_CAUCHY: f64 = 1.0;
     /// Default DCS Φ.
-    pub const DEFAULT_DCS: f64 = 1.0;
+    pub const DEFAULT_DCS: f64 = 10.0;
 
     /// The robust cost `ρ(s)` of a squared Mahalanobis error `s ≥ 0`.
     pub fn rho(&self, s: f64) -> f64 {
