@@ -1,1 +1,2 @@
 //! The `twin` subcommands, one module each.
+pub mod graph;
