@@ -58,7 +58,16 @@ fn main() {
     }
     println!(
         "{:<10} {:>6} {:>6} {:>14} {:>12} {:>12} {:>9} {:>5} {:>9} {:>9}",
-        "graph", "poses", "edges", "chi2_initial", "chi2_final", "gtsam", "rel_diff", "iters", "ms", "gtsam_ms"
+        "graph",
+        "poses",
+        "edges",
+        "chi2_initial",
+        "chi2_final",
+        "gtsam",
+        "rel_diff",
+        "iters",
+        "ms",
+        "gtsam_ms"
     );
     for path in &files {
         let name = stem(path);
@@ -126,8 +135,12 @@ fn gauss_newton(bencher: divan::Bencher, name: &str) {
 /// Reading the g2o text.
 #[divan::bench(args = ["intel", "manhattan"], sample_count = 20)]
 fn parse(bencher: divan::Bencher, name: &str) {
-    let Some(path) = files().into_iter().find(|p| stem(p) == name) else { return };
-    let Ok(text) = std::fs::read_to_string(&path) else { return };
+    let Some(path) = files().into_iter().find(|p| stem(p) == name) else {
+        return;
+    };
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return;
+    };
     bencher.bench(|| {
         slam::graph::parse_graph(&text, slam::graph::Format::G2o).map(|p| p.graph.poses.len())
     });

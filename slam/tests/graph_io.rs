@@ -17,7 +17,7 @@ fn random_graph(seed: u64, n: usize) -> PoseGraph {
             Se2::new(
                 rng.random_range(-50.0..50.0),
                 rng.random_range(-50.0..50.0),
-                rng.random_range(-3.14..3.14),
+                rng.random_range(-3.1..3.1),
             )
         })
         .collect();
@@ -84,7 +84,10 @@ fn toro_round_trip_and_equivalence_with_g2o() {
     assert_eq!(back.graph, g);
     assert_eq!(parse_graph(&toro, Format::Auto).expect("parses").graph, g);
     // In strict g2o mode the TORO tags are skipped with a note, leaving no vertices.
-    assert!(matches!(parse_graph(&toro, Format::G2o), Err(GraphError::Parse { .. })));
+    assert!(matches!(
+        parse_graph(&toro, Format::G2o),
+        Err(GraphError::Parse { .. })
+    ));
 
     // Hand-written equivalent files: g2o orders Ω as I11 I12 I13 I22 I23 I33, TORO as
     // I11 I12 I22 I33 I13 I23.
@@ -126,7 +129,11 @@ fn ids_are_mapped_and_unknown_tags_noted() {
     assert_eq!((p.graph.edges[1].from, p.graph.edges[1].to), (0, 1));
     assert_eq!(p.graph.edges[1].kind, EdgeKind::Odometry);
     assert_eq!(p.notes.len(), 2, "{:?}", p.notes);
-    assert!(p.notes[0].starts_with("ignored 2 FIX line(s) (first at line 4)"), "{}", p.notes[0]);
+    assert!(
+        p.notes[0].starts_with("ignored 2 FIX line(s) (first at line 4)"),
+        "{}",
+        p.notes[0]
+    );
     assert!(p.notes[1].contains("VERTEX_XY"));
     // The written file keeps the original ids.
     let out = write_g2o(&p.graph);
@@ -152,7 +159,11 @@ fn malformed_inputs_give_typed_errors_with_line_numbers() {
         ("VERTEX_SE2 0 inf 0 0\n", 1, "non-finite"),
         ("VERTEX_SE2 -1 0 0 0\n", 1, "not a vertex id"),
         ("VERTEX_SE2\n", 1, "without a vertex id"),
-        ("VERTEX_SE2 0 0 0 0\nVERTEX_SE2 0 1 1 1\n", 2, "already defined at line 1"),
+        (
+            "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 0 1 1 1\n",
+            2,
+            "already defined at line 1",
+        ),
         ("", 0, "no vertices"),
         ("FIX 0\n", 1, "no vertices"),
     ];
@@ -199,12 +210,18 @@ fn invalid_graphs_are_rejected_by_the_solver() {
         vec![Se2::identity(), Se2::new(f64::NAN, 0.0, 0.0)],
         vec![Edge::new(0, 1, Se2::identity(), Matrix3::identity())],
     );
-    assert!(matches!(optimize(&mut bad, &SolverOptions::default()), Err(GraphError::Invalid(_))));
+    assert!(matches!(
+        optimize(&mut bad, &SolverOptions::default()),
+        Err(GraphError::Invalid(_))
+    ));
     let mut bad = PoseGraph::new(
         vec![Se2::identity(), Se2::identity()],
         vec![Edge::new(0, 5, Se2::identity(), Matrix3::identity())],
     );
-    assert!(matches!(optimize(&mut bad, &SolverOptions::default()), Err(GraphError::Invalid(_))));
+    assert!(matches!(
+        optimize(&mut bad, &SolverOptions::default()),
+        Err(GraphError::Invalid(_))
+    ));
     let mut bad = PoseGraph::new(
         vec![Se2::identity(), Se2::identity()],
         vec![Edge::new(0, 1, Se2::identity(), Matrix3::identity())],
@@ -213,7 +230,10 @@ fn invalid_graphs_are_rejected_by_the_solver() {
         robust: slam::graph::RobustKernel::Cauchy(-1.0),
         ..SolverOptions::default()
     };
-    assert!(matches!(optimize(&mut bad, &o), Err(GraphError::Invalid(_))));
+    assert!(matches!(
+        optimize(&mut bad, &o),
+        Err(GraphError::Invalid(_))
+    ));
     // A single pose is trivially optimal.
     let mut one = PoseGraph::new(vec![Se2::new(1.0, 2.0, 0.3)], vec![]);
     let r = optimize(&mut one, &SolverOptions::default()).expect("trivial");

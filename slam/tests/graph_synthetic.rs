@@ -9,8 +9,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use slam::graph::{
-    dense_normal_equations, optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2,
-    Solver, SolverOptions,
+    dense_normal_equations, optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, Solver,
+    SolverOptions,
 };
 
 /// Lower Cholesky factor L of the measurement covariance Σ = L Lᵀ (x, y, θ; m, m, rad).
@@ -138,7 +138,10 @@ fn exact_data_is_recovered_to_machine_precision() {
                     .max(slam::graph::normalize_angle(a.theta - b.theta).abs())
             })
             .fold(0.0, f64::max);
-        println!("{method:?}: exact data, worst pose error {worst:.2e}, chi2 {:.2e}, {} iterations", r.chi2_final, r.iterations);
+        println!(
+            "{method:?}: exact data, worst pose error {worst:.2e}, chi2 {:.2e}, {} iterations",
+            r.chi2_final, r.iterations
+        );
         assert!(r.converged);
         assert!(worst < 1e-9, "worst pose error {worst:e}");
         assert!(r.chi2_final < 1e-14);
@@ -187,7 +190,10 @@ fn noisy_manhattan_recovers_truth_within_noise() {
     assert!(ate_lm < 0.15, "ATE {ate_lm} m inconsistent with 5 cm noise");
     // χ² of a correct model at its optimum ~ χ²(dof): ratio 1 ± 4·sqrt(2/dof) (≈ ±0.2).
     let tol = 4.0 * (2.0 / dof as f64).sqrt();
-    assert!((ratio - 1.0).abs() < tol, "chi2/dof = {ratio}, tolerance {tol}");
+    assert!(
+        (ratio - 1.0).abs() < tol,
+        "chi2/dof = {ratio}, tolerance {tol}"
+    );
     assert!(gn_lm < 1e-6, "GN and LM differ by {gn_lm:e}");
     assert!((r_gn.chi2_final - r_lm.chi2_final).abs() < 1e-8 * r_lm.chi2_final);
 }
@@ -221,7 +227,9 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
     // 2b is the gradient of χ².
     let num = numeric_gradient(&g);
     let scale = b.amax().max(1.0);
-    let worst_b = (0..num.len()).map(|k| (num[k] - 2.0 * b[k]).abs()).fold(0.0, f64::max);
+    let worst_b = (0..num.len())
+        .map(|k| (num[k] - 2.0 * b[k]).abs())
+        .fold(0.0, f64::max);
     // H = Σ JᵀΩJ with J from central differences of the edge errors.
     let n = 3 * g.poses.len();
     let mut h_num = nalgebra::DMatrix::<f64>::zeros(n, n);
@@ -239,8 +247,8 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
                 };
                 bump(&mut pp[node], d);
                 bump(&mut pm[node], -d);
-                let col = (e.error(&pp[e.from], &pp[e.to]) - e.error(&pm[e.from], &pm[e.to]))
-                    / (2.0 * d);
+                let col =
+                    (e.error(&pp[e.from], &pp[e.to]) - e.error(&pm[e.from], &pm[e.to])) / (2.0 * d);
                 for r in 0..3 {
                     j[(r, off + c)] = col[r];
                 }
@@ -258,7 +266,10 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
     let m = n - 3;
     let h_free = h.view((3, 3), (m, m)).into_owned();
     let b_free = b.rows(3, m).into_owned();
-    let dx = h_free.cholesky().expect("positive definite").solve(&(-b_free));
+    let dx = h_free
+        .cholesky()
+        .expect("positive definite")
+        .solve(&(-b_free));
     let mut stepped = g.clone();
     let mut solver = Solver::new(&stepped).expect("valid");
     let o = SolverOptions {
@@ -318,7 +329,10 @@ fn robust_kernels_survive_wrong_loops() {
     truth_graph.poses = syn.truth.clone();
     let per_edge = truth_graph.chi2() / (3 * truth_graph.edges.len()) as f64;
     println!("chi2 at the truth / (3 edges) = {per_edge:.3}");
-    assert!((per_edge - 1.0).abs() < 0.15, "noise generation inconsistent with Omega");
+    assert!(
+        (per_edge - 1.0).abs() < 0.15,
+        "noise generation inconsistent with Omega"
+    );
     let mut clean = syn.graph.clone();
     optimize(&mut clean, &SolverOptions::default()).expect("clean solve");
     let ate_clean = ate(&clean.poses, &syn.truth);
@@ -327,8 +341,13 @@ fn robust_kernels_survive_wrong_loops() {
     let mut plain = bad.clone();
     optimize(&mut plain, &SolverOptions::default()).expect("plain solve");
     let ate_plain = ate(&plain.poses, &syn.truth);
-    println!("{n_wrong} wrong loops: ATE clean {ate_clean:.4} m, plain LS on corrupted {ate_plain:.4} m");
-    assert!(ate_plain > 3.0 * ate_clean, "plain solver not visibly wrecked: {ate_plain}");
+    println!(
+        "{n_wrong} wrong loops: ATE clean {ate_clean:.4} m, plain LS on corrupted {ate_plain:.4} m"
+    );
+    assert!(
+        ate_plain > 3.0 * ate_clean,
+        "plain solver not visibly wrecked: {ate_plain}"
+    );
     for kernel in [
         RobustKernel::Dcs(RobustKernel::DEFAULT_DCS),
         RobustKernel::Cauchy(RobustKernel::DEFAULT_CAUCHY),
@@ -358,11 +377,13 @@ fn robust_kernels_survive_wrong_loops() {
             r.iterations,
             r.converged
         );
-        assert!(max_weight < 0.01, "{kernel:?}: a wrong loop kept weight {max_weight}");
+        assert!(
+            max_weight < 0.01,
+            "{kernel:?}: a wrong loop kept weight {max_weight}"
+        );
         assert!(
             (ate_robust - ate_clean).abs() <= 0.10 * ate_clean,
             "{kernel:?}: ATE {ate_robust} vs clean {ate_clean}"
         );
     }
 }
-

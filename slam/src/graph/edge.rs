@@ -152,10 +152,10 @@ mod tests {
                     }
                     q
                 };
-                let num_a = (edge.error(&bump(&pi, h), &pj) - edge.error(&bump(&pi, -h), &pj))
-                    / (2.0 * h);
-                let num_b = (edge.error(&pi, &bump(&pj, h)) - edge.error(&pi, &bump(&pj, -h)))
-                    / (2.0 * h);
+                let num_a =
+                    (edge.error(&bump(&pi, h), &pj) - edge.error(&bump(&pi, -h), &pj)) / (2.0 * h);
+                let num_b =
+                    (edge.error(&pi, &bump(&pj, h)) - edge.error(&pi, &bump(&pj, -h))) / (2.0 * h);
                 worst = worst
                     .max((num_a - a.column(k)).amax())
                     .max((num_b - b.column(k)).amax());
@@ -171,6 +171,9 @@ mod tests {
         let edge = Edge::new(3, 4, pi.between(&pj), Matrix3::identity() * 2.0);
         assert!(edge.error(&pi, &pj).norm() < 1e-14);
         assert_eq!(edge.kind, EdgeKind::Odometry);
-        assert_eq!(Edge::new(4, 3, Se2::identity(), Matrix3::identity()).kind, EdgeKind::Loop);
+        assert_eq!(
+            Edge::new(4, 3, Se2::identity(), Matrix3::identity()).kind,
+            EdgeKind::Loop
+        );
     }
 }

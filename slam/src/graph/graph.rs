@@ -98,7 +98,8 @@ impl PoseGraph {
                     "edge {k} has a non-finite measurement"
                 )));
             }
-            check_information(&e.information).map_err(|m| GraphError::Invalid(format!("edge {k}: {m}")))?;
+            check_information(&e.information)
+                .map_err(|m| GraphError::Invalid(format!("edge {k}: {m}")))?;
         }
         Ok(())
     }

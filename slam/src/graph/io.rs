@@ -52,7 +52,12 @@ struct PendingEdge {
     info: Matrix3<f64>,
 }
 
-fn numbers(line: usize, tag: &str, fields: &[&str], expected: usize) -> Result<Vec<f64>, GraphError> {
+fn numbers(
+    line: usize,
+    tag: &str,
+    fields: &[&str],
+    expected: usize,
+) -> Result<Vec<f64>, GraphError> {
     if fields.len() != expected {
         return Err(GraphError::Parse {
             line,

@@ -14,9 +14,10 @@
 //!   `Φ(3s − Φ)/(Φ + s)` (so `ρ' = c²`).
 
 /// A robust kernel choice.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum RobustKernel {
     /// Plain least squares: `ρ(s) = s`.
+    #[default]
     None,
     /// Huber with width k (Mahalanobis distance units).
     Huber(f64),
@@ -24,12 +25,6 @@ pub enum RobustKernel {
     Cauchy(f64),
     /// Dynamic covariance scaling with parameter Φ (χ² units).
     Dcs(f64),
-}
-
-impl Default for RobustKernel {
-    fn default() -> Self {
-        RobustKernel::None
-    }
 }
 
 impl RobustKernel {
@@ -115,7 +110,10 @@ mod tests {
                 let h = 1e-6 * s.max(1.0);
                 let num = (k.rho(s + h) - k.rho(s - h)) / (2.0 * h);
                 let w = k.weight(s);
-                assert!((num - w).abs() < 1e-6 * w.max(1e-3), "{k:?} s={s}: {num} vs {w}");
+                assert!(
+                    (num - w).abs() < 1e-6 * w.max(1e-3),
+                    "{k:?} s={s}: {num} vs {w}"
+                );
                 assert!(w > 0.0 && w <= 1.0);
             }
             assert!(k.rho(0.0).abs() < 1e-15);

@@ -128,10 +128,7 @@ mod tests {
                 && normalize_angle(p.theta - q.theta).abs() < 1e-12
         };
         assert!(close(a.compose(&a.inverse()), Se2::identity()));
-        assert!(close(
-            a.compose(&b).compose(&c),
-            a.compose(&b.compose(&c))
-        ));
+        assert!(close(a.compose(&b).compose(&c), a.compose(&b.compose(&c))));
         assert!(close(a.compose(&a.between(&b)), b));
         assert!(close(a.between(&b), a.inverse().compose(&b)));
         // A point mapped through a then a⁻¹ returns.

@@ -308,8 +308,7 @@ impl Solver {
                 let x_inf = graph.poses.iter().fold(0.0f64, |m, p| {
                     m.max(p.x.abs()).max(p.y.abs()).max(p.theta.abs())
                 });
-                let tiny_step =
-                    step_inf <= opts.step_tolerance * (x_inf + opts.step_tolerance);
+                let tiny_step = step_inf <= opts.step_tolerance * (x_inf + opts.step_tolerance);
                 for (k, c) in self.candidate.iter_mut().enumerate() {
                     let p = &graph.poses[k];
                     *c = if k == 0 {
@@ -433,7 +432,11 @@ impl Solver {
                 }
             }
             if let Some(j) = slot.bj {
-                add_diag(&mut self.h, &self.diag_pos[j], &(bj.transpose() * omega * bj));
+                add_diag(
+                    &mut self.h,
+                    &self.diag_pos[j],
+                    &(bj.transpose() * omega * bj),
+                );
                 add_vec(&mut self.b, j, &(bj.transpose() * we));
             }
         }
@@ -488,7 +491,9 @@ pub fn optimize(graph: &mut PoseGraph, opts: &SolverOptions) -> Result<SolveRepo
 /// Dense normal equations `(H, b)` over ALL poses (pose 0 included, no gauge), with
 /// `H = Σ JᵀΩJ` and `b = Σ JᵀΩe`; the gradient of χ² is `2b`. Meant for checking the sparse
 /// assembly on small graphs; the solver never forms this.
-pub fn dense_normal_equations(graph: &PoseGraph) -> Result<(DMatrix<f64>, DVector<f64>), GraphError> {
+pub fn dense_normal_equations(
+    graph: &PoseGraph,
+) -> Result<(DMatrix<f64>, DVector<f64>), GraphError> {
     graph.validate()?;
     let n = 3 * graph.poses.len();
     let mut h = DMatrix::zeros(n, n);

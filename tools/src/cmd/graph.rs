@@ -97,7 +97,10 @@ impl RobustArg {
 
     fn kernel(self, width: Option<f64>) -> anyhow::Result<RobustKernel> {
         if let Some(w) = width {
-            anyhow::ensure!(w.is_finite() && w > 0.0, "--kernel-width must be > 0, got {w}");
+            anyhow::ensure!(
+                w.is_finite() && w > 0.0,
+                "--kernel-width must be > 0, got {w}"
+            );
         }
         Ok(match self {
             RobustArg::None => RobustKernel::None,
@@ -139,8 +142,8 @@ pub fn optimize_file(a: &OptimizeArgs) -> anyhow::Result<String> {
         ..SolverOptions::default()
     };
     let t = Instant::now();
-    let report = optimize(&mut graph, &opts)
-        .with_context(|| format!("optimizing {}", a.file.display()))?;
+    let report =
+        optimize(&mut graph, &opts).with_context(|| format!("optimizing {}", a.file.display()))?;
     let seconds = t.elapsed().as_secs_f64();
     if let Some(out) = &a.out {
         std::fs::write(out, write_g2o(&graph))
@@ -262,7 +265,10 @@ mod tests {
         assert_eq!(v["notes"].as_array().expect("notes").len(), 1);
         let back = slam::graph::read_graph_file(&output).expect("output readable");
         let p = back.graph.poses[2];
-        assert!((p.x - 1.0).abs() < 1e-9 && (p.y - 1.0).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.x - 1.0).abs() < 1e-9 && (p.y - 1.0).abs() < 1e-9,
+            "{p:?}"
+        );
 
         let a = parse(&[
             "twin",
@@ -276,7 +282,10 @@ mod tests {
         ]);
         assert_eq!(a.method, MethodArg::Lm);
         let s = optimize_file(&a).expect("optimizes");
-        assert!(s.contains("4 poses") && s.contains("robust dcs (width 4)"), "{s}");
+        assert!(
+            s.contains("4 poses") && s.contains("robust dcs (width 4)"),
+            "{s}"
+        );
 
         let missing = parse(&["twin", "graph", "optimize", "/nonexistent.g2o"]);
         assert!(optimize_file(&missing).is_err());
