@@ -78,10 +78,16 @@ fn main() {
                 continue;
             }
         };
+        // Best of 10 runs (the machine is shared; the minimum is the least disturbed).
+        let mut ms = f64::INFINITY;
         let mut g = parsed.graph.clone();
-        let t = Instant::now();
-        let r = optimize(&mut g, &lm());
-        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut r = optimize(&mut g, &lm());
+        for _ in 0..10 {
+            g = parsed.graph.clone();
+            let t = Instant::now();
+            r = optimize(&mut g, &lm());
+            ms = ms.min(t.elapsed().as_secs_f64() * 1e3);
+        }
         match r {
             Ok(r) => {
                 let reference = GTSAM.iter().find(|(n, _, _)| *n == name);

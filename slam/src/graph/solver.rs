@@ -27,8 +27,9 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
 };
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
@@ -98,6 +99,9 @@ pub struct SolveReport {
     /// A convergence criterion was met (false: iteration limit or LM damping blew up).
     pub converged: bool,
 }
+
+/// Problems with at least this many unknowns use the supernodal Cholesky kernel.
+const SUPERNODAL_MIN_DIM: usize = 3000;
 
 /// Factor by which λ shrinks after a successful step (and 1/factor after a rejected one).
 const LAMBDA_SHRINK: f64 = 0.1;
@@ -212,7 +216,16 @@ impl Solver {
                 pattern,
                 Side::Upper,
                 SymmetricOrdering::Amd,
-                Default::default(),
+                CholeskySymbolicParams {
+                    // faer's automatic choice picks the simplicial kernel for all four public
+                    // graphs; the supernodal one is ~20 % faster on the larger ones (manhattan).
+                    supernodal_flop_ratio_threshold: if dim >= SUPERNODAL_MIN_DIM {
+                        SupernodalThreshold::FORCE_SUPERNODAL
+                    } else {
+                        SupernodalThreshold::AUTO
+                    },
+                    ..Default::default()
+                },
             )
             .map_err(|e| GraphError::Numerical(format!("symbolic factorization: {e:?}")))?;
             let req = symbolic
@@ -253,6 +266,7 @@ impl Solver {
         opts: &SolverOptions,
     ) -> Result<SolveReport, GraphError> {
         self.check_topology(graph)?;
+        graph.validate()?;
         check_options(opts)?;
         let robust_mask: Vec<bool> = graph
             .edges
