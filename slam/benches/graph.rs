@@ -66,7 +66,7 @@ fn main() {
         "gtsam",
         "rel_diff",
         "iters",
-        "ms",
+        "min_ms",
         "gtsam_ms"
     );
     for path in &files {
