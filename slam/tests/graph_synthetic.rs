@@ -385,5 +385,18 @@ fn robust_kernels_survive_wrong_loops() {
             (ate_robust - ate_clean).abs() <= 0.10 * ate_clean,
             "{kernel:?}: ATE {ate_robust} vs clean {ate_clean}"
         );
+        // On the clean graph the kernel costs (almost) nothing.
+        let mut g = syn.graph.clone();
+        optimize(
+            &mut g,
+            &SolverOptions {
+                robust: kernel,
+                ..SolverOptions::default()
+            },
+        )
+        .expect("robust solve on clean graph");
+        let ate_robust_clean = ate(&g.poses, &syn.truth);
+        println!("{kernel:?} on the clean graph: ATE {ate_robust_clean:.4} m");
+        assert!((ate_robust_clean - ate_clean).abs() <= 0.10 * ate_clean);
     }
 }

@@ -79,6 +79,17 @@ impl RobustKernel {
         }
     }
 
+    /// The same kernel with its width multiplied by `factor` in Mahalanobis units
+    /// (Huber/Cauchy `k·factor`, DCS `Φ·factor²`).
+    pub fn widened(&self, factor: f64) -> RobustKernel {
+        match *self {
+            RobustKernel::None => RobustKernel::None,
+            RobustKernel::Huber(k) => RobustKernel::Huber(k * factor),
+            RobustKernel::Cauchy(k) => RobustKernel::Cauchy(k * factor),
+            RobustKernel::Dcs(phi) => RobustKernel::Dcs(phi * factor * factor),
+        }
+    }
+
     /// The kernel's width parameter, if any.
     pub fn width(&self) -> Option<f64> {
         match *self {

@@ -20,7 +20,10 @@
 //!   larger relative damping slows the first iterations badly.
 //!
 //! Robust kernels ([`RobustKernel`]) are applied by IRLS: the weight `w = ρ'(eᵀΩe)` scales each
-//! edge's Ω at every linearization, and the cost minimized is `Σ ρ(eᵀΩe)`.
+//! edge's Ω at every linearization, and the cost minimized is `Σ ρ(eᵀΩe)`. With
+//! `robust_continuation` (default) the kernel starts widened so that every edge is an inlier and
+//! is narrowed stage by stage to the requested width (graduated non-convexity), so that correct
+//! loops with large errors under the odometry initial guess are not switched off.
 //! Convergence: relative cost decrease below `relative_tolerance`, a step with
 //! `‖Δx‖∞ ≤ step_tolerance (‖x‖∞ + step_tolerance)`, or `max_iterations`.
 
@@ -66,6 +69,11 @@ pub struct SolverOptions {
     pub robust_loops_only: bool,
     /// Initial LM damping λ (relative to `diag H`).
     pub initial_lambda: f64,
+    /// Graduated robustness: start with the kernel widened until every edge is an inlier
+    /// (plain least squares) and halve the width each time a stage has nearly converged
+    /// (accepted step lowering the cost by < 1 %) until it reaches the requested one. Without it a redescending kernel (Cauchy, DCS) started from a poor
+    /// odometry guess also switches off the *correct* loops, whose initial errors are huge.
+    pub robust_continuation: bool,
 }
 
 impl Default for SolverOptions {
@@ -79,6 +87,7 @@ impl Default for SolverOptions {
             robust: RobustKernel::None,
             robust_loops_only: true,
             initial_lambda: 1e-9,
+            robust_continuation: true,
         }
     }
 }
@@ -102,6 +111,10 @@ pub struct SolveReport {
 
 /// Problems with at least this many unknowns use the supernodal Cholesky kernel.
 const SUPERNODAL_MIN_DIM: usize = 3000;
+
+/// Graduated robustness: the kernel width is halved once an accepted step lowers the cost by
+/// less than this fraction (the current stage has nearly converged).
+const STAGE_TOLERANCE: f64 = 1e-2;
 
 /// Factor by which λ shrinks after a successful step (and 1/factor after a rejected one).
 const LAMBDA_SHRINK: f64 = 0.1;
@@ -290,9 +303,27 @@ impl Solver {
             report.converged = true;
             return Ok(report);
         }
-        let mut cost_now = cost_initial;
+        // Graduated robustness: widen the kernel so that every edge starts as an inlier.
+        let mut scale = 1.0f64;
+        if opts.robust_continuation && opts.robust != RobustKernel::None {
+            let max_s = graph
+                .edges
+                .iter()
+                .zip(&robust_mask)
+                .filter(|(_, &m)| m)
+                .map(|(e, _)| e.chi2(&graph.poses[e.from], &graph.poses[e.to]))
+                .fold(0.0f64, f64::max);
+            let k2 = match opts.robust {
+                RobustKernel::Huber(k) | RobustKernel::Cauchy(k) => k * k,
+                RobustKernel::Dcs(phi) => phi,
+                RobustKernel::None => 1.0,
+            };
+            scale = (max_s / k2).sqrt().max(1.0);
+        }
+        let mut kernel = opts.robust.widened(scale);
+        let mut cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
         let mut lambda = opts.initial_lambda;
-        self.assemble(graph, opts.robust, &robust_mask);
+        self.assemble(graph, kernel, &robust_mask);
         'outer: while report.iterations < opts.max_iterations {
             report.iterations += 1;
             loop {
@@ -332,7 +363,7 @@ impl Solver {
                         Se2::new(p.x + d[0], p.y + d[1], p.theta + d[2])
                     };
                 }
-                let cost_new = cost(graph, &self.candidate, opts.robust, &robust_mask);
+                let cost_new = cost(graph, &self.candidate, kernel, &robust_mask);
                 match opts.method {
                     Method::GaussNewton => {
                         if !cost_new.is_finite() {
@@ -343,15 +374,29 @@ impl Solver {
                         graph.poses.copy_from_slice(&self.candidate);
                         let decrease = (cost_now - cost_new) / cost_now;
                         cost_now = cost_new;
-                        if tiny_step || decrease.abs() < opts.relative_tolerance {
+                        if scale > 1.0 && decrease.abs() < STAGE_TOLERANCE {
+                            scale = (scale / 2.0).max(1.0);
+                            kernel = opts.robust.widened(scale);
+                            cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
+                            self.assemble(graph, kernel, &robust_mask);
+                            break;
+                        }
+                        if scale <= 1.0 && (tiny_step || decrease.abs() < opts.relative_tolerance) {
                             report.converged = true;
                             break 'outer;
                         }
-                        self.assemble(graph, opts.robust, &robust_mask);
+                        self.assemble(graph, kernel, &robust_mask);
                         break;
                     }
                     Method::LevenbergMarquardt => {
                         if tiny_step {
+                            if scale > 1.0 {
+                                scale = (scale / 2.0).max(1.0);
+                                kernel = opts.robust.widened(scale);
+                                cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
+                                self.assemble(graph, kernel, &robust_mask);
+                                break;
+                            }
                             report.converged = true;
                             break 'outer;
                         }
@@ -370,6 +415,13 @@ impl Solver {
                                 graph.poses.copy_from_slice(&self.candidate);
                                 cost_now = cost_new;
                             }
+                            if scale > 1.0 {
+                                scale = (scale / 2.0).max(1.0);
+                                kernel = opts.robust.widened(scale);
+                                cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
+                                self.assemble(graph, kernel, &robust_mask);
+                                break;
+                            }
                             report.converged = true;
                             break 'outer;
                         }
@@ -378,16 +430,31 @@ impl Solver {
                             let decrease = (cost_now - cost_new) / cost_now;
                             cost_now = cost_new;
                             lambda = (lambda * LAMBDA_SHRINK).max(1e-15);
-                            if decrease < opts.relative_tolerance {
+                            if scale > 1.0 && decrease < STAGE_TOLERANCE {
+                                scale = (scale / 2.0).max(1.0);
+                                kernel = opts.robust.widened(scale);
+                                cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
+                                self.assemble(graph, kernel, &robust_mask);
+                                break;
+                            }
+                            if scale <= 1.0 && decrease < opts.relative_tolerance {
                                 report.converged = true;
                                 break 'outer;
                             }
-                            self.assemble(graph, opts.robust, &robust_mask);
+                            self.assemble(graph, kernel, &robust_mask);
                             break;
                         }
                         lambda /= LAMBDA_SHRINK;
                         if lambda > 1e32 {
                             // No descent possible: at a (numerical) minimum.
+                            lambda = opts.initial_lambda;
+                            if scale > 1.0 {
+                                scale = (scale / 2.0).max(1.0);
+                                kernel = opts.robust.widened(scale);
+                                cost_now = cost(graph, &graph.poses, kernel, &robust_mask);
+                                self.assemble(graph, kernel, &robust_mask);
+                                break;
+                            }
                             report.converged = true;
                             break 'outer;
                         }
@@ -396,7 +463,11 @@ impl Solver {
             }
         }
         report.chi2_final = graph.chi2();
-        report.cost_final = cost_now;
+        report.cost_final = if scale > 1.0 {
+            cost(graph, &graph.poses, opts.robust, &robust_mask)
+        } else {
+            cost_now
+        };
         Ok(report)
     }
 
