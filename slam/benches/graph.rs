@@ -5,6 +5,12 @@
 //! graph is solved once and its χ² compared with GTSAM 4.3's reference result (LM, pose 0
 //! anchored, relative tolerance 1e-9, ≤ 100 iterations).
 //!
+//! χ² here is Eq 5.2's (translation error rotated into the measurement frame, plain angle
+//! difference). GTSAM's `BetweenFactor<Pose2>` uses `Logmap(z⁻¹ · x_i⁻¹ x_j)` instead, which is
+//! why the *initial* χ² differ (ours 551.7 / 4.41e9 / 2.22e6 / 2.33e10 against GTSAM's
+//! 554.0 / 7.10e9 / 2.14e6 / 2.70e10; evaluating the Logmap error at the file's values
+//! reproduces GTSAM's numbers). The minima agree to ≤ 0.06 %.
+//!
 //! Run: `GRAPH_FILES=… cargo bench -p slam --bench graph`
 
 use std::path::PathBuf;
