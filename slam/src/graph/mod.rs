@@ -24,20 +24,24 @@
 //! assert!((graph.poses[2].x - 1.5).abs() < 1e-6);
 //! ```
 
+pub mod checks;
 pub mod edge;
 #[allow(clippy::module_inception)]
 pub mod graph;
 pub mod io;
+pub mod options;
 pub mod robust;
 pub mod se2;
 pub mod solver;
 
+pub use checks::dense_normal_equations;
 pub use edge::{Edge, EdgeKind};
 pub use graph::{EdgeCounts, PoseGraph};
 pub use io::{parse_graph, read_graph_file, write_g2o, write_toro, Format, ParsedGraph};
+pub use options::{Method, SolveReport, SolverOptions};
 pub use robust::RobustKernel;
 pub use se2::{normalize_angle, Se2};
-pub use solver::{dense_normal_equations, optimize, Method, SolveReport, Solver, SolverOptions};
+pub use solver::{optimize, Solver};
 
 /// Errors of the pose-graph module.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -35,79 +35,16 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
+use super::checks::check_connected;
 use super::edge::EdgeKind;
 use super::graph::PoseGraph;
+use super::options::check_options;
+pub use super::options::{Method, SolveReport, SolverOptions};
 use super::robust::RobustKernel;
 use super::se2::Se2;
 use super::GraphError;
-
-/// The nonlinear least-squares method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// Undamped Gauss–Newton (Eq 3.41); fails on indeterminate systems.
-    GaussNewton,
-    /// Levenberg–Marquardt with Nielsen damping updates.
-    LevenbergMarquardt,
-}
-
-/// Solver settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolverOptions {
-    /// GN or LM.
-    pub method: Method,
-    /// Maximum number of (outer) iterations.
-    pub max_iterations: usize,
-    /// Stop when an accepted step lowers the cost by less than this fraction.
-    pub relative_tolerance: f64,
-    /// Stop when `‖Δx‖∞ ≤ step_tolerance (‖x‖∞ + step_tolerance)`.
-    pub step_tolerance: f64,
-    /// Robust kernel (IRLS).
-    pub robust: RobustKernel,
-    /// Apply the kernel to loop edges only (odometry edges stay quadratic).
-    pub robust_loops_only: bool,
-    /// Initial LM damping λ (relative to `diag H`).
-    pub initial_lambda: f64,
-    /// Graduated robustness: start with the kernel widened until every edge is an inlier
-    /// (plain least squares) and halve the width each time a stage has nearly converged
-    /// (accepted step lowering the cost by < 1 %) until it reaches the requested one. Without it a redescending kernel (Cauchy, DCS) started from a poor
-    /// odometry guess also switches off the *correct* loops, whose initial errors are huge.
-    pub robust_continuation: bool,
-}
-
-impl Default for SolverOptions {
-    /// LM, ≤ 100 iterations, relative tolerance 1e-9, step tolerance 1e-12, no kernel, λ₀ = 1e-9.
-    fn default() -> Self {
-        Self {
-            method: Method::LevenbergMarquardt,
-            max_iterations: 100,
-            relative_tolerance: 1e-9,
-            step_tolerance: 1e-12,
-            robust: RobustKernel::None,
-            robust_loops_only: true,
-            initial_lambda: 1e-9,
-            robust_continuation: true,
-        }
-    }
-}
-
-/// Outcome of an optimization.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolveReport {
-    /// Outer iterations performed (linearizations at which a step was computed).
-    pub iterations: usize,
-    /// `Σ eᵀΩe` at the initial poses.
-    pub chi2_initial: f64,
-    /// `Σ eᵀΩe` at the final poses.
-    pub chi2_final: f64,
-    /// Robust cost `Σ ρ(eᵀΩe)` at the initial poses (equals `chi2_initial` without a kernel).
-    pub cost_initial: f64,
-    /// Robust cost at the final poses.
-    pub cost_final: f64,
-    /// A convergence criterion was met (false: iteration limit or LM damping blew up).
-    pub converged: bool,
-}
 
 /// Problems with at least this many unknowns use the supernodal Cholesky kernel.
 const SUPERNODAL_MIN_DIM: usize = 3000;
@@ -573,36 +510,6 @@ pub fn optimize(graph: &mut PoseGraph, opts: &SolverOptions) -> Result<SolveRepo
     solver.solve(graph, opts)
 }
 
-/// Dense normal equations `(H, b)` over ALL poses (pose 0 included, no gauge), with
-/// `H = Σ JᵀΩJ` and `b = Σ JᵀΩe`; the gradient of χ² is `2b`. Meant for checking the sparse
-/// assembly on small graphs; the solver never forms this.
-pub fn dense_normal_equations(
-    graph: &PoseGraph,
-) -> Result<(DMatrix<f64>, DVector<f64>), GraphError> {
-    graph.validate()?;
-    let n = 3 * graph.poses.len();
-    let mut h = DMatrix::zeros(n, n);
-    let mut b = DVector::zeros(n);
-    for e in &graph.edges {
-        let (err, a, bj) = e.linearize(&graph.poses[e.from], &graph.poses[e.to]);
-        let (i, j) = (3 * e.from, 3 * e.to);
-        let o = &e.information;
-        let blocks = [(i, a), (j, bj)];
-        for (r, jr) in &blocks {
-            let g = jr.transpose() * o * err;
-            for k in 0..3 {
-                b[r + k] += g[k];
-            }
-            for (c, jc) in &blocks {
-                let m: Matrix3<f64> = jr.transpose() * o * jc;
-                let mut view = h.fixed_view_mut::<3, 3>(*r, *c);
-                view += m;
-            }
-        }
-    }
-    Ok((h, b))
-}
-
 #[inline]
 fn add_diag(h: &mut [f64], pos: &[usize; 9], m: &Matrix3<f64>) {
     for b in 0..3 {
@@ -634,50 +541,4 @@ fn cost(graph: &PoseGraph, poses: &[Se2], kernel: RobustKernel, mask: &[bool]) -
             }
         })
         .sum()
-}
-
-fn check_options(opts: &SolverOptions) -> Result<(), GraphError> {
-    let bad = |name: &str, why: &str| Err(GraphError::Invalid(format!("option {name}: {why}")));
-    if !opts.robust.is_valid() {
-        return bad("robust", "kernel width must be finite and > 0");
-    }
-    if !(opts.relative_tolerance.is_finite() && opts.relative_tolerance >= 0.0) {
-        return bad("relative_tolerance", "must be finite and >= 0");
-    }
-    if !(opts.step_tolerance.is_finite() && opts.step_tolerance >= 0.0) {
-        return bad("step_tolerance", "must be finite and >= 0");
-    }
-    if !(opts.initial_lambda.is_finite() && opts.initial_lambda > 0.0) {
-        return bad("initial_lambda", "must be finite and > 0");
-    }
-    Ok(())
-}
-
-/// Every pose must be connected to the gauge (pose 0) or H is singular.
-fn check_connected(graph: &PoseGraph) -> Result<(), GraphError> {
-    let n = graph.poses.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    for e in &graph.edges {
-        let (a, b) = (find(&mut parent, e.from), find(&mut parent, e.to));
-        if a != b {
-            parent[a.max(b)] = a.min(b);
-        }
-    }
-    let root = find(&mut parent, 0);
-    for k in 1..n {
-        if find(&mut parent, k) != root {
-            return Err(GraphError::Invalid(format!(
-                "pose {k} (id {}) is not connected to pose 0",
-                graph.ids.get(k).copied().unwrap_or(k as u64)
-            )));
-        }
-    }
-    Ok(())
 }
