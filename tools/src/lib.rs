@@ -5,3 +5,5 @@
 #![deny(missing_docs)]
 
 pub mod cmd;
+pub mod metrics;
+pub mod tum;

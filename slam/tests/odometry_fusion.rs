@@ -1,0 +1,203 @@
+//! Encoder + VO-rotation EKF fusion on synthetic data: the thesis square driven twice, noisy
+//! encoders (σ = 1.144 RPM per wheel and 0.1 s window), VO relative rotations every 1 s
+//! (σ = 0.005 rad, 5 % gross outliers). Fusion must reduce the heading error of dead reckoning,
+//! reject the outliers and stay consistent.
+
+use nalgebra::{Matrix3, SVector};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use slam::filter::{numerical_jacobian, FusionConfig, OdometryFusion};
+use slam::odometry::{wrap_angle, DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::SlamError;
+use std::f64::consts::FRAC_PI_2;
+
+const SIGMA_RPM: f64 = 1.144;
+const SIGMA_VO: f64 = 0.005;
+const DT: f64 = 0.1;
+
+fn square(g: &RobotGeometry, laps: usize) -> Vec<WheelReading> {
+    let v = 20.0 * g.metres_per_rpm_second();
+    let omega = 2.0 * v / g.track_m;
+    let mut out = Vec::new();
+    let mut seg = |dur: f64, l: f64, r: f64| {
+        let n = (dur / DT).floor() as usize;
+        for _ in 0..n {
+            out.push(WheelReading::new(DT, l, r));
+        }
+        let rest = dur - n as f64 * DT;
+        if rest > 1e-9 {
+            out.push(WheelReading::new(rest, l, r));
+        }
+    };
+    for _ in 0..4 * laps {
+        seg(1.0 / v, 20.0, 20.0);
+        seg(FRAC_PI_2 / omega, -20.0, 20.0);
+    }
+    out
+}
+
+struct RunStats {
+    dr_heading_sq: f64,
+    fu_heading_sq: f64,
+    dr_pos_sq: f64,
+    fu_pos_sq: f64,
+    fu_nees_theta: f64,
+    injected: usize,
+    rejected_outliers: usize,
+    rejected_inliers: usize,
+}
+
+fn run(seed: u64, gate_probability: f64, use_direction: bool) -> RunStats {
+    let g = RobotGeometry::default();
+    let truth_r = square(&g, 2);
+    let m = DiffDriveModel::new(g, 0.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
+    let vo = Normal::new(0.0, SIGMA_VO).unwrap();
+    let cfg = FusionConfig { gate_probability, ..FusionConfig::default() };
+    let mut dr = DeadReckoning::new(g, SIGMA_RPM, Pose2::default()).unwrap();
+    let mut fu = OdometryFusion::new(cfg, Pose2::default(), Matrix3::zeros()).unwrap();
+    let mut truth = Pose2::default().to_vector();
+    let mut truth_kf = truth;
+    let (mut injected, mut rej_out, mut rej_in) = (0, 0, 0);
+    for (i, rd) in truth_r.iter().enumerate() {
+        truth = DiffDriveModel::apply(&truth, &m.increment(rd));
+        let meas = WheelReading::new(rd.dt_s, rd.left_rpm + enc.sample(&mut rng), rd.right_rpm + enc.sample(&mut rng));
+        dr.update(&meas).unwrap();
+        fu.predict(&meas).unwrap();
+        if (i + 1) % 10 == 0 {
+            let outlier = rng.random::<f64>() < 0.05;
+            let err = if outlier { 0.2 + 0.3 * rng.random::<f64>() } else { vo.sample(&mut rng) };
+            let z = wrap_angle(truth[2] - truth_kf[2] + err);
+            let out = fu.update_rotation(z, SIGMA_VO).unwrap();
+            injected += outlier as usize;
+            if !out.accepted {
+                if outlier {
+                    rej_out += 1;
+                } else {
+                    rej_in += 1;
+                }
+            }
+            if use_direction {
+                let d = truth - truth_kf;
+                if d.fixed_rows::<2>(0).norm() > 0.05 {
+                    let bearing = wrap_angle(d[1].atan2(d[0]) - truth_kf[2] + vo.sample(&mut rng));
+                    match fu.update_direction(bearing, SIGMA_VO) {
+                        Ok(_) | Err(SlamError::Degenerate(_)) => {}
+                        Err(e) => panic!("{e}"),
+                    }
+                }
+            }
+            fu.mark_keyframe().unwrap();
+            truth_kf = truth;
+        }
+    }
+    let t = Pose2::from_vector(&truth);
+    let ed = dr.pose().error_to(&t);
+    let ef = fu.pose().error_to(&t);
+    RunStats {
+        dr_heading_sq: ed[2] * ed[2],
+        fu_heading_sq: ef[2] * ef[2],
+        dr_pos_sq: ed.fixed_rows::<2>(0).norm_squared(),
+        fu_pos_sq: ef.fixed_rows::<2>(0).norm_squared(),
+        fu_nees_theta: ef[2] * ef[2] / fu.covariance()[(2, 2)],
+        injected,
+        rejected_outliers: rej_out,
+        rejected_inliers: rej_in,
+    }
+}
+
+fn monte_carlo(runs: usize, gate: f64, dir: bool) -> (f64, f64, f64, f64, f64, usize, usize, usize) {
+    let mut acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0);
+    for k in 0..runs {
+        let s = run(1000 + k as u64, gate, dir);
+        acc.0 += s.dr_heading_sq;
+        acc.1 += s.fu_heading_sq;
+        acc.2 += s.dr_pos_sq;
+        acc.3 += s.fu_pos_sq;
+        acc.4 += s.fu_nees_theta;
+        acc.5 += s.injected;
+        acc.6 += s.rejected_outliers;
+        acc.7 += s.rejected_inliers;
+    }
+    let n = runs as f64;
+    ((acc.0 / n).sqrt(), (acc.1 / n).sqrt(), (acc.2 / n).sqrt(), (acc.3 / n).sqrt(), acc.4 / n, acc.5, acc.6, acc.7)
+}
+
+#[test]
+fn fusion_reduces_heading_error_and_gates_outliers() {
+    let runs = 60;
+    let (dr_h, fu_h, dr_p, fu_p, nees_t, inj, rej_o, rej_i) = monte_carlo(runs, 0.99, false);
+    println!(
+        "final heading RMSE over {runs} runs: dead reckoning {:.3} deg, fusion {:.3} deg; \
+         position RMSE DR {dr_p:.4} m, fusion {fu_p:.4} m; heading NEES {nees_t:.3}; \
+         outliers injected {inj}, rejected {rej_o}; inliers rejected {rej_i}",
+        dr_h.to_degrees(),
+        fu_h.to_degrees()
+    );
+    assert!(fu_h < 0.5 * dr_h, "fusion {fu_h} vs DR {dr_h}");
+    assert!(fu_p < dr_p);
+    assert!(rej_o as f64 >= 0.95 * inj as f64, "{rej_o} of {inj}");
+    // 1 % gate → about 1 % of inliers rejected (≈ 55 updates per run).
+    assert!((rej_i as f64) < 0.03 * 55.0 * runs as f64);
+    // Heading NEES (1 DOF) over the runs: consistent (χ²_60 95 % bounds ≈ [0.69, 1.39]).
+    let (lo, hi) = slam::filter::mean_nees_bounds(1, runs, 0.95).unwrap();
+    assert!(nees_t > lo && nees_t < hi, "heading NEES {nees_t} not in [{lo}, {hi}]");
+    // Without gating the outliers corrupt the heading.
+    let (_, fu_h_nogate, ..) = monte_carlo(runs, 1.0 - 1e-12, false);
+    println!("fusion heading RMSE without gate: {:.3} deg", fu_h_nogate.to_degrees());
+    assert!(fu_h_nogate > 2.0 * fu_h);
+}
+
+#[test]
+fn direction_updates_reduce_position_error() {
+    let runs = 30;
+    let (_, fu_h, dr_p, fu_p_rot, ..) = monte_carlo(runs, 0.99, false);
+    let (_, fu_h_dir, _, fu_p_dir, ..) = monte_carlo(runs, 0.99, true);
+    println!(
+        "position RMSE: DR {dr_p:.4} m, rotation-only {fu_p_rot:.4} m, rotation+direction {fu_p_dir:.4} m; \
+         heading {:.3} / {:.3} deg",
+        fu_h.to_degrees(),
+        fu_h_dir.to_degrees()
+    );
+    assert!(fu_p_dir < fu_p_rot);
+}
+
+#[test]
+fn measurement_jacobians_match_finite_differences() {
+    let s = SVector::<f64, 6>::from_row_slice(&[1.2, 0.4, 0.3, 0.2, -0.1, -0.2]);
+    let models = OdometryFusion::measurement_models(&s);
+    for (k, (_, jac)) in models.iter().enumerate() {
+        let num = numerical_jacobian(|x: &SVector<f64, 6>| SVector::<f64, 1>::new(OdometryFusion::measurement_models(x)[k].0), &s, 1e-6);
+        assert!((num - jac).abs().max() < 1e-9, "model {k}");
+    }
+}
+
+#[test]
+fn exact_measurements_keep_the_truth_and_bad_input_errors() {
+    // Exact encoders and exact VO: the filter stays on the truth to machine precision.
+    let g = RobotGeometry::default();
+    let m = DiffDriveModel::new(g, 0.0).unwrap();
+    let mut fu = OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
+    let mut truth = Pose2::default().to_vector();
+    let mut kf = truth;
+    for (i, rd) in square(&g, 1).iter().enumerate() {
+        truth = DiffDriveModel::apply(&truth, &m.increment(rd));
+        fu.predict(rd).unwrap();
+        if (i + 1) % 10 == 0 {
+            let out = fu.update_rotation(wrap_angle(truth[2] - kf[2]), SIGMA_VO).unwrap();
+            assert!(out.accepted && out.innovation_rad.abs() < 1e-12);
+            fu.mark_keyframe().unwrap();
+            kf = truth;
+        }
+    }
+    let e = fu.pose().error_to(&Pose2::from_vector(&truth));
+    assert!(e.abs().max() < 1e-12, "{e}");
+    assert!(fu.update_rotation(f64::NAN, 0.01).is_err());
+    assert!(fu.update_rotation(0.0, 0.0).is_err());
+    fu.mark_keyframe().unwrap();
+    assert!(matches!(fu.update_direction(0.0, 0.01), Err(SlamError::Degenerate(_))));
+    let bad = FusionConfig { gate_probability: 1.5, ..FusionConfig::default() };
+    assert!(OdometryFusion::new(bad, Pose2::default(), Matrix3::zeros()).is_err());
+}

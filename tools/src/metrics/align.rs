@@ -1,0 +1,194 @@
+//! Least-squares alignment of an estimated trajectory to ground truth on associated positions.
+//!
+//! Finds `y ≈ s R x + t` minimising `Σ ‖y_i − (s R x_i + t)‖²`:
+//! * SE(3)/Sim(3): Umeyama (1991). With means `μ_x, μ_y`, `Σ = 1/n Σ (y_i − μ_y)(x_i − μ_x)ᵀ
+//!   = U D Vᵀ`, `S = diag(1, 1, sign(det U det V))`, `R = U S Vᵀ`, `s = tr(D S)/σ_x²` (Sim(3)
+//!   only, else 1), `t = μ_y − s R μ_x`.
+//! * SE(2): rotation about z by `φ = atan2(Σ x'×y', Σ x'·y')` on the centred x–y coordinates,
+//!   translation `(t_x, t_y, 0)`.
+
+use super::{Alignment, MetricsError};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The transform applied to estimate points: `p ↦ scale · rotation · p + translation`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AlignmentTransform {
+    /// The alignment that produced it.
+    pub alignment: Alignment,
+    /// Rotation matrix.
+    pub rotation: Matrix3<f64>,
+    /// Translation (m).
+    pub translation: Vector3<f64>,
+    /// Scale (1 unless [`Alignment::Sim3`]).
+    pub scale: f64,
+}
+
+impl AlignmentTransform {
+    /// The identity (used for [`Alignment::None`]).
+    pub fn identity() -> Self {
+        Self {
+            alignment: Alignment::None,
+            rotation: Matrix3::identity(),
+            translation: Vector3::zeros(),
+            scale: 1.0,
+        }
+    }
+
+    /// Applies the transform to a point.
+    pub fn apply(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * p * self.scale + self.translation
+    }
+
+    /// Applies the transform to a pose `w_T_b`: rotation `R · R_b`, position `s R p + t`.
+    pub fn apply_pose(&self, pose: &Isometry3<f64>) -> Isometry3<f64> {
+        let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation));
+        Isometry3::from_parts(Translation3::from(self.apply(&pose.translation.vector)), r * pose.rotation)
+    }
+}
+
+fn min_points(alignment: Alignment) -> usize {
+    match alignment {
+        Alignment::None => 1,
+        Alignment::Se2 => 2,
+        Alignment::Se3 | Alignment::Sim3 => 3,
+    }
+}
+
+/// Aligns `src` (estimate) onto `dst` (ground truth), point `i` to point `i`.
+pub fn align_points(
+    src: &[Vector3<f64>],
+    dst: &[Vector3<f64>],
+    alignment: Alignment,
+) -> Result<AlignmentTransform, MetricsError> {
+    if src.len() != dst.len() {
+        return Err(MetricsError::InvalidParameter(format!(
+            "point lists differ in length: {} vs {}",
+            src.len(),
+            dst.len()
+        )));
+    }
+    let needed = min_points(alignment);
+    if src.len() < needed {
+        return Err(MetricsError::TooFewPoses { got: src.len(), needed });
+    }
+    if !src.iter().chain(dst).all(|p| p.iter().all(|v| v.is_finite())) {
+        return Err(MetricsError::InvalidParameter("non-finite point".into()));
+    }
+    if alignment == Alignment::None {
+        return Ok(AlignmentTransform::identity());
+    }
+    let n = src.len() as f64;
+    let mu_x = src.iter().sum::<Vector3<f64>>() / n;
+    let mu_y = dst.iter().sum::<Vector3<f64>>() / n;
+    let scale_ref = 1.0 + mu_x.norm() + mu_y.norm();
+    if alignment == Alignment::Se2 {
+        let (mut sin_sum, mut cos_sum) = (0.0, 0.0);
+        for (x, y) in src.iter().zip(dst) {
+            let a = x - mu_x;
+            let b = y - mu_y;
+            sin_sum += a[0] * b[1] - a[1] * b[0];
+            cos_sum += a[0] * b[0] + a[1] * b[1];
+        }
+        if sin_sum.hypot(cos_sum) < 1e-24 * scale_ref * scale_ref * n {
+            return Err(MetricsError::Degenerate("SE(2) alignment: points coincide"));
+        }
+        let phi = sin_sum.atan2(cos_sum);
+        let rotation = *Rotation3::from_axis_angle(&Vector3::z_axis(), phi).matrix();
+        let mut translation = mu_y - rotation * mu_x;
+        translation[2] = 0.0;
+        return Ok(AlignmentTransform { alignment, rotation, translation, scale: 1.0 });
+    }
+    let mut sigma = Matrix3::zeros();
+    let mut var_x = 0.0;
+    for (x, y) in src.iter().zip(dst) {
+        let a = x - mu_x;
+        sigma += (y - mu_y) * a.transpose();
+        var_x += a.norm_squared();
+    }
+    sigma /= n;
+    var_x /= n;
+    let svd = sigma.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Err(MetricsError::Degenerate("SVD failed"));
+    };
+    let d = svd.singular_values;
+    let (i_min, _) = d.argmin();
+    let mut sorted = [d[0], d[1], d[2]];
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    if sorted[0] <= 0.0 || sorted[1] < 1e-12 * sorted[0] {
+        return Err(MetricsError::Degenerate("Umeyama: points are collinear or coincident"));
+    }
+    let mut s = Vector3::new(1.0, 1.0, 1.0);
+    if u.determinant() * v_t.determinant() < 0.0 {
+        s[i_min] = -1.0;
+    }
+    let rotation = u * Matrix3::from_diagonal(&s) * v_t;
+    let scale = if alignment == Alignment::Sim3 {
+        if var_x <= 0.0 {
+            return Err(MetricsError::Degenerate("Sim(3): source points coincide"));
+        }
+        d.component_mul(&s).sum() / var_x
+    } else {
+        1.0
+    };
+    let translation = mu_y - rotation * mu_x * scale;
+    Ok(AlignmentTransform { alignment, rotation, translation, scale })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cloud() -> Vec<Vector3<f64>> {
+        (0..20)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                Vector3::new(t.cos() * 2.0 + 0.1 * t, t.sin() * 1.5, 0.3 * (1.7 * t).sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn umeyama_recovers_exact_rigid_and_similarity_transforms() {
+        let r = Rotation3::from_euler_angles(0.3, -0.7, 2.1);
+        let t = Vector3::new(1.5, -2.0, 0.7);
+        let src = cloud();
+        let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
+        let a = align_points(&src, &dst, Alignment::Se3).unwrap();
+        assert!((a.rotation - r.matrix()).abs().max() < 1e-12);
+        assert!((a.translation - t).abs().max() < 1e-12);
+        assert_eq!(a.scale, 1.0);
+        let dst_s: Vec<_> = src.iter().map(|p| r * p * 0.8 + t).collect();
+        let b = align_points(&src, &dst_s, Alignment::Sim3).unwrap();
+        assert!((b.scale - 0.8).abs() < 1e-12);
+        assert!((b.rotation - r.matrix()).abs().max() < 1e-12);
+        assert!((b.translation - t).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn planar_points_and_reflection_guard() {
+        // Planar (z = 0) trajectory: rank-2 covariance, Umeyama still returns a proper rotation.
+        let src: Vec<_> = cloud().iter().map(|p| Vector3::new(p[0], p[1], 0.0)).collect();
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.9);
+        let t = Vector3::new(0.2, 0.3, 0.0);
+        let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
+        let a = align_points(&src, &dst, Alignment::Se3).unwrap();
+        assert!((a.rotation.determinant() - 1.0).abs() < 1e-12);
+        assert!((a.rotation - r.matrix()).abs().max() < 1e-12);
+        let b = align_points(&src, &dst, Alignment::Se2).unwrap();
+        assert!((b.rotation - r.matrix()).abs().max() < 1e-12);
+        assert!((b.translation - t).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn degenerate_inputs_error() {
+        let p = vec![Vector3::new(1.0, 1.0, 1.0); 5];
+        assert!(matches!(align_points(&p, &p, Alignment::Se3), Err(MetricsError::Degenerate(_))));
+        assert!(matches!(align_points(&p, &p, Alignment::Se2), Err(MetricsError::Degenerate(_))));
+        let line: Vec<_> = (0..5).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
+        assert!(align_points(&line, &line, Alignment::Se3).is_err());
+        assert!(matches!(align_points(&p[..2], &p[..2], Alignment::Se3), Err(MetricsError::TooFewPoses { .. })));
+        assert!(align_points(&p[..2], &p[..3], Alignment::None).is_err());
+    }
+}

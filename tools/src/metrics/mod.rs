@@ -1,0 +1,200 @@
+//! # Trajectory metrics
+//!
+//! Timestamped poses ([`TimedPose`]), association of an estimate with ground truth by timestamp
+//! ([`associate`]), rigid / similarity alignment ([`align`]: SE(2), SE(3) Umeyama, Sim(3)),
+//! absolute trajectory error ([`ate`]), relative pose error ([`rpe`]), the thesis corner RMSE
+//! (Eq 5.3) and drift per metre travelled ([`corner`]). Every result records the alignment used
+//! ([`Alignment`]).
+//!
+//! Frames: world x forward, y left, z up. Poses are body-to-world (`w_T_b`): position of the body
+//! origin and orientation quaternion `(qx, qy, qz, qw)` (Hamilton, as in the TUM format).
+
+pub mod align;
+pub mod associate;
+pub mod ate;
+pub mod corner;
+pub mod rpe;
+
+pub use align::{align_points, AlignmentTransform};
+pub use associate::associate;
+pub use ate::{ate, AteResult};
+pub use corner::{corner_rmse, drift_per_metre, Corner, CornerResult, DriftResult};
+pub use rpe::{rpe, RpeResult};
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// One timestamped body-to-world pose.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TimedPose {
+    /// Time (s).
+    pub t_s: f64,
+    /// World x (m).
+    pub x: f64,
+    /// World y (m).
+    pub y: f64,
+    /// World z (m).
+    pub z: f64,
+    /// Quaternion x.
+    pub qx: f64,
+    /// Quaternion y.
+    pub qy: f64,
+    /// Quaternion z.
+    pub qz: f64,
+    /// Quaternion w.
+    pub qw: f64,
+}
+
+impl TimedPose {
+    /// Planar pose at height 0 with heading `theta_rad` about z.
+    pub fn from_se2(t_s: f64, x: f64, y: f64, theta_rad: f64) -> Self {
+        let h = 0.5 * theta_rad;
+        Self {
+            t_s,
+            x,
+            y,
+            z: 0.0,
+            qx: 0.0,
+            qy: 0.0,
+            qz: h.sin(),
+            qw: h.cos(),
+        }
+    }
+
+    /// Pose from an isometry.
+    pub fn from_isometry(t_s: f64, iso: &Isometry3<f64>) -> Self {
+        let q = iso.rotation.quaternion();
+        let p = iso.translation.vector;
+        Self {
+            t_s,
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            qx: q.i,
+            qy: q.j,
+            qz: q.k,
+            qw: q.w,
+        }
+    }
+
+    /// Position.
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::new(self.x, self.y, self.z)
+    }
+
+    /// Orientation (normalised); errors on a zero or non-finite quaternion.
+    pub fn rotation(&self) -> Result<UnitQuaternion<f64>, MetricsError> {
+        let q = Quaternion::new(self.qw, self.qx, self.qy, self.qz);
+        let n = q.norm();
+        if !(n.is_finite() && n > 1e-12) {
+            return Err(MetricsError::InvalidPose { t_s: self.t_s });
+        }
+        Ok(UnitQuaternion::new_normalize(q))
+    }
+
+    /// The pose as an isometry `w_T_b`.
+    pub fn isometry(&self) -> Result<Isometry3<f64>, MetricsError> {
+        if !self.is_finite() {
+            return Err(MetricsError::InvalidPose { t_s: self.t_s });
+        }
+        Ok(Isometry3::from_parts(Translation3::new(self.x, self.y, self.z), self.rotation()?))
+    }
+
+    /// Heading about z (rad): yaw of the orientation.
+    pub fn yaw(&self) -> Result<f64, MetricsError> {
+        Ok(self.rotation()?.euler_angles().2)
+    }
+
+    /// Whether every field is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.t_s, self.x, self.y, self.z, self.qx, self.qy, self.qz, self.qw].iter().all(|v| v.is_finite())
+    }
+}
+
+/// Which alignment was applied to the estimate before measuring the error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Alignment {
+    /// None: the estimate is compared in its own frame (both start at the same origin).
+    None,
+    /// Rotation about z and translation in x, y (planar rigid), least squares on positions.
+    Se2,
+    /// Rigid SE(3) Umeyama alignment on positions (no scale).
+    Se3,
+    /// Similarity Sim(3) Umeyama alignment (rotation, translation, scale).
+    Sim3,
+}
+
+/// Errors from the metric functions.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MetricsError {
+    /// Too few associated poses for the metric or alignment.
+    TooFewPoses {
+        /// Poses available.
+        got: usize,
+        /// Poses needed.
+        needed: usize,
+    },
+    /// A pose has non-finite values or a zero quaternion.
+    InvalidPose {
+        /// Its timestamp.
+        t_s: f64,
+    },
+    /// A parameter is out of range.
+    InvalidParameter(String),
+    /// The point configuration does not determine the alignment (all points coincident …).
+    Degenerate(&'static str),
+}
+
+impl fmt::Display for MetricsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::TooFewPoses { got, needed } => write!(f, "too few poses: {got} given, {needed} needed"),
+            Self::InvalidPose { t_s } => write!(f, "invalid pose at t = {t_s} s"),
+            Self::InvalidParameter(s) => write!(f, "invalid parameter: {s}"),
+            Self::Degenerate(s) => write!(f, "degenerate configuration: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for MetricsError {}
+
+/// Root mean square of a list of non-negative errors (0 for an empty list).
+pub(crate) fn rms(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// Summary statistics of per-pose errors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ErrorStats {
+    /// Root mean square.
+    pub rmse: f64,
+    /// Mean.
+    pub mean: f64,
+    /// Median.
+    pub median: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl ErrorStats {
+    /// Statistics of `v` (all zeros for an empty list).
+    pub fn of(v: &[f64]) -> Self {
+        if v.is_empty() {
+            return Self { rmse: 0.0, mean: 0.0, median: 0.0, max: 0.0 };
+        }
+        let mut s = v.to_vec();
+        s.sort_by(|a, b| a.total_cmp(b));
+        let n = s.len();
+        let median = if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) };
+        Self {
+            rmse: rms(v),
+            mean: v.iter().sum::<f64>() / n as f64,
+            median,
+            max: s[n - 1],
+        }
+    }
+}
