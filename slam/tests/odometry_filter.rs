@@ -94,7 +94,7 @@ fn constant_velocity_kf_is_consistent_and_gates_outliers() {
             kf.update(&Vector1::new(z), &h, &r, Some(1e9)).unwrap();
         }
         let e = kf.state() - x;
-        nees += e.dot(&kf.covariance().try_inverse().unwrap() * e);
+        nees += e.dot(&(kf.covariance().try_inverse().unwrap() * e));
     }
     let nees = nees / runs as f64;
     let (lo, hi) = mean_nees_bounds(2, runs, 0.95).unwrap();

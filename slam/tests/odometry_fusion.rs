@@ -48,7 +48,7 @@ struct RunStats {
     rejected_inliers: usize,
 }
 
-fn run(seed: u64, gate_probability: f64, use_direction: bool) -> RunStats {
+fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStats {
     let g = RobotGeometry::default();
     let truth_r = square(&g, 2);
     let m = DiffDriveModel::new(g, 0.0).unwrap();
@@ -108,7 +108,7 @@ fn run(seed: u64, gate_probability: f64, use_direction: bool) -> RunStats {
     }
 }
 
-fn monte_carlo(runs: usize, gate: f64, dir: bool) -> (f64, f64, f64, f64, f64, usize, usize, usize) {
+fn monte_carlo(runs: usize, gate: Option<f64>, dir: bool) -> (f64, f64, f64, f64, f64, usize, usize, usize) {
     let mut acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0);
     for k in 0..runs {
         let s = run(1000 + k as u64, gate, dir);
@@ -128,7 +128,7 @@ fn monte_carlo(runs: usize, gate: f64, dir: bool) -> (f64, f64, f64, f64, f64, u
 #[test]
 fn fusion_reduces_heading_error_and_gates_outliers() {
     let runs = 60;
-    let (dr_h, fu_h, dr_p, fu_p, nees_t, inj, rej_o, rej_i) = monte_carlo(runs, 0.99, false);
+    let (dr_h, fu_h, dr_p, fu_p, nees_t, inj, rej_o, rej_i) = monte_carlo(runs, Some(0.99), false);
     println!(
         "final heading RMSE over {runs} runs: dead reckoning {:.3} deg, fusion {:.3} deg; \
          position RMSE DR {dr_p:.4} m, fusion {fu_p:.4} m; heading NEES {nees_t:.3}; \
@@ -145,7 +145,7 @@ fn fusion_reduces_heading_error_and_gates_outliers() {
     let (lo, hi) = slam::filter::mean_nees_bounds(1, runs, 0.95).unwrap();
     assert!(nees_t > lo && nees_t < hi, "heading NEES {nees_t} not in [{lo}, {hi}]");
     // Without gating the outliers corrupt the heading.
-    let (_, fu_h_nogate, ..) = monte_carlo(runs, 1.0 - 1e-12, false);
+    let (_, fu_h_nogate, ..) = monte_carlo(runs, None, false);
     println!("fusion heading RMSE without gate: {:.3} deg", fu_h_nogate.to_degrees());
     assert!(fu_h_nogate > 2.0 * fu_h);
 }
@@ -153,8 +153,8 @@ fn fusion_reduces_heading_error_and_gates_outliers() {
 #[test]
 fn direction_updates_reduce_position_error() {
     let runs = 30;
-    let (_, fu_h, dr_p, fu_p_rot, ..) = monte_carlo(runs, 0.99, false);
-    let (_, fu_h_dir, _, fu_p_dir, ..) = monte_carlo(runs, 0.99, true);
+    let (_, fu_h, dr_p, fu_p_rot, ..) = monte_carlo(runs, Some(0.99), false);
+    let (_, fu_h_dir, _, fu_p_dir, ..) = monte_carlo(runs, Some(0.99), true);
     println!(
         "position RMSE: DR {dr_p:.4} m, rotation-only {fu_p_rot:.4} m, rotation+direction {fu_p_dir:.4} m; \
          heading {:.3} / {:.3} deg",
@@ -198,6 +198,6 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     assert!(fu.update_rotation(0.0, 0.0).is_err());
     fu.mark_keyframe().unwrap();
     assert!(matches!(fu.update_direction(0.0, 0.01), Err(SlamError::Degenerate(_))));
-    let bad = FusionConfig { gate_probability: 1.5, ..FusionConfig::default() };
+    let bad = FusionConfig { gate_probability: Some(1.5), ..FusionConfig::default() };
     assert!(OdometryFusion::new(bad, Pose2::default(), Matrix3::zeros()).is_err());
 }

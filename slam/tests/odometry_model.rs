@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use slam::filter::numerical_jacobian;
-use slam::odometry::model::{cosc, cosc_deriv, sinc, sinc_deriv, BodyIncrement};
+use slam::odometry::model::{cosc, cosc_deriv, sinc, sinc_deriv, BodyIncrement, SMALL_ANGLE};
 use slam::odometry::{DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
 use std::f64::consts::PI;
 
@@ -44,7 +44,7 @@ fn arc_update_matches_continuous_kinematics() {
 fn arc_update_equals_icc_rotation_eq_2_30() {
     // Generic case: rotate about the ICC (Eq 2.27–2.30).
     let m = model();
-    let s = Vector3::new(1.0, 2.0, -0.4);
+    let s: Vector3<f64> = Vector3::new(1.0, 2.0, -0.4);
     let rd = WheelReading::new(1.0, 10.0, 25.0);
     let (ds, dth) = m.geometry.body_increment(&rd);
     let rho = ds / dth; // Eq 2.25 (times dt)
@@ -81,18 +81,22 @@ fn special_cases_straight_in_place_and_pivot() {
 
 #[test]
 fn series_branches_are_continuous() {
-    for a in [1e-3 * (1.0 - 1e-12), 1e-3 * (1.0 + 1e-12), -1e-3 * (1.0 - 1e-12)] {
-        let b = a * (1.0 + 2e-12);
-        assert!((sinc(a) - sinc(b)).abs() < 1e-14);
-        assert!((cosc(a) - cosc(b)).abs() < 1e-14);
-        assert!((sinc_deriv(a) - sinc_deriv(b)).abs() < 1e-12);
-        assert!((cosc_deriv(a) - cosc_deriv(b)).abs() < 1e-12);
+    // At the switch-over point the series and the closed forms agree.
+    let t = SMALL_ANGLE * (1.0 - 1e-15);
+    let c = SMALL_ANGLE;
+    assert!((sinc(t) - sinc(c)).abs() < 1e-15);
+    assert!((cosc(t) - cosc(c)).abs() < 1e-15);
+    assert!((sinc_deriv(t) - sinc_deriv(c)).abs() < 1e-13);
+    assert!((cosc_deriv(t) - cosc_deriv(c)).abs() < 1e-13);
+    // Series against the closed forms inside the series range (closed forms accurate there to
+    // ~1e-16/a²) and at 0 against the limits.
+    for a in [0.049, 0.03, 0.02] {
+        assert!((sinc(a) - a.sin() / a).abs() < 1e-15);
+        assert!((cosc(a) - (1.0 - a.cos()) / a).abs() < 1e-14);
+        assert!((sinc_deriv(a) - (a * a.cos() - a.sin()) / (a * a)).abs() < 1e-12);
+        assert!((cosc_deriv(a) - (a * a.sin() - (1.0 - a.cos())) / (a * a)).abs() < 1e-12);
     }
-    // Against closed forms slightly above the threshold.
-    let a = 9.9e-4;
-    assert!((sinc(a) - a.sin() / a).abs() < 1e-15);
-    assert!((cosc(a) - (1.0 - a.cos()) / a).abs() < 1e-13);
-    assert!((sinc_deriv(a) - (a * a.cos() - a.sin()) / (a * a)).abs() < 1e-9);
+    assert_eq!((sinc(0.0), cosc(0.0), sinc_deriv(0.0), cosc_deriv(0.0)), (1.0, 0.0, 0.0, 0.5));
 }
 
 #[test]
@@ -113,12 +117,12 @@ fn jacobians_match_finite_differences() {
                 let b = BodyIncrement { ds_m: 0.0, dtheta_rad: u[2], dx_m: u[0], dy_m: u[1] };
                 DiffDriveModel::apply(&s, &b)
             };
-            let num = numerical_jacobian(f_u, &u, 1e-7);
+            let num = numerical_jacobian(f_u, &u, 1e-5);
             assert!((num - DiffDriveModel::jacobian_input(&s)).abs().max() < 1e-9, "J_i");
             // Full input Jacobian w.r.t. wheel RPM: J_i G.
             let w = Vector2::new(l, r);
             let f_w = |w: &Vector2<f64>| DiffDriveModel::apply(&s, &m.increment(&WheelReading::new(0.1, w[0], w[1])));
-            let num = numerical_jacobian(f_w, &w, 1e-6);
+            let num = numerical_jacobian(f_w, &w, 1e-4);
             let an = m.jacobian_wheels(&s, &rd);
             assert!((num - an).abs().max() < 1e-10, "J_w ({l},{r},{th}): {}", (num - an).abs().max());
         }

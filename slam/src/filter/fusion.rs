@@ -22,8 +22,8 @@
 //! over-confident (inconsistent). With the clone, `S = P_θθ + P_kk − 2P_θk + σ²` is exactly the
 //! variance of the relative-rotation innovation, so the update is consistent.
 //!
-//! Every update is gated by the χ² test `NIS ≤ χ²₁(gate_probability)`; rejected measurements
-//! leave the state unchanged and are reported in [`GateOutcome`].
+//! Every update is gated by the χ² test `NIS ≤ χ²₁(gate_probability)` (unless disabled);
+//! rejected measurements leave the state unchanged and are reported in [`GateOutcome`].
 
 use super::chi2::chi2_quantile;
 use super::ekf::ExtendedKalmanFilter;
@@ -41,9 +41,9 @@ pub struct FusionConfig {
     pub geometry: RobotGeometry,
     /// Encoder noise per wheel and window (RPM); thesis: 1.144.
     pub sigma_rpm: f64,
-    /// Probability of the χ²₁ innovation gate (e.g. 0.99); measurements with a larger NIS are
-    /// rejected.
-    pub gate_probability: f64,
+    /// Probability of the χ²₁ innovation gate (e.g. 0.99): measurements whose NIS exceeds
+    /// `χ²₁(p)` are rejected. `None` disables gating.
+    pub gate_probability: Option<f64>,
     /// Minimum keyframe-to-current baseline for a direction update (m).
     pub min_baseline_m: f64,
 }
@@ -53,7 +53,7 @@ impl Default for FusionConfig {
         Self {
             geometry: RobotGeometry::default(),
             sigma_rpm: 1.144,
-            gate_probability: 0.99,
+            gate_probability: Some(0.99),
             min_baseline_m: 0.02,
         }
     }
@@ -94,7 +94,10 @@ impl OdometryFusion {
                 reason: format!("must be positive, got {}", config.min_baseline_m),
             });
         }
-        let gate = chi2_quantile(config.gate_probability, 1)?;
+        let gate = match config.gate_probability {
+            Some(p) => chi2_quantile(p, 1)?,
+            None => f64::INFINITY,
+        };
         let v = initial.to_vector();
         let x = V6::new(v[0], v[1], v[2], v[0], v[1], v[2]);
         let mut p = M6::zeros();
@@ -131,7 +134,7 @@ impl OdometryFusion {
         self.ekf.covariance()
     }
 
-    /// χ²₁ gate threshold in use.
+    /// χ²₁ gate threshold in use (∞ when gating is disabled).
     pub fn gate_threshold(&self) -> f64 {
         self.gate
     }

@@ -30,14 +30,15 @@ use super::encoder::{RobotGeometry, WheelReading};
 use crate::error::SlamError;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector3};
 
-/// Below this |a| the Taylor series are used for sinc, cosc and their derivatives.
-const SMALL_ANGLE: f64 = 1e-3;
+/// Below this |a| the Taylor series (through a⁸) are used for sinc, cosc and their
+/// derivatives: truncation < 1e-17 there, while the closed forms lose ~1e-16/a² to cancellation.
+pub const SMALL_ANGLE: f64 = 0.05;
 
 /// `sin a / a`.
 pub fn sinc(a: f64) -> f64 {
     if a.abs() < SMALL_ANGLE {
         let a2 = a * a;
-        1.0 - a2 / 6.0 * (1.0 - a2 / 20.0)
+        1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0)))
     } else {
         a.sin() / a
     }
@@ -47,7 +48,7 @@ pub fn sinc(a: f64) -> f64 {
 pub fn cosc(a: f64) -> f64 {
     if a.abs() < SMALL_ANGLE {
         let a2 = a * a;
-        a / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0))
+        a / 2.0 * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))))
     } else {
         (1.0 - a.cos()) / a
     }
@@ -57,7 +58,8 @@ pub fn cosc(a: f64) -> f64 {
 pub fn sinc_deriv(a: f64) -> f64 {
     if a.abs() < SMALL_ANGLE {
         let a2 = a * a;
-        -a / 3.0 + a * a2 / 30.0
+        // −a/3 + a³/30 − a⁵/840 + a⁷/45360 − a⁹/3991680
+        a * (-1.0 / 3.0 + a2 * (1.0 / 30.0 + a2 * (-1.0 / 840.0 + a2 * (1.0 / 45_360.0 - a2 / 3_991_680.0))))
     } else {
         (a * a.cos() - a.sin()) / (a * a)
     }
@@ -67,7 +69,8 @@ pub fn sinc_deriv(a: f64) -> f64 {
 pub fn cosc_deriv(a: f64) -> f64 {
     if a.abs() < SMALL_ANGLE {
         let a2 = a * a;
-        0.5 - a2 / 8.0 + a2 * a2 / 144.0
+        // 1/2 − a²/8 + a⁴/144 − a⁶/5760 + a⁸/403200
+        0.5 + a2 * (-1.0 / 8.0 + a2 * (1.0 / 144.0 + a2 * (-1.0 / 5_760.0 + a2 / 403_200.0)))
     } else {
         (a * a.sin() - (1.0 - a.cos())) / (a * a)
     }

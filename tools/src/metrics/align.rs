@@ -11,15 +11,16 @@ use super::{Alignment, MetricsError};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// The transform applied to estimate points: `p ↦ scale · rotation · p + translation`.
+/// The transform applied to estimate points: `p ↦ scale · R · p + t` (stored as plain arrays so
+/// that results serialise without nalgebra's serde feature).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AlignmentTransform {
     /// The alignment that produced it.
     pub alignment: Alignment,
-    /// Rotation matrix.
-    pub rotation: Matrix3<f64>,
-    /// Translation (m).
-    pub translation: Vector3<f64>,
+    /// Rotation matrix `R`, row-major.
+    pub rotation_rows: [[f64; 3]; 3],
+    /// Translation `t` (m).
+    pub translation_m: [f64; 3],
     /// Scale (1 unless [`Alignment::Sim3`]).
     pub scale: f64,
 }
@@ -27,22 +28,39 @@ pub struct AlignmentTransform {
 impl AlignmentTransform {
     /// The identity (used for [`Alignment::None`]).
     pub fn identity() -> Self {
+        Self::new(Alignment::None, Matrix3::identity(), Vector3::zeros(), 1.0)
+    }
+
+    /// From nalgebra parts.
+    pub fn new(alignment: Alignment, rotation: Matrix3<f64>, translation: Vector3<f64>, scale: f64) -> Self {
+        let r = |i: usize| [rotation[(i, 0)], rotation[(i, 1)], rotation[(i, 2)]];
         Self {
-            alignment: Alignment::None,
-            rotation: Matrix3::identity(),
-            translation: Vector3::zeros(),
-            scale: 1.0,
+            alignment,
+            rotation_rows: [r(0), r(1), r(2)],
+            translation_m: [translation[0], translation[1], translation[2]],
+            scale,
         }
+    }
+
+    /// Rotation `R`.
+    pub fn rotation(&self) -> Matrix3<f64> {
+        let r = &self.rotation_rows;
+        Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
+    }
+
+    /// Translation `t` (m).
+    pub fn translation(&self) -> Vector3<f64> {
+        Vector3::from(self.translation_m)
     }
 
     /// Applies the transform to a point.
     pub fn apply(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        self.rotation * p * self.scale + self.translation
+        self.rotation() * p * self.scale + self.translation()
     }
 
     /// Applies the transform to a pose `w_T_b`: rotation `R · R_b`, position `s R p + t`.
     pub fn apply_pose(&self, pose: &Isometry3<f64>) -> Isometry3<f64> {
-        let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation));
+        let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation()));
         Isometry3::from_parts(Translation3::from(self.apply(&pose.translation.vector)), r * pose.rotation)
     }
 }
@@ -97,7 +115,7 @@ pub fn align_points(
         let rotation = *Rotation3::from_axis_angle(&Vector3::z_axis(), phi).matrix();
         let mut translation = mu_y - rotation * mu_x;
         translation[2] = 0.0;
-        return Ok(AlignmentTransform { alignment, rotation, translation, scale: 1.0 });
+        return Ok(AlignmentTransform::new(alignment, rotation, translation, 1.0));
     }
     let mut sigma = Matrix3::zeros();
     let mut var_x = 0.0;
@@ -133,7 +151,7 @@ pub fn align_points(
         1.0
     };
     let translation = mu_y - rotation * mu_x * scale;
-    Ok(AlignmentTransform { alignment, rotation, translation, scale })
+    Ok(AlignmentTransform::new(alignment, rotation, translation, scale))
 }
 
 #[cfg(test)]
@@ -156,14 +174,14 @@ mod tests {
         let src = cloud();
         let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
         let a = align_points(&src, &dst, Alignment::Se3).unwrap();
-        assert!((a.rotation - r.matrix()).abs().max() < 1e-12);
-        assert!((a.translation - t).abs().max() < 1e-12);
+        assert!((a.rotation() - r.matrix()).abs().max() < 1e-12);
+        assert!((a.translation() - t).abs().max() < 1e-12);
         assert_eq!(a.scale, 1.0);
         let dst_s: Vec<_> = src.iter().map(|p| r * p * 0.8 + t).collect();
         let b = align_points(&src, &dst_s, Alignment::Sim3).unwrap();
         assert!((b.scale - 0.8).abs() < 1e-12);
-        assert!((b.rotation - r.matrix()).abs().max() < 1e-12);
-        assert!((b.translation - t).abs().max() < 1e-12);
+        assert!((b.rotation() - r.matrix()).abs().max() < 1e-12);
+        assert!((b.translation() - t).abs().max() < 1e-12);
     }
 
     #[test]
@@ -174,11 +192,11 @@ mod tests {
         let t = Vector3::new(0.2, 0.3, 0.0);
         let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
         let a = align_points(&src, &dst, Alignment::Se3).unwrap();
-        assert!((a.rotation.determinant() - 1.0).abs() < 1e-12);
-        assert!((a.rotation - r.matrix()).abs().max() < 1e-12);
+        assert!((a.rotation().determinant() - 1.0).abs() < 1e-12);
+        assert!((a.rotation() - r.matrix()).abs().max() < 1e-12);
         let b = align_points(&src, &dst, Alignment::Se2).unwrap();
-        assert!((b.rotation - r.matrix()).abs().max() < 1e-12);
-        assert!((b.translation - t).abs().max() < 1e-12);
+        assert!((b.rotation() - r.matrix()).abs().max() < 1e-12);
+        assert!((b.translation() - t).abs().max() < 1e-12);
     }
 
     #[test]

@@ -91,8 +91,8 @@ mod tests {
             assert_eq!(res.n, 50);
             assert!(res.translation_m.rmse < 1e-12, "{al:?} {}", res.translation_m.rmse);
             assert!(res.rotation_rad.max < 1e-7); // angle_to ~ sqrt(eps) resolution
-            assert!((res.transform.rotation - r.to_rotation_matrix().matrix()).abs().max() < 1e-12);
-            assert!((res.transform.translation - t).abs().max() < 1e-12);
+            assert!((res.transform.rotation() - r.to_rotation_matrix().matrix()).abs().max() < 1e-12);
+            assert!((res.transform.translation() - t).abs().max() < 1e-12);
             assert!((res.transform.scale - 1.0).abs() < 1e-12);
         }
         // Unaligned ATE is large.
@@ -113,8 +113,8 @@ mod tests {
         let res = ate(&est, &gt, 0.0, Alignment::Se2).unwrap();
         assert!(res.translation_m.rmse < 1e-12);
         let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), phi);
-        assert!((res.transform.rotation - rz.matrix()).abs().max() < 1e-12);
-        assert!((res.transform.translation - Vector3::new(tx, ty, 0.0)).abs().max() < 1e-12);
+        assert!((res.transform.rotation() - rz.matrix()).abs().max() < 1e-12);
+        assert!((res.transform.translation() - Vector3::new(tx, ty, 0.0)).abs().max() < 1e-12);
     }
 
     #[test]
@@ -131,7 +131,7 @@ mod tests {
         assert_eq!(r.translation_m.max, 1.0);
         // SE(2): symmetric about x = 1, so φ = 0 and t = (0, 1/3): errors 1/3, 2/3, 1/3.
         let a = ate(&est, &gt, 0.0, Alignment::Se2).unwrap();
-        assert!((a.transform.translation - Vector3::new(0.0, 1.0 / 3.0, 0.0)).abs().max() < 1e-15);
+        assert!((a.transform.translation() - Vector3::new(0.0, 1.0 / 3.0, 0.0)).abs().max() < 1e-15);
         let expect = ((1.0 / 9.0 + 4.0 / 9.0 + 1.0 / 9.0) / 3.0f64).sqrt();
         assert!((a.translation_m.rmse - expect).abs() < 1e-15);
         // Heading error of 0.1 rad on every pose.

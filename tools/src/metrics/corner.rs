@@ -15,8 +15,19 @@ use serde::{Deserialize, Serialize};
 pub struct Corner {
     /// Time at which the robot is at the corner (s).
     pub t_s: f64,
-    /// Ground-truth position (m).
-    pub position: Vector3<f64>,
+    /// Ground-truth world x (m).
+    pub x: f64,
+    /// Ground-truth world y (m).
+    pub y: f64,
+    /// Ground-truth world z (m).
+    pub z: f64,
+}
+
+impl Corner {
+    /// Ground-truth position.
+    pub fn position(&self) -> Vector3<f64> {
+        Vector3::new(self.x, self.y, self.z)
+    }
 }
 
 /// Corner RMSE result.
@@ -54,7 +65,7 @@ pub fn corner_rmse(est: &[TimedPose], corners: &[Corner], max_dt_s: f64, alignme
         )));
     }
     let src: Vec<Vector3<f64>> = pairs.iter().map(|&(_, j)| sorted[j].position()).collect();
-    let dst: Vec<Vector3<f64>> = pairs.iter().map(|&(i, _)| corners[i].position).collect();
+    let dst: Vec<Vector3<f64>> = pairs.iter().map(|&(i, _)| corners[i].position()).collect();
     let transform = align_points(&src, &dst, alignment)?;
     let errors_m: Vec<f64> = src.iter().zip(&dst).map(|(s, d)| (d - transform.apply(s)).norm()).collect();
     Ok(CornerResult {
@@ -108,7 +119,7 @@ mod tests {
         // Four corners of a 1 m square; estimate off by (0.03, 0), (0, 0.04), (0, 0), (0.03, 0.04).
         let gt = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
         let off = [(0.03, 0.0), (0.0, 0.04), (0.0, 0.0), (0.03, 0.04)];
-        let corners: Vec<Corner> = gt.iter().enumerate().map(|(i, &(x, y))| Corner { t_s: 10.0 * i as f64, position: Vector3::new(x, y, 0.0) }).collect();
+        let corners: Vec<Corner> = gt.iter().enumerate().map(|(i, &(x, y))| Corner { t_s: 10.0 * i as f64, x, y, z: 0.0 }).collect();
         let est: Vec<TimedPose> = gt.iter().zip(off).enumerate()
             .map(|(i, (&(x, y), (dx, dy)))| TimedPose::from_se2(10.0 * i as f64 + 0.01, x + dx, y + dy, 0.0))
             .collect();
