@@ -1,6 +1,8 @@
 //! Kalman filter (Eq 3.14–3.20) and EKF (Eq 3.21–3.27) against analytic results.
 
-use nalgebra::{Matrix1, Matrix2, Matrix3, Matrix3x2, RowVector2, SMatrix, Vector1, Vector2, Vector3};
+use nalgebra::{
+    Matrix1, Matrix2, Matrix3, Matrix3x2, RowVector2, SMatrix, Vector1, Vector2, Vector3,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -14,7 +16,14 @@ fn scalar_random_walk_reaches_analytic_steady_state() {
     let mut gain = 0.0;
     for _ in 0..200 {
         kf.predict(&Matrix1::new(1.0), &Matrix1::new(q)).unwrap();
-        let rep = kf.update(&Vector1::new(0.0), &Matrix1::new(1.0), &Matrix1::new(r), None).unwrap();
+        let rep = kf
+            .update(
+                &Vector1::new(0.0),
+                &Matrix1::new(1.0),
+                &Matrix1::new(r),
+                None,
+            )
+            .unwrap();
         gain = rep.gain[0];
     }
     let p_prior = 0.5 * (q + (q * q + 4.0 * q * r).sqrt());
@@ -36,14 +45,24 @@ fn constant_velocity_gain_matches_alpha_beta_steady_state() {
     let mut w = Vector2::zeros();
     for _ in 0..5000 {
         kf.predict(&f, &q).unwrap();
-        w = kf.update(&Vector1::new(0.0), &h, &Matrix1::new(sr * sr), None).unwrap().gain.column(0).into_owned();
+        w = kf
+            .update(&Vector1::new(0.0), &h, &Matrix1::new(sr * sr), None)
+            .unwrap()
+            .gain
+            .column(0)
+            .into_owned();
     }
     let lam = sa * t * t / sr;
     let root = (lam * lam + 8.0 * lam).sqrt();
     let alpha = -(lam * lam + 8.0 * lam - (lam + 4.0) * root) / 8.0;
     let beta = (lam * lam + 4.0 * lam - lam * root) / 4.0;
     assert!((w[0] - alpha).abs() < 1e-10, "alpha {} vs {alpha}", w[0]);
-    assert!((w[1] - beta / t).abs() < 1e-9, "beta/T {} vs {}", w[1], beta / t);
+    assert!(
+        (w[1] - beta / t).abs() < 1e-9,
+        "beta/T {} vs {}",
+        w[1],
+        beta / t
+    );
 }
 
 #[test]
@@ -52,14 +71,19 @@ fn static_kf_equals_batch_least_squares() {
     let p0 = Matrix2::new(4.0, 0.5, 0.5, 2.0);
     let x0 = Vector2::new(1.0, -1.0);
     let mut kf = KalmanFilter::<2>::new(x0, p0).unwrap();
-    let hs = [RowVector2::new(1.0, 2.0), RowVector2::new(-0.5, 1.0), RowVector2::new(3.0, 0.1)];
+    let hs = [
+        RowVector2::new(1.0, 2.0),
+        RowVector2::new(-0.5, 1.0),
+        RowVector2::new(3.0, 0.1),
+    ];
     let zs = [0.7, -2.0, 4.0];
     let rs = [0.3, 0.1, 2.0];
     let mut info = p0.try_inverse().unwrap();
     let mut eta = info * x0;
     for ((h, z), r) in hs.iter().zip(zs).zip(rs) {
         kf.predict(&Matrix2::identity(), &Matrix2::zeros()).unwrap();
-        kf.update(&Vector1::new(z), h, &Matrix1::new(r), None).unwrap();
+        kf.update(&Vector1::new(z), h, &Matrix1::new(r), None)
+            .unwrap();
         info += h.transpose() * h / r;
         eta += h.transpose() * z / r;
     }
@@ -84,7 +108,10 @@ fn constant_velocity_kf_is_consistent_and_gates_outliers() {
     let mut nees = 0.0;
     for _ in 0..runs {
         let p0 = Matrix2::new(1.0, 0.0, 0.0, 1.0);
-        let truth0 = Vector2::new(Normal::new(0.0, 1.0).unwrap().sample(&mut rng), Normal::new(0.0, 1.0).unwrap().sample(&mut rng));
+        let truth0 = Vector2::new(
+            Normal::new(0.0, 1.0).unwrap().sample(&mut rng),
+            Normal::new(0.0, 1.0).unwrap().sample(&mut rng),
+        );
         let mut x = truth0;
         let mut kf = KalmanFilter::<2>::new(Vector2::zeros(), p0).unwrap();
         for _ in 0..50 {
@@ -103,13 +130,19 @@ fn constant_velocity_kf_is_consistent_and_gates_outliers() {
     // Gate: a 100σ outlier is rejected and leaves the state untouched.
     let mut kf = KalmanFilter::<2>::new(Vector2::zeros(), Matrix2::identity() * 0.01).unwrap();
     let before = kf.clone();
-    let rep = kf.update(&Vector1::new(100.0), &h, &r, Some(6.635)).unwrap();
+    let rep = kf
+        .update(&Vector1::new(100.0), &h, &r, Some(6.635))
+        .unwrap();
     assert!(!rep.accepted && rep.nis > 1e4);
     assert_eq!(kf, before);
     // Bad input: non-PSD R, singular S.
-    assert!(kf.update(&Vector1::new(0.0), &h, &Matrix1::new(-1.0), None).is_err());
+    assert!(kf
+        .update(&Vector1::new(0.0), &h, &Matrix1::new(-1.0), None)
+        .is_err());
     let mut z = KalmanFilter::<2>::new(Vector2::zeros(), Matrix2::zeros()).unwrap();
-    assert!(z.update(&Vector1::new(0.0), &h, &Matrix1::new(0.0), None).is_err());
+    assert!(z
+        .update(&Vector1::new(0.0), &h, &Matrix1::new(0.0), None)
+        .is_err());
 }
 
 /// Range–bearing to two landmarks from a planar pose (x, y, θ), with its analytic Jacobian.
@@ -152,7 +185,8 @@ fn ekf_with_linear_models_equals_kf() {
     let h = RowVector2::new(1.0, 0.5);
     let r = Matrix1::new(0.2);
     let mut kf = KalmanFilter::<2>::new(Vector2::new(1.0, 2.0), Matrix2::identity()).unwrap();
-    let mut ekf = ExtendedKalmanFilter::<2>::new(Vector2::new(1.0, 2.0), Matrix2::identity()).unwrap();
+    let mut ekf =
+        ExtendedKalmanFilter::<2>::new(Vector2::new(1.0, 2.0), Matrix2::identity()).unwrap();
     for i in 0..20 {
         let z = Vector1::new(0.3 * i as f64);
         kf.predict(&f, &q).unwrap();
@@ -168,12 +202,17 @@ fn ekf_with_linear_models_equals_kf() {
 fn ekf_range_bearing_localization() {
     // Exact data: noise-free controls and measurements keep the EKF on the truth.
     // Noisy data: Monte-Carlo NEES within a loose band (EKF linearisation), errors ≪ prior.
-    let lms = [Vector2::new(4.0, 0.0), Vector2::new(0.0, 4.0), Vector2::new(-3.0, -3.0)];
+    let lms = [
+        Vector2::new(4.0, 0.0),
+        Vector2::new(0.0, 4.0),
+        Vector2::new(-3.0, -3.0),
+    ];
     let (sr, sb) = (0.05, 0.02);
     let r = Matrix2::new(sr * sr, 0.0, 0.0, sb * sb);
     let qu = Matrix2::new(0.01f64.powi(2), 0.0, 0.0, 0.005f64.powi(2));
     let u = Vector2::new(0.1, 0.05);
-    let resid = |a: &Vector2<f64>, b: &Vector2<f64>| Vector2::new(a[0] - b[0], wrap_angle(a[1] - b[1]));
+    let resid =
+        |a: &Vector2<f64>, b: &Vector2<f64>| Vector2::new(a[0] - b[0], wrap_angle(a[1] - b[1]));
     // exact
     let mut truth = Vector3::new(0.0, 0.0, 0.0);
     let mut ekf = ExtendedKalmanFilter::<3>::new(truth, Matrix3::identity() * 1e-6).unwrap();
@@ -181,10 +220,19 @@ fn ekf_range_bearing_localization() {
         let (xn, _, b) = unicycle(&truth, &u);
         truth = xn;
         let q = b * qu * b.transpose();
-        ekf.predict(|s| unicycle(s, &u).0, |s| unicycle(s, &u).1, &q).unwrap();
+        ekf.predict(|s| unicycle(s, &u).0, |s| unicycle(s, &u).1, &q)
+            .unwrap();
         for lm in &lms {
             let z = range_bearing(&truth, lm).0;
-            ekf.update_with_residual(&z, |s| range_bearing(s, lm).0, |s| range_bearing(s, lm).1, &r, None, resid).unwrap();
+            ekf.update_with_residual(
+                &z,
+                |s| range_bearing(s, lm).0,
+                |s| range_bearing(s, lm).1,
+                &r,
+                None,
+                resid,
+            )
+            .unwrap();
         }
     }
     let e = ekf.state() - truth;
@@ -198,16 +246,34 @@ fn ekf_range_bearing_localization() {
     for _ in 0..runs {
         let mut truth = Vector3::new(0.0, 0.0, 0.0);
         let p0 = Matrix3::identity() * 0.01;
-        let x0 = Vector3::new(0.1 * n01.sample(&mut rng), 0.1 * n01.sample(&mut rng), 0.1 * n01.sample(&mut rng));
+        let x0 = Vector3::new(
+            0.1 * n01.sample(&mut rng),
+            0.1 * n01.sample(&mut rng),
+            0.1 * n01.sample(&mut rng),
+        );
         let mut ekf = ExtendedKalmanFilter::<3>::new(x0, p0).unwrap();
         for _ in 0..60 {
             let un = u + Vector2::new(0.01 * n01.sample(&mut rng), 0.005 * n01.sample(&mut rng));
             truth = unicycle(&truth, &un).0;
             let b = unicycle(ekf.state(), &u).2;
-            ekf.predict(|s| unicycle(s, &u).0, |s| unicycle(s, &u).1, &(b * qu * b.transpose())).unwrap();
+            ekf.predict(
+                |s| unicycle(s, &u).0,
+                |s| unicycle(s, &u).1,
+                &(b * qu * b.transpose()),
+            )
+            .unwrap();
             for lm in &lms {
-                let z = range_bearing(&truth, lm).0 + Vector2::new(sr * n01.sample(&mut rng), sb * n01.sample(&mut rng));
-                ekf.update_with_residual(&z, |s| range_bearing(s, lm).0, |s| range_bearing(s, lm).1, &r, None, resid).unwrap();
+                let z = range_bearing(&truth, lm).0
+                    + Vector2::new(sr * n01.sample(&mut rng), sb * n01.sample(&mut rng));
+                ekf.update_with_residual(
+                    &z,
+                    |s| range_bearing(s, lm).0,
+                    |s| range_bearing(s, lm).1,
+                    &r,
+                    None,
+                    resid,
+                )
+                .unwrap();
             }
         }
         let mut e = ekf.state() - truth;

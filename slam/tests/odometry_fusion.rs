@@ -8,7 +8,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use slam::filter::{numerical_jacobian, FusionConfig, OdometryFusion};
-use slam::odometry::{wrap_angle, DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::odometry::{
+    wrap_angle, DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading,
+};
 use slam::SlamError;
 use std::f64::consts::FRAC_PI_2;
 
@@ -55,7 +57,10 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
     let vo = Normal::new(0.0, SIGMA_VO).unwrap();
-    let cfg = FusionConfig { gate_probability, ..FusionConfig::default() };
+    let cfg = FusionConfig {
+        gate_probability,
+        ..FusionConfig::default()
+    };
     let mut dr = DeadReckoning::new(g, SIGMA_RPM, Pose2::default()).unwrap();
     let mut fu = OdometryFusion::new(cfg, Pose2::default(), Matrix3::zeros()).unwrap();
     let mut truth = Pose2::default().to_vector();
@@ -63,12 +68,20 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let (mut injected, mut rej_out, mut rej_in) = (0, 0, 0);
     for (i, rd) in truth_r.iter().enumerate() {
         truth = DiffDriveModel::apply(&truth, &m.increment(rd));
-        let meas = WheelReading::new(rd.dt_s, rd.left_rpm + enc.sample(&mut rng), rd.right_rpm + enc.sample(&mut rng));
+        let meas = WheelReading::new(
+            rd.dt_s,
+            rd.left_rpm + enc.sample(&mut rng),
+            rd.right_rpm + enc.sample(&mut rng),
+        );
         dr.update(&meas).unwrap();
         fu.predict(&meas).unwrap();
         if (i + 1) % 10 == 0 {
             let outlier = rng.random::<f64>() < 0.05;
-            let err = if outlier { 0.2 + 0.3 * rng.random::<f64>() } else { vo.sample(&mut rng) };
+            let err = if outlier {
+                0.2 + 0.3 * rng.random::<f64>()
+            } else {
+                vo.sample(&mut rng)
+            };
             let z = wrap_angle(truth[2] - truth_kf[2] + err);
             let out = fu.update_rotation(z, SIGMA_VO).unwrap();
             injected += outlier as usize;
@@ -108,7 +121,11 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     }
 }
 
-fn monte_carlo(runs: usize, gate: Option<f64>, dir: bool) -> (f64, f64, f64, f64, f64, usize, usize, usize) {
+fn monte_carlo(
+    runs: usize,
+    gate: Option<f64>,
+    dir: bool,
+) -> (f64, f64, f64, f64, f64, usize, usize, usize) {
     let mut acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0);
     for k in 0..runs {
         let s = run(1000 + k as u64, gate, dir);
@@ -122,7 +139,16 @@ fn monte_carlo(runs: usize, gate: Option<f64>, dir: bool) -> (f64, f64, f64, f64
         acc.7 += s.rejected_inliers;
     }
     let n = runs as f64;
-    ((acc.0 / n).sqrt(), (acc.1 / n).sqrt(), (acc.2 / n).sqrt(), (acc.3 / n).sqrt(), acc.4 / n, acc.5, acc.6, acc.7)
+    (
+        (acc.0 / n).sqrt(),
+        (acc.1 / n).sqrt(),
+        (acc.2 / n).sqrt(),
+        (acc.3 / n).sqrt(),
+        acc.4 / n,
+        acc.5,
+        acc.6,
+        acc.7,
+    )
 }
 
 #[test]
@@ -143,10 +169,16 @@ fn fusion_reduces_heading_error_and_gates_outliers() {
     assert!((rej_i as f64) < 0.03 * 55.0 * runs as f64);
     // Heading NEES (1 DOF) over the runs: consistent (χ²_60 95 % bounds ≈ [0.69, 1.39]).
     let (lo, hi) = slam::filter::mean_nees_bounds(1, runs, 0.95).unwrap();
-    assert!(nees_t > lo && nees_t < hi, "heading NEES {nees_t} not in [{lo}, {hi}]");
+    assert!(
+        nees_t > lo && nees_t < hi,
+        "heading NEES {nees_t} not in [{lo}, {hi}]"
+    );
     // Without gating the outliers corrupt the heading.
     let (_, fu_h_nogate, ..) = monte_carlo(runs, None, false);
-    println!("fusion heading RMSE without gate: {:.3} deg", fu_h_nogate.to_degrees());
+    println!(
+        "fusion heading RMSE without gate: {:.3} deg",
+        fu_h_nogate.to_degrees()
+    );
     assert!(fu_h_nogate > 2.0 * fu_h);
 }
 
@@ -169,7 +201,13 @@ fn measurement_jacobians_match_finite_differences() {
     let s = SVector::<f64, 6>::from_row_slice(&[1.2, 0.4, 0.3, 0.2, -0.1, -0.2]);
     let models = OdometryFusion::measurement_models(&s);
     for (k, (_, jac)) in models.iter().enumerate() {
-        let num = numerical_jacobian(|x: &SVector<f64, 6>| SVector::<f64, 1>::new(OdometryFusion::measurement_models(x)[k].0), &s, 1e-6);
+        let num = numerical_jacobian(
+            |x: &SVector<f64, 6>| {
+                SVector::<f64, 1>::new(OdometryFusion::measurement_models(x)[k].0)
+            },
+            &s,
+            1e-6,
+        );
         assert!((num - jac).abs().max() < 1e-9, "model {k}");
     }
 }
@@ -179,14 +217,17 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     // Exact encoders and exact VO: the filter stays on the truth to machine precision.
     let g = RobotGeometry::default();
     let m = DiffDriveModel::new(g, 0.0).unwrap();
-    let mut fu = OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
+    let mut fu =
+        OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
     let mut truth = Pose2::default().to_vector();
     let mut kf = truth;
     for (i, rd) in square(&g, 1).iter().enumerate() {
         truth = DiffDriveModel::apply(&truth, &m.increment(rd));
         fu.predict(rd).unwrap();
         if (i + 1) % 10 == 0 {
-            let out = fu.update_rotation(wrap_angle(truth[2] - kf[2]), SIGMA_VO).unwrap();
+            let out = fu
+                .update_rotation(wrap_angle(truth[2] - kf[2]), SIGMA_VO)
+                .unwrap();
             assert!(out.accepted && out.innovation_rad.abs() < 1e-12);
             fu.mark_keyframe().unwrap();
             kf = truth;
@@ -197,7 +238,13 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     assert!(fu.update_rotation(f64::NAN, 0.01).is_err());
     assert!(fu.update_rotation(0.0, 0.0).is_err());
     fu.mark_keyframe().unwrap();
-    assert!(matches!(fu.update_direction(0.0, 0.01), Err(SlamError::Degenerate(_))));
-    let bad = FusionConfig { gate_probability: Some(1.5), ..FusionConfig::default() };
+    assert!(matches!(
+        fu.update_direction(0.0, 0.01),
+        Err(SlamError::Degenerate(_))
+    ));
+    let bad = FusionConfig {
+        gate_probability: Some(1.5),
+        ..FusionConfig::default()
+    };
     assert!(OdometryFusion::new(bad, Pose2::default(), Matrix3::zeros()).is_err());
 }

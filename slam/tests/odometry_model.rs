@@ -12,7 +12,12 @@ fn model() -> DiffDriveModel {
 }
 
 /// Integrates the continuous kinematics ẋ = v cos θ, ẏ = v sin θ, θ̇ = ω with many Euler substeps.
-fn fine_integration(g: &RobotGeometry, s: Vector3<f64>, r: &WheelReading, n: usize) -> Vector3<f64> {
+fn fine_integration(
+    g: &RobotGeometry,
+    s: Vector3<f64>,
+    r: &WheelReading,
+    n: usize,
+) -> Vector3<f64> {
     let (ds, dth) = g.body_increment(r);
     let (v, w) = (ds / r.dt_s, dth / r.dt_s);
     let h = r.dt_s / n as f64;
@@ -31,7 +36,14 @@ fn fine_integration(g: &RobotGeometry, s: Vector3<f64>, r: &WheelReading, n: usi
 fn arc_update_matches_continuous_kinematics() {
     let m = model();
     let s = Vector3::new(0.3, -0.2, 0.7);
-    for (l, r) in [(20.0, 20.0), (20.0, -20.0), (0.0, 20.0), (15.0, 25.0), (-5.0, 30.0), (20.0, 20.0 + 1e-9)] {
+    for (l, r) in [
+        (20.0, 20.0),
+        (20.0, -20.0),
+        (0.0, 20.0),
+        (15.0, 25.0),
+        (-5.0, 30.0),
+        (20.0, 20.0 + 1e-9),
+    ] {
         let rd = WheelReading::new(0.5, l, r);
         let exact = DiffDriveModel::apply(&s, &m.increment(&rd));
         let fine = fine_integration(&m.geometry, s, &rd, 20_000);
@@ -96,35 +108,59 @@ fn series_branches_are_continuous() {
         assert!((sinc_deriv(a) - (a * a.cos() - a.sin()) / (a * a)).abs() < 1e-12);
         assert!((cosc_deriv(a) - (a * a.sin() - (1.0 - a.cos())) / (a * a)).abs() < 1e-12);
     }
-    assert_eq!((sinc(0.0), cosc(0.0), sinc_deriv(0.0), cosc_deriv(0.0)), (1.0, 0.0, 0.0, 0.5));
+    assert_eq!(
+        (sinc(0.0), cosc(0.0), sinc_deriv(0.0), cosc_deriv(0.0)),
+        (1.0, 0.0, 0.0, 0.5)
+    );
 }
 
 #[test]
 fn jacobians_match_finite_differences() {
     let m = model();
-    for (l, r) in [(20.0, 20.0), (-20.0, 20.0), (12.0, 27.0), (0.0, 20.0), (20.0, 20.0 + 1e-4)] {
+    for (l, r) in [
+        (20.0, 20.0),
+        (-20.0, 20.0),
+        (12.0, 27.0),
+        (0.0, 20.0),
+        (20.0, 20.0 + 1e-4),
+    ] {
         let rd = WheelReading::new(0.1, l, r);
         for th in [0.0, 0.9, -2.5, 3.0] {
             let s = Vector3::new(0.4, -1.1, th);
             let inc = m.increment(&rd);
             // J_s (Eq 5.4)
-            let num = numerical_jacobian(|x: &Vector3<f64>| DiffDriveModel::apply(x, &inc), &s, 1e-6);
+            let num =
+                numerical_jacobian(|x: &Vector3<f64>| DiffDriveModel::apply(x, &inc), &s, 1e-6);
             let js = DiffDriveModel::jacobian_state(&s, &inc);
             assert!((num - js).abs().max() < 1e-9, "J_s ({l},{r},{th})");
             // J_i (Eq 5.5) w.r.t. the body increment (v_x, v_y, Δθ).
             let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
             let f_u = |u: &Vector3<f64>| {
-                let b = BodyIncrement { ds_m: 0.0, dtheta_rad: u[2], dx_m: u[0], dy_m: u[1] };
+                let b = BodyIncrement {
+                    ds_m: 0.0,
+                    dtheta_rad: u[2],
+                    dx_m: u[0],
+                    dy_m: u[1],
+                };
                 DiffDriveModel::apply(&s, &b)
             };
             let num = numerical_jacobian(f_u, &u, 1e-5);
-            assert!((num - DiffDriveModel::jacobian_input(&s)).abs().max() < 1e-9, "J_i");
+            assert!(
+                (num - DiffDriveModel::jacobian_input(&s)).abs().max() < 1e-9,
+                "J_i"
+            );
             // Full input Jacobian w.r.t. wheel RPM: J_i G.
             let w = Vector2::new(l, r);
-            let f_w = |w: &Vector2<f64>| DiffDriveModel::apply(&s, &m.increment(&WheelReading::new(0.1, w[0], w[1])));
+            let f_w = |w: &Vector2<f64>| {
+                DiffDriveModel::apply(&s, &m.increment(&WheelReading::new(0.1, w[0], w[1])))
+            };
             let num = numerical_jacobian(f_w, &w, 1e-4);
             let an = m.jacobian_wheels(&s, &rd);
-            assert!((num - an).abs().max() < 1e-10, "J_w ({l},{r},{th}): {}", (num - an).abs().max());
+            assert!(
+                (num - an).abs().max() < 1e-10,
+                "J_w ({l},{r},{th}): {}",
+                (num - an).abs().max()
+            );
         }
     }
 }
@@ -171,5 +207,11 @@ fn bad_input_is_rejected_without_changing_state() {
     assert_eq!(dr, before);
     assert!(DeadReckoning::new(RobotGeometry::default(), -1.0, Pose2::default()).is_err());
     let bad_cov = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0);
-    assert!(DeadReckoning::with_covariance(RobotGeometry::default(), 1.0, Pose2::default(), bad_cov).is_err());
+    assert!(DeadReckoning::with_covariance(
+        RobotGeometry::default(),
+        1.0,
+        Pose2::default(),
+        bad_cov
+    )
+    .is_err());
 }

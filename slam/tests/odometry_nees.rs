@@ -64,7 +64,11 @@ fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Pose2) {
         let mut dr = DeadReckoning::new(g, assumed_sigma, Pose2::default()).unwrap();
         let mut mi = 0;
         for (i, rd) in truth_r.iter().enumerate() {
-            let meas = WheelReading::new(rd.dt_s, rd.left_rpm + noise.sample(&mut rng), rd.right_rpm + noise.sample(&mut rng));
+            let meas = WheelReading::new(
+                rd.dt_s,
+                rd.left_rpm + noise.sample(&mut rng),
+                rd.right_rpm + noise.sample(&mut rng),
+            );
             let (pose, cov) = dr.update(&meas).unwrap();
             if mi < marks.len() && i + 1 == marks[mi] {
                 let e = pose.error_to(&Pose2::from_vector(&truth[i + 1]));
@@ -89,12 +93,23 @@ fn dead_reckoning_nees_within_95_percent_chi2_bounds() {
     assert!((lo - wh_lo).abs() < 1e-3 && (hi - wh_hi).abs() < 1e-3);
     println!("95% bounds of mean NEES (3 DOF x {RUNS} runs): [{lo:.4}, {hi:.4}] (Wilson-Hilferty [{wh_lo:.4}, {wh_hi:.4}])");
     for (k, (v, m)) in nees.iter().zip(&marks).enumerate() {
-        let what = if k % 2 == 0 { "after straight" } else { "after turn" };
-        println!("segment {} {what} (reading {m}): mean NEES = {v:.4}", k / 2 + 1);
+        let what = if k % 2 == 0 {
+            "after straight"
+        } else {
+            "after turn"
+        };
+        println!(
+            "segment {} {what} (reading {m}): mean NEES = {v:.4}",
+            k / 2 + 1
+        );
     }
     // Checked poses: end of first straight, after first turn, half way, and the final pose.
     for k in [0, 1, 3, 5, 7] {
-        assert!(nees[k] > lo && nees[k] < hi, "mark {k}: NEES {} outside [{lo}, {hi}]", nees[k]);
+        assert!(
+            nees[k] > lo && nees[k] < hi,
+            "mark {k}: NEES {} outside [{lo}, {hi}]",
+            nees[k]
+        );
     }
 }
 

@@ -50,7 +50,10 @@ pub fn write_tum<W: Write>(mut w: W, poses: &[TimedPose]) -> Result<(), TumError
     writeln!(w, "# timestamp tx ty tz qx qy qz qw")?;
     for (i, p) in poses.iter().enumerate() {
         if !p.is_finite() {
-            return Err(TumError::Parse { line: i + 2, msg: "non-finite pose".into() });
+            return Err(TumError::Parse {
+                line: i + 2,
+                msg: "non-finite pose".into(),
+            });
         }
         writeln!(w, "{}", format_line(p))?;
     }
@@ -69,13 +72,24 @@ pub fn read_tum<R: BufRead>(r: R) -> Result<Vec<TimedPose>, TumError> {
         }
         let vals = s
             .split_whitespace()
-            .map(|f| f.parse::<f64>().map_err(|e| TumError::Parse { line: i + 1, msg: format!("{f:?}: {e}") }))
+            .map(|f| {
+                f.parse::<f64>().map_err(|e| TumError::Parse {
+                    line: i + 1,
+                    msg: format!("{f:?}: {e}"),
+                })
+            })
             .collect::<Result<Vec<f64>, TumError>>()?;
         if vals.len() != 8 {
-            return Err(TumError::Parse { line: i + 1, msg: format!("expected 8 fields, got {}", vals.len()) });
+            return Err(TumError::Parse {
+                line: i + 1,
+                msg: format!("expected 8 fields, got {}", vals.len()),
+            });
         }
         if !vals.iter().all(|v| v.is_finite()) {
-            return Err(TumError::Parse { line: i + 1, msg: "non-finite value".into() });
+            return Err(TumError::Parse {
+                line: i + 1,
+                msg: "non-finite value".into(),
+            });
         }
         out.push(TimedPose {
             t_s: vals[0],
@@ -100,7 +114,12 @@ mod tests {
         let poses: Vec<TimedPose> = (0..100)
             .map(|i| {
                 let t = 1_700_000_000.0 + i as f64 * 0.1 + 1.234_567_891e-3;
-                TimedPose::from_se2(t, (i as f64 * 0.77).sin() * 3.0, -(i as f64) * 0.0123456789, i as f64 * 0.05)
+                TimedPose::from_se2(
+                    t,
+                    (i as f64 * 0.77).sin() * 3.0,
+                    -(i as f64) * 0.0123456789,
+                    i as f64 * 0.05,
+                )
             })
             .collect();
         let mut buf = Vec::new();
@@ -114,7 +133,15 @@ mod tests {
         for (a, b) in poses.iter().zip(&back) {
             // 9 decimals → |error| ≤ 5e-10, or the f64 resolution at 1.7e9 s if coarser.
             assert!((a.t_s - b.t_s).abs() <= 5e-10f64.max(a.t_s * f64::EPSILON));
-            for (u, v) in [(a.x, b.x), (a.y, b.y), (a.z, b.z), (a.qx, b.qx), (a.qy, b.qy), (a.qz, b.qz), (a.qw, b.qw)] {
+            for (u, v) in [
+                (a.x, b.x),
+                (a.y, b.y),
+                (a.z, b.z),
+                (a.qx, b.qx),
+                (a.qy, b.qy),
+                (a.qz, b.qz),
+                (a.qw, b.qw),
+            ] {
                 assert!((u - v).abs() <= 5.000001e-10, "{u} {v}");
             }
         }
@@ -130,8 +157,14 @@ mod tests {
         let p = read_tum(ok.as_bytes()).unwrap();
         assert_eq!(p.len(), 2);
         assert_eq!(p[1].y, 2.0);
-        assert!(matches!(read_tum("1 2 3\n".as_bytes()), Err(TumError::Parse { line: 1, .. })));
-        assert!(matches!(read_tum("# c\n1 2 3 4 5 6 7 x\n".as_bytes()), Err(TumError::Parse { line: 2, .. })));
+        assert!(matches!(
+            read_tum("1 2 3\n".as_bytes()),
+            Err(TumError::Parse { line: 1, .. })
+        ));
+        assert!(matches!(
+            read_tum("# c\n1 2 3 4 5 6 7 x\n".as_bytes()),
+            Err(TumError::Parse { line: 2, .. })
+        ));
         assert!(read_tum("1 2 3 4 5 6 7 nan\n".as_bytes()).is_err());
     }
 }

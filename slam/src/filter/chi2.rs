@@ -192,7 +192,10 @@ mod tests {
         let mut g = std::f64::consts::PI.sqrt(); // Γ(½)
         for i in 0..20 {
             let a = i as f64 + 0.5;
-            assert!((ln_gamma(a) - g.ln()).abs() < 1e-12 * (1.0 + g.ln().abs()), "a = {a}");
+            assert!(
+                (ln_gamma(a) - g.ln()).abs() < 1e-12 * (1.0 + g.ln().abs()),
+                "a = {a}"
+            );
             g *= a;
         }
     }

@@ -83,7 +83,11 @@ pub struct OdometryFusion {
 
 impl OdometryFusion {
     /// Starts at `initial` with covariance `initial_cov`; the initial pose is the first keyframe.
-    pub fn new(config: FusionConfig, initial: Pose2, initial_cov: Matrix3<f64>) -> Result<Self, SlamError> {
+    pub fn new(
+        config: FusionConfig,
+        initial: Pose2,
+        initial_cov: Matrix3<f64>,
+    ) -> Result<Self, SlamError> {
         let model = DiffDriveModel::new(config.geometry, config.sigma_rpm)?;
         if !initial.is_finite() {
             return Err(SlamError::NonFinite("initial pose"));
@@ -166,8 +170,10 @@ impl OdometryFusion {
     /// Makes the current pose the new keyframe (clones it with its correlations).
     pub fn mark_keyframe(&mut self) -> Result<(), SlamError> {
         let mut a = SMatrix::<f64, 6, 6>::zeros();
-        a.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-        a.fixed_view_mut::<3, 3>(3, 0).copy_from(&Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        a.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&Matrix3::identity());
         let x = a * self.ekf.state();
         let p = a * self.ekf.covariance() * a.transpose();
         self.ekf.set(x, p)
@@ -221,7 +227,11 @@ impl OdometryFusion {
 
     /// Update with the VO relative rotation `dtheta_vo_rad` (current frame w.r.t. the last
     /// keyframe, CCW) of standard deviation `sigma_rad`.
-    pub fn update_rotation(&mut self, dtheta_vo_rad: f64, sigma_rad: f64) -> Result<GateOutcome, SlamError> {
+    pub fn update_rotation(
+        &mut self,
+        dtheta_vo_rad: f64,
+        sigma_rad: f64,
+    ) -> Result<GateOutcome, SlamError> {
         let jac = RowSVector::<f64, 6>::from_row_slice(&[0.0, 0.0, 1.0, 0.0, 0.0, -1.0]);
         self.scalar_update(dtheta_vo_rad, sigma_rad, |s| wrap_angle(s[2] - s[5]), jac)
     }
@@ -230,12 +240,18 @@ impl OdometryFusion {
     /// the keyframe body frame (rad, CCW from the keyframe's forward axis), std `sigma_rad`.
     /// Errors with [`SlamError::Degenerate`] if the estimated baseline is below
     /// [`FusionConfig::min_baseline_m`].
-    pub fn update_direction(&mut self, bearing_rad: f64, sigma_rad: f64) -> Result<GateOutcome, SlamError> {
+    pub fn update_direction(
+        &mut self,
+        bearing_rad: f64,
+        sigma_rad: f64,
+    ) -> Result<GateOutcome, SlamError> {
         let s = self.ekf.state();
         let w = Vector3::new(s[0] - s[3], s[1] - s[4], 0.0);
         let d2 = w[0] * w[0] + w[1] * w[1];
         if d2.sqrt() < self.min_baseline_m {
-            return Err(SlamError::Degenerate("baseline too short for a direction update"));
+            return Err(SlamError::Degenerate(
+                "baseline too short for a direction update",
+            ));
         }
         let (gx, gy) = (-w[1] / d2, w[0] / d2);
         let jac = RowSVector::<f64, 6>::from_row_slice(&[gx, gy, 0.0, -gx, -gy, -1.0]);

@@ -25,7 +25,10 @@ pub struct UpdateReport<const N: usize, const M: usize> {
     pub accepted: bool,
 }
 
-pub(crate) fn check_cov<const N: usize>(p: &SMatrix<f64, N, N>, what: &'static str) -> Result<(), SlamError> {
+pub(crate) fn check_cov<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    what: &'static str,
+) -> Result<(), SlamError> {
     if !p.iter().all(|v| v.is_finite()) {
         return Err(SlamError::NonFinite(what));
     }
@@ -64,9 +67,9 @@ pub(crate) fn kalman_update<const N: usize, const M: usize>(
     check_cov(r, "measurement covariance R")?;
     let s = h * *p * h.transpose() + r;
     let s = (s + s.transpose()) * 0.5;
-    let chol = s
-        .cholesky()
-        .ok_or_else(|| SlamError::Numerical("innovation covariance not positive definite".into()))?;
+    let chol = s.cholesky().ok_or_else(|| {
+        SlamError::Numerical("innovation covariance not positive definite".into())
+    })?;
     let nis = innovation.dot(&chol.solve(&innovation));
     // W = P Hᵀ S⁻¹  ⇔  Wᵀ = S⁻¹ H P (S, P symmetric).
     let gain = chol.solve(&(h * *p)).transpose();
@@ -118,8 +121,17 @@ impl<const N: usize> KalmanFilter<N> {
     }
 
     /// Prediction without input: `x = F x`, `P = F P Fᵀ + Q`.
-    pub fn predict(&mut self, f: &SMatrix<f64, N, N>, q: &SMatrix<f64, N, N>) -> Result<(), SlamError> {
-        self.predict_with_input(f, &SMatrix::<f64, N, 1>::zeros(), &SVector::<f64, 1>::zeros(), q)
+    pub fn predict(
+        &mut self,
+        f: &SMatrix<f64, N, N>,
+        q: &SMatrix<f64, N, N>,
+    ) -> Result<(), SlamError> {
+        self.predict_with_input(
+            f,
+            &SMatrix::<f64, N, 1>::zeros(),
+            &SVector::<f64, 1>::zeros(),
+            q,
+        )
     }
 
     /// Prediction with input (Eq 3.14–3.15): `x = F x + B u`, `P = F P Fᵀ + Q`.
@@ -130,7 +142,10 @@ impl<const N: usize> KalmanFilter<N> {
         u: &SVector<f64, U>,
         q: &SMatrix<f64, N, N>,
     ) -> Result<(), SlamError> {
-        if !(f.iter().all(|v| v.is_finite()) && b.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
+        if !(f.iter().all(|v| v.is_finite())
+            && b.iter().all(|v| v.is_finite())
+            && u.iter().all(|v| v.is_finite()))
+        {
             return Err(SlamError::NonFinite("prediction model"));
         }
         check_cov(q, "process covariance Q")?;

@@ -40,7 +40,9 @@ impl DeadReckoning {
         if !initial_cov.iter().all(|v| v.is_finite()) {
             return Err(SlamError::NonFinite("initial covariance"));
         }
-        if (initial_cov - initial_cov.transpose()).abs().max() > 1e-12 * (1.0 + initial_cov.abs().max()) {
+        if (initial_cov - initial_cov.transpose()).abs().max()
+            > 1e-12 * (1.0 + initial_cov.abs().max())
+        {
             return Err(SlamError::InvalidParameter {
                 name: "initial_cov",
                 reason: "not symmetric".into(),

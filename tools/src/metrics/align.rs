@@ -32,7 +32,12 @@ impl AlignmentTransform {
     }
 
     /// From nalgebra parts.
-    pub fn new(alignment: Alignment, rotation: Matrix3<f64>, translation: Vector3<f64>, scale: f64) -> Self {
+    pub fn new(
+        alignment: Alignment,
+        rotation: Matrix3<f64>,
+        translation: Vector3<f64>,
+        scale: f64,
+    ) -> Self {
         let r = |i: usize| [rotation[(i, 0)], rotation[(i, 1)], rotation[(i, 2)]];
         Self {
             alignment,
@@ -45,7 +50,9 @@ impl AlignmentTransform {
     /// Rotation `R`.
     pub fn rotation(&self) -> Matrix3<f64> {
         let r = &self.rotation_rows;
-        Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
+        Matrix3::new(
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+        )
     }
 
     /// Translation `t` (m).
@@ -60,8 +67,13 @@ impl AlignmentTransform {
 
     /// Applies the transform to a pose `w_T_b`: rotation `R · R_b`, position `s R p + t`.
     pub fn apply_pose(&self, pose: &Isometry3<f64>) -> Isometry3<f64> {
-        let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation()));
-        Isometry3::from_parts(Translation3::from(self.apply(&pose.translation.vector)), r * pose.rotation)
+        let r = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            self.rotation(),
+        ));
+        Isometry3::from_parts(
+            Translation3::from(self.apply(&pose.translation.vector)),
+            r * pose.rotation,
+        )
     }
 }
 
@@ -88,9 +100,16 @@ pub fn align_points(
     }
     let needed = min_points(alignment);
     if src.len() < needed {
-        return Err(MetricsError::TooFewPoses { got: src.len(), needed });
+        return Err(MetricsError::TooFewPoses {
+            got: src.len(),
+            needed,
+        });
     }
-    if !src.iter().chain(dst).all(|p| p.iter().all(|v| v.is_finite())) {
+    if !src
+        .iter()
+        .chain(dst)
+        .all(|p| p.iter().all(|v| v.is_finite()))
+    {
         return Err(MetricsError::InvalidParameter("non-finite point".into()));
     }
     if alignment == Alignment::None {
@@ -115,7 +134,12 @@ pub fn align_points(
         let rotation = *Rotation3::from_axis_angle(&Vector3::z_axis(), phi).matrix();
         let mut translation = mu_y - rotation * mu_x;
         translation[2] = 0.0;
-        return Ok(AlignmentTransform::new(alignment, rotation, translation, 1.0));
+        return Ok(AlignmentTransform::new(
+            alignment,
+            rotation,
+            translation,
+            1.0,
+        ));
     }
     let mut sigma = Matrix3::zeros();
     let mut var_x = 0.0;
@@ -135,7 +159,9 @@ pub fn align_points(
     let mut sorted = [d[0], d[1], d[2]];
     sorted.sort_by(|a, b| b.total_cmp(a));
     if sorted[0] <= 0.0 || sorted[1] < 1e-12 * sorted[0] {
-        return Err(MetricsError::Degenerate("Umeyama: points are collinear or coincident"));
+        return Err(MetricsError::Degenerate(
+            "Umeyama: points are collinear or coincident",
+        ));
     }
     let mut s = Vector3::new(1.0, 1.0, 1.0);
     if u.determinant() * v_t.determinant() < 0.0 {
@@ -151,7 +177,12 @@ pub fn align_points(
         1.0
     };
     let translation = mu_y - rotation * mu_x * scale;
-    Ok(AlignmentTransform::new(alignment, rotation, translation, scale))
+    Ok(AlignmentTransform::new(
+        alignment,
+        rotation,
+        translation,
+        scale,
+    ))
 }
 
 #[cfg(test)]
@@ -162,7 +193,11 @@ mod tests {
         (0..20)
             .map(|i| {
                 let t = i as f64 * 0.37;
-                Vector3::new(t.cos() * 2.0 + 0.1 * t, t.sin() * 1.5, 0.3 * (1.7 * t).sin())
+                Vector3::new(
+                    t.cos() * 2.0 + 0.1 * t,
+                    t.sin() * 1.5,
+                    0.3 * (1.7 * t).sin(),
+                )
             })
             .collect()
     }
@@ -187,7 +222,10 @@ mod tests {
     #[test]
     fn planar_points_and_reflection_guard() {
         // Planar (z = 0) trajectory: rank-2 covariance, Umeyama still returns a proper rotation.
-        let src: Vec<_> = cloud().iter().map(|p| Vector3::new(p[0], p[1], 0.0)).collect();
+        let src: Vec<_> = cloud()
+            .iter()
+            .map(|p| Vector3::new(p[0], p[1], 0.0))
+            .collect();
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.9);
         let t = Vector3::new(0.2, 0.3, 0.0);
         let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
@@ -202,11 +240,20 @@ mod tests {
     #[test]
     fn degenerate_inputs_error() {
         let p = vec![Vector3::new(1.0, 1.0, 1.0); 5];
-        assert!(matches!(align_points(&p, &p, Alignment::Se3), Err(MetricsError::Degenerate(_))));
-        assert!(matches!(align_points(&p, &p, Alignment::Se2), Err(MetricsError::Degenerate(_))));
+        assert!(matches!(
+            align_points(&p, &p, Alignment::Se3),
+            Err(MetricsError::Degenerate(_))
+        ));
+        assert!(matches!(
+            align_points(&p, &p, Alignment::Se2),
+            Err(MetricsError::Degenerate(_))
+        ));
         let line: Vec<_> = (0..5).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
         assert!(align_points(&line, &line, Alignment::Se3).is_err());
-        assert!(matches!(align_points(&p[..2], &p[..2], Alignment::Se3), Err(MetricsError::TooFewPoses { .. })));
+        assert!(matches!(
+            align_points(&p[..2], &p[..2], Alignment::Se3),
+            Err(MetricsError::TooFewPoses { .. })
+        ));
         assert!(align_points(&p[..2], &p[..3], Alignment::None).is_err());
     }
 }

@@ -8,15 +8,23 @@
 use super::{MetricsError, TimedPose};
 
 /// Pairs `(estimate index, ground-truth index)`. Ground truth must be sorted by time.
-pub fn associate(est: &[TimedPose], gt: &[TimedPose], max_dt_s: f64) -> Result<Vec<(usize, usize)>, MetricsError> {
+pub fn associate(
+    est: &[TimedPose],
+    gt: &[TimedPose],
+    max_dt_s: f64,
+) -> Result<Vec<(usize, usize)>, MetricsError> {
     if !(max_dt_s.is_finite() && max_dt_s >= 0.0) {
-        return Err(MetricsError::InvalidParameter(format!("max_dt_s must be ≥ 0, got {max_dt_s}")));
+        return Err(MetricsError::InvalidParameter(format!(
+            "max_dt_s must be ≥ 0, got {max_dt_s}"
+        )));
     }
     if let Some(p) = est.iter().chain(gt).find(|p| !p.t_s.is_finite()) {
         return Err(MetricsError::InvalidPose { t_s: p.t_s });
     }
     if gt.windows(2).any(|w| w[1].t_s < w[0].t_s) {
-        return Err(MetricsError::InvalidParameter("ground truth not sorted by time".into()));
+        return Err(MetricsError::InvalidParameter(
+            "ground truth not sorted by time".into(),
+        ));
     }
     let mut cand: Vec<(f64, usize, usize)> = Vec::new();
     for (i, e) in est.iter().enumerate() {

@@ -25,7 +25,12 @@ pub struct AteResult {
 }
 
 /// ATE of `est` against `gt` with timestamp tolerance `max_dt_s` and the given alignment.
-pub fn ate(est: &[TimedPose], gt: &[TimedPose], max_dt_s: f64, alignment: Alignment) -> Result<AteResult, MetricsError> {
+pub fn ate(
+    est: &[TimedPose],
+    gt: &[TimedPose],
+    max_dt_s: f64,
+    alignment: Alignment,
+) -> Result<AteResult, MetricsError> {
     let pairs = associate(est, gt, max_dt_s)?;
     if pairs.is_empty() {
         return Err(MetricsError::TooFewPoses { got: 0, needed: 1 });
@@ -84,46 +89,85 @@ mod tests {
         let r = UnitQuaternion::from_euler_angles(0.2, -0.1, 1.2);
         let t = Vector3::new(3.0, -1.0, 0.5);
         let a = Isometry3::from_parts(Translation3::from(t), r);
-        let gt: Vec<_> = est.iter().map(|p| TimedPose::from_isometry(p.t_s, &(a * p.isometry().unwrap()))).collect();
+        let gt: Vec<_> = est
+            .iter()
+            .map(|p| TimedPose::from_isometry(p.t_s, &(a * p.isometry().unwrap())))
+            .collect();
         for al in [Alignment::Se3, Alignment::Sim3] {
             let res = ate(&est, &gt, 1e-9, al).unwrap();
             assert_eq!(res.alignment, al);
             assert_eq!(res.n, 50);
-            assert!(res.translation_m.rmse < 1e-12, "{al:?} {}", res.translation_m.rmse);
+            assert!(
+                res.translation_m.rmse < 1e-12,
+                "{al:?} {}",
+                res.translation_m.rmse
+            );
             assert!(res.rotation_rad.max < 1e-7); // angle_to ~ sqrt(eps) resolution
-            assert!((res.transform.rotation() - r.to_rotation_matrix().matrix()).abs().max() < 1e-12);
+            assert!(
+                (res.transform.rotation() - r.to_rotation_matrix().matrix())
+                    .abs()
+                    .max()
+                    < 1e-12
+            );
             assert!((res.transform.translation() - t).abs().max() < 1e-12);
             assert!((res.transform.scale - 1.0).abs() < 1e-12);
         }
         // Unaligned ATE is large.
-        assert!(ate(&est, &gt, 1e-9, Alignment::None).unwrap().translation_m.rmse > 1.0);
+        assert!(
+            ate(&est, &gt, 1e-9, Alignment::None)
+                .unwrap()
+                .translation_m
+                .rmse
+                > 1.0
+        );
     }
 
     #[test]
     fn planar_se2_alignment_recovers_yaw_and_offset() {
-        let est: Vec<_> = (0..30).map(|i| {
-            let s = i as f64 * 0.2;
-            TimedPose::from_se2(s, s.cos() * 2.0, s.sin(), 0.3 * s)
-        }).collect();
+        let est: Vec<_> = (0..30)
+            .map(|i| {
+                let s = i as f64 * 0.2;
+                TimedPose::from_se2(s, s.cos() * 2.0, s.sin(), 0.3 * s)
+            })
+            .collect();
         let (phi, tx, ty) = (0.7f64, 1.0, -2.0);
-        let gt: Vec<_> = est.iter().map(|p| {
-            let (s, c) = phi.sin_cos();
-            TimedPose::from_se2(p.t_s, c * p.x - s * p.y + tx, s * p.x + c * p.y + ty, p.yaw().unwrap() + phi)
-        }).collect();
+        let gt: Vec<_> = est
+            .iter()
+            .map(|p| {
+                let (s, c) = phi.sin_cos();
+                TimedPose::from_se2(
+                    p.t_s,
+                    c * p.x - s * p.y + tx,
+                    s * p.x + c * p.y + ty,
+                    p.yaw().unwrap() + phi,
+                )
+            })
+            .collect();
         let res = ate(&est, &gt, 0.0, Alignment::Se2).unwrap();
         assert!(res.translation_m.rmse < 1e-12);
         let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), phi);
         assert!((res.transform.rotation() - rz.matrix()).abs().max() < 1e-12);
-        assert!((res.transform.translation() - Vector3::new(tx, ty, 0.0)).abs().max() < 1e-12);
+        assert!(
+            (res.transform.translation() - Vector3::new(tx, ty, 0.0))
+                .abs()
+                .max()
+                < 1e-12
+        );
     }
 
     #[test]
     fn hand_computed_unaligned_and_translation_aligned() {
         // est: (0,0), (1,0), (2,0); gt: (0,0), (1,1), (2,0): errors 0, 1, 0.
-        let est: Vec<_> = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)].iter().enumerate()
-            .map(|(i, &(x, y))| TimedPose::from_se2(i as f64, x, y, 0.0)).collect();
-        let gt: Vec<_> = [(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)].iter().enumerate()
-            .map(|(i, &(x, y))| TimedPose::from_se2(i as f64, x, y, 0.0)).collect();
+        let est: Vec<_> = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| TimedPose::from_se2(i as f64, x, y, 0.0))
+            .collect();
+        let gt: Vec<_> = [(0.0, 0.0), (1.0, 1.0), (2.0, 0.0)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| TimedPose::from_se2(i as f64, x, y, 0.0))
+            .collect();
         let r = ate(&est, &gt, 0.0, Alignment::None).unwrap();
         assert!((r.translation_m.rmse - (1.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert!((r.translation_m.mean - 1.0 / 3.0).abs() < 1e-15);
@@ -131,11 +175,19 @@ mod tests {
         assert_eq!(r.translation_m.max, 1.0);
         // SE(2): symmetric about x = 1, so φ = 0 and t = (0, 1/3): errors 1/3, 2/3, 1/3.
         let a = ate(&est, &gt, 0.0, Alignment::Se2).unwrap();
-        assert!((a.transform.translation() - Vector3::new(0.0, 1.0 / 3.0, 0.0)).abs().max() < 1e-15);
+        assert!(
+            (a.transform.translation() - Vector3::new(0.0, 1.0 / 3.0, 0.0))
+                .abs()
+                .max()
+                < 1e-15
+        );
         let expect = ((1.0 / 9.0 + 4.0 / 9.0 + 1.0 / 9.0) / 3.0f64).sqrt();
         assert!((a.translation_m.rmse - expect).abs() < 1e-15);
         // Heading error of 0.1 rad on every pose.
-        let rot: Vec<_> = est.iter().map(|p| TimedPose::from_se2(p.t_s, p.x, p.y, 0.1)).collect();
+        let rot: Vec<_> = est
+            .iter()
+            .map(|p| TimedPose::from_se2(p.t_s, p.x, p.y, 0.1))
+            .collect();
         let b = ate(&rot, &est, 0.0, Alignment::None).unwrap();
         assert!((b.rotation_rad.rmse - 0.1).abs() < 1e-12);
         assert!(ate(&est, &gt, 0.0, Alignment::Se3).is_err()); // collinear estimate

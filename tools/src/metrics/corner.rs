@@ -45,7 +45,12 @@ pub struct CornerResult {
 
 /// Corner RMSE of `est` at the given corners, each matched to the estimate nearest in time within
 /// `max_dt_s`; an unmatched corner is an error.
-pub fn corner_rmse(est: &[TimedPose], corners: &[Corner], max_dt_s: f64, alignment: Alignment) -> Result<CornerResult, MetricsError> {
+pub fn corner_rmse(
+    est: &[TimedPose],
+    corners: &[Corner],
+    max_dt_s: f64,
+    alignment: Alignment,
+) -> Result<CornerResult, MetricsError> {
     if corners.is_empty() {
         return Err(MetricsError::TooFewPoses { got: 0, needed: 1 });
     }
@@ -53,7 +58,16 @@ pub fn corner_rmse(est: &[TimedPose], corners: &[Corner], max_dt_s: f64, alignme
     sorted.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     let targets: Vec<TimedPose> = corners
         .iter()
-        .map(|c| TimedPose { t_s: c.t_s, x: 0.0, y: 0.0, z: 0.0, qx: 0.0, qy: 0.0, qz: 0.0, qw: 1.0 })
+        .map(|c| TimedPose {
+            t_s: c.t_s,
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            qx: 0.0,
+            qy: 0.0,
+            qz: 0.0,
+            qw: 1.0,
+        })
         .collect();
     // corner (as "estimate" side) → nearest estimate pose.
     let pairs = associate(&targets, &sorted, max_dt_s)?;
@@ -67,7 +81,11 @@ pub fn corner_rmse(est: &[TimedPose], corners: &[Corner], max_dt_s: f64, alignme
     let src: Vec<Vector3<f64>> = pairs.iter().map(|&(_, j)| sorted[j].position()).collect();
     let dst: Vec<Vector3<f64>> = pairs.iter().map(|&(i, _)| corners[i].position()).collect();
     let transform = align_points(&src, &dst, alignment)?;
-    let errors_m: Vec<f64> = src.iter().zip(&dst).map(|(s, d)| (d - transform.apply(s)).norm()).collect();
+    let errors_m: Vec<f64> = src
+        .iter()
+        .zip(&dst)
+        .map(|(s, d)| (d - transform.apply(s)).norm())
+        .collect();
     Ok(CornerResult {
         alignment,
         transform,
@@ -90,14 +108,24 @@ pub struct DriftResult {
 }
 
 /// Drift per metre travelled: final position error / ground-truth path length.
-pub fn drift_per_metre(est: &[TimedPose], gt: &[TimedPose], max_dt_s: f64) -> Result<DriftResult, MetricsError> {
+pub fn drift_per_metre(
+    est: &[TimedPose],
+    gt: &[TimedPose],
+    max_dt_s: f64,
+) -> Result<DriftResult, MetricsError> {
     let pairs = associate(est, gt, max_dt_s)?;
     if pairs.len() < 2 {
-        return Err(MetricsError::TooFewPoses { got: pairs.len(), needed: 2 });
+        return Err(MetricsError::TooFewPoses {
+            got: pairs.len(),
+            needed: 2,
+        });
     }
     let first = pairs.iter().map(|p| p.1).min().unwrap_or(0);
     let &(ie, jg) = pairs.iter().max_by_key(|p| p.1).unwrap_or(&pairs[0]);
-    let path_length_m: f64 = gt[first..=jg].windows(2).map(|w| (w[1].position() - w[0].position()).norm()).sum();
+    let path_length_m: f64 = gt[first..=jg]
+        .windows(2)
+        .map(|w| (w[1].position() - w[0].position()).norm())
+        .sum();
     if path_length_m <= 0.0 {
         return Err(MetricsError::Degenerate("ground truth does not move"));
     }
@@ -119,9 +147,23 @@ mod tests {
         // Four corners of a 1 m square; estimate off by (0.03, 0), (0, 0.04), (0, 0), (0.03, 0.04).
         let gt = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)];
         let off = [(0.03, 0.0), (0.0, 0.04), (0.0, 0.0), (0.03, 0.04)];
-        let corners: Vec<Corner> = gt.iter().enumerate().map(|(i, &(x, y))| Corner { t_s: 10.0 * i as f64, x, y, z: 0.0 }).collect();
-        let est: Vec<TimedPose> = gt.iter().zip(off).enumerate()
-            .map(|(i, (&(x, y), (dx, dy)))| TimedPose::from_se2(10.0 * i as f64 + 0.01, x + dx, y + dy, 0.0))
+        let corners: Vec<Corner> = gt
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y))| Corner {
+                t_s: 10.0 * i as f64,
+                x,
+                y,
+                z: 0.0,
+            })
+            .collect();
+        let est: Vec<TimedPose> = gt
+            .iter()
+            .zip(off)
+            .enumerate()
+            .map(|(i, (&(x, y), (dx, dy)))| {
+                TimedPose::from_se2(10.0 * i as f64 + 0.01, x + dx, y + dy, 0.0)
+            })
             .collect();
         let r = corner_rmse(&est, &corners, 0.05, Alignment::None).unwrap();
         let expect = ((0.03f64.powi(2) + 0.04f64.powi(2) + 0.0 + 0.05f64.powi(2)) / 4.0).sqrt();
@@ -133,13 +175,19 @@ mod tests {
 
     #[test]
     fn drift_ratio_by_hand() {
-        let gt: Vec<_> = (0..=10).map(|i| TimedPose::from_se2(i as f64, i as f64 * 0.5, 0.0, 0.0)).collect();
-        let est: Vec<_> = (0..=10).map(|i| TimedPose::from_se2(i as f64, i as f64 * 0.5, i as f64 * 0.01, 0.0)).collect();
+        let gt: Vec<_> = (0..=10)
+            .map(|i| TimedPose::from_se2(i as f64, i as f64 * 0.5, 0.0, 0.0))
+            .collect();
+        let est: Vec<_> = (0..=10)
+            .map(|i| TimedPose::from_se2(i as f64, i as f64 * 0.5, i as f64 * 0.01, 0.0))
+            .collect();
         let d = drift_per_metre(&est, &gt, 0.0).unwrap();
         assert!((d.path_length_m - 5.0).abs() < 1e-12);
         assert!((d.final_error_m - 0.1).abs() < 1e-12);
         assert!((d.drift_ratio - 0.02).abs() < 1e-12);
-        let still: Vec<_> = (0..3).map(|i| TimedPose::from_se2(i as f64, 0.0, 0.0, 0.0)).collect();
+        let still: Vec<_> = (0..3)
+            .map(|i| TimedPose::from_se2(i as f64, 0.0, 0.0, 0.0))
+            .collect();
         assert!(drift_per_metre(&still, &still, 0.0).is_err());
     }
 }

@@ -98,7 +98,10 @@ impl TimedPose {
         if !self.is_finite() {
             return Err(MetricsError::InvalidPose { t_s: self.t_s });
         }
-        Ok(Isometry3::from_parts(Translation3::new(self.x, self.y, self.z), self.rotation()?))
+        Ok(Isometry3::from_parts(
+            Translation3::new(self.x, self.y, self.z),
+            self.rotation()?,
+        ))
     }
 
     /// Heading about z (rad): yaw of the orientation.
@@ -108,7 +111,11 @@ impl TimedPose {
 
     /// Whether every field is finite.
     pub fn is_finite(&self) -> bool {
-        [self.t_s, self.x, self.y, self.z, self.qx, self.qy, self.qz, self.qw].iter().all(|v| v.is_finite())
+        [
+            self.t_s, self.x, self.y, self.z, self.qx, self.qy, self.qz, self.qw,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
     }
 }
 
@@ -149,7 +156,9 @@ pub enum MetricsError {
 impl fmt::Display for MetricsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::TooFewPoses { got, needed } => write!(f, "too few poses: {got} given, {needed} needed"),
+            Self::TooFewPoses { got, needed } => {
+                write!(f, "too few poses: {got} given, {needed} needed")
+            }
             Self::InvalidPose { t_s } => write!(f, "invalid pose at t = {t_s} s"),
             Self::InvalidParameter(s) => write!(f, "invalid parameter: {s}"),
             Self::Degenerate(s) => write!(f, "degenerate configuration: {s}"),
@@ -184,12 +193,21 @@ impl ErrorStats {
     /// Statistics of `v` (all zeros for an empty list).
     pub fn of(v: &[f64]) -> Self {
         if v.is_empty() {
-            return Self { rmse: 0.0, mean: 0.0, median: 0.0, max: 0.0 };
+            return Self {
+                rmse: 0.0,
+                mean: 0.0,
+                median: 0.0,
+                max: 0.0,
+            };
         }
         let mut s = v.to_vec();
         s.sort_by(|a, b| a.total_cmp(b));
         let n = s.len();
-        let median = if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) };
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
         Self {
             rmse: rms(v),
             mean: v.iter().sum::<f64>() / n as f64,

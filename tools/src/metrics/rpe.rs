@@ -24,13 +24,21 @@ pub struct RpeResult {
 }
 
 /// RPE of `est` against `gt` over `delta` associated frames.
-pub fn rpe(est: &[TimedPose], gt: &[TimedPose], max_dt_s: f64, delta: usize) -> Result<RpeResult, MetricsError> {
+pub fn rpe(
+    est: &[TimedPose],
+    gt: &[TimedPose],
+    max_dt_s: f64,
+    delta: usize,
+) -> Result<RpeResult, MetricsError> {
     if delta == 0 {
         return Err(MetricsError::InvalidParameter("delta must be ≥ 1".into()));
     }
     let pairs = associate(est, gt, max_dt_s)?;
     if pairs.len() <= delta {
-        return Err(MetricsError::TooFewPoses { got: pairs.len(), needed: delta + 1 });
+        return Err(MetricsError::TooFewPoses {
+            got: pairs.len(),
+            needed: delta + 1,
+        });
     }
     let poses = pairs
         .iter()
@@ -77,7 +85,10 @@ mod tests {
         // Δ = 1: E = Rz(δ) → 0 m, δ rad. Δ = 2: trans = (cos δ − 1, sin δ), ‖·‖ = 2 sin(δ/2), 2δ.
         let delta_rad = 0.05;
         let gt = chain(40, &Isometry3::translation(1.0, 0.0, 0.0));
-        let step = Isometry3::from_parts(Translation3::new(1.0, 0.0, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), delta_rad));
+        let step = Isometry3::from_parts(
+            Translation3::new(1.0, 0.0, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), delta_rad),
+        );
         let est = chain(40, &step);
         let r1 = rpe(&est, &gt, 0.0, 1).unwrap();
         assert_eq!((r1.n, r1.delta, r1.alignment), (39, 1, Alignment::None));
@@ -91,14 +102,32 @@ mod tests {
     #[test]
     fn constant_scale_bias_and_rigid_invariance() {
         // est steps 1.1 m vs 1 m: translational RPE over Δ frames = 0.1 Δ.
-        let gt = chain(20, &Isometry3::from_parts(Translation3::new(1.0, 0.0, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3)));
-        let est = chain(20, &Isometry3::from_parts(Translation3::new(1.1, 0.0, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3)));
+        let gt = chain(
+            20,
+            &Isometry3::from_parts(
+                Translation3::new(1.0, 0.0, 0.0),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3),
+            ),
+        );
+        let est = chain(
+            20,
+            &Isometry3::from_parts(
+                Translation3::new(1.1, 0.0, 0.0),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3),
+            ),
+        );
         let r = rpe(&est, &gt, 0.0, 1).unwrap();
         assert!((r.translation_m.rmse - 0.1).abs() < 1e-12);
         assert!(r.rotation_rad.max < 1e-7);
         // Moving the whole estimate rigidly does not change RPE.
-        let a = Isometry3::from_parts(Translation3::new(5.0, -3.0, 1.0), UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3));
-        let moved: Vec<_> = est.iter().map(|p| TimedPose::from_isometry(p.t_s, &(a * p.isometry().unwrap()))).collect();
+        let a = Isometry3::from_parts(
+            Translation3::new(5.0, -3.0, 1.0),
+            UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3),
+        );
+        let moved: Vec<_> = est
+            .iter()
+            .map(|p| TimedPose::from_isometry(p.t_s, &(a * p.isometry().unwrap())))
+            .collect();
         let r3 = rpe(&moved, &gt, 0.0, 3).unwrap();
         let r3o = rpe(&est, &gt, 0.0, 3).unwrap();
         assert!((r3.translation_m.rmse - r3o.translation_m.rmse).abs() < 1e-12);
