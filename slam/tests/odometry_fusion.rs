@@ -248,3 +248,79 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     };
     assert!(OdometryFusion::new(bad, Pose2::default(), Matrix3::zeros()).is_err());
 }
+
+#[test]
+fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
+    // Naive alternative: update θ with z = θ_k,fused + Δθ_vo and R = σ² (ignoring that θ_k,fused
+    // is uncertain and correlated with θ). Its heading NEES explodes; the cloned filter's does not.
+    use nalgebra::{Matrix1, RowVector3, Vector1};
+    use slam::filter::ExtendedKalmanFilter;
+    let g = RobotGeometry::default();
+    let truth_r = square(&g, 2);
+    let m = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
+    let m0 = DiffDriveModel::new(g, 0.0).unwrap();
+    let runs = 60;
+    let (mut nees_naive, mut nees_clone) = (0.0, 0.0);
+    for k in 0..runs {
+        let mut rng = ChaCha8Rng::seed_from_u64(500 + k);
+        let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
+        let vo = Normal::new(0.0, SIGMA_VO).unwrap();
+        let cfg = FusionConfig {
+            gate_probability: None,
+            ..FusionConfig::default()
+        };
+        let mut fu = OdometryFusion::new(cfg, Pose2::default(), Matrix3::zeros()).unwrap();
+        let mut naive =
+            ExtendedKalmanFilter::<3>::new(nalgebra::Vector3::zeros(), Matrix3::zeros()).unwrap();
+        let mut truth = Pose2::default().to_vector();
+        let mut truth_kf = truth;
+        let mut naive_kf_theta = 0.0;
+        for (i, rd) in truth_r.iter().enumerate() {
+            truth = DiffDriveModel::apply(&truth, &m0.increment(rd));
+            let meas = WheelReading::new(
+                rd.dt_s,
+                rd.left_rpm + enc.sample(&mut rng),
+                rd.right_rpm + enc.sample(&mut rng),
+            );
+            fu.predict(&meas).unwrap();
+            let inc = m.increment(&meas);
+            let s = *naive.state();
+            let ji = DiffDriveModel::jacobian_input(&s);
+            let q = ji * m.body_noise(&meas) * ji.transpose();
+            naive
+                .predict(
+                    |x| DiffDriveModel::apply(x, &inc),
+                    |x| DiffDriveModel::jacobian_state(x, &inc),
+                    &q,
+                )
+                .unwrap();
+            if (i + 1) % 10 == 0 {
+                let dz = wrap_angle(truth[2] - truth_kf[2] + vo.sample(&mut rng));
+                fu.update_rotation(dz, SIGMA_VO).unwrap();
+                fu.mark_keyframe().unwrap();
+                let z = Vector1::new(wrap_angle(naive_kf_theta + dz));
+                naive
+                    .update_with_residual(
+                        &z,
+                        |x| Vector1::new(x[2]),
+                        |_| RowVector3::new(0.0, 0.0, 1.0),
+                        &Matrix1::new(SIGMA_VO * SIGMA_VO),
+                        None,
+                        |a, b| Vector1::new(wrap_angle(a[0] - b[0])),
+                    )
+                    .unwrap();
+                naive_kf_theta = naive.state()[2];
+                truth_kf = truth;
+            }
+        }
+        let en = wrap_angle(naive.state()[2] - truth[2]);
+        nees_naive += en * en / naive.covariance()[(2, 2)];
+        let ec = wrap_angle(fu.pose().theta_rad - truth[2]);
+        nees_clone += ec * ec / fu.covariance()[(2, 2)];
+    }
+    let (nees_naive, nees_clone) = (nees_naive / runs as f64, nees_clone / runs as f64);
+    let (lo, hi) = slam::filter::mean_nees_bounds(1, runs as usize, 0.95).unwrap();
+    println!("heading NEES (1 DOF, {runs} runs, bounds [{lo:.3}, {hi:.3}]): cloning {nees_clone:.3}, naive absolute update {nees_naive:.3}");
+    assert!(nees_clone > lo && nees_clone < hi);
+    assert!(nees_naive > 5.0 * hi);
+}

@@ -22,6 +22,11 @@
 //! over-confident (inconsistent). With the clone, `S = P_θθ + P_kk − 2P_θk + σ²` is exactly the
 //! variance of the relative-rotation innovation, so the update is consistent.
 //!
+//! Usage per keyframe interval: [`OdometryFusion::predict`] for every encoder window, then at
+//! the next processed frame [`OdometryFusion::update_rotation`] with the VO rotation between the
+//! last keyframe and this frame (and optionally [`OdometryFusion::update_direction`]), then
+//! [`OdometryFusion::mark_keyframe`] to make this frame the new reference.
+//!
 //! Every update is gated by the χ² test `NIS ≤ χ²₁(gate_probability)` (unless disabled);
 //! rejected measurements leave the state unchanged and are reported in [`GateOutcome`].
 
