@@ -187,7 +187,7 @@ pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>
         let frame = renderer.render(&w_t_c, k as u64);
         out.push((
             format!("view {k}"),
-            GrayImage::new(frame.width, frame.height, frame.gray)?,
+            GrayImage::new(frame.width as usize, frame.height as usize, frame.gray)?,
         ));
     }
     Ok(out)

@@ -25,19 +25,35 @@ enum Command {
     Features(cmd::features::FeaturesArgs),
     /// Match two images and estimate their two-view geometry (F / E / H by GRIC).
     Match(cmd::matching::MatchArgs),
-    /// Pose-graph tools.
+    /// Pose-graph tools: optimize g2o / TORO graphs.
     Graph(cmd::graph::GraphArgs),
+    /// Calibrate a camera from checkerboard views (rendered from a scenario, or images).
+    Calibrate(cmd::calibrate::CalibrateArgs),
+    /// Export a synthetic dataset (TUM, EuRoC, KITTI).
+    Export(cmd::export::ExportArgs),
+    /// Parameter studies: run a sweep specification, or merge shards.
+    Sweep(cmd::sweep::SweepArgs),
+    /// Place-recognition vocabulary tools.
+    Vocab(cmd::vocab::VocabArgs),
+}
+
+fn done(r: anyhow::Result<()>) -> anyhow::Result<std::process::ExitCode> {
+    r.map(|()| std::process::ExitCode::SUCCESS)
 }
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(a) => cmd::run::run(a),
-        Command::Render(a) => cmd::render::run(a),
-        Command::Sim(a) => cmd::sim::run(a),
-        Command::Features(a) => cmd::features::run(a),
-        Command::Match(a) => cmd::matching::run(a),
-        Command::Graph(a) => cmd::graph::run(a),
+        Command::Render(a) => done(cmd::render::run(a)),
+        Command::Sim(a) => done(cmd::sim::run(a)),
+        Command::Features(a) => done(cmd::features::run(a)),
+        Command::Match(a) => done(cmd::matching::run(a)),
+        Command::Graph(a) => done(cmd::graph::run(a)),
+        Command::Calibrate(a) => done(cmd::calibrate::run(a)),
+        Command::Export(a) => done(cmd::export::run(a)),
+        Command::Sweep(a) => done(cmd::sweep::run(a)),
+        Command::Vocab(a) => done(cmd::vocab::run(a)),
     };
     match result {
         Ok(code) => code,

@@ -6,6 +6,7 @@
 //! corner (i, j) is observation index j·cols + i. Pixel coordinates are those of the (distorted)
 //! image, origin at the centre of the top-left pixel.
 
+pub mod detect;
 pub mod grid;
 pub mod homography;
 pub mod refine;

@@ -38,6 +38,14 @@ struct KeypointOut {
     descriptor: String,
 }
 
+/// The front-end's feature configuration with the given FAST threshold and keypoint cap.
+pub fn feature_config(threshold: u8, max: usize) -> FeatureConfig {
+    let mut cfg = FeatureConfig::default();
+    cfg.fast.threshold = threshold;
+    cfg.fast.max_keypoints = Some(max);
+    cfg
+}
+
 /// 256 bits as 64 hex digits, word 0 first, each word little-endian by bit index.
 pub fn descriptor_hex(d: &slam::Descriptor) -> String {
     d.iter()
@@ -48,11 +56,7 @@ pub fn descriptor_hex(d: &slam::Descriptor) -> String {
 /// Runs `twin features`.
 pub fn run(args: &FeaturesArgs) -> Result<()> {
     let img = read_gray(&args.image)?;
-    let cfg = FeatureConfig {
-        threshold: args.threshold,
-        max_keypoints: args.max,
-        ..FeatureConfig::default()
-    };
+    let cfg = feature_config(args.threshold, args.max);
     let (kps, descs) = detect_and_describe(&img, &cfg)?;
     let out: Vec<KeypointOut> = kps
         .iter()

@@ -7,7 +7,9 @@ use anyhow::{Context, Result};
 use clap::Args;
 use nalgebra::Vector2;
 use slam::features::matching::{match_descriptors, MatchConfig};
-use slam::features::{detect_and_describe, FeatureConfig};
+use slam::features::detect_and_describe;
+
+use super::features::feature_config;
 use slam::geometry::two_view::{estimate_two_view, TwoViewConfig};
 use slam::Calibration;
 
@@ -45,11 +47,7 @@ pub fn run(args: &MatchArgs) -> Result<()> {
     };
     let img1 = read_gray(&args.image1)?;
     let img2 = read_gray(&args.image2)?;
-    let fcfg = FeatureConfig {
-        threshold: args.threshold,
-        max_keypoints: args.max,
-        ..FeatureConfig::default()
-    };
+    let fcfg = feature_config(args.threshold, args.max);
     let (k1, d1) = detect_and_describe(&img1, &fcfg)?;
     let (k2, d2) = detect_and_describe(&img2, &fcfg)?;
     let matches = match_descriptors(&d1, &d2, &MatchConfig::default());
@@ -105,8 +103,8 @@ pub fn run(args: &MatchArgs) -> Result<()> {
             "model {:?} with {} inliers (GRIC F {:.1}, H {:.1}){}",
             tv.model,
             tv.n_inliers,
-            tv.gric_f,
-            tv.gric_h,
+            tv.gric_f.unwrap_or(f64::NAN),
+            tv.gric_h.unwrap_or(f64::NAN),
             if tv.pure_rotation {
                 ", pure rotation: translation unobservable"
             } else {

@@ -39,12 +39,22 @@ pub struct VslamEstimator {
 }
 
 impl VslamEstimator {
-    /// Wraps a configured VSLAM.
-    pub fn new(cfg: VslamConfig, cal: Calibration) -> Result<Self, slam::SlamError> {
-        Ok(VslamEstimator {
-            inner: Vslam::new(cfg, cal)?,
-            results: Vec::new(),
-        })
+    /// Wraps a configured VSLAM; with a vocabulary, loops are closed.
+    pub fn new(
+        cfg: VslamConfig,
+        cal: Calibration,
+        vocabulary: Option<slam::place::Vocabulary>,
+    ) -> Result<Self, slam::SlamError> {
+        let mut inner = Vslam::new(cfg, cal)?;
+        if let Some(v) = vocabulary {
+            inner = inner.with_vocabulary(v)?;
+        }
+        Ok(VslamEstimator { inner, results: Vec::new() })
+    }
+
+    /// The loops the VSLAM closed.
+    pub fn loops(&self) -> &[slam::vo::loops::LoopEvent] {
+        self.inner.loops()
     }
 }
 

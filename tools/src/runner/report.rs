@@ -202,8 +202,8 @@ pub fn check_gates(
         .map(|(name, b)| {
             let value = metric(r, name).unwrap_or(f64::NAN);
             let pass = value.is_finite()
-                && b.min.is_none_or(|m| value >= m)
-                && b.max.is_none_or(|m| value <= m);
+                && b.min().is_none_or(|m| value >= m)
+                && b.max().is_none_or(|m| value <= m);
             let bound = match (b.min(), b.max()) {
                 (Some(lo), Some(hi)) => format!("{lo} ≤ x ≤ {hi}"),
                 (Some(lo), None) => format!("≥ {lo}"),
