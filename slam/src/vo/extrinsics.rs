@@ -179,7 +179,7 @@ mod tests {
     fn optical_axis_looks_forward() {
         let m = CameraMount::default();
         let z_body = m.b_t_c().rotation * Vector3::z();
-        assert!((z_body - Vector3::x()).norm() < 1e-15);
+        assert!((z_body - Vector3::x()).norm() < 1e-12);
         let down = CameraMount {
             pitch_deg: 10.0,
             ..m

@@ -65,7 +65,7 @@ impl Default for FrontendConfig {
 }
 
 /// A relative camera motion between two keyframes: X_2 = R X_1 + s·t̂ for an unknown scale s.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct CameraMotion {
     /// Rotation from camera 1 to camera 2 coordinates.
     pub r: Matrix3<f64>,
@@ -77,6 +77,8 @@ pub struct CameraMotion {
     pub inliers: usize,
     /// Translation direction unobservable.
     pub pure_rotation: bool,
+    /// Inlier correspondences in ideal normalized coordinates (view 1, view 2).
+    pub inliers_normalized: (Vec<Vector2<f64>>, Vec<Vector2<f64>>),
 }
 
 /// Detects and describes the keyframe's features.
@@ -114,11 +116,19 @@ pub fn relative_motion(
     if !tv.r.iter().all(|v| v.is_finite()) || !tv.t_unit.iter().all(|v| v.is_finite()) {
         return Err(LostReason::FewInliers);
     }
+    let (n1, n2) = p1
+        .iter()
+        .zip(&p2)
+        .zip(&tv.inliers)
+        .filter(|(_, &ok)| ok)
+        .map(|((a, b), _)| (cal.pixel_to_normalized(*a), cal.pixel_to_normalized(*b)))
+        .unzip();
     Ok(CameraMotion {
         r: tv.r,
         t_unit: tv.t_unit,
         model: tv.model,
         inliers: tv.n_inliers,
         pure_rotation: tv.pure_rotation,
+        inliers_normalized: (n1, n2),
     })
 }

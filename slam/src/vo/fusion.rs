@@ -183,7 +183,7 @@ mod tests {
             let (s, c) = p.z.sin_cos();
             Vector3::new(p.x + c * u.x - s * u.y, p.y + s * u.x + c * u.y, p.z + u.z)
         };
-        let p0 = Vector3::new(0.3, -0.2, 0.7);
+        let p0: Vector3<f64> = Vector3::new(0.3, -0.2, 0.7);
         let (s, c) = p0.z.sin_cos();
         let js = Matrix3::new(
             1.0,

@@ -23,7 +23,8 @@ use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoopClosureConfig {
-    /// Close loops (needs a vocabulary).
+    /// Close loops (needs a vocabulary). Off by default: on the thesis square the verification
+    /// still accepts false loops between look-alike poster walls (see the loop tests).
     pub enabled: bool,
     /// Bag-of-words similarity threshold (thesis: 0.85).
     pub min_score: f64,
@@ -44,7 +45,7 @@ pub struct LoopClosureConfig {
 impl Default for LoopClosureConfig {
     fn default() -> Self {
         LoopClosureConfig {
-            enabled: true,
+            enabled: false,
             min_score: 0.85,
             exclude_recent: 10,
             min_inliers: 40,

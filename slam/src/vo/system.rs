@@ -18,6 +18,7 @@ use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures
 use super::fusion::{wrap, HeadingFusion};
 use super::increment::wheel_increment;
 use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
+use super::planar::refine_heading;
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
@@ -51,6 +52,10 @@ pub struct Frame<'a> {
 pub struct VslamConfig {
     /// Every `stride`-th frame is a keyframe (thesis: 10 at 10 Hz → 1 Hz).
     pub stride: usize,
+    /// An extra keyframe is taken as soon as the encoders say the robot turned this much since
+    /// the last one, degrees (0 disables): at the thesis's 1 Hz an in-place turn sweeps half the
+    /// field of view between keyframes and the views stop overlapping.
+    pub max_keyframe_rotation_deg: f64,
     /// Nominal wheel radius, metres (thesis: 0.040).
     pub wheel_radius_m: f64,
     /// Track width, metres.
@@ -80,6 +85,7 @@ impl Default for VslamConfig {
     fn default() -> Self {
         VslamConfig {
             stride: 10,
+            max_keyframe_rotation_deg: 12.0,
             wheel_radius_m: 0.04,
             track_m: 0.20,
             encoder_sigma_rpm: 1.144,
@@ -272,10 +278,12 @@ impl Vslam {
             self.odometry.predict(u, &q);
             self.fused.predict(u, &q);
         }
-        let is_keyframe = self.frame_index % self.cfg.stride as u64 == 0;
+        let odom = self.odometry.pose();
+        let turned = wrap(odom.z - self.odom_kf.z).abs().to_degrees();
+        let is_keyframe = self.frame_index % self.cfg.stride as u64 == 0
+            || (self.cfg.max_keyframe_rotation_deg > 0.0 && turned >= self.cfg.max_keyframe_rotation_deg);
         self.frame_index += 1;
         let mut status = Status::Predicted;
-        let odom = self.odometry.pose();
         if is_keyframe {
             status = self.keyframe_step(frame.image, &odom);
         } else {
@@ -335,7 +343,23 @@ impl Vslam {
                     1.0
                 };
                 match body_motion_from_camera(&self.cfg.mount, &m.r, &m.t_unit, scale_distance) {
-                    Some(pm) if pm.tilt_rad <= self.cfg.max_tilt_deg.to_radians() => {
+                    Some(mut pm) if pm.tilt_rad <= self.cfg.max_tilt_deg.to_radians() => {
+                        if self.cfg.encoder_scale {
+                            // Heading given the encoder translation (removes the parallax bias of
+                            // the camera's offset from the axle, see `planar`).
+                            let (n1, n2) = &m.inliers_normalized;
+                            let cap = (3.0 / self.cal.fx).powi(2);
+                            pm.dtheta_rad = refine_heading(
+                                &self.cfg.mount,
+                                odom_rel.x,
+                                odom_rel.y,
+                                pm.dtheta_rad,
+                                2f64.to_radians(),
+                                n1,
+                                n2,
+                                cap,
+                            );
+                        }
                         let step = if m.pure_rotation || distance < 1e-4 {
                             Vector3::new(odom_rel.x, odom_rel.y, pm.dtheta_rad)
                         } else {

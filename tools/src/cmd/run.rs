@@ -49,6 +49,9 @@ pub struct RunArgs {
     /// RPE frame delta.
     #[arg(long, default_value_t = 10)]
     pub rpe_delta: usize,
+    /// Print one line per keyframe: tracking status, model, inliers, heading error.
+    #[arg(long)]
+    pub keyframes: bool,
 }
 
 /// Runs `twin run`.
@@ -79,6 +82,9 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         }
     };
     let rep = report(&rec, args.rpe_delta);
+    if args.keyframes {
+        print_keyframes(&rec);
+    }
     if let Some(dir) = &args.out {
         write_outputs(dir, &rec, &rep)?;
     }
@@ -115,6 +121,23 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One line per keyframe: what the VSLAM did and how far its heading is from the truth.
+pub fn print_keyframes(rec: &RunRecord) {
+    let truth = truth_in_start_frame(&rec.truth);
+    println!("{:>6} {:>8}  {:<48} {:>10} {:>10}", "frame", "t_s", "status", "head_err°", "pos_err_cm");
+    for (i, r) in rec.results.iter().enumerate().filter(|(_, r)| r.keyframe) {
+        let e = r.pose - truth[i];
+        let dth = slam::vo::fusion::wrap(e.z).to_degrees();
+        let loop_note = r.loop_closed.map(|l| format!(" LOOP {}→{}", l.match_kf, l.query_kf)).unwrap_or_default();
+        println!(
+            "{i:>6} {:>8.2}  {:<48} {dth:>10.3} {:>10.2}",
+            r.t_s,
+            format!("{:?}{loop_note}", r.status),
+            (e.x * e.x + e.y * e.y).sqrt() * 100.0
+        );
+    }
 }
 
 /// Writes one TUM trajectory: `timestamp tx ty tz qx qy qz qw`, body pose in the start frame.

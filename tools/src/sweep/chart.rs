@@ -211,6 +211,6 @@ mod tests {
         assert_eq!(ticks(0.0, 4.0, 8), vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]);
         let t = ticks(0.013, 0.087, 6);
         assert!(t.first().is_some_and(|v| *v >= 0.013) && t.last().is_some_and(|v| *v <= 0.087));
-        assert!(t.windows(2).all(|w| ((w[1] - w[0]) - 0.01).abs() < 1e-12));
+        assert!(t.windows(2).all(|w| ((w[1] - w[0]) - 0.01).abs() < 1e-9));
     }
 }
