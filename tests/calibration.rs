@@ -16,6 +16,11 @@ fn estimated() -> (slam::Calibration, slam::Calibration, f64) {
     let images = render_views(&scene).expect("render");
     let (views, rejected) = detect_all(&images, &scene.pattern());
     assert!(rejected.is_empty(), "rejected views: {rejected:?}");
+    assert!(
+        views.len() >= 9,
+        "the thesis used nine views; got {}",
+        views.len()
+    );
     let res = calibrate(
         &scene.pattern(),
         &views,

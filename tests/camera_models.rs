@@ -7,8 +7,10 @@ use sim::camera_model::CameraModel;
 
 #[test]
 fn sim_and_slam_camera_models_agree() {
-    let s = sim::scenario::Scenario::from_path(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron"))
-        .expect("scenario");
+    let s = sim::scenario::Scenario::from_path(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron"),
+    )
+    .expect("scenario");
     let truth = CameraModel::from_spec(&s.camera).expect("camera");
     let cal = twin::runner::true_calibration(&s);
     let mut worst: f64 = 0.0;

@@ -12,7 +12,8 @@ fn tiny_scenario() -> PathBuf {
     let text = std::fs::read_to_string(&src).expect("scenario");
     let dir = std::env::temp_dir().join(format!("vslam-twin-export-src-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
-    let short = twin::scenario::replace_motion(&text, "[Straight(metres: 0.25, rpm: 20.0)]").expect("truncate");
+    let short = twin::scenario::replace_motion(&text, "[Straight(metres: 0.25, rpm: 20.0)]")
+        .expect("truncate");
     let path = dir.join("short.ron");
     std::fs::write(&path, short).expect("write");
     path

@@ -12,7 +12,15 @@ fn setup(tag: &str) -> (PathBuf, SweepSpec) {
     std::fs::create_dir_all(&dir).expect("dir");
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
     let text = std::fs::read_to_string(&src).expect("scenario");
-    std::fs::write(dir.join("short.ron"), twin::scenario::replace_motion(&text, "[Straight(metres: 0.4, rpm: 20.0), Turn(degrees: 30.0, rpm: 20.0)]").expect("truncate")).expect("write");
+    std::fs::write(
+        dir.join("short.ron"),
+        twin::scenario::replace_motion(
+            &text,
+            "[Straight(metres: 0.4, rpm: 20.0), Turn(degrees: 30.0, rpm: 20.0)]",
+        )
+        .expect("truncate"),
+    )
+    .expect("write");
     std::fs::write(
         dir.join("spec.ron"),
         r#"SweepSpec(
@@ -43,18 +51,43 @@ fn tiny_sweep_rows_resume_and_shards() {
         let f: Vec<&str> = l.split(',').collect();
         assert_eq!(f[0], i.to_string());
         assert_eq!(f[1], if i < 4 { "0.5" } else { "2.0" });
-        assert_eq!(f[2], if (i / 2) % 2 == 0 { "odometry" } else { "fused" });
+        assert_eq!(
+            f[2],
+            if (i / 2) % 2 == 0 {
+                "odometry"
+            } else {
+                "fused"
+            }
+        );
         assert_eq!(f[3], if i % 2 == 0 { "1" } else { "2" });
     }
     // Odometry rows report the odometry as the final estimate; larger σ hurts it on average.
-    let ate = |i: usize| -> f64 { lines[1 + i].split(',').nth(7).expect("ate").parse().expect("number") };
+    let ate = |i: usize| -> f64 {
+        lines[1 + i]
+            .split(',')
+            .nth(7)
+            .expect("ate")
+            .parse()
+            .expect("number")
+    };
     for i in [0usize, 1, 4, 5] {
-        let odo: f64 = lines[1 + i].split(',').nth(8).expect("odo").parse().expect("number");
-        assert_eq!(ate(i), odo, "odometry row {i}: final estimate is the odometry");
+        let odo: f64 = lines[1 + i]
+            .split(',')
+            .nth(8)
+            .expect("odo")
+            .parse()
+            .expect("number");
+        assert_eq!(
+            ate(i),
+            odo,
+            "odometry row {i}: final estimate is the odometry"
+        );
     }
     let summary = std::fs::read_to_string(full.join("summary.csv")).expect("summary");
     assert_eq!(summary.lines().count(), 1 + 4, "one summary row per cell");
-    assert!(full.join("ate_rmse_m_vs_noise_encoder_sigma_rpm.svg").exists());
+    assert!(full
+        .join("ate_rmse_m_vs_noise_encoder_sigma_rpm.svg")
+        .exists());
     assert!(full.join("ate_rmse_m_vs_estimator.png").exists());
     // Resume: nothing left to run, files unchanged.
     let before = std::fs::read(full.join("runs.csv")).expect("read");
@@ -71,7 +104,11 @@ fn tiny_sweep_rows_resume_and_shards() {
     run_sweep(&spec, &s1, 1, (1, 2), false).expect("shard 1");
     merge(&spec, &[s0.as_path(), s1.as_path()], &merged).expect("merge");
     for f in ["runs.csv", "summary.csv", "ate_rmse_m_vs_estimator.svg"] {
-        assert_eq!(std::fs::read(full.join(f)).expect("full"), std::fs::read(merged.join(f)).expect("merged"), "{f} differs");
+        assert_eq!(
+            std::fs::read(full.join(f)).expect("full"),
+            std::fs::read(merged.join(f)).expect("merged"),
+            "{f} differs"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -15,10 +15,7 @@ fn every_scenario_runs_collision_free_with_synchronized_frames() {
         .map(|e| e.path())
         .collect();
     entries.sort();
-    for p in entries
-        .into_iter()
-        .filter(|p| common::is_robot_scenario(p))
-    {
+    for p in entries.into_iter().filter(|p| common::is_robot_scenario(p)) {
         let sc = Scenario::from_path(&p).unwrap_or_else(|e| panic!("{e}"));
         let mut sim = Simulation::new(&sc).expect("sim");
         let mut frames = 0u64;

@@ -135,12 +135,13 @@ impl CalibrationScene {
     }
 }
 
-/// Renders every view: the camera sits at the world origin looking along world x (optical frame
+/// Renders every view: the camera sits 1 m above the world origin looking along world x (optical frame
 /// x right = world −y, y down = world −z), and the board quad is placed in front of it.
 pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>> {
     let r_wc = Rotation3::from_matrix_unchecked(slam::vo::extrinsics::r_body_optical());
+    // One metre above the floor plane, which the renderer always draws at z = 0.
     let w_t_c = Isometry3::from_parts(
-        Translation3::identity(),
+        Translation3::new(0.0, 0.0, 1.0),
         UnitQuaternion::from_rotation_matrix(&r_wc),
     );
     let b = &scene.board;

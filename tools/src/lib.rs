@@ -3,6 +3,8 @@
 //! Scenario loading, the sim→slam loop, metrics, plots, sweeps and export: the only place where
 //! the `sim` and `slam` crates meet.
 #![deny(missing_docs)]
+// `!(x > 0.0)` is the NaN-rejecting comparison this crate means wherever it appears.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod calibration_io;
 pub mod calibration_scene;

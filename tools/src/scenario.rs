@@ -71,8 +71,13 @@ pub fn outline_segments(s: &Scenario) -> Vec<((f64, f64), (f64, f64))> {
 /// A copy of a scenario text with its `motion: [ … ]` list replaced by `motion` (for quick tests
 /// and previews on a shorter path).
 pub fn replace_motion(text: &str, motion: &str) -> anyhow::Result<String> {
-    let start = text.find("motion:").ok_or_else(|| anyhow::anyhow!("no motion: section"))?;
-    let open = text[start..].find('[').ok_or_else(|| anyhow::anyhow!("motion: is not a list"))? + start;
+    let start = text
+        .find("motion:")
+        .ok_or_else(|| anyhow::anyhow!("no motion: section"))?;
+    let open = text[start..]
+        .find('[')
+        .ok_or_else(|| anyhow::anyhow!("motion: is not a list"))?
+        + start;
     let mut depth = 0i32;
     for (i, ch) in text[open..].char_indices() {
         match ch {
@@ -80,7 +85,11 @@ pub fn replace_motion(text: &str, motion: &str) -> anyhow::Result<String> {
             ']' | ')' | '}' => {
                 depth -= 1;
                 if depth == 0 {
-                    return Ok(format!("{}{motion}{}", &text[..open], &text[open + i + 1..]));
+                    return Ok(format!(
+                        "{}{motion}{}",
+                        &text[..open],
+                        &text[open + i + 1..]
+                    ));
                 }
             }
             _ => {}

@@ -15,11 +15,16 @@ pub const DEFAULT_VOCABULARY: &[u8] = include_bytes!("../../scenarios/vocab/defa
 
 /// Loads the shipped default vocabulary.
 pub fn default_vocabulary() -> Result<Vocabulary> {
-    Vocabulary::load(&mut &DEFAULT_VOCABULARY[..]).context("loading the embedded default vocabulary")
+    Vocabulary::load(&mut &DEFAULT_VOCABULARY[..])
+        .context("loading the embedded default vocabulary")
 }
 
 /// Descriptors of every `stride`-th rendered frame of a scenario, one list per frame.
-pub fn scenario_descriptors(path: &Path, stride: usize, features: &slam::features::FeatureConfig) -> Result<Vec<Vec<Descriptor>>> {
+pub fn scenario_descriptors(
+    path: &Path,
+    stride: usize,
+    features: &slam::features::FeatureConfig,
+) -> Result<Vec<Vec<Descriptor>>> {
     let s = sim::scenario::Scenario::from_path(path)?;
     let (w, h) = (s.camera.width as usize, s.camera.height as usize);
     let mut twin = Twin::new(s, true)?;
@@ -43,7 +48,10 @@ pub fn train(scenarios: &[&Path], stride: usize, cfg: &VocabConfig) -> Result<Vo
     let features = slam::features::FeatureConfig::default();
     let mut per_image = Vec::new();
     for p in scenarios {
-        per_image.extend(scenario_descriptors(p, stride, &features).with_context(|| format!("rendering {}", p.display()))?);
+        per_image.extend(
+            scenario_descriptors(p, stride, &features)
+                .with_context(|| format!("rendering {}", p.display()))?,
+        );
     }
     Ok(Vocabulary::train(&per_image, cfg)?)
 }

@@ -22,7 +22,11 @@ fn ring_transitions(img: &GrayImage, x: f64, y: f64, radius: f64) -> (usize, f64
             img.sample_bilinear(x + radius * a.cos(), y + radius * a.sin())
         })
         .collect();
-    let (lo, hi) = samples.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+    let (lo, hi) = samples
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
     let mid = 0.5 * (lo + hi);
     let bits: Vec<bool> = samples.iter().map(|&v| v > mid).collect();
     let transitions = (0..N).filter(|&k| bits[k] != bits[(k + 1) % N]).count();
@@ -30,12 +34,24 @@ fn ring_transitions(img: &GrayImage, x: f64, y: f64, radius: f64) -> (usize, f64
 }
 
 /// Finds the pattern's inner corners in an image, ordered as [`Pattern::board_points`].
-pub fn detect_checkerboard(img: &GrayImage, pattern: &Pattern) -> Result<Vec<Vector2<f64>>, CalibError> {
-    let resp = response_image(img, &Window::Gaussian { sigma_px: 1.5, radius: 4 }, ResponseKind::Harris { k: 0.04 })
-        .map_err(|e| CalibError::Input(format!("image: {e}")))?;
+pub fn detect_checkerboard(
+    img: &GrayImage,
+    pattern: &Pattern,
+) -> Result<Vec<Vector2<f64>>, CalibError> {
+    let resp = response_image(
+        img,
+        &Window::Gaussian {
+            sigma_px: 1.5,
+            radius: 4,
+        },
+        ResponseKind::Harris { k: 0.04 },
+    )
+    .map_err(|e| CalibError::Input(format!("image: {e}")))?;
     let max = resp.data.iter().cloned().fold(0.0f64, f64::max);
     if !(max > 0.0) {
-        return Err(CalibError::Input("board not found: no corners in the image".into()));
+        return Err(CalibError::Input(
+            "board not found: no corners in the image".into(),
+        ));
     }
     let (w, h) = (resp.width, resp.height);
     let thr = 0.02 * max;
@@ -74,7 +90,9 @@ pub fn detect_checkerboard(img: &GrayImage, pattern: &Pattern) -> Result<Vec<Vec
     let cfg = SubPixConfig::default();
     let mut refined: Vec<Vector2<f64>> = Vec::with_capacity(cands.len());
     for (x, y) in cands {
-        let Ok(r) = refine_corner(img, x, y, &cfg) else { continue };
+        let Ok(r) = refine_corner(img, x, y, &cfg) else {
+            continue;
+        };
         if !r.converged || (r.x - x).abs() > 3.0 || (r.y - y).abs() > 3.0 {
             continue;
         }

@@ -90,7 +90,7 @@ pub fn extract(image: &GrayImage, cfg: &FrontendConfig) -> Result<KeyframeFeatur
     }
     let points_px = kps
         .iter()
-        .map(|k| Vector2::new(k.x as f64, k.y as f64))
+        .map(|k| Vector2::new(k.x, k.y))
         .collect();
     Ok(KeyframeFeatures {
         points_px,

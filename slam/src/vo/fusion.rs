@@ -246,7 +246,11 @@ mod tests {
             d[k] = 1e-6;
             j.set_column(k, &((between(&(f.x + d)) - between(&(f.x - d))) / 2e-6));
         }
-        assert!((rel - j * j.transpose()).norm() < 1e-8, "{rel} vs {}", j * j.transpose());
+        assert!(
+            (rel - j * j.transpose()).norm() < 1e-8,
+            "{rel} vs {}",
+            j * j.transpose()
+        );
     }
 
     #[test]

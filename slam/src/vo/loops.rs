@@ -89,9 +89,23 @@ pub struct LoopCloser {
 
 impl LoopCloser {
     /// A loop closer with its vocabulary.
-    pub fn new(cfg: LoopClosureConfig, vocabulary: Vocabulary) -> Result<Self, crate::place::PlaceError> {
-        let lc = LoopConfig { min_score: cfg.min_score, exclude_recent: cfg.exclude_recent, ..LoopConfig::default() };
-        Ok(LoopCloser { detector: LoopDetector::new(vocabulary, lc)?, cfg, nodes: Vec::new(), features: Vec::new(), edges: Vec::new(), loops: Vec::new() })
+    pub fn new(
+        cfg: LoopClosureConfig,
+        vocabulary: Vocabulary,
+    ) -> Result<Self, crate::place::PlaceError> {
+        let lc = LoopConfig {
+            min_score: cfg.min_score,
+            exclude_recent: cfg.exclude_recent,
+            ..LoopConfig::default()
+        };
+        Ok(LoopCloser {
+            detector: LoopDetector::new(vocabulary, lc)?,
+            cfg,
+            nodes: Vec::new(),
+            features: Vec::new(),
+            edges: Vec::new(),
+            loops: Vec::new(),
+        })
     }
 
     /// Keyframe poses (optimized after each loop).
@@ -114,30 +128,59 @@ impl LoopCloser {
         let id = self.nodes.len();
         if let Some(prev) = self.nodes.last() {
             let z = between(prev, &pose);
-            let info = rel_cov.try_inverse().filter(|m| m.iter().all(|v| v.is_finite())).unwrap_or_else(|| Matrix3::identity() * 1e6);
-            self.edges.push(Edge::new(id - 1, id, se2(&z), (info + info.transpose()) * 0.5));
+            let info = rel_cov
+                .try_inverse()
+                .filter(|m| m.iter().all(|v| v.is_finite()))
+                .unwrap_or_else(|| Matrix3::identity() * 1e6);
+            self.edges.push(Edge::new(
+                id - 1,
+                id,
+                se2(&z),
+                (info + info.transpose()) * 0.5,
+            ));
         }
         self.nodes.push(pose);
-        let candidates = self.detector.process(id, &features.descriptors).unwrap_or_default();
+        let candidates = self
+            .detector
+            .process(id, &features.descriptors)
+            .unwrap_or_default();
         self.features.push(features);
         for c in candidates {
             let (old, cur) = (&self.features[c.match_id], &self.features[id]);
-            let Ok(m) = relative_motion(old, cur, cal, frontend) else { continue };
+            let Ok(m) = relative_motion(old, cur, cal, frontend) else {
+                continue;
+            };
             if m.inliers < self.cfg.min_inliers {
                 continue;
             }
             let est = between(&self.nodes[c.match_id], &self.nodes[id]);
             let d = (est.x * est.x + est.y * est.y).sqrt();
-            let Some(pm) = body_motion_from_camera(mount, &m.r, &m.t_unit, d) else { continue };
-            let z = if m.pure_rotation { Vector3::new(est.x, est.y, pm.dtheta_rad) } else { Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad) };
+            let Some(pm) = body_motion_from_camera(mount, &m.r, &m.t_unit, d) else {
+                continue;
+            };
+            let z = if m.pure_rotation {
+                Vector3::new(est.x, est.y, pm.dtheta_rad)
+            } else {
+                Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad)
+            };
             let st = self.cfg.sigma_translation_floor_m + self.cfg.sigma_translation_rel * d;
             let sh = self.cfg.sigma_heading_deg.to_radians();
-            let info = Matrix3::from_diagonal(&Vector3::new(1.0 / (st * st), 1.0 / (st * st), 1.0 / (sh * sh)));
+            let info = Matrix3::from_diagonal(&Vector3::new(
+                1.0 / (st * st),
+                1.0 / (st * st),
+                1.0 / (sh * sh),
+            ));
             let mut e = Edge::new(c.match_id, id, se2(&z), info);
             e.kind = EdgeKind::Loop;
             self.edges.push(e);
             let chi2 = self.solve();
-            let ev = LoopEvent { query_kf: id, match_kf: c.match_id, score: c.score, inliers: m.inliers, chi2 };
+            let ev = LoopEvent {
+                query_kf: id,
+                match_kf: c.match_id,
+                score: c.score,
+                inliers: m.inliers,
+                chi2,
+            };
             self.loops.push(ev);
             return Some(ev);
         }
@@ -147,11 +190,24 @@ impl LoopCloser {
     fn solve(&mut self) -> (f64, f64) {
         let poses: Vec<Se2> = self.nodes.iter().map(se2).collect();
         let mut g = PoseGraph::new(poses, self.edges.clone());
-        let robust = if self.cfg.cauchy_width > 0.0 { RobustKernel::Cauchy(self.cfg.cauchy_width) } else { RobustKernel::None };
-        let opts = SolverOptions { method: Method::GaussNewton, robust, max_iterations: 50, ..SolverOptions::default() };
+        let robust = if self.cfg.cauchy_width > 0.0 {
+            RobustKernel::Cauchy(self.cfg.cauchy_width)
+        } else {
+            RobustKernel::None
+        };
+        let opts = SolverOptions {
+            method: Method::GaussNewton,
+            robust,
+            max_iterations: 50,
+            ..SolverOptions::default()
+        };
         match optimize(&mut g, &opts) {
             Ok(rep) if g.poses.iter().all(|p| p.is_finite()) => {
-                self.nodes = g.poses.iter().map(|p| Vector3::new(p.x, p.y, p.theta)).collect();
+                self.nodes = g
+                    .poses
+                    .iter()
+                    .map(|p| Vector3::new(p.x, p.y, p.theta))
+                    .collect();
                 (rep.chi2_initial, rep.chi2_final)
             }
             _ => (f64::NAN, f64::NAN),

@@ -18,9 +18,17 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// The essential matrix (X_2 = R X_1 + t convention) of a planar body motion seen by the mounted camera.
-pub fn essential_of_body_motion(mount: &CameraMount, dx: f64, dy: f64, dtheta: f64) -> Matrix3<f64> {
+pub fn essential_of_body_motion(
+    mount: &CameraMount,
+    dx: f64,
+    dy: f64,
+    dtheta: f64,
+) -> Matrix3<f64> {
     let b_t_c = mount.b_t_c();
-    let b1_t_b2 = Isometry3::from_parts(Translation3::new(dx, dy, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), dtheta));
+    let b1_t_b2 = Isometry3::from_parts(
+        Translation3::new(dx, dy, 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), dtheta),
+    );
     let c2_t_c1 = (b_t_c.inverse() * b1_t_b2 * b_t_c).inverse();
     let r = c2_t_c1.rotation.to_rotation_matrix().into_inner();
     skew(&c2_t_c1.translation.vector) * r
@@ -47,6 +55,7 @@ pub fn sampson_cost(e: &Matrix3<f64>, x1: &[Vector2<f64>], x2: &[Vector2<f64>], 
 
 /// The heading change in [θ0 − half_range, θ0 + half_range] that best explains the matches given
 /// the encoder translation (golden-section search on the robust Sampson cost).
+#[allow(clippy::too_many_arguments)]
 pub fn refine_heading(
     mount: &CameraMount,
     dx: f64,
@@ -98,15 +107,28 @@ mod tests {
 
     #[test]
     fn recovers_the_heading_of_an_in_place_turn_exactly() {
-        let mount = CameraMount { x_m: 0.05, y_m: 0.0, z_m: 0.15, yaw_deg: 0.0, pitch_deg: 0.0 };
+        let mount = CameraMount {
+            x_m: 0.05,
+            y_m: 0.0,
+            z_m: 0.15,
+            yaw_deg: 0.0,
+            pitch_deg: 0.0,
+        };
         let (dx, dy, th) = (0.0, 0.0, 0.21);
         let b_t_c = mount.b_t_c();
-        let b1_t_b2 = Isometry3::from_parts(Translation3::new(dx, dy, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th));
+        let b1_t_b2 = Isometry3::from_parts(
+            Translation3::new(dx, dy, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th),
+        );
         let c2_t_c1 = (b_t_c.inverse() * b1_t_b2 * b_t_c).inverse();
         let mut x1 = Vec::new();
         let mut x2 = Vec::new();
         for i in 0..60 {
-            let p = Vector3::new(-0.6 + 0.02 * i as f64, -0.1 + 0.005 * (i % 7) as f64, 0.8 + 0.01 * (i % 5) as f64);
+            let p = Vector3::new(
+                -0.6 + 0.02 * i as f64,
+                -0.1 + 0.005 * (i % 7) as f64,
+                0.8 + 0.01 * (i % 5) as f64,
+            );
             let q = c2_t_c1 * nalgebra::Point3::from(p);
             x1.push(Vector2::new(p.x / p.z, p.y / p.z));
             x2.push(Vector2::new(q.x / q.z, q.y / q.z));

@@ -227,10 +227,17 @@ impl Vslam {
     }
 
     /// Enables loop closure with a place-recognition vocabulary (if the configuration enables it).
-    pub fn with_vocabulary(mut self, vocabulary: crate::place::Vocabulary) -> Result<Self, SlamError> {
+    pub fn with_vocabulary(
+        mut self,
+        vocabulary: crate::place::Vocabulary,
+    ) -> Result<Self, SlamError> {
         if self.cfg.loop_closure.enabled {
-            let lc = LoopCloser::new(self.cfg.loop_closure.clone(), vocabulary)
-                .map_err(|e| SlamError::InvalidParameter { name: "loop_closure", reason: e.to_string() })?;
+            let lc = LoopCloser::new(self.cfg.loop_closure.clone(), vocabulary).map_err(|e| {
+                SlamError::InvalidParameter {
+                    name: "loop_closure",
+                    reason: e.to_string(),
+                }
+            })?;
             self.loops = Some(lc);
         }
         Ok(self)
@@ -280,8 +287,9 @@ impl Vslam {
         }
         let odom = self.odometry.pose();
         let turned = wrap(odom.z - self.odom_kf.z).abs().to_degrees();
-        let is_keyframe = self.frame_index % self.cfg.stride as u64 == 0
-            || (self.cfg.max_keyframe_rotation_deg > 0.0 && turned >= self.cfg.max_keyframe_rotation_deg);
+        let is_keyframe = self.frame_index.is_multiple_of(self.cfg.stride as u64)
+            || (self.cfg.max_keyframe_rotation_deg > 0.0
+                && turned >= self.cfg.max_keyframe_rotation_deg);
         self.frame_index += 1;
         let mut status = Status::Predicted;
         if is_keyframe {
@@ -290,7 +298,12 @@ impl Vslam {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
         }
         let pose = self.fused.pose();
-        let link = match (self.loops.as_ref().and_then(|l| l.nodes().len().checked_sub(1)), self.loops.as_ref()) {
+        let link = match (
+            self.loops
+                .as_ref()
+                .and_then(|l| l.nodes().len().checked_sub(1)),
+            self.loops.as_ref(),
+        ) {
             (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &pose)),
             _ => (None, pose),
         };
@@ -319,11 +332,7 @@ impl Vslam {
             Err(reason) => {
                 // Keep the old keyframe (and the fusion clone) so the next view can still match it.
                 self.vo = compose(&self.vo_kf, &odom_rel);
-                return if self.keyframe.is_none() {
-                    Status::Lost(reason)
-                } else {
-                    Status::Lost(reason)
-                };
+                return Status::Lost(reason);
             }
         };
         let Some(prev) = self.keyframe.take() else {
@@ -397,7 +406,14 @@ impl Vslam {
     fn start_keyframe(&mut self, features: KeyframeFeatures, odom: &Vector3<f64>) {
         if let Some(lc) = self.loops.as_mut() {
             let rel_cov = self.fused.relative_covariance();
-            let ev = lc.add_keyframe(self.fused.pose(), &rel_cov, features.clone(), &self.cal, &self.cfg.frontend, &self.cfg.mount);
+            let ev = lc.add_keyframe(
+                self.fused.pose(),
+                &rel_cov,
+                features.clone(),
+                &self.cal,
+                &self.cfg.frontend,
+                &self.cfg.mount,
+            );
             if let Some(ev) = ev {
                 if let Some(p) = lc.nodes().last() {
                     self.fused.set_pose(*p);

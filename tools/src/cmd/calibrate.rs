@@ -38,6 +38,9 @@ pub struct CalibrateArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Also write the (rendered or loaded) views as PNGs into this directory.
+    #[arg(long)]
+    pub views_out: Option<PathBuf>,
 }
 
 /// Parses `9x6`.
@@ -119,6 +122,18 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
             bail!("--square must be a positive size in metres, got {s}");
         }
         pattern.square_m = s;
+    }
+    if let Some(dir) = &args.views_out {
+        std::fs::create_dir_all(dir)?;
+        for (k, (_, img)) in images.iter().enumerate() {
+            let path = dir.join(format!("view{k:02}.png"));
+            sim::image_io::write_gray_png(
+                &path,
+                img.width() as u32,
+                img.height() as u32,
+                img.data(),
+            )?;
+        }
     }
     let (w, h) = images
         .first()

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use nalgebra::Vector2;
-use slam::features::matching::{match_descriptors, MatchConfig};
 use slam::features::detect_and_describe;
+use slam::features::matching::{match_descriptors, MatchConfig};
 
 use super::features::feature_config;
 use slam::geometry::two_view::{estimate_two_view, TwoViewConfig};

@@ -126,11 +126,17 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
 /// One line per keyframe: what the VSLAM did and how far its heading is from the truth.
 pub fn print_keyframes(rec: &RunRecord) {
     let truth = truth_in_start_frame(&rec.truth);
-    println!("{:>6} {:>8}  {:<48} {:>10} {:>10}", "frame", "t_s", "status", "head_err°", "pos_err_cm");
+    println!(
+        "{:>6} {:>8}  {:<48} {:>10} {:>10}",
+        "frame", "t_s", "status", "head_err°", "pos_err_cm"
+    );
     for (i, r) in rec.results.iter().enumerate().filter(|(_, r)| r.keyframe) {
         let e = r.pose - truth[i];
         let dth = slam::vo::fusion::wrap(e.z).to_degrees();
-        let loop_note = r.loop_closed.map(|l| format!(" LOOP {}→{}", l.match_kf, l.query_kf)).unwrap_or_default();
+        let loop_note = r
+            .loop_closed
+            .map(|l| format!(" LOOP {}→{}", l.match_kf, l.query_kf))
+            .unwrap_or_default();
         println!(
             "{i:>6} {:>8.2}  {:<48} {dth:>10.3} {:>10.2}",
             r.t_s,

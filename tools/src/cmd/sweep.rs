@@ -45,8 +45,17 @@ pub enum SweepCommand {
 
 /// Parses `I/N`.
 pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let (i, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected I/N"))?;
-    Ok((i.trim().parse().with_context(|| format!("--shard {s}: bad I"))?, n.trim().parse().with_context(|| format!("--shard {s}: bad N"))?))
+    let (i, n) = s
+        .split_once('/')
+        .with_context(|| format!("--shard {s}: expected I/N"))?;
+    Ok((
+        i.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: bad I"))?,
+        n.trim()
+            .parse()
+            .with_context(|| format!("--shard {s}: bad N"))?,
+    ))
 }
 
 /// Runs `twin sweep`.
@@ -55,7 +64,11 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         let spec = SweepSpec::load(spec)?;
         let dirs: Vec<&std::path::Path> = dirs.iter().map(PathBuf::as_path).collect();
         merge(&spec, &dirs, out)?;
-        eprintln!("merged {} shard directories into {}", dirs.len(), out.display());
+        eprintln!(
+            "merged {} shard directories into {}",
+            dirs.len(),
+            out.display()
+        );
         return Ok(());
     }
     let path = args.spec.as_ref().context("twin sweep needs a SPEC.ron")?;
@@ -64,9 +77,18 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
-    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    });
     let t0 = std::time::Instant::now();
     run_sweep(&spec, &args.out, jobs, shard, true)?;
-    eprintln!("sweep {} done in {:.1} s; results in {}", spec.name, t0.elapsed().as_secs_f64(), args.out.display());
+    eprintln!(
+        "sweep {} done in {:.1} s; results in {}",
+        spec.name,
+        t0.elapsed().as_secs_f64(),
+        args.out.display()
+    );
     Ok(())
 }

@@ -45,15 +45,30 @@ pub enum VocabCommand {
 /// Runs `twin vocab`.
 pub fn run(args: &VocabArgs) -> Result<()> {
     match &args.command {
-        VocabCommand::Train { scenario, out, branching, depth, stride, seed } => {
+        VocabCommand::Train {
+            scenario,
+            out,
+            branching,
+            depth,
+            stride,
+            seed,
+        } => {
             let mut cfg = VocabConfig::new(*branching, *depth);
             cfg.kmedoids.seed = *seed;
             let paths: Vec<&std::path::Path> = scenario.iter().map(PathBuf::as_path).collect();
             let t0 = std::time::Instant::now();
             let v = crate::vocab::train(&paths, *stride, &cfg)?;
-            let mut f = std::io::BufWriter::new(std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?);
+            let mut f = std::io::BufWriter::new(
+                std::fs::File::create(out)
+                    .with_context(|| format!("creating {}", out.display()))?,
+            );
             v.save(&mut f)?;
-            eprintln!("trained {} words (k = {branching}, L = {depth}) in {:.1} s into {}", v.num_words(), t0.elapsed().as_secs_f64(), out.display());
+            eprintln!(
+                "trained {} words (k = {branching}, L = {depth}) in {:.1} s into {}",
+                v.num_words(),
+                t0.elapsed().as_secs_f64(),
+                out.display()
+            );
             Ok(())
         }
     }

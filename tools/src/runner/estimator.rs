@@ -49,7 +49,10 @@ impl VslamEstimator {
         if let Some(v) = vocabulary {
             inner = inner.with_vocabulary(v)?;
         }
-        Ok(VslamEstimator { inner, results: Vec::new() })
+        Ok(VslamEstimator {
+            inner,
+            results: Vec::new(),
+        })
     }
 
     /// The loops the VSLAM closed.

@@ -127,7 +127,11 @@ pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord>
         Some(c) => c.clone(),
         None => slam_config(&scenario)?,
     };
-    let vocabulary = if cfg.loop_closure.enabled { Some(crate::vocab::default_vocabulary()?) } else { None };
+    let vocabulary = if cfg.loop_closure.enabled {
+        Some(crate::vocab::default_vocabulary()?)
+    } else {
+        None
+    };
     let mut est = VslamEstimator::new(cfg, cal, vocabulary)?;
     let mut rec = run_with(scenario, &mut est, opts.progress)?;
     rec.odometry = est.results.iter().map(|r| r.odometry).collect();

@@ -90,6 +90,20 @@ pub fn ate_rmse(est: &[Vector3<f64>], truth: &[Vector3<f64>]) -> f64 {
     )
 }
 
+/// ATE RMSE after the best rigid SE(2) alignment (Umeyama in the plane, `crate::metrics`).
+pub fn ate_se2_aligned(t_s: &[f64], est: &[Vector3<f64>], truth: &[Vector3<f64>]) -> f64 {
+    use crate::metrics::{ate, Alignment, TimedPose};
+    let to = |v: &[Vector3<f64>]| -> Vec<TimedPose> {
+        t_s.iter()
+            .zip(v)
+            .map(|(t, p)| TimedPose::from_se2(*t, p.x, p.y, p.z))
+            .collect()
+    };
+    ate(&to(est), &to(truth), 0.0, Alignment::Se2)
+        .map(|r| r.translation_m.rmse)
+        .unwrap_or(f64::NAN)
+}
+
 /// Frames where the robot starts turning in place after driving: the corners of a square path.
 pub fn corner_frames(v_omega: &[(f64, f64)]) -> Vec<usize> {
     let mut corners = Vec::new();
@@ -151,7 +165,7 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
         ate_rmse_m: ate_rmse(&rec.estimate, &truth),
         ate_rmse_odometry_m: ate_rmse(&rec.odometry, &truth),
         ate_rmse_vo_m: ate_rmse(&rec.vo, &truth),
-        ate_rmse_se2_aligned_m: 0.0,
+        ate_rmse_se2_aligned_m: ate_se2_aligned(&rec.t_s, &rec.estimate, &truth),
         rpe_trans_rmse_m: rmse(rpe_t.into_iter()),
         rpe_rot_rmse_deg: rmse(rpe_r.into_iter()),
         rpe_delta_frames: d,

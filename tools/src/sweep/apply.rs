@@ -36,27 +36,36 @@ fn set_path(root: &mut Value, path: &str, v: &Value) -> Result<()> {
     let mut cur = root;
     let parts: Vec<&str> = path.split('.').collect();
     for (i, p) in parts.iter().enumerate() {
-        let obj = cur.as_object_mut().with_context(|| format!("parameter path {path}: {p} is not inside a struct"))?;
+        let obj = cur
+            .as_object_mut()
+            .with_context(|| format!("parameter path {path}: {p} is not inside a struct"))?;
         if i + 1 == parts.len() {
             if !obj.contains_key(*p) {
-                bail!("parameter path {path}: no field {p} (have: {})", obj.keys().cloned().collect::<Vec<_>>().join(", "));
+                bail!(
+                    "parameter path {path}: no field {p} (have: {})",
+                    obj.keys().cloned().collect::<Vec<_>>().join(", ")
+                );
             }
             obj.insert(p.to_string(), v.clone());
             return Ok(());
         }
-        cur = obj.get_mut(*p).with_context(|| format!("parameter path {path}: no field {p}"))?;
+        cur = obj
+            .get_mut(*p)
+            .with_context(|| format!("parameter path {path}: no field {p}"))?;
     }
     Ok(())
 }
 
 fn num(path: &str, v: &Value) -> Result<f64> {
-    v.as_f64().with_context(|| format!("{path} needs a number, got {v}"))
+    v.as_f64()
+        .with_context(|| format!("{path} needs a number, got {v}"))
 }
 
 /// Builds the run from the base scenario and the axis values.
 pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> Result<RunSetup> {
     let mut scen_json = serde_json::to_value(base).context("serializing the base scenario")?;
-    let mut slam_json = serde_json::to_value(slam_config(base)?).context("serializing the SLAM configuration")?;
+    let mut slam_json =
+        serde_json::to_value(slam_config(base)?).context("serializing the SLAM configuration")?;
     let mut estimator = EstimatorChoice::Fused;
     let mut cal_err = (0.0, 0.0, 0.0, 0.0);
     let mut nonplanar: Option<f64> = None;
@@ -85,7 +94,8 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
             p => set_path(&mut scen_json, p, v)?,
         }
     }
-    let mut scenario: Scenario = serde_json::from_value(scen_json).context("applying the scenario parameters")?;
+    let mut scenario: Scenario =
+        serde_json::from_value(scen_json).context("applying the scenario parameters")?;
     scenario.base_dir = base.base_dir.clone();
     scenario.origin = base.origin.clone();
     scenario.seed = seed;
@@ -93,17 +103,33 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
         let keep = (f * scenario.world.boxes.len() as f64).round() as usize;
         scenario.world.boxes.truncate(keep);
     }
-    scenario.validate().context("the swept scenario is invalid")?;
-    let mut slam: VslamConfig = serde_json::from_value(slam_json).context("applying the SLAM parameters")?;
-    if estimator == EstimatorChoice::Odometry {
-        slam.fuse = false;
+    scenario
+        .validate()
+        .context("the swept scenario is invalid")?;
+    let mut slam: VslamConfig =
+        serde_json::from_value(slam_json).context("applying the SLAM parameters")?;
+    match estimator {
+        EstimatorChoice::Odometry => slam.fuse = false,
+        EstimatorChoice::LoopClosed => slam.loop_closure.enabled = true,
+        EstimatorChoice::Fused => {}
     }
     let t = true_calibration(&scenario);
     let calibration = Calibration {
         fx: t.fx * (1.0 + cal_err.0),
         fy: t.fy * (1.0 + cal_err.1),
-        dist: [t.dist[0] + cal_err.2, t.dist[1] + cal_err.3, t.dist[2], t.dist[3], t.dist[4]],
+        dist: [
+            t.dist[0] + cal_err.2,
+            t.dist[1] + cal_err.3,
+            t.dist[2],
+            t.dist[3],
+            t.dist[4],
+        ],
         ..t
     };
-    Ok(RunSetup { scenario, slam, calibration, estimator })
+    Ok(RunSetup {
+        scenario,
+        slam,
+        calibration,
+        estimator,
+    })
 }

@@ -58,7 +58,11 @@ pub fn row(key: &RunKey, rep: &RunReport, vo_rot_err_deg: f64) -> String {
     r.extend(key.values.iter().map(cell));
     r.push(key.seed.to_string());
     for m in METRICS {
-        let v = if m == "vo_rot_err_deg" { vo_rot_err_deg } else { crate::runner::report::metric(rep, m).unwrap_or(f64::NAN) };
+        let v = if m == "vo_rot_err_deg" {
+            vo_rot_err_deg
+        } else {
+            crate::runner::report::metric(rep, m).unwrap_or(f64::NAN)
+        };
         r.push(fmt_metric(v));
     }
     r.join(",")
@@ -67,11 +71,16 @@ pub fn row(key: &RunKey, rep: &RunReport, vo_rot_err_deg: f64) -> String {
 /// Reads the completed rows of a `runs.csv` (index → line); torn or foreign lines are ignored.
 pub fn read_rows(path: &Path, header: &str) -> Result<BTreeMap<usize, String>> {
     let mut out = BTreeMap::new();
-    let Ok(text) = fs::read_to_string(path) else { return Ok(out) };
+    let Ok(text) = fs::read_to_string(path) else {
+        return Ok(out);
+    };
     let mut lines = text.lines();
     match lines.next() {
         Some(h) if h == header => {}
-        Some(_) => bail!("{} was written by a different sweep spec (header differs)", path.display()),
+        Some(_) => bail!(
+            "{} was written by a different sweep spec (header differs)",
+            path.display()
+        ),
         None => return Ok(out),
     }
     let ncol = header.split(',').count();
@@ -100,7 +109,9 @@ fn write_sorted(path: &Path, header: &str, rows: &BTreeMap<usize, String>) -> Re
 /// Mean absolute error of the VO heading change per keyframe pair, degrees.
 fn vo_rotation_error(rec: &crate::runner::RunRecord) -> f64 {
     let truth = crate::runner::report::truth_in_start_frame(&rec.truth);
-    let kf: Vec<usize> = (0..rec.keyframe.len()).filter(|&i| rec.keyframe[i]).collect();
+    let kf: Vec<usize> = (0..rec.keyframe.len())
+        .filter(|&i| rec.keyframe[i])
+        .collect();
     let errs: Vec<f64> = kf
         .windows(2)
         .map(|w| {
@@ -117,7 +128,13 @@ fn vo_rotation_error(rec: &crate::runner::RunRecord) -> f64 {
 }
 
 /// Runs (the shard of) a sweep into `out`.
-pub fn run_sweep(spec: &SweepSpec, out: &Path, jobs: usize, shard: (usize, usize), progress: bool) -> Result<()> {
+pub fn run_sweep(
+    spec: &SweepSpec,
+    out: &Path,
+    jobs: usize,
+    shard: (usize, usize),
+    progress: bool,
+) -> Result<()> {
     let (si, sn) = shard;
     if sn == 0 || si >= sn {
         bail!("--shard {si}/{sn}: need 0 ≤ I < N");
@@ -128,7 +145,11 @@ pub fn run_sweep(spec: &SweepSpec, out: &Path, jobs: usize, shard: (usize, usize
     let runs_path = out.join("runs.csv");
     let done = read_rows(&runs_path, &header)?;
     let paths: Vec<String> = spec.axes.iter().map(|a| a.path.clone()).collect();
-    let todo: Vec<RunKey> = spec.runs()?.into_iter().filter(|k| k.index % sn == si && !done.contains_key(&k.index)).collect();
+    let todo: Vec<RunKey> = spec
+        .runs()?
+        .into_iter()
+        .filter(|k| k.index % sn == si && !done.contains_key(&k.index))
+        .collect();
     // Validate every run before spending time on any.
     for k in &todo {
         apply(&base, &paths, &k.values, k.seed).with_context(|| format!("run {}", k.index))?;
@@ -137,14 +158,26 @@ pub fn run_sweep(spec: &SweepSpec, out: &Path, jobs: usize, shard: (usize, usize
         fs::write(&runs_path, format!("{header}\n"))?;
     }
     let appender = Mutex::new(OpenOptions::new().append(true).open(&runs_path)?);
-    let timing = Mutex::new(OpenOptions::new().create(true).append(true).open(out.join("timing.csv"))?);
+    let timing = Mutex::new(
+        OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(out.join("timing.csv"))?,
+    );
     let bar = progress.then(|| crate::progress::bar(todo.len() as u64, &spec.name));
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()?;
     let results: Vec<Result<()>> = pool.install(|| {
         todo.par_iter()
             .map(|k| -> Result<()> {
                 let setup = apply(&base, &paths, &k.values, k.seed)?;
-                let opts = RunOptions { seed: Some(k.seed), calibration: Some(setup.calibration), slam: Some(setup.slam.clone()), progress: false };
+                let opts = RunOptions {
+                    seed: Some(k.seed),
+                    calibration: Some(setup.calibration),
+                    slam: Some(setup.slam.clone()),
+                    progress: false,
+                };
                 let mut rec = run_vslam(setup.scenario, &opts)?;
                 if setup.estimator == EstimatorChoice::Odometry {
                     rec.estimate = rec.odometry.clone();
@@ -156,7 +189,11 @@ pub fn run_sweep(spec: &SweepSpec, out: &Path, jobs: usize, shard: (usize, usize
                     writeln!(f, "{line}")?;
                 }
                 if let Ok(mut f) = timing.lock() {
-                    writeln!(f, "{},{:.3},{:.3}", k.index, rep.sim_ms_per_frame, rep.slam_ms_per_frame)?;
+                    writeln!(
+                        f,
+                        "{},{:.3},{:.3}",
+                        k.index, rep.sim_ms_per_frame, rep.slam_ms_per_frame
+                    )?;
                 }
                 if let Some(b) = &bar {
                     b.inc(1);

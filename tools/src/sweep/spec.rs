@@ -52,15 +52,24 @@ impl Axis {
             AxisValues::List(v) => Ok(v.clone()),
             AxisValues::Range { start, end, steps } => {
                 if *steps == 0 || !start.is_finite() || !end.is_finite() {
-                    bail!("axis {}: a range needs finite ends and at least one step", self.path);
+                    bail!(
+                        "axis {}: a range needs finite ends and at least one step",
+                        self.path
+                    );
                 }
                 Ok((0..*steps)
                     .map(|i| {
-                        let t = if *steps == 1 { 0.0 } else { i as f64 / (*steps - 1) as f64 };
+                        let t = if *steps == 1 {
+                            0.0
+                        } else {
+                            i as f64 / (*steps - 1) as f64
+                        };
                         let v = start + (end - start) * t;
                         // Round away representation noise so CSV cells read cleanly.
                         let v = (v * 1e12).round() / 1e12;
-                        serde_json::Number::from_f64(v).map(Value::Number).unwrap_or(Value::Null)
+                        serde_json::Number::from_f64(v)
+                            .map(Value::Number)
+                            .unwrap_or(Value::Null)
                     })
                     .collect())
             }
@@ -110,9 +119,17 @@ pub fn cell(v: &Value) -> String {
 impl SweepSpec {
     /// Loads a spec, with file:line:column on parse errors.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let mut spec: SweepSpec = ron::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}:{}:{}: {}", path.display(), e.span.start.line, e.span.start.col, e.code))?;
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut spec: SweepSpec = ron::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}:{}: {}",
+                path.display(),
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
         spec.dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         if spec.seeds.is_empty() {
             bail!("{}: `seeds` is empty", path.display());
@@ -133,13 +150,21 @@ impl SweepSpec {
 
     /// All runs, in row-major order.
     pub fn runs(&self) -> Result<Vec<RunKey>> {
-        let axes: Vec<Vec<Value>> = self.axes.iter().map(Axis::expanded).collect::<Result<_>>()?;
+        let axes: Vec<Vec<Value>> = self
+            .axes
+            .iter()
+            .map(Axis::expanded)
+            .collect::<Result<_>>()?;
         let mut out = Vec::new();
         let mut idx = vec![0usize; axes.len()];
         loop {
             for &seed in &self.seeds {
                 let values = idx.iter().zip(&axes).map(|(&i, a)| a[i].clone()).collect();
-                out.push(RunKey { index: out.len(), values, seed });
+                out.push(RunKey {
+                    index: out.len(),
+                    values,
+                    seed,
+                });
             }
             // Odometer increment, last axis fastest.
             let mut k = axes.len();

@@ -37,14 +37,21 @@ fn parse(spec: &SweepSpec, rows: &BTreeMap<usize, String>) -> Vec<Parsed> {
         .map(|line| {
             let f: Vec<&str> = line.split(',').collect();
             let axes = f[1..1 + na].iter().map(|s| s.to_string()).collect();
-            let metrics = f[2 + na..].iter().map(|s| s.parse::<f64>().unwrap_or(f64::NAN)).collect();
+            let metrics = f[2 + na..]
+                .iter()
+                .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))
+                .collect();
             Parsed { axes, metrics }
         })
         .collect()
 }
 
 /// Writes summary.csv and the charts.
-pub fn write_summary_and_charts(spec: &SweepSpec, out: &Path, rows: &BTreeMap<usize, String>) -> Result<()> {
+pub fn write_summary_and_charts(
+    spec: &SweepSpec,
+    out: &Path,
+    rows: &BTreeMap<usize, String>,
+) -> Result<()> {
     let parsed = parse(spec, rows);
     // Cells in first-seen (row-major) order.
     let mut cells: Vec<Vec<String>> = Vec::new();
@@ -57,7 +64,11 @@ pub fn write_summary_and_charts(spec: &SweepSpec, out: &Path, rows: &BTreeMap<us
     let mut head: Vec<String> = spec.axes.iter().map(|a| a.path.clone()).collect();
     head.push("runs".into());
     for m in METRICS {
-        head.extend([format!("{m}_median"), format!("{m}_q25"), format!("{m}_q75")]);
+        head.extend([
+            format!("{m}_median"),
+            format!("{m}_q25"),
+            format!("{m}_q75"),
+        ]);
     }
     s += &head.join(",");
     s.push('\n');
@@ -75,12 +86,18 @@ pub fn write_summary_and_charts(spec: &SweepSpec, out: &Path, rows: &BTreeMap<us
     std::fs::write(out.join("summary.csv"), s)?;
     // Charts: for each charted metric and each axis, series = values of the next axis.
     for metric in &spec.metrics {
-        let Some(mk) = METRICS.iter().position(|m| m == metric) else { continue };
+        let Some(mk) = METRICS.iter().position(|m| m == metric) else {
+            continue;
+        };
         for (ax, axis) in spec.axes.iter().enumerate() {
             let xs: Vec<String> = axis.expanded()?.iter().map(cell).collect();
             let second = (0..spec.axes.len()).find(|&b| b != ax);
             let series_values: Vec<Option<String>> = match second {
-                Some(b) => spec.axes[b].expanded()?.iter().map(|v| Some(cell(v))).collect(),
+                Some(b) => spec.axes[b]
+                    .expanded()?
+                    .iter()
+                    .map(|v| Some(cell(v)))
+                    .collect(),
                 None => vec![None],
             };
             let numeric = xs.iter().all(|x| x.parse::<f64>().is_ok());
@@ -90,14 +107,23 @@ pub fn write_summary_and_charts(spec: &SweepSpec, out: &Path, rows: &BTreeMap<us
                 for (xi, x) in xs.iter().enumerate() {
                     let vals: Vec<f64> = parsed
                         .iter()
-                        .filter(|p| &p.axes[ax] == x && sv.as_ref().is_none_or(|s| second.is_some_and(|b| &p.axes[b] == s)))
+                        .filter(|p| {
+                            &p.axes[ax] == x
+                                && sv
+                                    .as_ref()
+                                    .is_none_or(|s| second.is_some_and(|b| &p.axes[b] == s))
+                        })
                         .map(|p| p.metrics[mk])
                         .collect();
                     if vals.is_empty() {
                         continue;
                     }
                     let (m, q1, q3) = stats(vals);
-                    let xv = if numeric { x.parse::<f64>().unwrap_or(xi as f64) } else { xi as f64 };
+                    let xv = if numeric {
+                        x.parse::<f64>().unwrap_or(xi as f64)
+                    } else {
+                        xi as f64
+                    };
                     pts.push((xv, m, q1, q3));
                 }
                 let name = match (second, sv) {
