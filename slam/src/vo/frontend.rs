@@ -88,10 +88,7 @@ pub fn extract(image: &GrayImage, cfg: &FrontendConfig) -> Result<KeyframeFeatur
     if kps.len() < cfg.min_features {
         return Err(LostReason::FewFeatures);
     }
-    let points_px = kps
-        .iter()
-        .map(|k| Vector2::new(k.x, k.y))
-        .collect();
+    let points_px = kps.iter().map(|k| Vector2::new(k.x, k.y)).collect();
     Ok(KeyframeFeatures {
         points_px,
         descriptors,

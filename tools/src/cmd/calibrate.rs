@@ -62,11 +62,14 @@ pub fn parse_pattern(s: &str) -> Result<(usize, usize)> {
     Ok((cols, rows))
 }
 
+/// A rejected view: its name and the reason.
+pub type Rejected = (String, String);
+
 /// Detects the board in each image; returns the corner sets and the reasons for rejected views.
 pub fn detect_all(
     images: &[(String, GrayImage)],
     pattern: &Pattern,
-) -> (Vec<Vec<Vector2<f64>>>, Vec<(String, String)>) {
+) -> (Vec<Vec<Vector2<f64>>>, Vec<Rejected>) {
     let mut views = Vec::new();
     let mut rejected = Vec::new();
     for (name, img) in images {

@@ -62,8 +62,8 @@ pub fn run(args: &FeaturesArgs) -> Result<()> {
         .iter()
         .zip(&descs)
         .map(|(k, d)| KeypointOut {
-            x: k.x as f64,
-            y: k.y as f64,
+            x: k.x,
+            y: k.y,
             score: k.score as f64,
             angle_rad: k.angle as f64,
             descriptor: descriptor_hex(d),

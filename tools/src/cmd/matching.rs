@@ -53,11 +53,11 @@ pub fn run(args: &MatchArgs) -> Result<()> {
     let matches = match_descriptors(&d1, &d2, &MatchConfig::default());
     let p1: Vec<Vector2<f64>> = matches
         .iter()
-        .map(|m| Vector2::new(k1[m.query].x as f64, k1[m.query].y as f64))
+        .map(|m| Vector2::new(k1[m.query].x, k1[m.query].y))
         .collect();
     let p2: Vec<Vector2<f64>> = matches
         .iter()
-        .map(|m| Vector2::new(k2[m.train].x as f64, k2[m.train].y as f64))
+        .map(|m| Vector2::new(k2[m.train].x, k2[m.train].y))
         .collect();
     let tv = estimate_two_view(&p1, &p2, &cal, &cal, &TwoViewConfig::default())
         .with_context(|| format!("two-view geometry from {} matches", matches.len()));

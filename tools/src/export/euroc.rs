@@ -108,8 +108,8 @@ impl FormatWriter for EurocWriter {
         let name = format!("{t}.png");
         sim::image_io::write_gray_png(
             &self.cam_dir.join("data").join(&name),
-            img.width as u32,
-            img.height as u32,
+            img.width,
+            img.height,
             &img.gray,
         )?;
         writeln!(self.cam_csv, "{t},{name}")?;

@@ -74,12 +74,7 @@ impl FormatWriter for KittiWriter {
         writeln!(self.poses, "{}", pose_line(&rel))?;
         writeln!(self.times, "{:e}", f.t_s)?;
         let name = format!("{:06}.png", self.count);
-        sim::image_io::write_gray_png(
-            &self.img_dir.join(name),
-            img.width as u32,
-            img.height as u32,
-            &img.gray,
-        )?;
+        sim::image_io::write_gray_png(&self.img_dir.join(name), img.width, img.height, &img.gray)?;
         self.count += 1;
         Ok(())
     }

@@ -64,14 +64,14 @@ impl FormatWriter for TumWriter {
         let name = format!("{stamp}.png");
         sim::image_io::write_gray_png(
             &self.dir.join("rgb").join(&name),
-            img.width as u32,
-            img.height as u32,
+            img.width,
+            img.height,
             &img.gray,
         )?;
         sim::image_io::write_depth_png(
             &self.dir.join("depth").join(&name),
-            img.width as u32,
-            img.height as u32,
+            img.width,
+            img.height,
             &img.depth_m,
             DEPTH_SCALE,
         )?;
