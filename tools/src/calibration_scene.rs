@@ -122,16 +122,7 @@ impl CalibrationScene {
 
     /// The true camera.
     pub fn true_calibration(&self) -> Calibration {
-        let c = &self.camera;
-        Calibration {
-            width: c.width as usize,
-            height: c.height as usize,
-            fx: c.fx,
-            fy: c.fy,
-            cx: c.cx,
-            cy: c.cy,
-            dist: [c.k1, c.k2, c.p1, c.p2, c.k3],
-        }
+        crate::runner::calibration_of(&self.camera)
     }
 }
 

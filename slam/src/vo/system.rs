@@ -174,6 +174,8 @@ pub struct Vslam {
     vo_kf: Vector3<f64>,
     odom_kf: Vector3<f64>,
     keyframe: Option<KeyframeFeatures>,
+    /// Odometry heading at the last keyframe attempt (successful or not), for the turn trigger.
+    attempt_heading: f64,
     loops: Option<LoopCloser>,
     /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
     links: Vec<(Option<usize>, Vector3<f64>)>,
@@ -220,6 +222,7 @@ impl Vslam {
             vo_kf: Vector3::zeros(),
             odom_kf: Vector3::zeros(),
             keyframe: None,
+            attempt_heading: 0.0,
             loops: None,
             links: Vec::new(),
             last_loop: None,
@@ -286,13 +289,14 @@ impl Vslam {
             self.fused.predict(u, &q);
         }
         let odom = self.odometry.pose();
-        let turned = wrap(odom.z - self.odom_kf.z).abs().to_degrees();
+        let turned = wrap(odom.z - self.attempt_heading).abs().to_degrees();
         let is_keyframe = self.frame_index.is_multiple_of(self.cfg.stride as u64)
             || (self.cfg.max_keyframe_rotation_deg > 0.0
                 && turned >= self.cfg.max_keyframe_rotation_deg);
         self.frame_index += 1;
         let mut status = Status::Predicted;
         if is_keyframe {
+            self.attempt_heading = odom.z;
             status = self.keyframe_step(frame.image, &odom);
         } else {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));

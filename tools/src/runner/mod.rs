@@ -74,7 +74,12 @@ pub struct RunOptions {
 
 /// The calibration a perfectly calibrated robot would use: the scenario's true camera.
 pub fn true_calibration(s: &Scenario) -> Calibration {
-    let c = &s.camera;
+    calibration_of(&s.camera)
+}
+
+/// The simulated camera's intrinsics and distortion as a SLAM calibration (the one place where
+/// the simulator's camera description crosses into the SLAM's camera model).
+pub fn calibration_of(c: &sim::camera::CameraSpec) -> Calibration {
     Calibration {
         width: c.width as usize,
         height: c.height as usize,
