@@ -47,11 +47,13 @@ pub fn topdown(path: &Path, rec: &RunRecord) -> Result<()> {
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
+    let wall_points: Vec<Vector3<f64>> = walls.iter().flat_map(|(a, b)| [*a, *b]).collect();
     for p in truth
         .iter()
         .chain(&rec.estimate)
         .chain(&rec.odometry)
         .chain(&rec.vo)
+        .chain(&wall_points)
     {
         x0 = x0.min(p.x);
         x1 = x1.max(p.x);
@@ -61,7 +63,7 @@ pub fn topdown(path: &Path, rec: &RunRecord) -> Result<()> {
     if !x0.is_finite() {
         (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
     }
-    let margin = 0.25 * (x1 - x0).max(y1 - y0).max(0.5);
+    let margin = 0.05 * (x1 - x0).max(y1 - y0).max(0.5);
     let (x0, x1, y0, y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
     let span = (x1 - x0).max(y1 - y0);
     let scale = (w.min(h) as f64 - 80.0) / span;
