@@ -10,15 +10,24 @@ use twin::runner::report::{ate_rmse, truth_in_start_frame};
 use twin::runner::{run_vslam, RunOptions, RunRecord};
 
 fn scenario(name: &str) -> sim::scenario::Scenario {
-    let mut s = sim::scenario::Scenario::from_path(
+    let s = sim::scenario::Scenario::from_path(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios")
             .join(name),
     )
     .expect("scenario");
-    // Loop closure is off by default; these tests are about it.
-    s.slam = Some(ron::from_str("(loop_closure: (enabled: true))").expect("slam section"));
     s
+}
+
+/// Loop closure is off by default; these tests are about it.
+fn with_loops(s: &sim::scenario::Scenario, seed: Option<u64>) -> RunOptions {
+    let mut cfg = twin::runner::slam_config(s).expect("config");
+    cfg.loop_closure.enabled = true;
+    RunOptions {
+        seed,
+        slam: Some(cfg),
+        ..Default::default()
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -36,14 +45,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn thesis_square_closes_its_loop() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     for seed in 1..=5u64 {
-        let rec = run_vslam(
-            scenario("thesis_square.ron"),
-            &RunOptions {
-                seed: Some(seed),
-                ..Default::default()
-            },
-        )
-        .expect("run");
+        let s = scenario("thesis_square.ron");
+        let opts = with_loops(&s, Some(seed));
+        let rec = run_vslam(s, &opts).expect("run");
         let truth = truth_in_start_frame(&rec.truth);
         assert!(!rec.loops.is_empty(), "seed {seed}: no loop closed");
         let last_kf = rec.keyframe.iter().filter(|&&k| k).count() - 1;
@@ -88,8 +92,9 @@ fn overlaps(a: &Isometry3<f64>, b: &Isometry3<f64>, d: f64, deg: f64) -> bool {
 #[test]
 #[ignore = "loop-closure issue open: precision/recall gate not met yet"]
 fn corridor_loop_detection_precision_and_recall() {
-    let rec: RunRecord =
-        run_vslam(scenario("corridor_loop.ron"), &RunOptions::default()).expect("run");
+    let s = scenario("corridor_loop.ron");
+    let opts = with_loops(&s, None);
+    let rec: RunRecord = run_vslam(s, &opts).expect("run");
     let kf: Vec<usize> = (0..rec.keyframe.len())
         .filter(|&i| rec.keyframe[i])
         .collect();

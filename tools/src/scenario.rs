@@ -23,10 +23,36 @@ pub fn load(path: Option<&Path>) -> Result<Scenario> {
     }
 }
 
+/// The scenario's `slam` section as a typed configuration (defaults when absent), parsed from the
+/// scenario's source so that errors name file, line and column.
+pub fn slam_section(s: &Scenario) -> Result<slam::vo::VslamConfig> {
+    #[derive(serde::Deserialize)]
+    struct SlamOnly {
+        #[serde(default)]
+        slam: Option<slam::vo::VslamConfig>,
+    }
+    if matches!(s.slam, ron::Value::Unit) || s.source.is_empty() {
+        return Ok(slam::vo::VslamConfig::default());
+    }
+    let parsed: SlamOnly = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str(&s.source)
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}:{}: slam section: {}",
+                s.origin,
+                e.span.start.line,
+                e.span.start.col,
+                e.code
+            )
+        })?;
+    Ok(parsed.slam.unwrap_or_default())
+}
+
 /// True when the scenario's `slam` section sets `key` explicitly.
 pub fn slam_section_sets(s: &Scenario, key: &str) -> bool {
     match &s.slam {
-        Some(ron::Value::Map(m)) => m
+        ron::Value::Map(m) => m
             .iter()
             .any(|(k, _)| matches!(k, ron::Value::String(name) if name == key)),
         _ => false,
@@ -96,4 +122,39 @@ pub fn replace_motion(text: &str, motion: &str) -> anyhow::Result<String> {
         }
     }
     anyhow::bail!("unterminated motion list")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_slam(section: &str) -> Scenario {
+        let text = DEFAULT_SCENARIO.replacen(
+            "    noise:",
+            &format!("    slam: {section},\n    noise:"),
+            1,
+        );
+        Scenario::from_str(&text, "t.ron", Path::new("scenarios")).expect("sim accepts the section")
+    }
+
+    #[test]
+    fn slam_section_is_typed_and_errors_name_the_position() {
+        let s = with_slam("(stride: 5, frontend: (two_view: (solver: EightPointF)))");
+        let cfg = slam_section(&s).expect("parses");
+        assert_eq!(cfg.stride, 5);
+        assert_eq!(
+            cfg.frontend.two_view.solver,
+            slam::geometry::Solver::EightPointF
+        );
+        assert!(slam_section_sets(&s, "stride") && !slam_section_sets(&s, "mount"));
+        let bad = with_slam("(strid: 5)");
+        let err = slam_section(&bad).unwrap_err().to_string();
+        let line = DEFAULT_SCENARIO
+            .lines()
+            .position(|l| l.starts_with("    noise:"))
+            .expect("noise line")
+            + 1;
+        assert!(err.starts_with(&format!("t.ron:{line}:")), "{err}");
+        assert!(err.contains("strid"), "{err}");
+    }
 }

@@ -30,6 +30,7 @@ impl Scenario {
             .from_str(text)
             .map_err(|e| parse_error(origin_name, &e))?;
         sc.origin = origin_name.to_string();
+        sc.source = text.to_string();
         sc.base_dir = base_dir.to_path_buf();
         sc.validate()?;
         Ok(sc)

@@ -40,8 +40,9 @@ pub struct Scenario {
     pub gates: BTreeMap<String, GateBound>,
     /// Configuration of the SLAM under test. Opaque to the simulator (which knows nothing of
     /// the SLAM); the harness reads it.
-    #[serde(default)]
-    pub slam: Option<ron::Value>,
+    /// `()` (the default) means the harness's defaults.
+    #[serde(default = "unit_value")]
+    pub slam: ron::Value,
     /// Directory against which relative paths (PNG textures) resolve: the scenario file's
     /// directory (set by the loader, not read from the file).
     #[serde(skip)]
@@ -49,6 +50,10 @@ pub struct Scenario {
     /// Where the scenario came from (file path or a caller-given name), for error messages.
     #[serde(skip)]
     pub origin: String,
+    /// The scenario's source text (set by the loader), so that the harness can parse its own
+    /// sections with positions.
+    #[serde(skip)]
+    pub source: String,
 }
 
 /// A gate's bound on a metric.
@@ -78,6 +83,10 @@ impl GateBound {
             GateBound::Min(_) => None,
         }
     }
+}
+
+fn unit_value() -> ron::Value {
+    ron::Value::Unit
 }
 
 fn default_physics_hz() -> f64 {

@@ -6,7 +6,7 @@ pub mod report;
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim::scenario::Scenario;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
@@ -94,11 +94,8 @@ pub fn calibration_of(c: &sim::camera::CameraSpec) -> Calibration {
 /// The SLAM configuration a scenario asks for: its `slam` section over the defaults, with the
 /// robot's design values (wheel radius, track, camera mount, encoder σ) filled in.
 pub fn slam_config(s: &Scenario) -> Result<VslamConfig> {
-    let mut cfg: VslamConfig = match &s.slam {
-        Some(v) => v.clone().into_rust().context("scenario `slam` section")?,
-        None => VslamConfig::default(),
-    };
-    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "mount") {
+    let mut cfg = crate::scenario::slam_section(s)?;
+    if !crate::scenario::slam_section_sets(s, "mount") {
         let m = &s.camera.mount;
         cfg.mount = slam::vo::extrinsics::CameraMount {
             x_m: m.x_m,
@@ -108,13 +105,13 @@ pub fn slam_config(s: &Scenario) -> Result<VslamConfig> {
             pitch_deg: m.pitch_deg,
         };
     }
-    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "wheel_radius_m") {
+    if !crate::scenario::slam_section_sets(s, "wheel_radius_m") {
         cfg.wheel_radius_m = s.robot.wheel_diameter_m / 2.0;
     }
-    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "track_m") {
+    if !crate::scenario::slam_section_sets(s, "track_m") {
         cfg.track_m = s.robot.track_m;
     }
-    if s.slam.is_none() || !crate::scenario::slam_section_sets(s, "encoder_sigma_rpm") {
+    if !crate::scenario::slam_section_sets(s, "encoder_sigma_rpm") {
         cfg.encoder_sigma_rpm = s.noise.encoder_sigma_rpm;
     }
     Ok(cfg)
