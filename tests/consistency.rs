@@ -45,11 +45,7 @@ fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {
                 .tick
                 .encoders
                 .iter()
-                .map(|e| WheelReading {
-                    dt_s: e.dt_s,
-                    left_rpm: e.left_rpm,
-                    right_rpm: e.right_rpm,
-                })
+                .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm))
                 .collect();
             let r = slam.process(&Frame {
                 t_s: f.tick.t_s,

@@ -3,7 +3,6 @@
 pub mod extrinsics;
 pub mod frontend;
 pub mod fusion;
-pub mod increment;
 pub mod loops;
 pub mod planar;
 pub mod system;

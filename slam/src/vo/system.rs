@@ -16,24 +16,14 @@ use serde::{Deserialize, Serialize};
 use super::extrinsics::{body_motion_from_camera, CameraMount};
 use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
 use super::fusion::{wrap, HeadingFusion};
-use super::increment::wheel_increment;
 use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
 use super::planar::refine_heading;
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
 use crate::image::GrayImage;
-
-/// One encoder window as the robot reads it: measured wheel speeds over `dt_s`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct WheelReading {
-    /// Window length, seconds.
-    pub dt_s: f64,
-    /// Measured left wheel speed, RPM.
-    pub left_rpm: f64,
-    /// Measured right wheel speed, RPM.
-    pub right_rpm: f64,
-}
+pub use crate::odometry::WheelReading;
+use crate::odometry::{DiffDriveModel, RobotGeometry};
 
 /// One input frame: timestamp, image (if the camera produced one) and encoder windows.
 #[derive(Debug, Clone, Copy)]
@@ -167,6 +157,7 @@ pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
 pub struct Vslam {
     cfg: VslamConfig,
     cal: Calibration,
+    model: DiffDriveModel,
     frame_index: u64,
     odometry: HeadingFusion,
     fused: HeadingFusion,
@@ -210,11 +201,19 @@ impl Vslam {
                 reason: "σ must be non-negative (encoders) and positive (VO)".into(),
             });
         }
+        let model = DiffDriveModel::new(
+            RobotGeometry {
+                wheel_radius_m: cfg.wheel_radius_m,
+                track_m: cfg.track_m,
+            },
+            cfg.encoder_sigma_rpm,
+        )?;
         let zero = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), f64::INFINITY);
         let fused = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), cfg.gate_chi2);
         Ok(Vslam {
             cfg,
             cal,
+            model,
             frame_index: 0,
             odometry: zero,
             fused,
@@ -277,14 +276,10 @@ impl Vslam {
             {
                 continue; // a corrupt reading is dropped, never propagated as NaN
             }
-            let (u, q) = wheel_increment(
-                w.left_rpm,
-                w.right_rpm,
-                w.dt_s,
-                self.cfg.wheel_radius_m,
-                self.cfg.track_m,
-                self.cfg.encoder_sigma_rpm,
-            );
+            // Exact arc increment (Eq 2.30) and its noise Q (Eq 5.6) from the odometry model.
+            let inc = self.model.increment(w);
+            let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+            let q = self.model.body_noise(w);
             self.odometry.predict(u, &q);
             self.fused.predict(u, &q);
         }

@@ -173,11 +173,12 @@ pub fn run_with(
         let Some(f) = twin.next_frame() else { break };
         rec.sim_seconds += t0.elapsed().as_secs_f64();
         wheels.clear();
-        wheels.extend(f.tick.encoders.iter().map(|e| WheelReading {
-            dt_s: e.dt_s,
-            left_rpm: e.left_rpm,
-            right_rpm: e.right_rpm,
-        }));
+        wheels.extend(
+            f.tick
+                .encoders
+                .iter()
+                .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm)),
+        );
         let image = match f.image {
             Some(img) => Some(GrayImage::new(w, h, img.gray)?),
             None => None,
