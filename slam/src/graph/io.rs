@@ -207,59 +207,44 @@ pub fn read_graph_file(path: &Path) -> Result<ParsedGraph, GraphError> {
     parse_graph(&text, format)
 }
 
-/// Writes the graph in g2o format (shortest round-trip decimal representation of every number,
-/// so reading it back gives the identical graph).
-pub fn write_g2o(graph: &PoseGraph) -> String {
+/// Upper-triangle order of the information matrix in g2o: I11 I12 I13 I22 I23 I33.
+const G2O_INFO: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+/// TORO's order: I11 I12 I22 I33 I13 I23.
+const TORO_INFO: [(usize, usize); 6] = [(0, 0), (0, 1), (1, 1), (2, 2), (0, 2), (1, 2)];
+
+/// One writer for both formats: vertex and edge tags and the information order differ.
+fn write_with(graph: &PoseGraph, vertex: &str, edge: &str, order: &[(usize, usize); 6]) -> String {
     let mut s = String::with_capacity(64 * (graph.poses.len() + 2 * graph.edges.len()));
     let id = |k: usize| graph.ids.get(k).copied().unwrap_or(k as u64);
     for (k, p) in graph.poses.iter().enumerate() {
-        let _ = writeln!(s, "VERTEX_SE2 {} {} {} {}", id(k), p.x, p.y, p.theta);
+        let _ = writeln!(s, "{vertex} {} {} {} {}", id(k), p.x, p.y, p.theta);
     }
     for e in &graph.edges {
-        let (z, o) = (&e.measurement, &e.information);
-        let _ = writeln!(
+        let z = &e.measurement;
+        let _ = write!(
             s,
-            "EDGE_SE2 {} {} {} {} {} {} {} {} {} {} {}",
+            "{edge} {} {} {} {} {}",
             id(e.from),
             id(e.to),
             z.x,
             z.y,
-            z.theta,
-            o[(0, 0)],
-            o[(0, 1)],
-            o[(0, 2)],
-            o[(1, 1)],
-            o[(1, 2)],
-            o[(2, 2)]
+            z.theta
         );
+        for &(r, c) in order {
+            let _ = write!(s, " {}", e.information[(r, c)]);
+        }
+        s.push('\n');
     }
     s
 }
 
+/// Writes the graph in g2o format (shortest round-trip decimal representation of every number,
+/// so reading it back gives the identical graph).
+pub fn write_g2o(graph: &PoseGraph) -> String {
+    write_with(graph, "VERTEX_SE2", "EDGE_SE2", &G2O_INFO)
+}
+
 /// Writes the graph in TORO format (information in TORO's `I11 I12 I22 I33 I13 I23` order).
 pub fn write_toro(graph: &PoseGraph) -> String {
-    let mut s = String::with_capacity(64 * (graph.poses.len() + 2 * graph.edges.len()));
-    let id = |k: usize| graph.ids.get(k).copied().unwrap_or(k as u64);
-    for (k, p) in graph.poses.iter().enumerate() {
-        let _ = writeln!(s, "VERTEX2 {} {} {} {}", id(k), p.x, p.y, p.theta);
-    }
-    for e in &graph.edges {
-        let (z, o) = (&e.measurement, &e.information);
-        let _ = writeln!(
-            s,
-            "EDGE2 {} {} {} {} {} {} {} {} {} {} {}",
-            id(e.from),
-            id(e.to),
-            z.x,
-            z.y,
-            z.theta,
-            o[(0, 0)],
-            o[(0, 1)],
-            o[(1, 1)],
-            o[(2, 2)],
-            o[(0, 2)],
-            o[(1, 2)]
-        );
-    }
-    s
+    write_with(graph, "VERTEX2", "EDGE2", &TORO_INFO)
 }
