@@ -6,6 +6,9 @@
 use std::path::Path;
 
 use nalgebra::Isometry3;
+use slam::vo::frontend::LostReason;
+use slam::vo::system::between;
+use slam::vo::Status;
 use twin::runner::report::{ate_rmse, truth_in_start_frame};
 use twin::runner::{run_vslam, RunOptions, RunRecord};
 
@@ -41,7 +44,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 #[test]
-#[ignore = "loop-closure issue open: verification still accepts false loops between look-alike poster walls"]
+#[ignore = "loop-closure issue open: the revisit is found and verified on every seed, but its metric measurement (PnP on triangulated landmarks facing one planar wall at 1.7 m) is biased by 2-7 cm / 1-2.4 degrees, so closing it worsens the 0.9 cm fused ATE"]
 fn thesis_square_closes_its_loop() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     for seed in 1..=5u64 {
@@ -49,12 +52,35 @@ fn thesis_square_closes_its_loop() {
         let opts = with_loops(&s, Some(seed));
         let rec = run_vslam(s, &opts).expect("run");
         let truth = truth_in_start_frame(&rec.truth);
+        println!("seed {seed}: candidates refused {:?}", rec.loop_rejections);
         assert!(!rec.loops.is_empty(), "seed {seed}: no loop closed");
-        let last_kf = rec.keyframe.iter().filter(|&&k| k).count() - 1;
+        let cam = |f: u64| rec.truth_camera[f as usize];
+        let n = rec.truth_camera.len() as u64;
+        // Every closed loop joins keyframes that truly view the same place, and its metric
+        // measurement agrees with the true relative motion …
+        for l in &rec.loops {
+            let truth = between(
+                &rec.truth[l.match_frame as usize],
+                &rec.truth[l.query_frame as usize],
+            );
+            println!(
+                "  loop {}→{}: measured {:?}, true {:?}",
+                l.match_frame,
+                l.query_frame,
+                l.motion.as_slice(),
+                truth.as_slice()
+            );
+            assert!(
+                overlaps(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
+                "seed {seed}: false loop {l:?}"
+            );
+        }
+        // … and one of them is the return to the start: a keyframe of the final 10 s matched to
+        // one within 0.5 m / 15° of the start camera.
         assert!(
-            rec.loops
-                .iter()
-                .any(|l| l.match_kf <= 2 && l.query_kf + 3 >= last_kf),
+            rec.loops.iter().any(|l| l.query_frame + 100 >= n
+                && overlaps(&cam(l.match_frame), &cam(0), 0.5, 15.0)
+                && overlaps(&cam(l.query_frame), &cam(0), 0.5, 15.0)),
             "seed {seed}: the revisit of the start was not among the loops {:?}",
             rec.loops
         );
@@ -90,29 +116,46 @@ fn overlaps(a: &Isometry3<f64>, b: &Isometry3<f64>, d: f64, deg: f64) -> bool {
 }
 
 #[test]
-#[ignore = "loop-closure issue open: precision/recall gate not met yet"]
 fn corridor_loop_detection_precision_and_recall() {
     let s = scenario("corridor_loop.ron");
     let opts = with_loops(&s, None);
     let rec: RunRecord = run_vslam(s, &opts).expect("run");
+    println!(
+        "corridor_loop: candidates refused {:?}",
+        rec.loop_rejections
+    );
+    // Keyframes that became loop-closure nodes (feature extraction succeeded), by frame.
     let kf: Vec<usize> = (0..rec.keyframe.len())
-        .filter(|&i| rec.keyframe[i])
+        .filter(|&i| {
+            rec.keyframe[i]
+                && !matches!(rec.results[i].status, Status::Lost(LostReason::FewFeatures))
+        })
         .collect();
-    let cam = |k: usize| rec.truth_camera[kf[k]];
+    let cam = |f: usize| rec.truth_camera[f];
     let exclude = 10usize;
     // Precision: every verified loop joins keyframes that truly view the same place.
     let correct = rec
         .loops
         .iter()
-        .filter(|l| overlaps(&cam(l.match_kf), &cam(l.query_kf), 1.0, 30.0))
+        .filter(|l| {
+            overlaps(
+                &cam(l.match_frame as usize),
+                &cam(l.query_frame as usize),
+                1.0,
+                30.0,
+            )
+        })
         .count();
     // Recall: keyframes with a true revisit (close and aligned, not recent) that closed a loop.
     let revisits: Vec<usize> = (0..kf.len())
-        .filter(|&j| (0..j.saturating_sub(exclude)).any(|i| overlaps(&cam(i), &cam(j), 0.3, 10.0)))
+        .filter(|&j| {
+            (0..j.saturating_sub(exclude)).any(|i| overlaps(&cam(kf[i]), &cam(kf[j]), 0.3, 10.0))
+        })
+        .map(|j| kf[j])
         .collect();
     let found = revisits
         .iter()
-        .filter(|&&j| rec.loops.iter().any(|l| l.query_kf == j))
+        .filter(|&&f| rec.loops.iter().any(|l| l.query_frame as usize == f))
         .count();
     let precision = if rec.loops.is_empty() {
         1.0

@@ -79,6 +79,8 @@ pub struct CameraMotion {
     pub pure_rotation: bool,
     /// Inlier correspondences in ideal normalized coordinates (view 1, view 2).
     pub inliers_normalized: (Vec<Vector2<f64>>, Vec<Vector2<f64>>),
+    /// The same inliers as feature indices (into view 1's and view 2's keypoints).
+    pub inlier_pairs: Vec<(usize, usize)>,
 }
 
 /// Detects and describes the keyframe's features.
@@ -120,6 +122,12 @@ pub fn relative_motion(
         .filter(|(_, &ok)| ok)
         .map(|((a, b), _)| (cal.pixel_to_normalized(*a), cal.pixel_to_normalized(*b)))
         .unzip();
+    let inlier_pairs = matches
+        .iter()
+        .zip(&tv.inliers)
+        .filter(|(_, &ok)| ok)
+        .map(|(m, _)| (m.query, m.train))
+        .collect();
     Ok(CameraMotion {
         r: tv.r,
         t_unit: tv.t_unit,
@@ -127,5 +135,6 @@ pub fn relative_motion(
         inliers: tv.n_inliers,
         pure_rotation: tv.pure_rotation,
         inliers_normalized: (n1, n2),
+        inlier_pairs,
     })
 }

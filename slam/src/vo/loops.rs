@@ -1,21 +1,37 @@
 //! Loop closure for the VO (thesis §3.5, §5.4, §5.6): keyframes become pose-graph nodes, the
 //! fused relative motions between consecutive keyframes become odometry edges (information from
 //! the propagated covariance, Eq 5.6), and revisits found by bag-of-words similarity (Eq 3.47,
-//! threshold 0.85) and verified by two-view RANSAC become loop edges. The graph is solved by
-//! Gauss–Newton (the thesis's method, Eq 5.11) with a robust kernel, so one wrong loop cannot
-//! wreck the map.
+//! threshold 0.85) and verified geometrically become loop edges. The graph is solved by
+//! Gauss–Newton (the thesis's method, Eq 5.11) with a Cauchy kernel on loop edges.
 //!
-//! Loop edge: rotation and translation direction from the verified two-view geometry; the
-//! translation's length from the current estimate of the two nodes (monocular VO has no scale of
-//! its own; the "scale from odometry"), with a correspondingly loose information.
+//! Verification of a candidate (old keyframe i, current keyframe j), each step a gate:
+//! 1. two-view RANSAC between the keyframes (epipolar inliers ≥ `min_inliers`), whose rotation
+//!    gives the heading change;
+//! 2. planar PnP ([`super::loop_pnp`]) of keyframe i's landmarks — points triangulated with the
+//!    encoder-scaled baseline to the next keyframe ([`super::landmarks`]) — against keyframe j's
+//!    keypoints: a *metric* relative pose (dx, dy, dθ) with its covariance, accepted with at least
+//!    `min_inliers` inliers that are at least `min_inlier_ratio` of the 2D–3D matches;
+//! 3. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
+//! 4. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
+//!    predicts, with the covariance compounded along the odometry chain from i to j plus the
+//!    PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
+//!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
+//!
+//! The loop edge's information is the inverse of the PnP covariance plus a landmark-scale term
+//! (`sigma_scale_rel` × |t|, the landmarks' depth carries the encoder scale error of their
+//! baseline).
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::extrinsics::{body_motion_from_camera, CameraMount};
+use super::extrinsics::CameraMount;
 use super::frontend::{relative_motion, FrontendConfig, KeyframeFeatures};
-use super::system::between;
+use super::fusion::wrap;
+use super::landmarks::{depth_sigma, triangulate_pairs, Landmark};
+use super::loop_pnp::{planar_pnp, PnpPoint};
+use super::system::{between, compose};
 use crate::camera::Calibration;
+use crate::features::matching::match_descriptors;
 use crate::graph::{optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, SolverOptions};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 
@@ -23,21 +39,39 @@ use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoopClosureConfig {
-    /// Close loops (needs a vocabulary). Off by default: on the thesis square the verification
-    /// still accepts false loops between look-alike poster walls (see the loop tests).
+    /// Close loops (needs a vocabulary). Off by default: on the thesis square the revisit's
+    /// metric measurement is biased (one planar wall in view, see the loop tests) and closing it
+    /// worsens the fused estimate; on the corridor loop every closed loop is a true revisit.
     pub enabled: bool,
     /// Bag-of-words similarity threshold (thesis: 0.85).
     pub min_score: f64,
     /// Keyframes this recent are never loop candidates.
     pub exclude_recent: usize,
-    /// Minimum RANSAC inliers of a verified loop.
+    /// Minimum epipolar inliers of a loop candidate.
     pub min_inliers: usize,
-    /// σ of a loop's heading, degrees.
-    pub sigma_heading_deg: f64,
-    /// σ of a loop's translation as a fraction of its length (plus `sigma_translation_floor_m`).
-    pub sigma_translation_rel: f64,
-    /// Floor of the loop translation σ, metres.
-    pub sigma_translation_floor_m: f64,
+    /// Minimum PnP inliers of a verified loop.
+    pub min_pnp_inliers: usize,
+    /// Minimum fraction of the landmark matches that are PnP inliers.
+    pub min_inlier_ratio: f64,
+    /// σ of a keypoint position, pixels (landmark depth σ and PnP weights).
+    pub keypoint_sigma_px: f64,
+    /// PnP inlier bound on the Mahalanobis residual (2 DOF; 99 %: 9.21).
+    pub pnp_chi2: f64,
+    /// A loop is a revisit: its translation is at most this long, metres.
+    pub max_distance_m: f64,
+    /// … and its heading change at most this large, degrees.
+    pub max_angle_deg: f64,
+    /// χ²(3) gate of the loop pose against the graph's prediction (99.9 %: 16.27).
+    pub gate_chi2: f64,
+    /// Landmark-scale σ of a loop translation as a fraction of its length.
+    pub sigma_scale_rel: f64,
+    /// Minimum triangulation parallax of a landmark, degrees.
+    pub min_parallax_deg: f64,
+    /// Landmarks are re-triangulated against the keyframe this many keyframes later (a longer
+    /// baseline than the consecutive pair, so better depth); 0 disables it.
+    pub landmark_span: usize,
+    /// … when the baseline to it is at least this long, metres.
+    pub min_landmark_baseline_m: f64,
     /// Cauchy kernel width on loop edges (Mahalanobis units); 0 disables it.
     pub cauchy_width: f64,
 }
@@ -48,10 +82,18 @@ impl Default for LoopClosureConfig {
             enabled: false,
             min_score: 0.85,
             exclude_recent: 10,
-            min_inliers: 40,
-            sigma_heading_deg: 0.5,
-            sigma_translation_rel: 0.5,
-            sigma_translation_floor_m: 0.01,
+            min_inliers: 30,
+            min_pnp_inliers: 12,
+            min_inlier_ratio: 0.5,
+            keypoint_sigma_px: 0.7,
+            pnp_chi2: 9.21,
+            max_distance_m: 0.8,
+            max_angle_deg: 30.0,
+            gate_chi2: 16.27,
+            sigma_scale_rel: 0.03,
+            min_parallax_deg: 0.3,
+            landmark_span: 4,
+            min_landmark_baseline_m: 0.15,
             cauchy_width: 2.0,
         }
     }
@@ -64,16 +106,58 @@ pub struct LoopEvent {
     pub query_kf: usize,
     /// The earlier keyframe it matched.
     pub match_kf: usize,
+    /// Frame index (0-based, as processed) of the current keyframe.
+    pub query_frame: u64,
+    /// Frame index of the earlier keyframe.
+    pub match_frame: u64,
+    /// The loop measurement: body motion (dx, dy, dθ) from the earlier to the current keyframe.
+    pub motion: Vector3<f64>,
     /// Bag-of-words score.
     pub score: f64,
-    /// RANSAC inliers.
+    /// PnP inliers.
     pub inliers: usize,
+    /// Mahalanobis distance² of the loop pose to the graph's prediction.
+    pub consistency_chi2: f64,
     /// χ² of the graph before and after optimization.
     pub chi2: (f64, f64),
 }
 
+/// Why a loop candidate was refused (counted for diagnostics).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Rejections {
+    /// Two-view RANSAC failed or had too few inliers.
+    pub epipolar: usize,
+    /// PnP failed, too few inliers, or too low an inlier ratio.
+    pub pnp: usize,
+    /// Too far or too much turned to be a revisit.
+    pub not_revisit: usize,
+    /// Inconsistent with the graph's prediction.
+    pub inconsistent: usize,
+}
+
 fn se2(v: &Vector3<f64>) -> Se2 {
     Se2::new(v.x, v.y, v.z)
+}
+
+/// SE(2) compounding `p ⊕ u` with its Jacobians with respect to p and u.
+pub fn compose_with_jacobians(
+    p: &Vector3<f64>,
+    u: &Vector3<f64>,
+) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+    let (s, c) = p.z.sin_cos();
+    let jp = Matrix3::new(
+        1.0,
+        0.0,
+        -s * u.x - c * u.y,
+        0.0,
+        1.0,
+        c * u.x - s * u.y,
+        0.0,
+        0.0,
+        1.0,
+    );
+    let ju = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+    (compose(p, u), jp, ju)
 }
 
 /// Keyframe graph + place recognition.
@@ -81,10 +165,17 @@ pub struct LoopCloser {
     cfg: LoopClosureConfig,
     detector: LoopDetector,
     nodes: Vec<Vector3<f64>>,
+    /// Frame index of each node.
+    frames: Vec<u64>,
+    /// Odometry step from node k to k + 1 and its covariance.
+    steps: Vec<(Vector3<f64>, Matrix3<f64>)>,
     features: Vec<KeyframeFeatures>,
+    landmarks: Vec<Vec<Landmark>>,
     edges: Vec<Edge>,
     /// Verified loops so far.
     pub loops: Vec<LoopEvent>,
+    /// Refused candidates so far, by reason.
+    pub rejections: Rejections,
 }
 
 impl LoopCloser {
@@ -102,9 +193,13 @@ impl LoopCloser {
             detector: LoopDetector::new(vocabulary, lc)?,
             cfg,
             nodes: Vec::new(),
+            frames: Vec::new(),
+            steps: Vec::new(),
             features: Vec::new(),
+            landmarks: Vec::new(),
             edges: Vec::new(),
             loops: Vec::new(),
+            rejections: Rejections::default(),
         })
     }
 
@@ -113,11 +208,43 @@ impl LoopCloser {
         &self.nodes
     }
 
+    /// The settings.
+    pub fn config(&self) -> &LoopClosureConfig {
+        &self.cfg
+    }
+
+    /// Adds landmarks (points in its optical frame) to keyframe `node`; a feature that already
+    /// has a landmark keeps the first one.
+    pub fn add_landmarks(&mut self, node: usize, landmarks: impl IntoIterator<Item = Landmark>) {
+        if let Some(l) = self.landmarks.get_mut(node) {
+            for lm in landmarks {
+                if !l.iter().any(|o| o.feature == lm.feature) {
+                    l.push(lm);
+                }
+            }
+        }
+    }
+
+    /// Covariance of the relative pose from node i to node j (i < j) compounded along the
+    /// odometry chain, ignoring loops (conservative).
+    pub fn chain_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
+        let mut p = Vector3::zeros();
+        let mut cov = Matrix3::zeros();
+        for (u, q) in self.steps.iter().take(j).skip(i) {
+            let (next, jp, ju) = compose_with_jacobians(&p, u);
+            cov = jp * cov * jp.transpose() + ju * q * ju.transpose();
+            p = next;
+        }
+        cov
+    }
+
     /// Adds a keyframe at `pose`; `rel_cov` is the covariance of the relative motion from the
-    /// previous keyframe (ignored for the first). Returns the loop it closed, if any, after which
+    /// previous keyframe (ignored for the first), `frame` the keyframe's frame index. Returns the loop it closed, if any, after which
     /// [`Self::nodes`] holds the optimized poses.
+    #[allow(clippy::too_many_arguments)]
     pub fn add_keyframe(
         &mut self,
+        frame: u64,
         pose: Vector3<f64>,
         rel_cov: &Matrix3<f64>,
         features: KeyframeFeatures,
@@ -128,7 +255,11 @@ impl LoopCloser {
         let id = self.nodes.len();
         if let Some(prev) = self.nodes.last() {
             let z = between(prev, &pose);
-            let info = rel_cov
+            // A floor (0.1 mm, 0.001°) keeps the information finite and positive definite for
+            // steps the filter considers exact (the first keyframe, a step without motion).
+            let cov = (rel_cov + rel_cov.transpose()) * 0.5
+                + Matrix3::from_diagonal(&Vector3::new(1e-8, 1e-8, 3e-10));
+            let info = cov
                 .try_inverse()
                 .filter(|m| m.iter().all(|v| v.is_finite()))
                 .unwrap_or_else(|| Matrix3::identity() * 1e6);
@@ -138,38 +269,26 @@ impl LoopCloser {
                 se2(&z),
                 (info + info.transpose()) * 0.5,
             ));
+            self.steps.push((z, cov));
         }
         self.nodes.push(pose);
+        self.frames.push(frame);
         let candidates = self
             .detector
             .process(id, &features.descriptors)
             .unwrap_or_default();
         self.features.push(features);
+        self.landmarks.push(Vec::new());
+        self.retriangulate(id, cal, frontend, mount);
         for c in candidates {
-            let (old, cur) = (&self.features[c.match_id], &self.features[id]);
-            let Ok(m) = relative_motion(old, cur, cal, frontend) else {
+            let Some((z, cov_z, inliers, d2)) = self.verify(c.match_id, id, cal, frontend, mount)
+            else {
                 continue;
             };
-            if m.inliers < self.cfg.min_inliers {
-                continue;
-            }
-            let est = between(&self.nodes[c.match_id], &self.nodes[id]);
-            let d = (est.x * est.x + est.y * est.y).sqrt();
-            let Some(pm) = body_motion_from_camera(mount, &m.r, &m.t_unit, d) else {
-                continue;
+            let info = match cov_z.try_inverse() {
+                Some(m) if m.iter().all(|v| v.is_finite()) => (m + m.transpose()) * 0.5,
+                _ => continue,
             };
-            let z = if m.pure_rotation {
-                Vector3::new(est.x, est.y, pm.dtheta_rad)
-            } else {
-                Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad)
-            };
-            let st = self.cfg.sigma_translation_floor_m + self.cfg.sigma_translation_rel * d;
-            let sh = self.cfg.sigma_heading_deg.to_radians();
-            let info = Matrix3::from_diagonal(&Vector3::new(
-                1.0 / (st * st),
-                1.0 / (st * st),
-                1.0 / (sh * sh),
-            ));
             let mut e = Edge::new(c.match_id, id, se2(&z), info);
             e.kind = EdgeKind::Loop;
             self.edges.push(e);
@@ -177,14 +296,140 @@ impl LoopCloser {
             let ev = LoopEvent {
                 query_kf: id,
                 match_kf: c.match_id,
+                query_frame: frame,
+                match_frame: self.frames[c.match_id],
+                motion: z,
                 score: c.score,
-                inliers: m.inliers,
+                inliers,
+                consistency_chi2: d2,
                 chi2,
             };
             self.loops.push(ev);
             return Some(ev);
         }
         None
+    }
+
+    /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
+    /// with their graph relative pose (see the module docs of `landmarks`); the reprojection
+    /// check in both views filters the matches.
+    fn retriangulate(
+        &mut self,
+        id: usize,
+        cal: &Calibration,
+        frontend: &FrontendConfig,
+        mount: &CameraMount,
+    ) {
+        let span = self.cfg.landmark_span;
+        if span == 0 || id < span {
+            return;
+        }
+        let i = id - span;
+        let u = between(&self.nodes[i], &self.nodes[id]);
+        if u.xy().norm() < self.cfg.min_landmark_baseline_m {
+            return;
+        }
+        let sigma_angle = self.cfg.keypoint_sigma_px / cal.fx;
+        let (a, b) = (&self.features[i], &self.features[id]);
+        let matches = match_descriptors(&a.descriptors, &b.descriptors, &frontend.matching);
+        let n1: Vec<Vector2<f64>> = matches
+            .iter()
+            .map(|m| cal.pixel_to_normalized(a.points_px[m.query]))
+            .collect();
+        let n2: Vec<Vector2<f64>> = matches
+            .iter()
+            .map(|m| cal.pixel_to_normalized(b.points_px[m.train]))
+            .collect();
+        let pts = triangulate_pairs(
+            mount,
+            &u,
+            &n1,
+            &n2,
+            self.cfg.min_parallax_deg.to_radians(),
+            2.0 / cal.fx,
+        );
+        let fresh: Vec<Landmark> = matches
+            .iter()
+            .zip(pts)
+            .filter_map(|(m, p)| {
+                p.map(|(p_c, parallax)| Landmark {
+                    feature: m.query,
+                    p_c,
+                    sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                })
+            })
+            .collect();
+        if fresh.len() >= self.cfg.min_pnp_inliers {
+            // The longer baseline wins: its landmarks replace the consecutive-pair ones.
+            self.landmarks[i] = fresh;
+        }
+    }
+
+    /// The verification gates of the module docs; the loop pose, its covariance, the PnP
+    /// inliers and the consistency χ².
+    fn verify(
+        &mut self,
+        i: usize,
+        j: usize,
+        cal: &Calibration,
+        frontend: &FrontendConfig,
+        mount: &CameraMount,
+    ) -> Option<(Vector3<f64>, Matrix3<f64>, usize, f64)> {
+        let cfg = &self.cfg;
+        let (old, cur) = (&self.features[i], &self.features[j]);
+        let two_view = relative_motion(old, cur, cal, frontend)
+            .ok()
+            .filter(|m| m.inliers >= cfg.min_inliers);
+        let Some(m) = two_view else {
+            self.rejections.epipolar += 1;
+            return None;
+        };
+        // Heading change of the body from the camera rotation.
+        let r_bc = mount.b_t_c().rotation.to_rotation_matrix().into_inner();
+        let r_b = r_bc * m.r.transpose() * r_bc.transpose();
+        let theta0 = r_b[(1, 0)].atan2(r_b[(0, 0)]);
+        // 2D–3D matches: keyframe i's landmarks against keyframe j's keypoints.
+        let lms = &self.landmarks[i];
+        let descs: Vec<_> = lms.iter().map(|l| old.descriptors[l.feature]).collect();
+        let matches = match_descriptors(&descs, &cur.descriptors, &frontend.matching);
+        let pts: Vec<PnpPoint> = matches
+            .iter()
+            .map(|mm| PnpPoint {
+                p_c: lms[mm.query].p_c,
+                sigma_depth_m: lms[mm.query].sigma_depth_m,
+                obs: cal.pixel_to_normalized(cur.points_px[mm.train]),
+            })
+            .collect();
+        let sigma = cfg.keypoint_sigma_px / cal.fx;
+        let pnp = planar_pnp(mount, &pts, theta0, sigma, cfg.pnp_chi2).filter(|p| {
+            p.inliers >= cfg.min_pnp_inliers
+                && p.inliers as f64 >= cfg.min_inlier_ratio * matches.len() as f64
+        });
+        let Some(p) = pnp else {
+            self.rejections.pnp += 1;
+            return None;
+        };
+        let z = p.motion;
+        let dist = z.xy().norm();
+        if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
+            self.rejections.not_revisit += 1;
+            return None;
+        }
+        let s = cfg.sigma_scale_rel * dist;
+        let cov_z = p.cov + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
+        let pred = between(&self.nodes[i], &self.nodes[j]);
+        let mut e = z - pred;
+        e.z = wrap(e.z);
+        let s_tot = self.chain_covariance(i, j) + cov_z;
+        let d2 = s_tot
+            .try_inverse()
+            .map(|si| (e.transpose() * si * e)[0])
+            .unwrap_or(f64::INFINITY);
+        if !(d2 <= cfg.gate_chi2) {
+            self.rejections.inconsistent += 1;
+            return None;
+        }
+        Some((z, cov_z, p.inliers, d2))
     }
 
     fn solve(&mut self) -> (f64, f64) {
@@ -212,5 +457,29 @@ impl LoopCloser {
             }
             _ => (f64::NAN, f64::NAN),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compounding_jacobians_match_finite_differences() {
+        let p = Vector3::new(0.3, -1.2, 2.1);
+        let u = Vector3::new(0.4, 0.1, -0.3);
+        let (_, jp, ju) = compose_with_jacobians(&p, &u);
+        let h = 1e-6;
+        let mut worst: f64 = 0.0;
+        for c in 0..3 {
+            let mut d = Vector3::zeros();
+            d[c] = h;
+            let fp = (compose(&(p + d), &u) - compose(&(p - d), &u)) / (2.0 * h);
+            let fu = (compose(&p, &(u + d)) - compose(&p, &(u - d))) / (2.0 * h);
+            worst = worst
+                .max((fp - jp.column(c)).abs().max())
+                .max((fu - ju.column(c)).abs().max());
+        }
+        assert!(worst < 1e-8, "{worst}");
     }
 }

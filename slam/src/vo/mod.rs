@@ -3,6 +3,8 @@
 pub mod extrinsics;
 pub mod frontend;
 pub mod fusion;
+pub mod landmarks;
+pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
 pub mod system;

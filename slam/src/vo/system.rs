@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 use super::extrinsics::{body_motion_from_camera, CameraMount};
 use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
 use super::fusion::{wrap, HeadingFusion};
-use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
+use super::landmarks::{camera_motion, depth_sigma, triangulate_pairs, Landmark};
+use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent, Rejections};
 use super::planar::refine_heading;
 use crate::camera::Calibration;
 use crate::error::SlamError;
@@ -171,6 +172,15 @@ pub struct Vslam {
     /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
     links: Vec<(Option<usize>, Vector3<f64>)>,
     last_loop: Option<LoopEvent>,
+    /// Inlier correspondences (feature indices, normalized points) of the last keyframe pair,
+    /// triangulated into landmarks of the older keyframe once its metric motion is fused.
+    pending_pairs: Option<PendingPairs>,
+}
+
+struct PendingPairs {
+    pairs: Vec<(usize, usize)>,
+    n1: Vec<nalgebra::Vector2<f64>>,
+    n2: Vec<nalgebra::Vector2<f64>>,
 }
 
 impl Vslam {
@@ -225,6 +235,7 @@ impl Vslam {
             loops: None,
             links: Vec::new(),
             last_loop: None,
+            pending_pairs: None,
         })
     }
 
@@ -243,6 +254,14 @@ impl Vslam {
             self.loops = Some(lc);
         }
         Ok(self)
+    }
+
+    /// Loop candidates refused so far, by reason (all zero without loop closure).
+    pub fn loop_rejections(&self) -> Rejections {
+        self.loops
+            .as_ref()
+            .map(|l| l.rejections)
+            .unwrap_or_default()
     }
 
     /// Loops verified so far.
@@ -380,6 +399,13 @@ impl Vslam {
                         } else {
                             true
                         };
+                        if accepted && self.loops.is_some() {
+                            self.pending_pairs = Some(PendingPairs {
+                                pairs: m.inlier_pairs.clone(),
+                                n1: m.inliers_normalized.0.clone(),
+                                n2: m.inliers_normalized.1.clone(),
+                            });
+                        }
                         if accepted {
                             Status::Tracking {
                                 model: m.model,
@@ -403,9 +429,46 @@ impl Vslam {
     }
 
     fn start_keyframe(&mut self, features: KeyframeFeatures, odom: &Vector3<f64>) {
+        let pending = self.pending_pairs.take();
         if let Some(lc) = self.loops.as_mut() {
+            // Landmarks of the previous keyframe from the pair just fused (metric baseline).
+            let mut backward = Vec::new();
+            if let (Some(pp), Some(prev)) = (pending, lc.nodes().last()) {
+                let u = between(prev, &self.fused.pose());
+                let min_parallax = lc.config().min_parallax_deg.to_radians();
+                let max_residual = 2.0 / self.cal.fx;
+                let pts = triangulate_pairs(
+                    &self.cfg.mount,
+                    &u,
+                    &pp.n1,
+                    &pp.n2,
+                    min_parallax,
+                    max_residual,
+                );
+                let c1_t_c2 = camera_motion(&self.cfg.mount, &u);
+                let mut forward = Vec::new();
+                let sigma_angle = lc.config().keypoint_sigma_px / self.cal.fx;
+                for (&(a, b), p) in pp.pairs.iter().zip(pts) {
+                    if let Some((p_c, parallax)) = p {
+                        let q = c1_t_c2.inverse_transform_point(&p_c.into()).coords;
+                        forward.push(Landmark {
+                            feature: a,
+                            p_c,
+                            sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                        });
+                        backward.push(Landmark {
+                            feature: b,
+                            p_c: q,
+                            sigma_depth_m: depth_sigma(q.norm(), parallax, sigma_angle),
+                        });
+                    }
+                }
+                let last = lc.nodes().len() - 1;
+                lc.add_landmarks(last, forward);
+            }
             let rel_cov = self.fused.relative_covariance();
             let ev = lc.add_keyframe(
+                self.frame_index.saturating_sub(1),
                 self.fused.pose(),
                 &rel_cov,
                 features.clone(),
@@ -413,6 +476,8 @@ impl Vslam {
                 &self.cfg.frontend,
                 &self.cfg.mount,
             );
+            let newest = lc.nodes().len() - 1;
+            lc.add_landmarks(newest, backward);
             if let Some(ev) = ev {
                 if let Some(p) = lc.nodes().last() {
                     self.fused.set_pose(*p);

@@ -55,6 +55,11 @@ impl VslamEstimator {
         })
     }
 
+    /// Loop candidates the VSLAM refused, by reason.
+    pub fn loop_rejections(&self) -> slam::vo::loops::Rejections {
+        self.inner.loop_rejections()
+    }
+
     /// The loops the VSLAM closed.
     pub fn loops(&self) -> &[slam::vo::loops::LoopEvent] {
         self.inner.loops()

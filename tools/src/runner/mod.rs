@@ -49,6 +49,8 @@ pub struct RunRecord {
     pub results: Vec<FrameResult>,
     /// Loops the VSLAM closed.
     pub loops: Vec<slam::vo::loops::LoopEvent>,
+    /// Loop candidates it refused, by reason.
+    pub loop_rejections: slam::vo::loops::Rejections,
     /// The estimate without loop closure (fused VO + encoders) per frame.
     pub fused: Vec<Vector3<f64>>,
     /// Wall and box outline segments in the world, for plots.
@@ -142,6 +144,7 @@ pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord>
     rec.fused = est.results.iter().map(|r| r.pose).collect();
     rec.results = std::mem::take(&mut est.results);
     rec.loops = est.loops().to_vec();
+    rec.loop_rejections = est.loop_rejections();
     Ok(rec)
 }
 
