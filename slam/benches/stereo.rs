@@ -15,7 +15,7 @@
 use std::sync::OnceLock;
 
 use nalgebra::{Rotation3, Vector3};
-use slam::stereo::{match_blocks, rectify_rig, remap_bilinear, BlockMatchConfig, Search};
+use slam::stereo::{match_blocks, rectify_rig, remap_bilinear, BlockMatchConfig, Cost, Search};
 use slam::{Calibration, GrayImage};
 
 const W: usize = 640;
@@ -23,23 +23,100 @@ const H: usize = 480;
 const F: f64 = 600.0;
 const B: f64 = 0.1;
 
-fn main() {
-    // Work counts of the benchmarked configurations (printed once, before the timings).
+/// `struct timespec` of the C library (64-bit Linux).
+#[repr(C)]
+struct Timespec {
+    sec: i64,
+    nsec: i64,
+}
+
+extern "C" {
+    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+}
+
+/// CPU time of the calling thread, seconds (`CLOCK_THREAD_CPUTIME_ID`): unlike wall time it is
+/// not inflated when other processes share the cores.
+fn thread_cpu_s() -> f64 {
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: `t` is a valid, writable timespec; the call only writes it.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    t.sec as f64 + 1e-9 * t.nsec as f64
+}
+
+/// Thread-CPU milliseconds of one frame.
+fn cpu_ms(c: &BlockMatchConfig) -> f64 {
     let (l, r) = pair();
-    for (search, lr_check) in [
-        (Search::Exhaustive, true),
-        (Search::Diamond { max_dy: 0 }, true),
-        (Search::Diamond { max_dy: 0 }, false),
-        (Search::Diamond { max_dy: 1 }, true),
-    ] {
-        let c = BlockMatchConfig {
-            lr_check,
-            ..cfg(search)
-        };
-        if let Ok(d) = match_blocks(l, r, &c) {
-            let px = (W * H) as f64;
+    let t0 = thread_cpu_s();
+    let v = match_blocks(divan::black_box(l), divan::black_box(r), c).map(|d| d.valid_count());
+    divan::black_box(v.ok());
+    1e3 * (thread_cpu_s() - t0)
+}
+
+fn median(mut t: Vec<f64>) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn main() {
+    // Work counts and single-thread CPU time (median of 15 frames, the configurations of one
+    // table interleaved so that a varying machine load hits them alike), printed before divan's
+    // wall-clock timings, which a loaded machine inflates.
+    let (l, r) = pair();
+    let px = (W * H) as f64;
+    let tables: [(Cost, bool, &[Search]); 4] = [
+        (
+            Cost::Sad,
+            true,
+            &[
+                Search::Exhaustive,
+                Search::Diamond { max_dy: 0 },
+                Search::Diamond { max_dy: 1 },
+            ],
+        ),
+        (
+            Cost::Sad,
+            false,
+            &[Search::Exhaustive, Search::Diamond { max_dy: 0 }],
+        ),
+        (
+            Cost::Mad,
+            true,
+            &[Search::Exhaustive, Search::Diamond { max_dy: 0 }],
+        ),
+        (
+            Cost::Mse,
+            true,
+            &[Search::Exhaustive, Search::Diamond { max_dy: 0 }],
+        ),
+    ];
+    for (cost, lr_check, searches) in tables {
+        let cfgs: Vec<BlockMatchConfig> = searches
+            .iter()
+            .map(|&search| BlockMatchConfig {
+                lr_check,
+                cost,
+                ..cfg(search)
+            })
+            .collect();
+        let mut times = vec![Vec::new(); cfgs.len()];
+        for _ in 0..15 {
+            for (t, c) in times.iter_mut().zip(&cfgs) {
+                t.push(cpu_ms(c));
+            }
+        }
+        let ms: Vec<f64> = times.into_iter().map(median).collect();
+        for (c, &m) in cfgs.iter().zip(&ms) {
+            let Ok(d) = match_blocks(l, r, c) else {
+                continue;
+            };
             println!(
-                "{search:?} lr_check {lr_check}: valid {:.1} %, candidates/pixel {:.1} ({:.1} incremental)",
+                "{cost:?} {:?} lr_check {lr_check}: {m:.1} ms CPU/frame ({:.2}x vs exhaustive), valid {:.1} %, candidates/pixel {:.1} ({:.1} incremental)",
+                c.search,
+                ms[0] / m,
                 100.0 * d.valid_count() as f64 / px,
                 d.evaluations as f64 / px,
                 d.shifted as f64 / px

@@ -199,6 +199,24 @@ pub(crate) fn uniqueness_bound(cfg: &BlockMatchConfig, c: u32) -> f64 {
     (1.0 + cfg.uniqueness as f64) * c as f64 + floor
 }
 
+/// Range-edge and uniqueness checks (module docs, checks 2 and 3) of the match d with cost `c`,
+/// best cost `second` at least 2 disparities away and costs `cm`/`cp` at d ∓ 1.
+#[inline]
+pub(crate) fn accepted(
+    cfg: &BlockMatchConfig,
+    d: i32,
+    c: u32,
+    second: u32,
+    cm: Option<u32>,
+    cp: Option<u32>,
+) -> bool {
+    d > cfg.min_disp
+        && d < cfg.max_disp - 1
+        && (second as f64) > uniqueness_bound(cfg, c)
+        && cm.is_some()
+        && cp.is_some()
+}
+
 /// Uniqueness, range-edge and sub-pixel logic shared by both searches. `cm`/`cp` are the exact
 /// costs at d − 1 and d + 1. Returns the refined disparity, or `None` when rejected.
 pub(crate) fn refine(
@@ -209,10 +227,7 @@ pub(crate) fn refine(
     cm: Option<u32>,
     cp: Option<u32>,
 ) -> Option<f32> {
-    if d <= cfg.min_disp || d >= cfg.max_disp - 1 {
-        return None;
-    }
-    if (second as f64) <= uniqueness_bound(cfg, c) {
+    if !accepted(cfg, d, c, second, cm, cp) {
         return None;
     }
     let (cm, cp) = (cm? as f64, cp? as f64);

@@ -1,8 +1,9 @@
 //! Block costs of the candidates of one reference pixel, for the diamond search: the full S×S
-//! cost (Eq 4.117–4.119, raw sums, see [`super::cost`]) and its incremental update from the
-//! previous pixel of the row (one block column in, one out — exact, integer arithmetic).
+//! cost (Eq 4.117–4.119, raw sums, see [`super::cost`]) and its exact incremental updates (integer
+//! arithmetic): from the same candidate of the pixel above (one block row in, one out) or of the
+//! previous pixel of the row (one block column in, one out).
 
-use super::cost::{block_cost, pixel_cost};
+use super::cost::{block_cost, block_cost_down, pixel_cost};
 
 /// Block costs of one reference pixel (x, y). `right_ref = false`: left block (x, y) against
 /// right block (x − d, y + dy); `true`: right block (x, y) against left block (x + d, y − dy).
@@ -30,11 +31,19 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
         ((l.0 as usize, l.1 as usize), (r.0 as usize, r.1 as usize))
     }
 
-    /// Full block cost, with partial distortion elimination at `limit`.
+    /// Full block cost.
     #[inline]
-    pub fn block(&self, d: i32, dy: i32, limit: u32) -> u32 {
+    pub fn block(&self, d: i32, dy: i32) -> u32 {
         let (l, r) = self.centres(d, dy);
-        block_cost::<SQ>(self.ld, self.rd, self.w, l, r, self.r, limit)
+        block_cost::<SQ>(self.ld, self.rd, self.w, l, r, self.r)
+    }
+
+    /// Exact cost from the exact cost `prev` of the same candidate at the pixel above (x, y − 1):
+    /// both blocks moved one row down (two block rows instead of S).
+    #[inline]
+    pub fn down(&self, prev: u32, d: i32, dy: i32) -> u32 {
+        let (l, r) = self.centres(d, dy);
+        block_cost_down::<SQ>(self.ld, self.rd, self.w, l, r, self.r, prev)
     }
 
     /// Cost of one block column at horizontal offset `dx` from the block centres.
@@ -51,12 +60,11 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
             .sum()
     }
 
-    /// Whether the incremental update is cheaper than a full block: always, except for SAD
-    /// blocks up to 16 wide on x86-64, whose full SSE2 cost (one `psadbw` per row) beats two
-    /// strided columns.
+    /// Whether the column update is cheaper than a full block: not for blocks up to 16 wide on
+    /// x86-64, whose full SSE2 cost (one vector row each) beats two strided columns.
     #[inline]
     pub fn shift_pays(&self) -> bool {
-        SQ || !cfg!(target_arch = "x86_64") || 2 * self.r + 1 > 16
+        !cfg!(target_arch = "x86_64") || 2 * self.r + 1 > 16
     }
 
     /// Exact cost from the exact cost of the same candidate at the previous pixel (x − 1, y):
@@ -73,7 +81,8 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
 mod tests {
     use super::*;
 
-    /// The incremental column update reproduces the full block cost exactly, both references.
+    /// The incremental column and row updates reproduce the full block cost exactly, both
+    /// references.
     #[test]
     fn shifted_cost_equals_direct_cost() {
         let mut state = 12345u32;
@@ -96,9 +105,11 @@ mod tests {
                     right_ref,
                 };
                 let x0 = 20;
-                let prev = at(x0).block(d, dy, u32::MAX);
+                let prev = at(x0).block(d, dy);
                 let shifted = at(x0 + 1).shift(prev, d, dy);
-                assert_eq!(shifted, at(x0 + 1).block(d, dy, u32::MAX));
+                assert_eq!(shifted, at(x0 + 1).block(d, dy));
+                let below = PixelCost::<true> { y: 11, ..at(x0) };
+                assert_eq!(below.down(prev, d, dy), below.block(d, dy));
             }
         }
     }

@@ -46,11 +46,81 @@ pub(crate) fn pixel_cost<const SQ: bool>(a: u8, b: u8) -> u32 {
     }
 }
 
+/// Raw cost of one block row: `s` pixels of `left` from offset `lo` against `s` pixels of
+/// `right` from offset `ro`. SSE2 (x86-64 baseline) for rows up to 16 wide whose 16-byte loads
+/// stay inside the buffers, scalar otherwise; both give the exact integer sum.
+#[inline(always)]
+pub(crate) fn row_cost<const SQ: bool>(
+    left: &[u8],
+    right: &[u8],
+    lo: usize,
+    ro: usize,
+    s: usize,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    if s <= 16 && lo + 16 <= left.len() && ro + 16 <= right.len() {
+        // SAFETY: both 16-byte loads were bounds-checked just above.
+        return unsafe { row_sse2::<SQ>(left.as_ptr().add(lo), right.as_ptr().add(ro), s) };
+    }
+    left[lo..lo + s]
+        .iter()
+        .zip(&right[ro..ro + s])
+        .map(|(&a, &b)| pixel_cost::<SQ>(a, b))
+        .sum()
+}
+
+/// Mask keeping the first `s` of 16 bytes: `MASKS[16 − s .. 32 − s]`.
+#[cfg(target_arch = "x86_64")]
+static MASKS: [u8; 32] = {
+    let mut m = [0u8; 32];
+    let mut i = 0;
+    while i < 16 {
+        m[i] = 0xFF;
+        i += 1;
+    }
+    m
+};
+
+/// One row of up to 16 pixels with SSE2: SAD by `psadbw`, SSD by 16-bit differences squared and
+/// pair-summed by `pmaddwd`.
+///
+/// # Safety
+/// `a` and `b` must each be valid for a 16-byte read; `s ≤ 16`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn row_sse2<const SQ: bool>(a: *const u8, b: *const u8, s: usize) -> u32 {
+    use std::arch::x86_64::{
+        __m128i, _mm_add_epi32, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128, _mm_madd_epi16,
+        _mm_sad_epu8, _mm_setzero_si128, _mm_shuffle_epi32, _mm_sub_epi16, _mm_unpackhi_epi8,
+        _mm_unpacklo_epi8,
+    };
+    debug_assert!(s <= 16);
+    // SAFETY: the caller guarantees the 16-byte reads; MASKS[16 − s .. 32 − s] ⊂ MASKS.
+    unsafe {
+        let mask = _mm_loadu_si128(MASKS.as_ptr().add(16 - s) as *const __m128i);
+        let x = _mm_and_si128(_mm_loadu_si128(a as *const __m128i), mask);
+        let y = _mm_and_si128(_mm_loadu_si128(b as *const __m128i), mask);
+        if SQ {
+            // Four i32 lanes of pair sums; fold 2 + 2, then add lanes 0 and 1.
+            let z = _mm_setzero_si128();
+            let dl = _mm_sub_epi16(_mm_unpacklo_epi8(x, z), _mm_unpacklo_epi8(y, z));
+            let dh = _mm_sub_epi16(_mm_unpackhi_epi8(x, z), _mm_unpackhi_epi8(y, z));
+            let q = _mm_add_epi32(_mm_madd_epi16(dl, dl), _mm_madd_epi16(dh, dh));
+            let q = _mm_add_epi32(q, _mm_shuffle_epi32(q, 0b01_00_11_10));
+            (_mm_cvtsi128_si32(q) as u32)
+                .wrapping_add(_mm_cvtsi128_si32(_mm_shuffle_epi32(q, 0b01_01_01_01)) as u32)
+        } else {
+            // The two 64-bit halves hold the sums of bytes 0–7 and 8–15 (each < 2^12): lanes 0, 2.
+            let acc = _mm_sad_epu8(x, y);
+            (_mm_cvtsi128_si32(acc) as u32)
+                .wrapping_add(_mm_cvtsi128_si32(_mm_shuffle_epi32(acc, 0b10_10_10_10)) as u32)
+        }
+    }
+}
+
 /// Raw cost between the left block centred at (xl, yl) and the right block centred at (xr, yr),
-/// both images `width` wide, block radius `r`. Stops early ("partial distortion elimination")
-/// once the partial sum reaches `limit`, returning that partial sum, a lower bound ≥ `limit`.
-/// Callers guarantee both blocks lie inside the images.
-#[allow(clippy::too_many_arguments)]
+/// both images `width` wide, block radius `r`. Callers guarantee both blocks lie inside the
+/// images.
 #[inline]
 pub(crate) fn block_cost<const SQ: bool>(
     left: &[u8],
@@ -59,109 +129,52 @@ pub(crate) fn block_cost<const SQ: bool>(
     (xl, yl): (usize, usize),
     (xr, yr): (usize, usize),
     r: usize,
-    limit: u32,
 ) -> u32 {
     let s = 2 * r + 1;
-    #[cfg(target_arch = "x86_64")]
-    if !SQ && s <= 16 {
-        return sad_sse2(left, right, width, (xl, yl), (xr, yr), r, limit);
-    }
+    let mut lo = (yl - r) * width + xl - r;
+    let mut ro = (yr - r) * width + xr - r;
     let mut sum = 0u32;
-    for i in 0..s {
-        let lo = (yl + i - r) * width + xl - r;
-        let ro = (yr + i - r) * width + xr - r;
-        let (lrow, rrow) = (&left[lo..lo + s], &right[ro..ro + s]);
-        sum += lrow
-            .iter()
-            .zip(rrow)
-            .map(|(&a, &b)| pixel_cost::<SQ>(a, b))
-            .sum::<u32>();
-        if sum >= limit {
-            return sum;
-        }
+    for _ in 0..s {
+        sum += row_cost::<SQ>(left, right, lo, ro, s);
+        lo += width;
+        ro += width;
     }
     sum
 }
 
-/// SAD of blocks up to 16 wide with SSE2 (baseline on x86-64): per row, one 16-byte load per
-/// image masked to the block width and one `psadbw`. Same result and early-exit semantics as the
-/// scalar loop; rows whose 16-byte load would leave a buffer fall back to the scalar sum.
-#[cfg(target_arch = "x86_64")]
+/// Exact cost of the blocks centred at (xl, yl) and (xr, yr) from the exact cost `prev` of the
+/// blocks one row higher (centres (xl, yl − 1) and (xr, yr − 1)): the bottom row enters, the
+/// row above the block leaves. Integer arithmetic, so the result equals [`block_cost`].
 #[inline]
-fn sad_sse2(
+pub(crate) fn block_cost_down<const SQ: bool>(
     left: &[u8],
     right: &[u8],
     width: usize,
     (xl, yl): (usize, usize),
     (xr, yr): (usize, usize),
     r: usize,
-    limit: u32,
+    prev: u32,
 ) -> u32 {
-    use std::arch::x86_64::{
-        __m128i, _mm_add_epi64, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128, _mm_sad_epu8,
-        _mm_setzero_si128, _mm_srli_si128,
-    };
-    static MASKS: [u8; 32] = {
-        let mut m = [0u8; 32];
-        let mut i = 0;
-        while i < 16 {
-            m[i] = 0xFF;
-            i += 1;
-        }
-        m
-    };
     let s = 2 * r + 1;
-    debug_assert!(s <= 16);
-    // SAFETY: SSE2 is part of the x86-64 baseline; every 16-byte load below is bounds-checked
-    // against the slice it reads (`mask` reads MASKS[16 − s .. 32 − s] ⊂ MASKS).
-    unsafe {
-        let mask = _mm_loadu_si128(MASKS.as_ptr().add(16 - s) as *const __m128i);
-        let mut sum = 0u32;
-        let mut acc = _mm_setzero_si128();
-        for i in 0..s {
-            let lo = (yl + i - r) * width + xl - r;
-            let ro = (yr + i - r) * width + xr - r;
-            if lo + 16 <= left.len() && ro + 16 <= right.len() {
-                let a = _mm_and_si128(
-                    _mm_loadu_si128(left.as_ptr().add(lo) as *const __m128i),
-                    mask,
-                );
-                let b = _mm_and_si128(
-                    _mm_loadu_si128(right.as_ptr().add(ro) as *const __m128i),
-                    mask,
-                );
-                acc = _mm_add_epi64(acc, _mm_sad_epu8(a, b));
-                // Early-exit test every third row (and at the end): the horizontal reduction
-                // costs about as much as a row.
-                if i % 3 != 2 && i + 1 != s {
-                    continue;
-                }
-                let hi = _mm_srli_si128(acc, 8);
-                sum += (_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(hi)) as u32;
-                acc = _mm_setzero_si128();
-            } else {
-                let hi = _mm_srli_si128(acc, 8);
-                sum += (_mm_cvtsi128_si32(acc) + _mm_cvtsi128_si32(hi)) as u32;
-                acc = _mm_setzero_si128();
-                sum += left[lo..lo + s]
-                    .iter()
-                    .zip(&right[ro..ro + s])
-                    .map(|(&a, &b)| a.abs_diff(b) as u32)
-                    .sum::<u32>();
-            }
-            if sum >= limit {
-                return sum;
-            }
-        }
-        sum
-    }
+    let (lx, rx) = (xl - r, xr - r);
+    let add = row_cost::<SQ>(left, right, (yl + r) * width + lx, (yr + r) * width + rx, s);
+    let sub = row_cost::<SQ>(
+        left,
+        right,
+        (yl - r - 1) * width + lx,
+        (yr - r - 1) * width + rx,
+        s,
+    );
+    prev + add - sub
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The SIMD SAD equals the scalar definition for every block size it handles.
+    /// The SIMD SAD / SSD rows equal the scalar definition for every block size (3 to 19, SIMD
+    /// up to 16 wide), also at the last row and column (scalar fallback there), and the
+    /// one-row-down update equals the direct cost.
     #[test]
     fn block_cost_matches_the_definition() {
         let mut state = 7u32;
@@ -173,11 +186,10 @@ mod tests {
         let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
         let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
         for r in 1..=9 {
-            // Includes blocks touching the last row and column (scalar fallback there).
             for (xl, yl, xr, yr) in [
                 (20, 20, 17, 21),
                 (w - 1 - r, h - 1 - r, w - 1 - r, h - 1 - r),
-                (r, r, r, r),
+                (r + 1, r + 1, r, r + 1),
             ] {
                 let mut sad = 0u32;
                 let mut ssd = 0u32;
@@ -189,13 +201,17 @@ mod tests {
                         ssd += (a.abs_diff(b) as u32).pow(2);
                     }
                 }
-                let got = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r, u32::MAX);
+                let got = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r);
                 assert_eq!(got, sad, "SAD r={r}");
-                let got = block_cost::<true>(&left, &right, w, (xl, yl), (xr, yr), r, u32::MAX);
+                let got = block_cost::<true>(&left, &right, w, (xl, yl), (xr, yr), r);
                 assert_eq!(got, ssd, "SSD r={r}");
-                // Early exit returns a lower bound ≥ limit, never more than the full sum.
-                let part = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r, sad / 2);
-                assert!(part >= sad / 2 && part <= sad);
+                let up = |v: (usize, usize)| (v.0, v.1 - 1);
+                let prev = block_cost::<false>(&left, &right, w, up((xl, yl)), up((xr, yr)), r);
+                let down = block_cost_down::<false>(&left, &right, w, (xl, yl), (xr, yr), r, prev);
+                assert_eq!(down, sad, "SAD down r={r}");
+                let prev = block_cost::<true>(&left, &right, w, up((xl, yl)), up((xr, yr)), r);
+                let down = block_cost_down::<true>(&left, &right, w, (xl, yl), (xr, yr), r, prev);
+                assert_eq!(down, ssd, "SSD down r={r}");
             }
         }
     }

@@ -3,13 +3,13 @@
 //! What is implemented, precisely. The search runs over the 2D candidate grid (d, dy) — right
 //! pixel (x − d, y + dy) — restricted to the epipolar band `d ∈ [min_disp, max_disp)`,
 //! `|dy| ≤ max_dy` with `max_dy ∈ {0, 1}` (1 tolerates one row of residual misrectification):
-//! 1. Start: the cheapest of the *predictors* — the integer match of the nearest valid pixel to
+//! 1. Start: the cheapest of the *predictors* — the integer match of the nearest matched pixel to
 //!    the left on the same row and those of the pixels above (x, y − 1), (x + 1, y − 1) when
-//!    valid. With no valid predictor (no valid pixel yet on the row and none above) every
-//!    disparity of the range at dy = 0 is a start candidate (a one-pixel exhaustive seed).
-//!    Zhu and Ma start at the zero motion vector of video coding; for stereo a spatial predictor
-//!    plays that role, the window centre being meaningless for a disparity. This is the only
-//!    deviation from the paper.
+//!    matched (a pixel is "matched" when it passed the uniqueness and range checks). With no
+//!    predictor (no matched pixel yet on the row and none above) every disparity of the range at
+//!    dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at the zero
+//!    motion vector of video coding; for stereo a spatial predictor plays that role, the window
+//!    centre being meaningless for a disparity. This is the only deviation from the paper.
 //! 2. Large diamond search pattern (LDSP, 9 points: the centre, (±2, 0), (0, ±2), (±1, ±1)):
 //!    evaluated around the centre; if the cheapest point is not the centre the pattern is
 //!    recentred on it and repeated (already evaluated points are cached, so each step costs only
@@ -22,18 +22,31 @@
 //! dy = 0 keeps 7 points (the (0, ±2) vertices fall outside the band), one centred on dy = ±1
 //! keeps 5, and the SDSP keeps 5 or 4.
 //!
-//! Block costs are evaluated with partial distortion elimination: the row-by-row sum stops as soon
-//! as it exceeds the uniqueness bound of the current best, giving a lower bound that is enough to
-//! discard the candidate and to prove the uniqueness test; the costs needed by the sub-pixel
-//! parabola (d ± 1 of the final match) are always exact. A candidate already costed exactly at the
-//! previous pixel of the row is updated incrementally (one block column in, one out) when that is
-//! cheaper than a full block (MSE, or blocks wider than 16; SAD up to 16 wide uses one SSE2
-//! `psadbw` per row instead). The uniqueness test only sees the visited
-//! candidates at least 2 disparities away (typically the LDSP points at d ± 2) — weaker than the
-//! exhaustive test, so the left–right check carries more of the rejection. That check is a
-//! genuine two-map check: a separate right-reference pass (the same diamond search, its own
-//! predictors taken from the right image's neighbours) gives `d_RL` for every right pixel, and a
-//! left match d survives only if `|d − d_RL(x − d, y + dy)| ≤ 1`.
+//! Checks. The uniqueness test only sees the visited candidates at least 2 disparities away
+//! (typically the LDSP points at d ± 2) — weaker than the exhaustive test, so the left–right
+//! check carries more of the rejection. That check is a genuine two-map check: a right-reference
+//! diamond search (the same search, its own predictors taken from the right image's neighbours)
+//! gives `d_RL` for every right pixel, and a left match d survives only if
+//! `|d − d_RL(x − d, y + dy)| ≤ 1`.
+//!
+//! Cost of one candidate. Every cost is exact (integer sums) and kept in a table indexed by
+//! (column, candidate) and stamped with its row; the table holds the current row and, where not
+//! yet overwritten, the previous one. A candidate is thus costed
+//! - for free when already in the table for this row (the LDSP/SDSP overlap, or — see below —
+//!   a cost the other reference's search already needed);
+//! - with two block rows (one in, one out: [`block_cost_down`](super::cost)) when the pixel
+//!   above had the same candidate costed — the common case, since the pixel above is searched
+//!   with nearly the same disparity and so nearly the same diamond points;
+//! - with two block columns when the previous pixel of the row had it costed and the block is
+//!   wider than a 16-byte SSE2 row (otherwise a full block is cheaper);
+//! - else with a full S×S block (one SSE2 `psadbw`, or `pmaddwd` for MSE, per row up to 16 wide).
+//!
+//! With `max_dy = 0` the right pixel xr's cost at disparity d *is* the left pixel xr + d's cost
+//! at d, so both searches share one table indexed by the left column and run row by row (left
+//! searches of the row, then right searches, then the LR check): on a smooth surface the right
+//! diamond's points (xr + d ± k, d ± k) are mostly costs the left searches of the neighbours
+//! already needed. With `max_dy = 1` the right cost at dy lies on another left row, so the right
+//! pass runs first over the whole image with its own table.
 //!
 //! Known limitation (inherent to any local search): on *repetitive* texture whose repeated minima
 //! lie outside the visited path, neither the uniqueness nor the LR check can see the ambiguity,
@@ -41,12 +54,11 @@
 //! exhaustive search rejects the pixel. Use [`Search::Exhaustive`](super::Search::Exhaustive)
 //! when such texture is expected.
 
-use super::block_match::{
-    refine, uniqueness_bound, BlockMatchConfig, Disparity, Geometry, Texture,
-};
+use super::block_match::{accepted, refine, BlockMatchConfig, Disparity, Geometry, Texture};
 use super::candidate::PixelCost;
 use crate::image::GrayImage;
 
+/// LDSP vertices; those with dy ≠ 0 fall outside a band with `max_dy = 0`.
 const LDSP: [(i32, i32); 8] = [
     (2, 0),
     (-2, 0),
@@ -57,13 +69,14 @@ const LDSP: [(i32, i32); 8] = [
     (-1, 1),
     (-1, -1),
 ];
+/// SDSP vertices.
 const SDSP: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
 
+/// An exact candidate cost and the stamp (row + 1) of the row it belongs to; 0 = never.
 #[derive(Clone, Copy, Default)]
 struct Entry {
     stamp: u32,
     value: u32,
-    exact: bool,
 }
 
 /// The candidate window: d ∈ [d_lo, d_hi), |dy| ≤ dy_max.
@@ -75,11 +88,15 @@ struct Window {
 }
 
 impl Window {
+    #[inline]
     fn contains(&self, (d, dy): (i32, i32)) -> bool {
         d >= self.d_lo && d < self.d_hi && dy.abs() <= self.dy_max
     }
 }
 
+/// The result of one search: the integer match, its cost, the best visited cost at least 2
+/// disparities away and the exact costs at d ∓ 1 (when inside the window).
+#[derive(Clone, Copy)]
 struct Found {
     d: i32,
     dy: i32,
@@ -89,118 +106,110 @@ struct Found {
     cp: Option<u32>,
 }
 
-/// Per-search cache of evaluated candidates (generation-stamped, no clearing per pixel), plus
-/// the previous pixel's cache for incremental (shifted) costs.
+/// Diamond searches with the table of exact costs `[column][candidate]`.
 struct Searcher {
-    memo: Vec<Entry>,
-    memo_prev: Vec<Entry>,
-    stamp: u32,
-    adjacent: bool,
-    visited: Vec<(i32, i32)>,
+    table: Vec<Entry>,
+    /// Candidates per column: disparities × (2 max_dy + 1).
+    nk: usize,
+    /// Candidates visited by the current search with their costs (repeats allowed).
+    visited: Vec<((i32, i32), u32)>,
     dmin: i32,
     max_dy: i32,
     evaluations: u64,
     shifted: u64,
-    cfg: BlockMatchConfig,
 }
 
 impl Searcher {
-    fn new(nd: usize, dmin: i32, max_dy: i32, cfg: BlockMatchConfig) -> Self {
-        let n = nd * (2 * max_dy as usize + 1);
+    fn new(width: usize, nd: usize, dmin: i32, max_dy: i32) -> Self {
+        let nk = nd * (2 * max_dy as usize + 1);
         Searcher {
-            memo: vec![Entry::default(); n],
-            memo_prev: vec![Entry::default(); n],
-            stamp: 1,
-            adjacent: false,
-            visited: Vec::with_capacity(64),
+            table: vec![Entry::default(); width * nk],
+            nk,
+            visited: Vec::with_capacity(4 * nk),
             dmin,
             max_dy,
             evaluations: 0,
             shifted: 0,
-            cfg,
         }
     }
 
-    fn index(&self, (d, dy): (i32, i32)) -> usize {
+    /// Forgets every cost (between passes with different table layouts).
+    fn reset(&mut self) {
+        self.table.fill(Entry::default());
+    }
+
+    #[inline]
+    fn candidate(&self, (d, dy): (i32, i32)) -> usize {
         ((d - self.dmin) * (2 * self.max_dy + 1) + dy + self.max_dy) as usize
     }
 
-    /// Starts a search; `adjacent` when the previous search was the pixel just to the left.
-    fn begin(&mut self, adjacent: bool) {
-        if self.stamp >= u32::MAX - 2 {
-            self.memo.fill(Entry::default());
-            self.memo_prev.fill(Entry::default());
-            self.stamp = 1;
-        }
-        std::mem::swap(&mut self.memo, &mut self.memo_prev);
-        self.stamp += 1;
-        self.adjacent = adjacent;
-        self.visited.clear();
+    /// Exact cost of candidate `p`, whose blocks `pc` describes (table column `pc.x`), for the
+    /// row stamped `stamp`; records `p` as visited by the current search.
+    #[inline(always)]
+    fn get<const SQ: bool>(&mut self, p: (i32, i32), pc: &PixelCost<SQ>, stamp: u32) -> u32 {
+        let v = self.cost(p, pc, stamp);
+        self.visited.push((p, v));
+        v
     }
 
-    /// The limit above which a candidate is certainly worse than `best` and not ambiguous.
-    fn limit(&self, best: u32) -> u32 {
-        if best == u32::MAX {
-            return u32::MAX;
-        }
-        // Truncation is floor for the non-negative bound (and avoids a libm call).
-        (uniqueness_bound(&self.cfg, best) as u64 + 1).min(u32::MAX as u64) as u32
-    }
-
-    fn get<const SQ: bool>(&mut self, p: (i32, i32), limit: u32, pc: &PixelCost<SQ>) -> u32 {
-        let i = self.index(p);
-        let e = self.memo[i];
-        if e.stamp == self.stamp && (e.exact || e.value >= limit) {
+    /// Exact cost of candidate `p` (see [`Searcher::get`]), from the table when there.
+    #[inline(always)]
+    fn cost<const SQ: bool>(&mut self, p: (i32, i32), pc: &PixelCost<SQ>, stamp: u32) -> u32 {
+        let i = pc.x * self.nk + self.candidate(p);
+        let e = self.table[i];
+        if e.stamp == stamp {
             return e.value;
         }
-        if e.stamp != self.stamp {
-            self.visited.push(p);
-        }
-        let prev = self.memo_prev[i];
-        let (value, exact) =
-            if self.adjacent && prev.exact && prev.stamp + 1 == self.stamp && pc.shift_pays() {
-                self.shifted += 1;
-                (pc.shift(prev.value, p.0, p.1), true)
-            } else {
-                let v = pc.block(p.0, p.1, limit);
-                (v, v < limit)
-            };
         self.evaluations += 1;
-        self.memo[i] = Entry {
-            stamp: self.stamp,
-            value,
-            exact,
+        let value = if e.stamp + 1 == stamp {
+            // Same candidate costed at the pixel above: one block row in, one out.
+            self.shifted += 1;
+            pc.down(e.value, p.0, p.1)
+        } else if pc.shift_pays() && pc.x > 0 && self.table[i - self.nk].stamp == stamp {
+            // Same candidate costed at the previous pixel of the row: one column in, one out.
+            self.shifted += 1;
+            pc.shift(self.table[i - self.nk].value, p.0, p.1)
+        } else {
+            pc.block(p.0, p.1)
         };
+        self.table[i] = Entry { stamp, value };
         value
     }
 
-    fn search<const SQ: bool>(
+    /// One diamond search in `win` from the cheapest of `starts`; `at(p)` gives the blocks of
+    /// candidate p, `stamp` is the row's stamp.
+    fn run<'a, const SQ: bool>(
         &mut self,
         win: Window,
         starts: &[(i32, i32)],
-        adjacent: bool,
-        pc: &PixelCost<SQ>,
+        stamp: u32,
+        at: impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
     ) -> Found {
-        self.begin(adjacent);
+        self.visited.clear();
+        if win.dy_max == 0 {
+            return self.run_1d(win, starts, stamp, at);
+        }
+        let ldsp: &[(i32, i32)] = if win.dy_max == 0 { &LDSP[..2] } else { &LDSP };
+        let sdsp: &[(i32, i32)] = if win.dy_max == 0 { &SDSP[..2] } else { &SDSP };
         let mut centre = ((win.d_lo + win.d_hi) / 2, 0);
         let mut cost = u32::MAX;
-        for &s in starts.iter().filter(|s| win.contains(**s)) {
-            let v = self.get(s, self.limit(cost), pc);
+        for &s in starts {
+            let v = self.get(s, &at(s), stamp);
             if v < cost {
                 centre = s;
                 cost = v;
             }
         }
         if cost == u32::MAX {
-            cost = self.get(centre, u32::MAX, pc);
+            cost = self.get(centre, &at(centre), stamp);
         }
         // Large diamond until the centre is the minimum (bounded: the cost strictly decreases).
         for _ in 0..(win.d_hi - win.d_lo + 8) {
             let mut best = (centre, cost);
-            for off in LDSP {
+            for off in ldsp {
                 let p = (centre.0 + off.0, centre.1 + off.1);
                 if win.contains(p) {
-                    let v = self.get(p, self.limit(best.1), pc);
+                    let v = self.get(p, &at(p), stamp);
                     if v < best.1 {
                         best = (p, v);
                     }
@@ -211,120 +220,177 @@ impl Searcher {
             }
             (centre, cost) = best;
         }
-        // Small diamond, exact costs.
+        // Small diamond once.
         let mut best = (centre, cost);
-        for off in SDSP {
+        for off in sdsp {
             let p = (centre.0 + off.0, centre.1 + off.1);
             if win.contains(p) {
-                let v = self.get(p, u32::MAX, pc);
+                let v = self.get(p, &at(p), stamp);
                 if v < best.1 {
                     best = (p, v);
                 }
             }
         }
         let ((d, dy), cost) = best;
-        let cm = win
-            .contains((d - 1, dy))
-            .then(|| self.get((d - 1, dy), u32::MAX, pc));
-        let cp = win
-            .contains((d + 1, dy))
-            .then(|| self.get((d + 1, dy), u32::MAX, pc));
-        let second = self
-            .visited
-            .iter()
-            .filter(|p| (p.0 - d).abs() >= 2)
-            .map(|&p| self.memo[self.index(p)].value)
-            .min()
-            .unwrap_or(u32::MAX);
+        let mut side = |p: (i32, i32)| win.contains(p).then(|| self.get(p, &at(p), stamp));
+        let cm = side((d - 1, dy));
+        let cp = side((d + 1, dy));
         Found {
             d,
             dy,
             cost,
-            second,
+            second: self.second(d),
             cm,
             cp,
         }
     }
-}
 
-/// Rows and columns of reference pixels visited by one pass.
-struct Span {
-    x_lo: usize,
-    x_hi: usize,
-    y_lo: usize,
-    y_hi: usize,
-}
-
-/// One raster pass of diamond searches over a reference image (`right_ref` selects which).
-/// `window(x)` is the candidate window of column x, `tex` the texture test of the reference
-/// image; `accept(x, y, &found)` consumes a result and tells whether it may serve as a predictor
-/// for the neighbours.
-#[allow(clippy::too_many_arguments)]
-fn pass<const SQ: bool>(
-    s: &mut Searcher,
-    span: &Span,
-    (left, right): (&GrayImage, &GrayImage),
-    r: usize,
-    right_ref: bool,
-    tex: &Texture,
-    window: impl Fn(usize) -> Window,
-    mut accept: impl FnMut(usize, usize, &Found) -> bool,
-) {
-    let w = left.width();
-    let mut raw_prev: Vec<Option<(i32, i32)>> = vec![None; w + 1];
-    let mut raw_cur: Vec<Option<(i32, i32)>> = vec![None; w + 1];
-    let mut starts: Vec<(i32, i32)> = Vec::with_capacity(64);
-    for y in span.y_lo..span.y_hi {
-        std::mem::swap(&mut raw_prev, &mut raw_cur);
-        raw_cur.fill(None);
-        let mut last: Option<usize> = None;
-        let mut last_valid: Option<(i32, i32)> = None;
-        for x in span.x_lo..span.x_hi {
-            if !tex.ok(x, y, r) {
-                continue;
+    /// [`Searcher::run`] for a window of one row (dy = 0): the same pattern points in the same
+    /// order — LDSP {c + 2, c − 2}, SDSP {c + 1, c − 1} — without the 2D bookkeeping.
+    fn run_1d<'a, const SQ: bool>(
+        &mut self,
+        win: Window,
+        starts: &[(i32, i32)],
+        stamp: u32,
+        at: impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
+    ) -> Found {
+        let (lo, hi) = (win.d_lo, win.d_hi);
+        let get = |s: &mut Self, d: i32| s.get((d, 0), &at((d, 0)), stamp);
+        let mut c = (lo + hi) / 2;
+        let mut vc = u32::MAX;
+        for &(d, _) in starts {
+            let v = get(self, d);
+            if v < vc {
+                (c, vc) = (d, v);
             }
-            let win = window(x);
-            if win.d_lo >= win.d_hi {
-                continue;
-            }
-            starts.clear();
-            let preds = [last_valid, raw_prev[x], raw_prev[x + 1]];
-            for p in preds.into_iter().flatten() {
-                if win.contains(p) && !starts.contains(&p) {
-                    starts.push(p);
+        }
+        if vc == u32::MAX {
+            vc = get(self, c);
+        }
+        for _ in 0..(hi - lo + 8) {
+            let mut best = (c, vc);
+            if c + 2 < hi {
+                let v = get(self, c + 2);
+                if v < best.1 {
+                    best = (c + 2, v);
                 }
             }
-            if starts.is_empty() {
-                // No valid predictor: one-pixel exhaustive seed along dy = 0.
-                starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
+            if c - 2 >= lo {
+                let v = get(self, c - 2);
+                if v < best.1 {
+                    best = (c - 2, v);
+                }
             }
-            let pc = PixelCost::<SQ> {
-                ld: left.data(),
-                rd: right.data(),
-                w,
-                r,
-                x,
-                y,
-                right_ref,
-            };
-            let adjacent = last == Some(x.wrapping_sub(1));
-            let f = s.search(win, &starts, adjacent, &pc);
-            last = Some(x);
-            if accept(x, y, &f) {
-                raw_cur[x] = Some((f.d, f.dy));
-                last_valid = raw_cur[x];
+            if best.0 == c {
+                break;
             }
+            (c, vc) = best;
+        }
+        let vp = (c + 1 < hi).then(|| get(self, c + 1));
+        let vm = (c > lo).then(|| get(self, c - 1));
+        let mut best = (c, vc);
+        if let Some(v) = vp.filter(|&v| v < best.1) {
+            best = (c + 1, v);
+        }
+        if let Some(v) = vm.filter(|&v| v < best.1) {
+            best = (c - 1, v);
+        }
+        let (d, cost) = best;
+        let (cm, cp) = match d - c {
+            0 => (vm, vp),
+            1 => (Some(vc), (d + 1 < hi).then(|| get(self, d + 1))),
+            _ => ((d > lo).then(|| get(self, d - 1)), Some(vc)),
+        };
+        Found {
+            d,
+            dy: 0,
+            cost,
+            second: self.second(d),
+            cm,
+            cp,
+        }
+    }
+
+    /// The cheapest visited cost at least 2 disparities from `d` (`u32::MAX` if none).
+    #[inline]
+    fn second(&self, d: i32) -> u32 {
+        self.visited
+            .iter()
+            .filter(|(p, _)| (p.0 - d).abs() >= 2)
+            .map(|&(_, v)| v)
+            .min()
+            .unwrap_or(u32::MAX)
+    }
+}
+
+/// "No predictor" marker in [`Predictors`].
+const NONE: (i32, i32) = (i32::MIN, 0);
+
+/// Predictors of one raster pass: the integer matches of the previous and current rows
+/// ([`NONE`] where unmatched).
+struct Predictors {
+    prev: Vec<(i32, i32)>,
+    cur: Vec<(i32, i32)>,
+    starts: Vec<(i32, i32)>,
+}
+
+impl Predictors {
+    fn new(width: usize) -> Self {
+        Predictors {
+            prev: vec![NONE; width + 1],
+            cur: vec![NONE; width + 1],
+            starts: Vec::with_capacity(64),
+        }
+    }
+}
+
+/// Diamond searches of the reference pixels x ∈ [x_lo, x_hi) of row y (textured ones only).
+/// `window(x)` is the candidate window of column x, `at(x, p)` the blocks of candidate p of
+/// pixel x; `accept(x, &found)` consumes a result and tells whether it is a predictor for the
+/// neighbours.
+#[allow(clippy::too_many_arguments)]
+fn search_row<'a, const SQ: bool>(
+    s: &mut Searcher,
+    pr: &mut Predictors,
+    y: usize,
+    (x_lo, x_hi): (usize, usize),
+    tex: &Texture,
+    r: usize,
+    window: impl Fn(usize) -> Window,
+    at: impl Fn(usize, (i32, i32)) -> PixelCost<'a, SQ>,
+    mut accept: impl FnMut(usize, &Found) -> bool,
+) {
+    std::mem::swap(&mut pr.prev, &mut pr.cur);
+    pr.cur.fill(NONE);
+    let stamp = y as u32 + 1;
+    let mut last = NONE;
+    for x in x_lo..x_hi {
+        if !tex.ok(x, y, r) {
+            continue;
+        }
+        let win = window(x);
+        if win.d_lo >= win.d_hi {
+            continue;
+        }
+        pr.starts.clear();
+        for p in [last, pr.prev[x], pr.prev[x + 1]] {
+            if p != NONE && win.contains(p) && !pr.starts.contains(&p) {
+                pr.starts.push(p);
+            }
+        }
+        if pr.starts.is_empty() {
+            // No predictor: one-pixel exhaustive seed along dy = 0.
+            pr.starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
+        }
+        let f = s.run(win, &pr.starts, stamp, |p| at(x, p));
+        if accept(x, &f) {
+            last = (f.d, f.dy);
+            pr.cur[x] = last;
         }
     }
 }
 
 /// Diamond-search block matching (see the module docs); fills `out`.
-///
-/// Two independent passes: the right-reference pass (right pixel (xr, yr) against left blocks
-/// at (xr + d, yr − dy)) gives the raw right→left disparities; the left-reference pass then
-/// matches every left pixel and keeps it only if the right pass at its match agrees within 1.
-/// Costs of a candidate already evaluated exactly at the previous pixel of the row are updated
-/// incrementally (one block column in, one out) instead of being recomputed.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn match_diamond<const SQ: bool>(
     left: &GrayImage,
@@ -336,78 +402,172 @@ pub(crate) fn match_diamond<const SQ: bool>(
     out: &mut Disparity,
 ) {
     let nd = (g.dmax - g.dmin) as usize;
-    let mut s = Searcher::new(nd, g.dmin, max_dy, *cfg);
     let (r, w) = (g.r, g.w);
-    // Right-reference pass over every right pixel a left match can land on.
-    let mut right_raw: Vec<Option<i32>> = vec![None; w * left.height()];
-    if cfg.lr_check {
-        let tex_r = Texture::new(right, cfg.block, cfg.min_texture);
-        let span = Span {
-            x_lo: (g.x_lo as i64 - g.dmax as i64 + 1).max(r as i64) as usize,
-            x_hi: (g.x_hi as i64 - g.dmin as i64).min((w - r) as i64) as usize,
-            y_lo: g.y_lo,
-            y_hi: g.y_hi,
-        };
-        let window = |xr: usize| Window {
-            d_lo: g.dmin.max(r as i32 - xr as i32),
-            d_hi: g.dmax.min((w - r) as i32 - xr as i32),
-            dy_max: max_dy,
-        };
-        let accept = |xr: usize, yr: usize, f: &Found| {
-            right_raw[yr * w + xr] = Some(f.d);
-            refine(cfg, f.d, f.cost, f.second, f.cm, f.cp).is_some()
-        };
-        pass::<SQ>(
-            &mut s,
-            &span,
-            (left, right),
+    let (ld, rd) = (left.data(), right.data());
+    let mut s = Searcher::new(w, nd, g.dmin, max_dy);
+    // Left reference: left block (x, y) against right block (x − d, y + dy).
+    let left_at = |y: usize| {
+        move |x: usize, _: (i32, i32)| PixelCost::<SQ> {
+            ld,
+            rd,
+            w,
             r,
-            true,
-            &tex_r,
-            window,
-            accept,
-        );
-    }
-    let span = Span {
-        x_lo: g.x_lo,
-        x_hi: g.x_hi,
-        y_lo: g.y_lo,
-        y_hi: g.y_hi,
+            x,
+            y,
+            right_ref: false,
+        }
     };
     let band = Window {
         d_lo: g.dmin,
         d_hi: g.dmax,
         dy_max: max_dy,
     };
-    let accept = |x: usize, y: usize, f: &Found| {
-        let Some(value) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
-            return false;
-        };
-        if cfg.lr_check {
-            let xr = (x as i64 - f.d as i64) as usize;
-            let yr = (y as i64 + f.dy as i64) as usize;
-            match right_raw[yr * w + xr] {
-                Some(d_rl) if (d_rl - f.d).abs() <= 1 => {}
-                _ => return false,
-            }
-        }
+    // Right reference: every right pixel a left match can land on; window keeps the left block
+    // (xr + d, yr − dy) inside the image.
+    let right_span = (
+        (g.x_lo as i64 - g.dmax as i64 + 1).max(r as i64) as usize,
+        (g.x_hi as i64 - g.dmin as i64).min((w - r) as i64) as usize,
+    );
+    let right_window = |xr: usize| Window {
+        d_lo: g.dmin.max(r as i32 - xr as i32),
+        d_hi: g.dmax.min((w - r) as i32 - xr as i32),
+        dy_max: max_dy,
+    };
+    let tex_r = cfg
+        .lr_check
+        .then(|| Texture::new(right, cfg.block, cfg.min_texture));
+    let write = |out: &mut Disparity, x: usize, y: usize, f: &Found, value: f32| {
         let i = y * w + x;
         out.values[i] = value;
         out.valid[i] = true;
         out.cost[i] = cfg.cost.normalize(f.cost, cfg.block);
         out.dy[i] = f.dy as i8;
-        true
     };
-    pass::<SQ>(
-        &mut s,
-        &span,
-        (left, right),
-        r,
-        false,
-        tex,
-        |_| band,
-        accept,
-    );
+    let mut lp = Predictors::new(w);
+    let mut rp = Predictors::new(w);
+    match &tex_r {
+        Some(tex_r) if max_dy == 0 => {
+            // Shared table, row by row: left searches, right searches, LR check.
+            let mut left_row: Vec<(usize, Found, f32)> = Vec::with_capacity(w);
+            let mut right_row: Vec<Option<i32>> = vec![None; w];
+            for y in g.y_lo..g.y_hi {
+                left_row.clear();
+                right_row.fill(None);
+                let accept = |x: usize, f: &Found| {
+                    let Some(v) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
+                        return false;
+                    };
+                    left_row.push((x, *f, v));
+                    true
+                };
+                search_row(
+                    &mut s,
+                    &mut lp,
+                    y,
+                    (g.x_lo, g.x_hi),
+                    tex,
+                    r,
+                    |_| band,
+                    left_at(y),
+                    accept,
+                );
+                // Right pixel xr at disparity d = left pixel xr + d at d: same table column.
+                let shared_at = |xr: usize, (d, _): (i32, i32)| PixelCost::<SQ> {
+                    ld,
+                    rd,
+                    w,
+                    r,
+                    x: (xr as i64 + d as i64) as usize,
+                    y,
+                    right_ref: false,
+                };
+                let accept = |xr: usize, f: &Found| {
+                    right_row[xr] = Some(f.d);
+                    accepted(cfg, f.d, f.cost, f.second, f.cm, f.cp)
+                };
+                search_row(
+                    &mut s,
+                    &mut rp,
+                    y,
+                    right_span,
+                    tex_r,
+                    r,
+                    right_window,
+                    shared_at,
+                    accept,
+                );
+                for &(x, ref f, v) in &left_row {
+                    let xr = (x as i64 - f.d as i64) as usize;
+                    if matches!(right_row[xr], Some(d_rl) if (d_rl - f.d).abs() <= 1) {
+                        write(out, x, y, f, v);
+                    }
+                }
+            }
+        }
+        _ => {
+            // Separate passes: right reference over the whole image first (own table), then the
+            // left reference checking each match against it.
+            let mut right_raw: Vec<Option<i32>> = Vec::new();
+            if let Some(tex_r) = &tex_r {
+                right_raw = vec![None; w * left.height()];
+                for yr in g.y_lo..g.y_hi {
+                    let right_at = |xr: usize, _: (i32, i32)| PixelCost::<SQ> {
+                        ld,
+                        rd,
+                        w,
+                        r,
+                        x: xr,
+                        y: yr,
+                        right_ref: true,
+                    };
+                    let accept = |xr: usize, f: &Found| {
+                        right_raw[yr * w + xr] = Some(f.d);
+                        accepted(cfg, f.d, f.cost, f.second, f.cm, f.cp)
+                    };
+                    search_row(
+                        &mut s,
+                        &mut rp,
+                        yr,
+                        right_span,
+                        tex_r,
+                        r,
+                        right_window,
+                        right_at,
+                        accept,
+                    );
+                }
+                s.reset();
+            }
+            for y in g.y_lo..g.y_hi {
+                let accept = |x: usize, f: &Found| {
+                    let Some(v) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
+                        return false;
+                    };
+                    if cfg.lr_check {
+                        let xr = (x as i64 - f.d as i64) as usize;
+                        let yr = (y as i64 + f.dy as i64) as usize;
+                        if !matches!(right_raw[yr * w + xr], Some(d_rl) if (d_rl - f.d).abs() <= 1)
+                        {
+                            return false;
+                        }
+                    }
+                    write(out, x, y, f, v);
+                    true
+                };
+                search_row(
+                    &mut s,
+                    &mut lp,
+                    y,
+                    (g.x_lo, g.x_hi),
+                    tex,
+                    r,
+                    |_| band,
+                    left_at(y),
+                    accept,
+                );
+            }
+        }
+    }
     out.evaluations = s.evaluations;
     out.shifted = s.shifted;
 }
