@@ -67,6 +67,16 @@ fn main() {
     // wall-clock timings, which a loaded machine inflates.
     let (l, r) = pair();
     let px = (W * H) as f64;
+    // Profiling aid: `STEREO_PROFILE=diamond|exhaustive` runs only that search (SAD, LR check).
+    if let Ok(which) = std::env::var("STEREO_PROFILE") {
+        let search = match which.as_str() {
+            "exhaustive" => Search::Exhaustive,
+            _ => Search::Diamond { max_dy: 0 },
+        };
+        let t: Vec<f64> = (0..40).map(|_| cpu_ms(&cfg(search))).collect();
+        println!("{search:?}: {:.1} ms CPU/frame", median(t));
+        return;
+    }
     let tables: [(Cost, bool, &[Search]); 4] = [
         (
             Cost::Sad,

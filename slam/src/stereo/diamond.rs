@@ -106,11 +106,12 @@ struct Found {
     cp: Option<u32>,
 }
 
-/// Diamond searches with the table of exact costs `[column][candidate]`.
+/// Diamond searches with the table of exact costs `[candidate][column]` (candidate-major: the
+/// searches of neighbouring pixels, and the right searches reading left columns x ± k, touch
+/// the same few table rows).
 struct Searcher {
     table: Vec<Entry>,
-    /// Candidates per column: disparities × (2 max_dy + 1).
-    nk: usize,
+    width: usize,
     /// Candidates visited by the current search with their costs (repeats allowed).
     visited: Vec<((i32, i32), u32)>,
     dmin: i32,
@@ -124,7 +125,7 @@ impl Searcher {
         let nk = nd * (2 * max_dy as usize + 1);
         Searcher {
             table: vec![Entry::default(); width * nk],
-            nk,
+            width,
             visited: Vec::with_capacity(4 * nk),
             dmin,
             max_dy,
@@ -155,7 +156,7 @@ impl Searcher {
     /// Exact cost of candidate `p` (see [`Searcher::get`]), from the table when there.
     #[inline(always)]
     fn cost<const SQ: bool>(&mut self, p: (i32, i32), pc: &PixelCost<SQ>, stamp: u32) -> u32 {
-        let i = pc.x * self.nk + self.candidate(p);
+        let i = self.candidate(p) * self.width + pc.x;
         let e = self.table[i];
         if e.stamp == stamp {
             return e.value;
@@ -165,10 +166,10 @@ impl Searcher {
             // Same candidate costed at the pixel above: one block row in, one out.
             self.shifted += 1;
             pc.down(e.value, p.0, p.1)
-        } else if pc.shift_pays() && pc.x > 0 && self.table[i - self.nk].stamp == stamp {
+        } else if pc.shift_pays() && pc.x > 0 && self.table[i - 1].stamp == stamp {
             // Same candidate costed at the previous pixel of the row: one column in, one out.
             self.shifted += 1;
-            pc.shift(self.table[i - self.nk].value, p.0, p.1)
+            pc.shift(self.table[i - 1].value, p.0, p.1)
         } else {
             pc.block(p.0, p.1)
         };
@@ -254,19 +255,66 @@ impl Searcher {
         stamp: u32,
         at: impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
     ) -> Found {
-        let (lo, hi) = (win.d_lo, win.d_hi);
-        let get = |s: &mut Self, d: i32| s.get((d, 0), &at((d, 0)), stamp);
-        let mut c = (lo + hi) / 2;
+        let start = self.best_start(win, starts, stamp, &at);
+        self.resume(win, start, stamp, at)
+    }
+
+    /// The cheapest start (first of equals) and its cost; the window centre with no start.
+    fn best_start<'a, const SQ: bool>(
+        &mut self,
+        win: Window,
+        starts: &[(i32, i32)],
+        stamp: u32,
+        at: &impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
+    ) -> (i32, u32) {
+        let mut c = (win.d_lo + win.d_hi) / 2;
         let mut vc = u32::MAX;
         for &(d, _) in starts {
-            let v = get(self, d);
+            let v = self.get((d, 0), &at((d, 0)), stamp);
             if v < vc {
                 (c, vc) = (d, v);
             }
         }
         if vc == u32::MAX {
-            vc = get(self, c);
+            vc = self.get((c, 0), &at((c, 0)), stamp);
         }
+        (c, vc)
+    }
+
+    /// Whether the 1-D search from `starts` keeps `d` as its centre after the first LDSP step:
+    /// its result is then within ±1 of `d` whatever the SDSP finds. `Err` gives the centre to
+    /// [`Searcher::resume`] from otherwise (the LDSP points already costed are in the table).
+    fn converges_on<'a, const SQ: bool>(
+        &mut self,
+        win: Window,
+        starts: &[(i32, i32)],
+        stamp: u32,
+        d: i32,
+        at: impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
+    ) -> Result<(), (i32, u32)> {
+        self.visited.clear();
+        let (c, vc) = self.best_start(win, starts, stamp, &at);
+        if c != d {
+            return Err((c, vc));
+        }
+        for p in [(d + 2, 0), (d - 2, 0)] {
+            if win.contains(p) && self.get(p, &at(p), stamp) < vc {
+                return Err((c, vc));
+            }
+        }
+        Ok(())
+    }
+
+    /// The 1-D search from the centre `(c, vc)` on: LDSP steps, SDSP, sides, second best.
+    fn resume<'a, const SQ: bool>(
+        &mut self,
+        win: Window,
+        (mut c, mut vc): (i32, u32),
+        stamp: u32,
+        at: impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
+    ) -> Found {
+        let (lo, hi) = (win.d_lo, win.d_hi);
+        let get = |s: &mut Self, d: i32| s.get((d, 0), &at((d, 0)), stamp);
         for _ in 0..(hi - lo + 8) {
             let mut best = (c, vc);
             if c + 2 < hi {
@@ -449,10 +497,9 @@ pub(crate) fn match_diamond<const SQ: bool>(
         Some(tex_r) if max_dy == 0 => {
             // Shared table, row by row: left searches, right searches, LR check.
             let mut left_row: Vec<(usize, Found, f32)> = Vec::with_capacity(w);
-            let mut right_row: Vec<Option<i32>> = vec![None; w];
+            let mut exact = vec![false; w];
             for y in g.y_lo..g.y_hi {
                 left_row.clear();
-                right_row.fill(None);
                 let accept = |x: usize, f: &Found| {
                     let Some(v) = refine(cfg, f.d, f.cost, f.second, f.cm, f.cp) else {
                         return false;
@@ -481,24 +528,45 @@ pub(crate) fn match_diamond<const SQ: bool>(
                     y,
                     right_ref: false,
                 };
-                let accept = |xr: usize, f: &Found| {
-                    right_row[xr] = Some(f.d);
-                    accepted(cfg, f.d, f.cost, f.second, f.cm, f.cp)
-                };
-                search_row(
-                    &mut s,
-                    &mut rp,
-                    y,
-                    right_span,
-                    tex_r,
-                    r,
-                    right_window,
-                    shared_at,
-                    accept,
-                );
+                std::mem::swap(&mut rp.prev, &mut rp.cur);
+                rp.cur.fill(NONE);
+                let stamp = y as u32 + 1;
+                // `exact[xr]`: whether `rp.cur[xr]` is the right search's result, or only the
+                // centre its LDSP converged on (the result is then within ±1 of it).
+                exact.fill(false);
                 for &(x, ref f, v) in &left_row {
                     let xr = (x as i64 - f.d as i64) as usize;
-                    if matches!(right_row[xr], Some(d_rl) if (d_rl - f.d).abs() <= 1) {
+                    let known = rp.cur[xr].0;
+                    let consistent = if known != NONE.0 && exact[xr] {
+                        (known - f.d).abs() <= 1
+                    } else if known != NONE.0 && known == f.d {
+                        true
+                    } else {
+                        // Search xr from the left match and from the right matches above it.
+                        if !tex_r.ok(xr, y, r) {
+                            continue;
+                        }
+                        let win = right_window(xr);
+                        rp.starts.clear();
+                        for p in [(f.d, 0), rp.prev[xr], rp.prev[xr + 1]] {
+                            if p != NONE && win.contains(p) && !rp.starts.contains(&p) {
+                                rp.starts.push(p);
+                            }
+                        }
+                        match s.converges_on(win, &rp.starts, stamp, f.d, |p| shared_at(xr, p)) {
+                            Ok(()) => {
+                                rp.cur[xr] = (f.d, 0);
+                                true
+                            }
+                            Err(start) => {
+                                let d_rl = s.resume(win, start, stamp, |p| shared_at(xr, p)).d;
+                                rp.cur[xr] = (d_rl, 0);
+                                exact[xr] = true;
+                                (d_rl - f.d).abs() <= 1
+                            }
+                        }
+                    };
+                    if consistent {
                         write(out, x, y, f, v);
                     }
                 }
