@@ -2,12 +2,20 @@
 //! Exhaustive search (incremental box sums) vs diamond search (Zhu–Ma, both passes of the LR
 //! check included); goal: diamond ≥ 3× faster. Also the rectification resampling of one image.
 //!
-//! `main` first prints the work counts (block-cost evaluations per pixel). The diamond visits
-//! about 5.5× fewer candidates than the exhaustive search, but it is *not* 3× faster: the
-//! exhaustive search costs O(1) vectorised adds per (pixel, disparity) thanks to the running box
-//! sums, while each diamond candidate is a full S×S block (or two S-pixel columns) plus search
-//! bookkeeping. The goal is in reach only against a brute-force exhaustive search (a full S×S
-//! block per candidate: 64 full blocks per pixel against ≈ 9), which is not benchmarked here.
+//! `main` first prints, per configuration, the median single-thread CPU time of 15 frames
+//! (configurations of one table interleaved, so a varying machine load hits them alike), the
+//! valid fraction and the block costs computed per pixel; divan's wall-clock figures follow.
+//! `STEREO_PROFILE=diamond|exhaustive` times one search only; `STEREO_DUMP=dir` writes the pair
+//! as PGM (used to time OpenCV's StereoBM on the same images).
+//!
+//! Findings (2-core machine shared by several jobs, thread-CPU medians): exhaustive SAD with LR
+//! ≈ 57–62 ms, diamond ≈ 26–30 ms (≈ 2.1–2.3×) computing ≈ 4.5 block costs per pixel against
+//! 56 (≈ 12× fewer), 98 % of them as a two-row update of the pixel above's cost. The goal of
+//! 3× is *not* reached: the running-sum exhaustive search costs a few vectorised adds per
+//! (pixel, disparity), while each diamond step is data-dependent scalar control (pattern,
+//! table look-ups, uniqueness); per pixel the diamond's bookkeeping now costs more than its
+//! block costs. Anchor: OpenCV 5.1 `StereoBM` (64 disparities, block 9, one thread, no LR
+//! check) takes ≈ 13 ms on the same pair.
 //!
 //! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
 //! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
@@ -67,6 +75,17 @@ fn main() {
     // wall-clock timings, which a loaded machine inflates.
     let (l, r) = pair();
     let px = (W * H) as f64;
+    // `STEREO_DUMP=dir` writes the pair as binary PGM (to time other matchers on it).
+    if let Ok(dir) = std::env::var("STEREO_DUMP") {
+        for (name, img) in [("left.pgm", l), ("right.pgm", r)] {
+            let mut bytes = format!("P5\n{W} {H}\n255\n").into_bytes();
+            bytes.extend_from_slice(img.data());
+            if let Err(e) = std::fs::write(std::path::Path::new(&dir).join(name), bytes) {
+                eprintln!("cannot write {name}: {e}");
+            }
+        }
+        return;
+    }
     // Profiling aid: `STEREO_PROFILE=diamond|exhaustive` runs only that search (SAD, LR check).
     if let Ok(which) = std::env::var("STEREO_PROFILE") {
         let search = match which.as_str() {
@@ -247,4 +266,50 @@ fn remap_bilinear_640x480(bencher: divan::Bencher) {
     let rig = rectify_rig(&cal, &cal, &r, &Vector3::new(-0.1, 0.0, 0.0)).expect("valid rig");
     let (l, _) = pair();
     bencher.bench(|| remap_bilinear(divan::black_box(l), &rig.map_left).map(|i| i.width()));
+}
+
+#[divan::bench(sample_count = 10)]
+fn exhaustive_mad_640x480_d64_b9(bencher: divan::Bencher) {
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            cost: Cost::Mad,
+            ..cfg(Search::Exhaustive)
+        },
+    );
+}
+
+#[divan::bench(sample_count = 10)]
+fn diamond_mad_640x480_d64_b9(bencher: divan::Bencher) {
+    let c = cfg(Search::Diamond { max_dy: 0 });
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            cost: Cost::Mad,
+            ..c
+        },
+    );
+}
+
+#[divan::bench(sample_count = 10)]
+fn exhaustive_mse_640x480_d64_b9(bencher: divan::Bencher) {
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            cost: Cost::Mse,
+            ..cfg(Search::Exhaustive)
+        },
+    );
+}
+
+#[divan::bench(sample_count = 10)]
+fn diamond_mse_640x480_d64_b9(bencher: divan::Bencher) {
+    let c = cfg(Search::Diamond { max_dy: 0 });
+    run_cfg(
+        bencher,
+        BlockMatchConfig {
+            cost: Cost::Mse,
+            ..c
+        },
+    );
 }

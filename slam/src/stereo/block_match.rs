@@ -102,11 +102,13 @@ pub struct Disparity {
     pub cost: Vec<f32>,
     /// Vertical offset of the chosen match (always 0 except for a band diamond search).
     pub dy: Vec<i8>,
-    /// Number of block-cost evaluations (exhaustive: candidates; diamond: distinct candidates
-    /// visited, both directions of the LR check included).
+    /// Number of block costs computed (exhaustive: every (pixel, disparity); diamond: distinct
+    /// (pixel, candidate) costs computed, both directions of the LR check included — a cost
+    /// needed by several searches is computed once).
     pub evaluations: u64,
-    /// Of the diamond's evaluations, those obtained incrementally from the previous pixel's
-    /// cost of the same candidate (one block column added, one removed); 0 for exhaustive.
+    /// Of the diamond's evaluations, those obtained incrementally from the same candidate's
+    /// exact cost at the pixel above (one block row in, one out) or, for blocks wider than 16,
+    /// at the previous pixel of the row (one column in, one out); 0 for exhaustive.
     pub shifted: u64,
 }
 

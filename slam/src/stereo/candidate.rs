@@ -19,7 +19,7 @@ pub(crate) struct PixelCost<'a, const SQ: bool> {
 
 impl<const SQ: bool> PixelCost<'_, SQ> {
     /// Block centres (left, right) of candidate (d, dy).
-    #[inline]
+    #[inline(always)]
     fn centres(&self, d: i32, dy: i32) -> ((usize, usize), (usize, usize)) {
         let (x, y) = (self.x as i64, self.y as i64);
         let (d, dy) = (d as i64, dy as i64);
@@ -40,7 +40,7 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
 
     /// Exact cost from the exact cost `prev` of the same candidate at the pixel above (x, y − 1):
     /// both blocks moved one row down (two block rows instead of S).
-    #[inline]
+    #[inline(always)]
     pub fn down(&self, prev: u32, d: i32, dy: i32) -> u32 {
         let (l, r) = self.centres(d, dy);
         block_cost_down::<SQ>(self.ld, self.rd, self.w, l, r, self.r, prev)

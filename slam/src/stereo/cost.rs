@@ -145,7 +145,7 @@ pub(crate) fn block_cost<const SQ: bool>(
 /// Exact cost of the blocks centred at (xl, yl) and (xr, yr) from the exact cost `prev` of the
 /// blocks one row higher (centres (xl, yl − 1) and (xr, yr − 1)): the bottom row enters, the
 /// row above the block leaves. Integer arithmetic, so the result equals [`block_cost`].
-#[inline]
+#[inline(always)]
 pub(crate) fn block_cost_down<const SQ: bool>(
     left: &[u8],
     right: &[u8],

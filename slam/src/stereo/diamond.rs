@@ -7,9 +7,12 @@
 //!    the left on the same row and those of the pixels above (x, y − 1), (x + 1, y − 1) when
 //!    matched (a pixel is "matched" when it passed the uniqueness and range checks). With no
 //!    predictor (no matched pixel yet on the row and none above) every disparity of the range at
-//!    dy = 0 is a start candidate (a one-pixel exhaustive seed). Zhu and Ma start at the zero
-//!    motion vector of video coding; for stereo a spatial predictor plays that role, the window
-//!    centre being meaningless for a disparity. This is the only deviation from the paper.
+//!    dy = 0 is a start candidate (a one-pixel exhaustive seed). When the search from the
+//!    predictors is rejected (typically the first pixels of a new surface, where the predictors
+//!    carry the neighbouring surface's disparity) it is repeated once from a coarse seed, every
+//!    4th disparity plus the first result. Zhu and Ma start at the zero motion vector of video
+//!    coding; for stereo a spatial predictor plays that role, the window centre being
+//!    meaningless for a disparity. These start rules are the only deviation from the paper.
 //! 2. Large diamond search pattern (LDSP, 9 points: the centre, (±2, 0), (0, ±2), (±1, ±1)):
 //!    evaluated around the centre; if the cheapest point is not the centre the pattern is
 //!    recentred on it and repeated (already evaluated points are cached, so each step costs only
@@ -24,10 +27,14 @@
 //!
 //! Checks. The uniqueness test only sees the visited candidates at least 2 disparities away
 //! (typically the LDSP points at d ± 2) — weaker than the exhaustive test, so the left–right
-//! check carries more of the rejection. That check is a genuine two-map check: a right-reference
-//! diamond search (the same search, its own predictors taken from the right image's neighbours)
-//! gives `d_RL` for every right pixel, and a left match d survives only if
-//! `|d − d_RL(x − d, y + dy)| ≤ 1`.
+//! check carries more of the rejection. That check runs a right-reference diamond search (the same
+//! search with the roles of the images swapped) giving `d_RL`, and a left match d survives only
+//! if `|d − d_RL(x − d, y + dy)| ≤ 1`. With `max_dy = 0` it is run on demand for the right pixels
+//! that left matches land on, started from the cheapest of the left match d and the right
+//! matches above and to the left, and it stops as soon as its first LDSP step keeps d as the
+//! centre: the SDSP can then only end at d − 1, d or d + 1, so the check passes whatever it
+//! finds (the same outcome as the full search; tested). With `max_dy = 1` a full right pass
+//! with its own predictors runs first over every right pixel.
 //!
 //! Cost of one candidate. Every cost is exact (integer sums) and kept in a table indexed by
 //! (column, candidate) and stamped with its row; the table holds the current row and, where not
@@ -43,9 +50,9 @@
 //!
 //! With `max_dy = 0` the right pixel xr's cost at disparity d *is* the left pixel xr + d's cost
 //! at d, so both searches share one table indexed by the left column and run row by row (left
-//! searches of the row, then right searches, then the LR check): on a smooth surface the right
-//! diamond's points (xr + d ± k, d ± k) are mostly costs the left searches of the neighbours
-//! already needed. With `max_dy = 1` the right cost at dy lies on another left row, so the right
+//! searches of the row, then the right searches of the LR check): on a smooth surface the right
+//! diamond's points (xr + d ± k, d ± k) are costs the left searches of the neighbours already
+//! needed, so the LR check costs almost no new evaluation. With `max_dy = 1` the right cost at dy lies on another left row, so the right
 //! pass runs first over the whole image with its own table.
 //!
 //! Known limitation (inherent to any local search): on *repetitive* texture whose repeated minima
