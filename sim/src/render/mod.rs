@@ -12,9 +12,12 @@
 //! Depth is z along the optical axis of the pixel-centre ray, `0.0` where the ray hits nothing
 //! (or the distortion cannot be inverted) — the TUM convention for "no measurement".
 //!
-//! Noise comes from `ChaCha8Rng` seeded per (seed, "pixel", frame, row) with a portable FNV-1a
-//! hash, so rows render in parallel (rayon) yet the image is identical for any thread count.
+//! Noise is counter-based ([`noise`]): one stream per row seeded from (seed, "pixel", frame, row)
+//! with a portable FNV-1a hash, each pixel an independent SplitMix64 draw mapped through a
+//! Gaussian quantile table, so rows render in parallel (rayon) yet the image is identical for
+//! any thread count.
 
+pub mod noise;
 pub mod trace;
 
 use crate::camera::CameraSpec;
@@ -23,12 +26,10 @@ use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Mutex;
+use noise::GaussTable;
 use trace::{trace, FramePlanes, Hit};
 
 /// Why a renderer could not be built.
@@ -69,8 +70,10 @@ pub struct Renderer {
     scene: Scene,
     camera: CameraModel,
     rays: RayTable,
-    sigma: f32,
-    vignetting: f32,
+    /// Quantile table of the pixel noise (σ already applied); `None` when σ = 0.
+    noise: Option<GaussTable>,
+    /// Vignetting strength divided by the squared principal-point-to-corner distance.
+    vig_per_px2: f32,
     seed: u64,
     scratch: Mutex<FrameGeometry>,
 }
@@ -91,6 +94,18 @@ pub fn row_noise_seed(seed: u64, frame_index: u64, row: u32) -> u64 {
         .chain(frame_index.to_le_bytes())
         .chain(row.to_le_bytes());
     fnv1a(bytes)
+}
+
+/// v / r_corner²: r_corner the distance from the principal point to the farthest image corner
+/// (corners at −½ and W − ½, H − ½).
+fn vignetting_per_px2(m: &CameraModel, v: f64) -> f32 {
+    let (w, h) = (f64::from(m.width), f64::from(m.height));
+    let rc2 = [(-0.5, -0.5), (w - 0.5, -0.5), (-0.5, h - 0.5), (w - 0.5, h - 0.5)]
+        .iter()
+        .map(|&(x, y): &(f64, f64)| (x - m.cx).powi(2) + (y - m.cy).powi(2))
+        .fold(0.0f64, f64::max)
+        .max(1e-6);
+    (v / rc2) as f32
 }
 
 impl Renderer {
@@ -116,12 +131,14 @@ impl Renderer {
         }
         let rays = model.ray_table(camera.supersample)?;
         let scene = Scene::build(world, base_dir)?;
+        let vig_per_px2 = vignetting_per_px2(&model, camera.vignetting);
         Ok(Renderer {
             scene,
             camera: model,
             rays,
-            sigma: camera.pixel_noise_sigma as f32,
-            vignetting: camera.vignetting as f32,
+            noise: (camera.pixel_noise_sigma > 0.0)
+                .then(|| GaussTable::new(camera.pixel_noise_sigma)),
+            vig_per_px2,
             seed,
             scratch: Mutex::new(FrameGeometry::default()),
         })
@@ -204,6 +221,7 @@ impl RowContext<'_> {
 
     #[inline]
     fn shade(&self, hit: &Hit, footprint_per_m: f32) -> f32 {
+        // Footprint t / (fx·S·max(|cos θ|, 0.01)).
         let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.01);
         self.r.scene.materials[hit.material as usize].sample(hit.u, hit.v, fp)
     }
@@ -214,67 +232,60 @@ impl RowContext<'_> {
         let ss = s * s;
         let w = gray.len();
         let mid = if s % 2 == 1 {
-            Some((s / 2) * s + s / 2)
+            (s / 2) * s + s / 2
         } else {
-            None
+            usize::MAX
         };
         let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
         let background = f32::from(r.scene.background);
-        let mut noise = (r.sigma > 0.0)
-            .then(|| ChaCha8Rng::seed_from_u64(row_noise_seed(r.seed, self.frame_index, j as u32)));
-        let (cx, cy) = (r.camera.cx as f32, r.camera.cy as f32);
-        let (wf, hf) = (r.camera.width as f32, r.camera.height as f32);
-        let rc2 = [
-            (-0.5, -0.5),
-            (wf - 0.5, -0.5),
-            (-0.5, hf - 0.5),
-            (wf - 0.5, hf - 0.5),
-        ]
-        .iter()
-        .map(|&(x, y): &(f32, f32)| (x - cx).powi(2) + (y - cy).powi(2))
-        .fold(0.0f32, f32::max)
-        .max(1e-6);
-        let vig = r.vignetting / rc2;
-        let dy2 = (j as f32 - cy).powi(2);
+        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+        let noise = r.noise.as_ref();
+        let cx = r.camera.cx as f32;
+        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
+        let vig = r.vig_per_px2;
         let mut hint = 0usize;
         let inv_ss = 1.0 / ss as f32;
-        for i in 0..w {
-            let base = (j * w + i) * ss;
+        let samples = &r.rays.samples[j * w * ss..(j + 1) * w * ss];
+        let centres = &r.rays.centres[j * w..(j + 1) * w];
+        for (i, ((px, g), dep)) in samples
+            .chunks_exact(ss)
+            .zip(gray.iter_mut())
+            .zip(depth.iter_mut())
+            .enumerate()
+        {
             let mut acc = 0.0f32;
             let mut centre_depth = 0.0f32;
-            for (k, ray) in r.rays.samples[base..base + ss].iter().enumerate() {
-                if ray[2] == 0.0 {
-                    acc += background;
-                    continue;
-                }
-                let d = self.world_dir(*ray);
-                match trace(self.geom, &self.planes, d, &mut hint) {
-                    Some(hit) => {
-                        acc += self.shade(&hit, footprint_per_m);
-                        if mid == Some(k) {
-                            centre_depth = hit.t * ray[2];
-                        }
+            for (k, ray) in px.iter().enumerate() {
+                let hit = if ray[2] == 0.0 {
+                    Hit::MISS
+                } else {
+                    trace(self.geom, &self.planes, self.world_dir(*ray), &mut hint)
+                };
+                if hit.is_hit() {
+                    acc += self.shade(&hit, footprint_per_m);
+                    if k == mid {
+                        centre_depth = hit.t * ray[2];
                     }
-                    None => acc += background,
+                } else {
+                    acc += background;
                 }
             }
-            if mid.is_none() {
-                let ray = r.rays.centres[j * w + i];
+            if mid == usize::MAX {
+                let ray = centres[i];
                 if ray[2] != 0.0 {
-                    let d = self.world_dir(ray);
-                    if let Some(hit) = trace(self.geom, &self.planes, d, &mut hint) {
+                    let hit = trace(self.geom, &self.planes, self.world_dir(ray), &mut hint);
+                    if hit.is_hit() {
                         centre_depth = hit.t * ray[2];
                     }
                 }
             }
-            depth[i] = centre_depth;
+            *dep = centre_depth;
             let gain = 1.0 - vig * ((i as f32 - cx).powi(2) + dy2);
             let mut v = acc * inv_ss * gain;
-            if let Some(rng) = noise.as_mut() {
-                let n: f32 = StandardNormal.sample(rng);
-                v += r.sigma * n;
+            if let Some(n) = noise {
+                v += n.sample(row_seed, i);
             }
-            gray[i] = (v.clamp(0.0, 255.0) + 0.5) as u8;
+            *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
 }

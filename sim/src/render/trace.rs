@@ -36,24 +36,37 @@ pub struct FramePlanes {
     pub ceiling: Option<(f32, u32)>,
 }
 
+impl Hit {
+    /// The "nothing hit" value: infinite distance, material `u32::MAX`.
+    pub const MISS: Hit = Hit {
+        t: f32::INFINITY,
+        material: u32::MAX,
+        u: 0.0,
+        v: 0.0,
+        cos_incidence: 1.0,
+    };
+
+    /// Whether the ray hit a surface.
+    #[inline(always)]
+    pub fn is_hit(&self) -> bool {
+        self.material != u32::MAX
+    }
+}
+
 /// Traces unit world direction `d`; `hint` carries the angular interval between calls.
+/// Returns [`Hit::MISS`] when nothing is hit.
 #[inline(always)]
-pub fn trace(
-    g: &FrameGeometry,
-    planes: &FramePlanes,
-    d: [f32; 3],
-    hint: &mut usize,
-) -> Option<Hit> {
-    let mut best = f32::INFINITY;
-    let mut hit: Option<Hit> = None;
+pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut usize) -> Hit {
+    let mut hit = Hit::MISS;
     let k = if d[0] * d[0] + d[1] * d[1] > 1e-14 {
         let k = g.locate([d[0], d[1]], *hint);
         *hint = k;
         let (s0, s1) = (g.face_start[k] as usize, g.face_start[k + 1] as usize);
         for f in &g.faces[s0..s1] {
             let den = d[0] * f.e[1] - d[1] * f.e[0];
-            let t = f.k / den;
-            if t.is_nan() || t <= 0.0 {
+            let inv = 1.0 / den;
+            let t = f.k * inv;
+            if !(t > 0.0) || t.is_infinite() {
                 continue;
             }
             let z = t * d[2];
@@ -66,15 +79,14 @@ pub fn trace(
             if z > f.top {
                 continue;
             }
-            let s = (f.a[0] * d[1] - f.a[1] * d[0]) / den;
-            best = t;
-            hit = Some(Hit {
+            let s = (f.a[0] * d[1] - f.a[1] * d[0]) * inv;
+            hit = Hit {
                 t,
                 material: f.material,
                 u: f.u0 + s * f.len,
                 v: f.height - (planes.cz + z),
                 cos_incidence: (f.n[0] * d[0] + f.n[1] * d[1]).abs(),
-            });
+            };
             break;
         }
         k
@@ -85,45 +97,44 @@ pub fn trace(
     for r in &g.rects[r0..r1] {
         let nd = r.n[0] * d[0] + r.n[1] * d[1] + r.n[2] * d[2];
         let t = r.np / nd;
-        if !(t > 0.0 && t < best) {
+        if !(t > 0.0 && t < hit.t) {
             continue;
         }
         let q = [t * d[0] - r.p[0], t * d[1] - r.p[1], t * d[2] - r.p[2]];
         let lx = q[0] * r.ex[0] + q[1] * r.ex[1] + q[2] * r.ex[2];
         let ly = q[0] * r.ey[0] + q[1] * r.ey[1] + q[2] * r.ey[2];
         if lx.abs() <= r.half[0] && ly.abs() <= r.half[1] {
-            best = t;
-            hit = Some(Hit {
+            hit = Hit {
                 t,
                 material: r.material,
                 u: lx + r.half[0],
                 v: r.half[1] - ly,
                 cos_incidence: nd.abs(),
-            });
+            };
         }
     }
     if d[2] < 0.0 {
         let t = -planes.cz / d[2];
-        if t < best {
-            return Some(Hit {
+        if t < hit.t {
+            return Hit {
                 t,
                 material: planes.floor_material,
                 u: planes.cxy[0] + t * d[0],
                 v: -(planes.cxy[1] + t * d[1]),
                 cos_incidence: -d[2],
-            });
+            };
         }
     } else if let Some((h, m)) = planes.ceiling {
         if d[2] > 0.0 {
             let t = h / d[2];
-            if t < best {
-                return Some(Hit {
+            if t < hit.t {
+                return Hit {
                     t,
                     material: m,
                     u: planes.cxy[0] + t * d[0],
                     v: planes.cxy[1] + t * d[1],
                     cos_incidence: d[2],
-                });
+                };
             }
         }
     }

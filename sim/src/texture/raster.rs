@@ -91,10 +91,14 @@ pub(crate) fn ffloor(x: f32) -> i32 {
     i - i32::from(x < i as f32)
 }
 
-/// One mip level with the constants of the fast sampler.
+/// One mip level with the constants of the fast sampler. The texels are stored padded with one
+/// extra column and row (the wrapped or clamped neighbours), so the bilinear footprint of any
+/// in-range texel index i ∈ [0, n) is (i, i + 1) without a second wrap test.
 #[derive(Debug, Clone)]
 struct Level {
     tex: Texture,
+    padded: Vec<u8>,
+    stride: usize,
     inv_tu: f32,
     inv_tv: f32,
     w: i32,
@@ -108,6 +112,14 @@ struct Level {
 impl Level {
     fn new(tex: Texture) -> Level {
         let (w, h) = (tex.width as i32, tex.height as i32);
+        let stride = tex.width + 1;
+        let mut padded = Vec::with_capacity(stride * (tex.height + 1));
+        for j in 0..=tex.height as i64 {
+            let row = tex.index(j, tex.height) * tex.width;
+            for i in 0..=tex.width as i64 {
+                padded.push(tex.data[row + tex.index(i, tex.width)]);
+            }
+        }
         Level {
             inv_tu: (1.0 / tex.texel_m.0) as f32,
             inv_tv: (1.0 / tex.texel_m.1) as f32,
@@ -117,34 +129,30 @@ impl Level {
             hf: h as f32,
             inv_wf: 1.0 / w as f32,
             inv_hf: 1.0 / h as f32,
+            padded,
+            stride,
             tex,
         }
     }
 
-    /// Wrapped texel pair and 8-bit fixed-point fraction along one axis at texel coordinate x.
+    /// Texel index i (the pair is i, i + 1 in the padded storage) and 8-bit fixed-point fraction
+    /// along one axis at texel coordinate x.
     #[inline(always)]
-    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, usize, u32) {
+    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
         match self.tex.wrap {
             Wrap::Repeat => {
-                let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n]
+                let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n] up to rounding
                 let fixed = (xw * 256.0) as i32 - 128; // texel centres at half-integers
                 let mut i = fixed >> 8;
                 if i < 0 {
                     i += n;
-                } else if i >= n {
-                    i -= n;
                 }
-                let j = if i + 1 >= n { 0 } else { i + 1 };
-                (i as usize, j as usize, (fixed & 255) as u32)
+                // xw may round up to exactly n: texel n − 1 … n (padded) is then still in range.
+                (i.clamp(0, n - 1) as usize, (fixed & 255) as u32)
             }
             Wrap::Clamp => {
                 let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32;
-                let i = fixed >> 8;
-                (
-                    i as usize,
-                    (i + 1).min(n - 1) as usize,
-                    (fixed & 255) as u32,
-                )
+                ((fixed >> 8) as usize, (fixed & 255) as u32)
             }
         }
     }
@@ -152,14 +160,13 @@ impl Level {
     /// Fixed-point bilinear sample (8-bit fractions) at metric (u_m, v_m).
     #[inline(always)]
     fn sample(&self, u_m: f32, v_m: f32) -> f32 {
-        let (x0, x1, ax) = self.axis(u_m * self.inv_tu, self.w, self.wf, self.inv_wf);
-        let (y0, y1, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
-        let d = &self.tex.data;
-        let wd = self.tex.width;
-        let (r0, r1) = (y0 * wd, y1 * wd);
+        let (x0, ax) = self.axis(u_m * self.inv_tu, self.w, self.wf, self.inv_wf);
+        let (y0, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
+        let k = y0 * self.stride + x0;
+        let d = &self.padded[k..k + self.stride + 2];
         let g = |k: usize| u32::from(d[k]);
-        let top = g(r0 + x0) * (256 - ax) + g(r0 + x1) * ax;
-        let bot = g(r1 + x0) * (256 - ax) + g(r1 + x1) * ax;
+        let top = g(0) * (256 - ax) + g(1) * ax;
+        let bot = g(self.stride) * (256 - ax) + g(self.stride + 1) * ax;
         (top * (256 - ay) + bot * ay) as f32 * (1.0 / 65536.0)
     }
 }
