@@ -17,6 +17,13 @@ const NOISE_CELLS: usize = 16;
 /// Bricks per tile row and rows per tile.
 const BRICK_TILE: (usize, usize) = (8, 8);
 
+/// floor(x) for |x| < 2⁶³ without a libm call (identical to `f64::floor` there).
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let i = x as i64;
+    i - i64::from(x < i as f64)
+}
+
 fn smooth(t: f64) -> f64 {
     t * t * (3.0 - 2.0 * t)
 }
@@ -50,7 +57,7 @@ pub fn value_noise(
                 let cells = (NOISE_CELLS << o) as i64;
                 let cell_m = tile_m / cells as f64;
                 let (gx, gy) = (x / cell_m, y / cell_m);
-                let (ix, iy) = (gx.floor() as i64, gy.floor() as i64);
+                let (ix, iy) = (floor_i64(gx), floor_i64(gy));
                 let (fx, fy) = (smooth(gx - ix as f64), smooth(gy - iy as f64));
                 // Lattice value in [−1, 1] from (seed, octave, cell), cells < 2²⁴.
                 let lat = |a: i64, b: i64| {
@@ -61,7 +68,7 @@ pub fn value_noise(
                 };
                 let top = lat(ix, iy) + fx * (lat(ix + 1, iy) - lat(ix, iy));
                 let bot = lat(ix, iy + 1) + fx * (lat(ix + 1, iy + 1) - lat(ix, iy + 1));
-                v += 0.5f64.powi(o as i32) * (top + fy * (bot - top));
+                v += (1.0 / f64::from(1u32 << o)) * (top + fy * (bot - top));
             }
             let g = 128.0 + 127.0 * (1.8 * v / amp_sum).clamp(-1.0, 1.0);
             *out = g.round() as u8;

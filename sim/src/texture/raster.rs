@@ -92,8 +92,8 @@ pub(crate) fn ffloor(x: f32) -> i32 {
 }
 
 /// One mip level with the constants of the fast sampler. The texels are stored padded with one
-/// extra column and row (the wrapped or clamped neighbours), so the bilinear footprint of any
-/// in-range texel index i ∈ [0, n) is (i, i + 1) without a second wrap test.
+/// column/row before and two after (the wrapped or clamped neighbours), so the bilinear pair of
+/// texel index i ∈ [−1, n] is (i, i + 1) at padded index i + 1, without wrap tests.
 #[derive(Debug, Clone)]
 struct Level {
     tex: Texture,
@@ -112,11 +112,11 @@ struct Level {
 impl Level {
     fn new(tex: Texture) -> Level {
         let (w, h) = (tex.width as i32, tex.height as i32);
-        let stride = tex.width + 1;
-        let mut padded = Vec::with_capacity(stride * (tex.height + 1));
-        for j in 0..=tex.height as i64 {
+        let stride = tex.width + 3;
+        let mut padded = Vec::with_capacity(stride * (tex.height + 3));
+        for j in -1..=tex.height as i64 + 1 {
             let row = tex.index(j, tex.height) * tex.width;
-            for i in 0..=tex.width as i64 {
+            for i in -1..=tex.width as i64 + 1 {
                 padded.push(tex.data[row + tex.index(i, tex.width)]);
             }
         }
@@ -135,23 +135,20 @@ impl Level {
         }
     }
 
-    /// Texel index i (the pair is i, i + 1 in the padded storage) and 8-bit fixed-point fraction
-    /// along one axis at texel coordinate x.
+    /// Padded index of the first texel of the bilinear pair (texel i at i + 1) and the 8-bit
+    /// fixed-point fraction along one axis at texel coordinate x.
     #[inline(always)]
     fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
         match self.tex.wrap {
             Wrap::Repeat => {
                 let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n] up to rounding
-                let fixed = (xw * 256.0) as i32 - 128; // texel centres at half-integers
-                let mut i = fixed >> 8;
-                if i < 0 {
-                    i += n;
-                }
-                // xw may round up to exactly n: texel n − 1 … n (padded) is then still in range.
-                (i.clamp(0, n - 1) as usize, (fixed & 255) as u32)
+                // Texel centres at half-integers: i = floor(xw − ½) ∈ [−1, n − 1] (+ rounding).
+                let fixed = (xw * 256.0) as i32 + 128;
+                // Unsigned min also maps garbage (NaN, huge) into the padded range.
+                (((fixed >> 8) as u32).min(n as u32) as usize, (fixed & 255) as u32)
             }
             Wrap::Clamp => {
-                let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32;
+                let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32 + 256;
                 ((fixed >> 8) as usize, (fixed & 255) as u32)
             }
         }
@@ -164,6 +161,7 @@ impl Level {
         let (y0, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
         let k = y0 * self.stride + x0;
         let d = &self.padded[k..k + self.stride + 2];
+        debug_assert!(x0 <= self.w as usize && y0 <= self.h as usize);
         let g = |k: usize| u32::from(d[k]);
         let top = g(0) * (256 - ax) + g(1) * ax;
         let bot = g(self.stride) * (256 - ax) + g(self.stride + 1) * ax;
