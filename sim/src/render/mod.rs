@@ -22,6 +22,7 @@ pub mod trace;
 
 use crate::camera::CameraSpec;
 use crate::camera_model::{CameraModel, CameraModelError, RayTable};
+use crate::texture::Material;
 use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
@@ -200,8 +201,17 @@ impl Renderer {
             .par_chunks_mut(w)
             .zip(out.depth_m.par_chunks_mut(w))
             .enumerate()
-            .for_each(|(j, (g, d))| ctx.row(j, g, d));
+            .for_each_init(RowScratch::default, |scratch, (j, (g, d))| {
+                ctx.row(j, g, d, scratch)
+            });
     }
+}
+
+/// Per-worker buffers of one row: the hits of every sample and their shaded values.
+#[derive(Default)]
+struct RowScratch {
+    hits: Vec<Hit>,
+    values: Vec<f32>,
 }
 
 struct RowContext<'a> {
@@ -219,14 +229,39 @@ impl RowContext<'_> {
         std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2])
     }
 
-    #[inline]
-    fn shade(&self, hit: &Hit, footprint_per_m: f32) -> f32 {
-        // Footprint t / (fx·S·max(|cos θ|, 0.01)).
-        let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.01);
-        self.r.scene.materials[hit.material as usize].sample(hit.u, hit.v, fp)
+    /// Shades `hits` into `values` (background where nothing was hit), one material dispatch
+    /// per run of samples with the same material. Footprint t / (fx·S·max(|cos θ|, 0.01)).
+    fn shade_row(&self, hits: &[Hit], values: &mut [f32], footprint_per_m: f32) {
+        let background = f32::from(self.r.scene.background);
+        let materials = &self.r.scene.materials;
+        let fp = |h: &Hit| h.t * footprint_per_m / h.cos_incidence.max(0.01);
+        let mut k = 0;
+        while k < hits.len() {
+            let m = hits[k].material;
+            let end = hits[k..]
+                .iter()
+                .position(|h| h.material != m)
+                .map_or(hits.len(), |n| k + n);
+            let (hs, out) = (&hits[k..end], &mut values[k..end]);
+            match materials.get(m as usize) {
+                None => out.fill(background),
+                Some(Material::Uniform(g)) => out.fill(*g),
+                Some(Material::Checker(c)) => {
+                    for (o, h) in out.iter_mut().zip(hs) {
+                        *o = c.sample(h.u, h.v, fp(h));
+                    }
+                }
+                Some(Material::Raster(t)) => {
+                    for (o, h) in out.iter_mut().zip(hs) {
+                        *o = t.sample(h.u, h.v, fp(h));
+                    }
+                }
+            }
+            k = end;
+        }
     }
 
-    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32]) {
+    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32], scratch: &mut RowScratch) {
         let r = self.r;
         let s = r.rays.supersample as usize;
         let ss = s * s;
@@ -237,37 +272,25 @@ impl RowContext<'_> {
             usize::MAX
         };
         let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
-        let background = f32::from(r.scene.background);
-        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
-        let noise = r.noise.as_ref();
-        let cx = r.camera.cx as f32;
-        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
-        let vig = r.vig_per_px2;
-        let mut hint = 0usize;
-        let inv_ss = 1.0 / ss as f32;
         let samples = &r.rays.samples[j * w * ss..(j + 1) * w * ss];
         let centres = &r.rays.centres[j * w..(j + 1) * w];
-        for (i, ((px, g), dep)) in samples
+        // Pass 1: geometry of every sample, and the depth of the pixel centre.
+        scratch.hits.clear();
+        scratch.hits.resize(w * ss, Hit::MISS);
+        let mut hint = 0usize;
+        for (i, ((px, hs), dep)) in samples
             .chunks_exact(ss)
-            .zip(gray.iter_mut())
+            .zip(scratch.hits.chunks_exact_mut(ss))
             .zip(depth.iter_mut())
             .enumerate()
         {
-            let mut acc = 0.0f32;
             let mut centre_depth = 0.0f32;
-            for (k, ray) in px.iter().enumerate() {
-                let hit = if ray[2] == 0.0 {
-                    Hit::MISS
-                } else {
-                    trace(self.geom, &self.planes, self.world_dir(*ray), &mut hint)
-                };
-                if hit.is_hit() {
-                    acc += self.shade(&hit, footprint_per_m);
-                    if k == mid {
-                        centre_depth = hit.t * ray[2];
+            for (k, (ray, h)) in px.iter().zip(hs.iter_mut()).enumerate() {
+                if ray[2] != 0.0 {
+                    *h = trace(self.geom, &self.planes, self.world_dir(*ray), &mut hint);
+                    if k == mid && h.is_hit() {
+                        centre_depth = h.t * ray[2];
                     }
-                } else {
-                    acc += background;
                 }
             }
             if mid == usize::MAX {
@@ -280,9 +303,26 @@ impl RowContext<'_> {
                 }
             }
             *dep = centre_depth;
+        }
+        // Pass 2: materials.
+        scratch.values.resize(w * ss, 0.0);
+        self.shade_row(&scratch.hits, &mut scratch.values, footprint_per_m);
+        // Pass 3: box filter, vignetting, noise, quantisation.
+        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+        let cx = r.camera.cx as f32;
+        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
+        let vig = r.vig_per_px2;
+        let inv_ss = 1.0 / ss as f32;
+        for (i, (vals, g)) in scratch
+            .values
+            .chunks_exact(ss)
+            .zip(gray.iter_mut())
+            .enumerate()
+        {
+            let acc: f32 = vals.iter().sum();
             let gain = 1.0 - vig * ((i as f32 - cx).powi(2) + dy2);
             let mut v = acc * inv_ss * gain;
-            if let Some(n) = noise {
+            if let Some(n) = r.noise.as_ref() {
                 v += n.sample(row_seed, i);
             }
             *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
