@@ -27,10 +27,10 @@ use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
+use noise::GaussTable;
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Mutex;
-use noise::GaussTable;
 use trace::{trace, FramePlanes, Hit};
 
 /// Why a renderer could not be built.
@@ -101,11 +101,16 @@ pub fn row_noise_seed(seed: u64, frame_index: u64, row: u32) -> u64 {
 /// (corners at −½ and W − ½, H − ½).
 fn vignetting_per_px2(m: &CameraModel, v: f64) -> f32 {
     let (w, h) = (f64::from(m.width), f64::from(m.height));
-    let rc2 = [(-0.5, -0.5), (w - 0.5, -0.5), (-0.5, h - 0.5), (w - 0.5, h - 0.5)]
-        .iter()
-        .map(|&(x, y): &(f64, f64)| (x - m.cx).powi(2) + (y - m.cy).powi(2))
-        .fold(0.0f64, f64::max)
-        .max(1e-6);
+    let rc2 = [
+        (-0.5, -0.5),
+        (w - 0.5, -0.5),
+        (-0.5, h - 0.5),
+        (w - 0.5, h - 0.5),
+    ]
+    .iter()
+    .map(|&(x, y): &(f64, f64)| (x - m.cx).powi(2) + (y - m.cy).powi(2))
+    .fold(0.0f64, f64::max)
+    .max(1e-6);
     (v / rc2) as f32
 }
 

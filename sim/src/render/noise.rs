@@ -148,7 +148,11 @@ mod tests {
         assert!(mean.abs() < 0.02, "mean {mean}");
         assert!((var.sqrt() - 2.0).abs() < 0.02, "sd {}", var.sqrt());
         assert!((kurt - 3.0).abs() < 0.06, "kurtosis {kurt}");
-        assert!((lag / n / var).abs() < 0.01, "lag-1 correlation {}", lag / n / var);
+        assert!(
+            (lag / n / var).abs() < 0.01,
+            "lag-1 correlation {}",
+            lag / n / var
+        );
         assert_ne!(g.sample(1, 0), g.sample(2, 0));
         assert_eq!(g.sample(7, 5), GaussTable::new(2.0).sample(7, 5));
     }

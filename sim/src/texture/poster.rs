@@ -21,6 +21,17 @@ pub fn poster(
     texel_m: f64,
     tile_m: (f64, f64),
 ) -> Result<Texture, TextureError> {
+    draw(seed, shapes, texel_m, tile_m, true)
+}
+
+/// [`poster`], optionally drawing every shifted copy (`cull` = false, the reference).
+fn draw(
+    seed: u64,
+    shapes: u32,
+    texel_m: f64,
+    tile_m: (f64, f64),
+    cull: bool,
+) -> Result<Texture, TextureError> {
     positive("texel_m", texel_m)?;
     positive("tile_m.0", tile_m.0)?;
     positive("tile_m.1", tile_m.1)?;
@@ -70,8 +81,16 @@ pub fn poster(
             }
         }
         let Some(path) = pb.finish() else { continue };
+        // Radius bound of every shape about its centre (rectangle half-diagonal ≤ 0.95·size,
+        // triangle ≤ 0.7·size) plus an anti-aliasing margin: copies entirely outside the tile
+        // draw nothing and are skipped.
+        let reach = 0.95 * size + 2.0;
+        let visible = |c: f32, n: f32| c + reach >= 0.0 && c - reach <= n;
         for dy in [-hf, 0.0, hf] {
             for dx in [-wf, 0.0, wf] {
+                if cull && (!visible(cx + dx, wf) || !visible(cy + dy, hf)) {
+                    continue;
+                }
                 let ts = Transform::from_rotate(angle).post_translate(cx + dx, cy + dy);
                 pix.fill_path(&path, &paint, FillRule::Winding, ts, None);
             }
@@ -100,6 +119,13 @@ mod tests {
         assert_eq!((a.width, a.height), (300, 225));
         assert_eq!(a.data, b.data);
         assert_ne!(a.data, c.data);
+        // Skipping the copies outside the tile changes no texel.
+        assert_eq!(a.data, draw(1, 40, 0.002, (0.6, 0.45), false).unwrap().data);
+        let big = poster(5, 300, 0.003, (0.5, 0.3)).unwrap();
+        assert_eq!(
+            big.data,
+            draw(5, 300, 0.003, (0.5, 0.3), false).unwrap().data
+        );
         let mut hist = [0usize; 8];
         for &g in &a.data {
             hist[usize::from(g / 32)] += 1;

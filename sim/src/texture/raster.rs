@@ -60,16 +60,20 @@ impl Texture {
     fn downsample(&self) -> Texture {
         let (w, h) = ((self.width / 2).max(1), (self.height / 2).max(1));
         let mut data = Vec::with_capacity(w * h);
+        // Wrapped source columns/rows, computed once (no modulo per texel).
+        let cols: Vec<[usize; 2]> = (0..w)
+            .map(|i| [0, 1].map(|d| self.index((2 * i + d) as i64, self.width)))
+            .collect();
         for j in 0..h {
-            for i in 0..w {
-                let mut acc = 0u32;
-                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let x = self.index((2 * i + di) as i64, self.width);
-                    let y = self.index((2 * j + dj) as i64, self.height);
-                    acc += u32::from(self.data[y * self.width + x]);
-                }
-                data.push(((acc + 2) / 4) as u8);
-            }
+            let [r0, r1] = [0, 1].map(|d| self.index((2 * j + d) as i64, self.height) * self.width);
+            let (a, b) = (
+                &self.data[r0..r0 + self.width],
+                &self.data[r1..r1 + self.width],
+            );
+            data.extend(cols.iter().map(|&[x0, x1]| {
+                let acc = u32::from(a[x0]) + u32::from(a[x1]) + u32::from(b[x0]) + u32::from(b[x1]);
+                ((acc + 2) / 4) as u8
+            }));
         }
         Texture {
             width: w,
@@ -89,6 +93,16 @@ impl Texture {
 pub(crate) fn ffloor(x: f32) -> i32 {
     let i = x as i32;
     i - i32::from(x < i as f32)
+}
+
+/// floor(q) for |q| < 2²² without an integer round trip: q + 1.5·2²³ rounds q to the nearest
+/// integer exactly (unit ulp there), and the comparison corrects round-up. Outside that range
+/// the result is some finite or non-finite value that callers clamp.
+#[inline(always)]
+fn floor_f32(q: f32) -> f32 {
+    const MAGIC: f32 = 12_582_912.0;
+    let r = (q + MAGIC) - MAGIC;
+    r - if r > q { 1.0 } else { 0.0 }
 }
 
 /// One mip level with the constants of the fast sampler. The texels are stored padded with one
@@ -114,11 +128,12 @@ impl Level {
         let (w, h) = (tex.width as i32, tex.height as i32);
         let stride = tex.width + 3;
         let mut padded = Vec::with_capacity(stride * (tex.height + 3));
+        let cols: Vec<usize> = (-1..=tex.width as i64 + 1)
+            .map(|i| tex.index(i, tex.width))
+            .collect();
         for j in -1..=tex.height as i64 + 1 {
-            let row = tex.index(j, tex.height) * tex.width;
-            for i in -1..=tex.width as i64 + 1 {
-                padded.push(tex.data[row + tex.index(i, tex.width)]);
-            }
+            let row = &tex.data[tex.index(j, tex.height) * tex.width..][..tex.width];
+            padded.extend(cols.iter().map(|&c| row[c]));
         }
         Level {
             inv_tu: (1.0 / tex.texel_m.0) as f32,
@@ -141,11 +156,14 @@ impl Level {
     fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
         match self.tex.wrap {
             Wrap::Repeat => {
-                let xw = x - nf * ffloor(x * inv_nf) as f32; // [0, n] up to rounding
-                // Texel centres at half-integers: i = floor(xw − ½) ∈ [−1, n − 1] (+ rounding).
+                let xw = x - nf * floor_f32(x * inv_nf); // [0, n] up to rounding
+                                                         // Texel centres at half-integers: i = floor(xw − ½) ∈ [−1, n − 1] (+ rounding).
                 let fixed = (xw * 256.0) as i32 + 128;
                 // Unsigned min also maps garbage (NaN, huge) into the padded range.
-                (((fixed >> 8) as u32).min(n as u32) as usize, (fixed & 255) as u32)
+                (
+                    ((fixed >> 8) as u32).min(n as u32) as usize,
+                    (fixed & 255) as u32,
+                )
             }
             Wrap::Clamp => {
                 let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32 + 256;
@@ -173,13 +191,15 @@ impl Level {
 #[derive(Debug, Clone)]
 pub struct MipTexture {
     levels: Vec<Level>,
-    inv_texel0: f32,
+    /// √2 / (finest texel size): footprint → texel ratio, rounded in log2 by the √2.
+    sqrt2_inv_texel0: f32,
 }
 
 impl MipTexture {
     /// Builds the mip chain of `base` (down to 1 texel or 12 levels).
     pub fn new(base: Texture) -> MipTexture {
-        let inv_texel0 = (1.0 / base.texel_m.0.min(base.texel_m.1)) as f32;
+        let sqrt2_inv_texel0 =
+            (std::f64::consts::SQRT_2 / base.texel_m.0.min(base.texel_m.1)) as f32;
         let mut levels = vec![base];
         while levels.len() < 12 {
             let last = &levels[levels.len() - 1];
@@ -191,7 +211,7 @@ impl MipTexture {
         }
         MipTexture {
             levels: levels.into_iter().map(Level::new).collect(),
-            inv_texel0,
+            sqrt2_inv_texel0,
         }
     }
 
@@ -209,8 +229,9 @@ impl MipTexture {
     #[inline(always)]
     pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
         // Level ≈ round(log2(footprint / texel)): floor(log2(√2·ratio)) from the float exponent.
-        let ratio = footprint_m * self.inv_texel0 * std::f32::consts::SQRT_2;
-        let level = if ratio >= 2.0 && ratio.is_finite() {
+        let ratio = footprint_m * self.sqrt2_inv_texel0;
+        // +∞ gives exponent 128, clamped to the coarsest level below; NaN gives level 0.
+        let level = if ratio >= 2.0 {
             (((ratio.to_bits() >> 23) & 0xff) as usize).saturating_sub(127)
         } else {
             0
@@ -260,5 +281,12 @@ mod tests {
             assert!((mc.sample(u, 0.05, 0.0) - c.sample_bilinear(u, 0.05)).abs() < 0.4);
         }
         assert!(ffloor(-0.5) == -1 && ffloor(-1.0) == -1 && ffloor(2.7) == 2);
+        for k in -3000..3000 {
+            let q = k as f32 * 0.37 + 0.001 * (k % 7) as f32;
+            assert_eq!(floor_f32(q), q.floor(), "{q}");
+        }
+        assert_eq!(floor_f32(-0.0), 0.0);
+        assert_eq!(floor_f32(5.0), 5.0);
+        assert_eq!(floor_f32(-5.0), -5.0);
     }
 }
