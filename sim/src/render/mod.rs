@@ -12,20 +12,22 @@
 //! Depth is z along the optical axis of the pixel-centre ray, `0.0` where the ray hits nothing
 //! (or the distortion cannot be inverted) — the TUM convention for "no measurement".
 //!
-//! Noise comes from `ChaCha8Rng` seeded per (seed, "pixel", frame, row) with a portable FNV-1a
-//! hash, so rows render in parallel (rayon) yet the image is identical for any thread count.
+//! Noise is counter-based ([`noise`]): one stream per row seeded from (seed, "pixel", frame, row)
+//! with a portable FNV-1a hash, each pixel an independent SplitMix64 draw mapped through a
+//! Gaussian quantile table, so rows render in parallel (rayon) yet the image is identical for
+//! any thread count.
 
+pub mod noise;
 pub mod trace;
 
 use crate::camera::CameraSpec;
 use crate::camera_model::{CameraModel, CameraModelError, RayTable};
+use crate::texture::Material;
 use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+use noise::GaussTable;
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Mutex;
@@ -69,8 +71,10 @@ pub struct Renderer {
     scene: Scene,
     camera: CameraModel,
     rays: RayTable,
-    sigma: f32,
-    vignetting: f32,
+    /// Quantile table of the pixel noise (σ already applied); `None` when σ = 0.
+    noise: Option<GaussTable>,
+    /// Vignetting strength divided by the squared principal-point-to-corner distance.
+    vig_per_px2: f32,
     seed: u64,
     scratch: Mutex<FrameGeometry>,
 }
@@ -91,6 +95,23 @@ pub fn row_noise_seed(seed: u64, frame_index: u64, row: u32) -> u64 {
         .chain(frame_index.to_le_bytes())
         .chain(row.to_le_bytes());
     fnv1a(bytes)
+}
+
+/// v / r_corner²: r_corner the distance from the principal point to the farthest image corner
+/// (corners at −½ and W − ½, H − ½).
+fn vignetting_per_px2(m: &CameraModel, v: f64) -> f32 {
+    let (w, h) = (f64::from(m.width), f64::from(m.height));
+    let rc2 = [
+        (-0.5, -0.5),
+        (w - 0.5, -0.5),
+        (-0.5, h - 0.5),
+        (w - 0.5, h - 0.5),
+    ]
+    .iter()
+    .map(|&(x, y): &(f64, f64)| (x - m.cx).powi(2) + (y - m.cy).powi(2))
+    .fold(0.0f64, f64::max)
+    .max(1e-6);
+    (v / rc2) as f32
 }
 
 impl Renderer {
@@ -116,12 +137,14 @@ impl Renderer {
         }
         let rays = model.ray_table(camera.supersample)?;
         let scene = Scene::build(world, base_dir)?;
+        let vig_per_px2 = vignetting_per_px2(&model, camera.vignetting);
         Ok(Renderer {
             scene,
             camera: model,
             rays,
-            sigma: camera.pixel_noise_sigma as f32,
-            vignetting: camera.vignetting as f32,
+            noise: (camera.pixel_noise_sigma > 0.0)
+                .then(|| GaussTable::new(camera.pixel_noise_sigma)),
+            vig_per_px2,
             seed,
             scratch: Mutex::new(FrameGeometry::default()),
         })
@@ -183,8 +206,17 @@ impl Renderer {
             .par_chunks_mut(w)
             .zip(out.depth_m.par_chunks_mut(w))
             .enumerate()
-            .for_each(|(j, (g, d))| ctx.row(j, g, d));
+            .for_each_init(RowScratch::default, |scratch, (j, (g, d))| {
+                ctx.row(j, g, d, scratch)
+            });
     }
+}
+
+/// Per-worker buffers of one row: the hits of every sample and their shaded values.
+#[derive(Default)]
+struct RowScratch {
+    hits: Vec<Hit>,
+    values: Vec<f32>,
 }
 
 struct RowContext<'a> {
@@ -202,79 +234,103 @@ impl RowContext<'_> {
         std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2])
     }
 
-    #[inline]
-    fn shade(&self, hit: &Hit, footprint_per_m: f32) -> f32 {
-        let fp = hit.t * footprint_per_m / hit.cos_incidence.max(0.01);
-        self.r.scene.materials[hit.material as usize].sample(hit.u, hit.v, fp)
+    /// Shades `hits` into `values` (background where nothing was hit), one material dispatch
+    /// per run of samples with the same material. Footprint t / (fx·S·max(|cos θ|, 0.01)).
+    fn shade_row(&self, hits: &[Hit], values: &mut [f32], footprint_per_m: f32) {
+        let background = f32::from(self.r.scene.background);
+        let materials = &self.r.scene.materials;
+        let fp = |h: &Hit| h.t * footprint_per_m / h.cos_incidence.max(0.01);
+        let mut k = 0;
+        while k < hits.len() {
+            let m = hits[k].material;
+            let end = hits[k..]
+                .iter()
+                .position(|h| h.material != m)
+                .map_or(hits.len(), |n| k + n);
+            let (hs, out) = (&hits[k..end], &mut values[k..end]);
+            match materials.get(m as usize) {
+                None => out.fill(background),
+                Some(Material::Uniform(g)) => out.fill(*g),
+                Some(Material::Checker(c)) => {
+                    for (o, h) in out.iter_mut().zip(hs) {
+                        *o = c.sample(h.u, h.v, fp(h));
+                    }
+                }
+                Some(Material::Raster(t)) => {
+                    for (o, h) in out.iter_mut().zip(hs) {
+                        *o = t.sample(h.u, h.v, fp(h));
+                    }
+                }
+            }
+            k = end;
+        }
     }
 
-    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32]) {
+    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32], scratch: &mut RowScratch) {
         let r = self.r;
         let s = r.rays.supersample as usize;
         let ss = s * s;
         let w = gray.len();
         let mid = if s % 2 == 1 {
-            Some((s / 2) * s + s / 2)
+            (s / 2) * s + s / 2
         } else {
-            None
+            usize::MAX
         };
         let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
-        let background = f32::from(r.scene.background);
-        let mut noise = (r.sigma > 0.0)
-            .then(|| ChaCha8Rng::seed_from_u64(row_noise_seed(r.seed, self.frame_index, j as u32)));
-        let (cx, cy) = (r.camera.cx as f32, r.camera.cy as f32);
-        let (wf, hf) = (r.camera.width as f32, r.camera.height as f32);
-        let rc2 = [
-            (-0.5, -0.5),
-            (wf - 0.5, -0.5),
-            (-0.5, hf - 0.5),
-            (wf - 0.5, hf - 0.5),
-        ]
-        .iter()
-        .map(|&(x, y): &(f32, f32)| (x - cx).powi(2) + (y - cy).powi(2))
-        .fold(0.0f32, f32::max)
-        .max(1e-6);
-        let vig = r.vignetting / rc2;
-        let dy2 = (j as f32 - cy).powi(2);
+        let samples = &r.rays.samples[j * w * ss..(j + 1) * w * ss];
+        let centres = &r.rays.centres[j * w..(j + 1) * w];
+        // Pass 1: geometry of every sample, and the depth of the pixel centre.
+        scratch.hits.clear();
+        scratch.hits.resize(w * ss, Hit::MISS);
         let mut hint = 0usize;
-        let inv_ss = 1.0 / ss as f32;
-        for i in 0..w {
-            let base = (j * w + i) * ss;
-            let mut acc = 0.0f32;
+        for (i, ((px, hs), dep)) in samples
+            .chunks_exact(ss)
+            .zip(scratch.hits.chunks_exact_mut(ss))
+            .zip(depth.iter_mut())
+            .enumerate()
+        {
             let mut centre_depth = 0.0f32;
-            for (k, ray) in r.rays.samples[base..base + ss].iter().enumerate() {
-                if ray[2] == 0.0 {
-                    acc += background;
-                    continue;
-                }
-                let d = self.world_dir(*ray);
-                match trace(self.geom, &self.planes, d, &mut hint) {
-                    Some(hit) => {
-                        acc += self.shade(&hit, footprint_per_m);
-                        if mid == Some(k) {
-                            centre_depth = hit.t * ray[2];
-                        }
+            for (k, (ray, h)) in px.iter().zip(hs.iter_mut()).enumerate() {
+                if ray[2] != 0.0 {
+                    *h = trace(self.geom, &self.planes, self.world_dir(*ray), &mut hint);
+                    if k == mid && h.is_hit() {
+                        centre_depth = h.t * ray[2];
                     }
-                    None => acc += background,
                 }
             }
-            if mid.is_none() {
-                let ray = r.rays.centres[j * w + i];
+            if mid == usize::MAX {
+                let ray = centres[i];
                 if ray[2] != 0.0 {
-                    let d = self.world_dir(ray);
-                    if let Some(hit) = trace(self.geom, &self.planes, d, &mut hint) {
+                    let hit = trace(self.geom, &self.planes, self.world_dir(ray), &mut hint);
+                    if hit.is_hit() {
                         centre_depth = hit.t * ray[2];
                     }
                 }
             }
-            depth[i] = centre_depth;
+            *dep = centre_depth;
+        }
+        // Pass 2: materials.
+        scratch.values.resize(w * ss, 0.0);
+        self.shade_row(&scratch.hits, &mut scratch.values, footprint_per_m);
+        // Pass 3: box filter, vignetting, noise, quantisation.
+        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+        let cx = r.camera.cx as f32;
+        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
+        let vig = r.vig_per_px2;
+        let inv_ss = 1.0 / ss as f32;
+        for (i, (vals, g)) in scratch
+            .values
+            .chunks_exact(ss)
+            .zip(gray.iter_mut())
+            .enumerate()
+        {
+            let acc: f32 = vals.iter().sum();
             let gain = 1.0 - vig * ((i as f32 - cx).powi(2) + dy2);
             let mut v = acc * inv_ss * gain;
-            if let Some(rng) = noise.as_mut() {
-                let n: f32 = StandardNormal.sample(rng);
-                v += r.sigma * n;
+            if let Some(n) = r.noise.as_ref() {
+                v += n.sample(row_seed, i);
             }
-            gray[i] = (v.clamp(0.0, 255.0) + 0.5) as u8;
+            *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
 }
