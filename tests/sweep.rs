@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use twin::sweep::{merge, run_sweep, SweepSpec};
+use twin::sweep::{merge, run_sweep, run_sweep_with, SweepOptions, SweepSpec};
 
 fn setup(tag: &str) -> (PathBuf, SweepSpec) {
     let dir = std::env::temp_dir().join(format!("vslam-twin-sweep-{tag}-{}", std::process::id()));
@@ -111,4 +111,95 @@ fn tiny_sweep_rows_resume_and_shards() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Runs differing only in the estimator, a SLAM parameter or the calibration error share one
+/// simulation; their rows equal those of separate runs byte for byte, and the records equal
+/// `run_vslam`'s exactly (every pose, flag and covariance).
+#[test]
+fn shared_simulation_equals_separate_runs() {
+    let (dir, _) = setup("b");
+    std::fs::write(
+        dir.join("share.ron"),
+        r#"SweepSpec(
+            name: "share",
+            base: "short.ron",
+            axes: [
+                (path: "calibration_error.fx_rel", values: List([0.0, 0.03])),
+                (path: "estimator", values: List(["odometry", "fused", "loop_closed"])),
+            ],
+            seeds: [3],
+        )"#,
+    )
+    .expect("spec");
+    let spec = SweepSpec::load(&dir.join("share.ron")).expect("spec loads");
+    let opts = |share| SweepOptions {
+        jobs: 2,
+        shard: (0, 1),
+        progress: false,
+        share_simulation: share,
+    };
+    let (shared, separate) = (dir.join("shared"), dir.join("separate"));
+    run_sweep_with(&spec, &shared, &opts(true)).expect("shared");
+    run_sweep_with(&spec, &separate, &opts(false)).expect("separate");
+    for f in ["runs.csv", "summary.csv"] {
+        assert_eq!(
+            std::fs::read(shared.join(f)).expect("shared"),
+            std::fs::read(separate.join(f)).expect("separate"),
+            "{f} differs between shared and separate simulation"
+        );
+    }
+    // All six runs used one simulation (the last timing column is the group size).
+    let timing = std::fs::read_to_string(shared.join("timing.csv")).expect("timing");
+    assert_eq!(timing.lines().count(), 6);
+    assert!(timing.lines().all(|l| l.ends_with(",6")), "{timing}");
+    // Records: shared against one-at-a-time, exactly.
+    let base = sim::scenario::Scenario::from_path(&dir.join("short.ron")).expect("scenario");
+    let cal = twin::runner::true_calibration(&base);
+    let cfg = twin::runner::slam_config(&base).expect("cfg");
+    let mut closed = cfg.clone();
+    closed.loop_closure.enabled = true;
+    let mut odo = cfg.clone();
+    odo.fuse = false;
+    let mut wrong = cal;
+    wrong.fx *= 1.03;
+    let setups = vec![
+        (cal, cfg),
+        (cal, closed),
+        (cal, odo),
+        (wrong, closed_cfg(&base)),
+    ];
+    let recs = twin::runner::run_vslam_shared(base.clone(), &setups, false).expect("shared");
+    assert_eq!(recs.len(), setups.len());
+    for (i, ((c, s), r)) in setups.iter().zip(&recs).enumerate() {
+        let opts = twin::runner::RunOptions {
+            seed: None,
+            calibration: Some(*c),
+            slam: Some(s.clone()),
+            progress: false,
+        };
+        let alone = twin::runner::run_vslam(base.clone(), &opts).expect("alone");
+        assert!(
+            alone.estimate.len() > 20,
+            "run {i}: too short to mean anything"
+        );
+        assert_eq!(alone.estimate, r.estimate, "run {i}: estimate");
+        assert_eq!(alone.estimate_cov, r.estimate_cov, "run {i}: covariance");
+        assert_eq!(alone.odometry, r.odometry, "run {i}: odometry");
+        assert_eq!(alone.vo, r.vo, "run {i}: vo");
+        assert_eq!(alone.fused, r.fused, "run {i}: fused");
+        assert_eq!(alone.keyframe, r.keyframe, "run {i}: keyframes");
+        assert_eq!(alone.tracking, r.tracking, "run {i}: tracking");
+        assert_eq!(alone.truth, r.truth, "run {i}: truth");
+        assert_eq!(alone.t_s, r.t_s, "run {i}: timestamps");
+    }
+    // The miscalibrated run really differs from the calibrated one (the test can fail).
+    assert_ne!(recs[1].vo, recs[3].vo, "fx error must change the VO");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn closed_cfg(s: &sim::scenario::Scenario) -> slam::vo::VslamConfig {
+    let mut c = twin::runner::slam_config(s).expect("cfg");
+    c.loop_closure.enabled = true;
+    c
 }

@@ -1,11 +1,11 @@
-//! `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N]` and `twin sweep merge --spec SPEC DIR... --out DIR`.
+//! `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N] [--no-share]` and `twin sweep merge --spec SPEC DIR... --out DIR`.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use crate::sweep::{merge, run_sweep, SweepSpec};
+use crate::sweep::{merge, run_sweep_with, SweepOptions, SweepSpec};
 
 /// Arguments of `twin sweep`.
 #[derive(Args, Debug)]
@@ -25,6 +25,10 @@ pub struct SweepArgs {
     /// Run only shard I of N (runs with index mod N = I), e.g. `--shard 0/4`.
     #[arg(long)]
     pub shard: Option<String>,
+    /// Simulate every run separately instead of once per (scenario, seed) shared by the runs
+    /// that differ only in estimator, SLAM parameters or calibration error (same rows, slower).
+    #[arg(long)]
+    pub no_share: bool,
 }
 
 /// Subcommands of `twin sweep`.
@@ -83,7 +87,16 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             .unwrap_or(1)
     });
     let t0 = std::time::Instant::now();
-    run_sweep(&spec, &args.out, jobs, shard, true)?;
+    run_sweep_with(
+        &spec,
+        &args.out,
+        &SweepOptions {
+            jobs,
+            shard,
+            progress: true,
+            share_simulation: !args.no_share,
+        },
+    )?;
     eprintln!(
         "sweep {} done in {:.1} s; results in {}",
         spec.name,

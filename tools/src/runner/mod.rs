@@ -6,7 +6,7 @@ pub mod report;
 
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim::scenario::Scenario;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
@@ -129,20 +129,57 @@ pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord>
         Some(c) => c.clone(),
         None => slam_config(&scenario)?,
     };
-    let vocabulary = if cfg.loop_closure.enabled {
-        Some(crate::vocab::default_vocabulary()?)
-    } else {
-        None
-    };
-    let mut est = VslamEstimator::new(cfg, cal, vocabulary)?;
-    let mut rec = run_with(scenario, &mut est, opts.progress)?;
-    rec.odometry = est.results.iter().map(|r| r.odometry).collect();
-    rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
-    rec.vo = est.results.iter().map(|r| r.vo).collect();
-    rec.fused = est.results.iter().map(|r| r.pose).collect();
-    rec.results = std::mem::take(&mut est.results);
-    rec.loops = est.loops().to_vec();
-    Ok(rec)
+    let mut recs = run_vslam_shared(scenario, &[(cal, cfg)], opts.progress)?;
+    recs.pop().context("no run record")
+}
+
+/// Runs one simulation (physics + rendering) and feeds every frame to several VSLAM
+/// configurations, one record per configuration. Each record equals what [`run_vslam`] gives
+/// for that configuration alone (the estimators are independent and see the same frames), except
+/// for the wall-clock fields; the simulation time is charged to every record. Estimators run in
+/// parallel on the current rayon pool.
+pub fn run_vslam_shared(
+    scenario: Scenario,
+    setups: &[(Calibration, VslamConfig)],
+    show_progress: bool,
+) -> Result<Vec<RunRecord>> {
+    let mut vocabulary = None;
+    let mut ests = Vec::with_capacity(setups.len());
+    for (cal, cfg) in setups {
+        let v = if cfg.loop_closure.enabled {
+            if vocabulary.is_none() {
+                vocabulary = Some(crate::vocab::default_vocabulary()?);
+            }
+            vocabulary.clone()
+        } else {
+            None
+        };
+        ests.push(VslamEstimator::new(cfg.clone(), *cal, v)?);
+    }
+    let mut recs = drive(scenario, ests.len(), show_progress, &mut |frame, out| {
+        let timed = |e: &mut VslamEstimator| {
+            let t1 = Instant::now();
+            let r = e.process(frame);
+            (r, t1.elapsed().as_secs_f64())
+        };
+        if ests.len() == 1 {
+            out.clear();
+            out.push(timed(&mut ests[0]));
+        } else {
+            use rayon::prelude::*;
+            ests.par_iter_mut().map(timed).collect_into_vec(out);
+        }
+    })?;
+    for (rec, est) in recs.iter_mut().zip(ests.iter_mut()) {
+        finish(rec, est);
+        rec.odometry = est.results.iter().map(|r| r.odometry).collect();
+        rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
+        rec.vo = est.results.iter().map(|r| r.vo).collect();
+        rec.fused = est.results.iter().map(|r| r.pose).collect();
+        rec.results = std::mem::take(&mut est.results);
+        rec.loops = est.loops().to_vec();
+    }
+    Ok(recs)
 }
 
 /// Runs a scenario with any estimator, online: simulate a frame, render it, hand it over.
@@ -151,12 +188,49 @@ pub fn run_with(
     est: &mut dyn Estimator,
     show_progress: bool,
 ) -> Result<RunRecord> {
-    let mut rec = RunRecord {
+    let mut recs = drive(scenario, 1, show_progress, &mut |frame, out| {
+        let t1 = Instant::now();
+        let e = est.process(frame);
+        out.clear();
+        out.push((e, t1.elapsed().as_secs_f64()));
+    })?;
+    let mut rec = recs.pop().context("no run record")?;
+    finish(&mut rec, est);
+    Ok(rec)
+}
+
+/// Takes the estimator's revised trajectory, and fills the odometry / VO fields of estimators
+/// that have none with the estimate.
+fn finish(rec: &mut RunRecord, est: &mut dyn Estimator) {
+    if let Some(traj) = est.final_trajectory() {
+        if traj.len() == rec.estimate.len() {
+            rec.estimate = traj;
+        }
+    }
+    if rec.odometry.is_empty() {
+        rec.odometry = rec.estimate.clone();
+        rec.odometry_cov = rec.estimate_cov.clone();
+        rec.vo = rec.estimate.clone();
+    }
+}
+
+/// The online loop: simulate and render a frame, hand it to `process`, which returns one
+/// (estimate, estimator seconds) per estimator; one record per estimator.
+type ProcessFn<'a> = dyn FnMut(&Frame<'_>, &mut Vec<(Estimate, f64)>) + 'a;
+
+fn drive(
+    scenario: Scenario,
+    n: usize,
+    show_progress: bool,
+    process: &mut ProcessFn<'_>,
+) -> Result<Vec<RunRecord>> {
+    let mut base = RunRecord {
         scenario: scenario.name.clone(),
         seed: scenario.seed,
         walls: crate::scenario::outline_segments(&scenario),
         ..Default::default()
     };
+    let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
     let (w, h) = (
         scenario.camera.width as usize,
         scenario.camera.height as usize,
@@ -168,10 +242,11 @@ pub fn run_with(
         None
     };
     let mut wheels: Vec<WheelReading> = Vec::new();
+    let mut estimates: Vec<(Estimate, f64)> = Vec::with_capacity(n);
     loop {
         let t0 = Instant::now();
         let Some(f) = twin.next_frame() else { break };
-        rec.sim_seconds += t0.elapsed().as_secs_f64();
+        base.sim_seconds += t0.elapsed().as_secs_f64();
         wheels.clear();
         wheels.extend(
             f.tick
@@ -188,18 +263,25 @@ pub fn run_with(
             image: image.as_ref(),
             wheels: &wheels,
         };
-        let t1 = Instant::now();
-        let e: Estimate = est.process(&frame);
-        rec.slam_seconds += t1.elapsed().as_secs_f64();
+        process(&frame, &mut estimates);
+        if estimates.len() != n {
+            bail!(
+                "estimators returned {} estimates for {n} estimators",
+                estimates.len()
+            );
+        }
         let t = &f.tick.truth;
-        rec.t_s.push(f.tick.t_s);
-        rec.truth.push(Vector3::new(t.x_m, t.y_m, t.theta_rad));
-        rec.truth_v_omega.push((t.v_mps, t.omega_radps));
-        rec.truth_camera.push(f.w_t_c);
-        rec.estimate.push(e.pose);
-        rec.estimate_cov.push(e.cov);
-        rec.tracking.push(e.tracking);
-        rec.keyframe.push(e.keyframe);
+        base.t_s.push(f.tick.t_s);
+        base.truth.push(Vector3::new(t.x_m, t.y_m, t.theta_rad));
+        base.truth_v_omega.push((t.v_mps, t.omega_radps));
+        base.truth_camera.push(f.w_t_c);
+        for (rec, (e, secs)) in recs.iter_mut().zip(&estimates) {
+            rec.slam_seconds += secs;
+            rec.estimate.push(e.pose);
+            rec.estimate_cov.push(e.cov);
+            rec.tracking.push(e.tracking);
+            rec.keyframe.push(e.keyframe);
+        }
         if let Some(b) = &bar {
             b.inc(1);
         }
@@ -207,15 +289,15 @@ pub fn run_with(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if let Some(traj) = est.final_trajectory() {
-        if traj.len() == rec.estimate.len() {
-            rec.estimate = traj;
-        }
+    for rec in recs.iter_mut() {
+        rec.scenario = base.scenario.clone();
+        rec.seed = base.seed;
+        rec.t_s = base.t_s.clone();
+        rec.truth = base.truth.clone();
+        rec.truth_v_omega = base.truth_v_omega.clone();
+        rec.truth_camera = base.truth_camera.clone();
+        rec.walls = base.walls.clone();
+        rec.sim_seconds = base.sim_seconds;
     }
-    if rec.odometry.is_empty() {
-        rec.odometry = rec.estimate.clone();
-        rec.odometry_cov = rec.estimate_cov.clone();
-        rec.vo = rec.estimate.clone();
-    }
-    Ok(rec)
+    Ok(recs)
 }

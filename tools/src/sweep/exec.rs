@@ -1,7 +1,13 @@
 //! Running a sweep: the runs of the product in parallel (rayon), resumable from `runs.csv`,
 //! shardable with `--shard I/N` (run i belongs to shard i mod N), merged by `twin sweep merge`.
 //! `runs.csv` and `summary.csv` depend only on the spec and the seeds — wall-clock timings go to
-//! `timing.csv` — so a merged sharded sweep equals the unsharded one byte for byte.
+//! `timing.csv` (run, sim ms/frame, slam ms/frame, runs sharing the simulation) — so a merged
+//! sharded sweep equals the unsharded one byte for byte.
+//!
+//! Runs whose scenarios (after applying the axis values, seed included) are identical differ only
+//! in what the SLAM does with the same frames: the estimator, `slam.*` parameters or the
+//! calibration error. They are grouped and simulated + rendered once, each run getting its own
+//! independent estimator fed the same frames, so the rows equal those of separate runs.
 
 use std::collections::BTreeMap;
 use std::fs::{self, OpenOptions};
@@ -15,7 +21,7 @@ use rayon::prelude::*;
 use super::apply::{apply, EstimatorChoice};
 use super::spec::{cell, RunKey, SweepSpec};
 use crate::runner::report::{report, RunReport};
-use crate::runner::{run_vslam, RunOptions};
+use crate::runner::run_vslam_shared;
 
 /// Metrics written per run (deterministic ones only).
 pub const METRICS: [&str; 14] = [
@@ -127,7 +133,22 @@ fn vo_rotation_error(rec: &crate::runner::RunRecord) -> f64 {
     }
 }
 
-/// Runs (the shard of) a sweep into `out`.
+/// How a sweep is executed.
+#[derive(Debug, Clone, Copy)]
+pub struct SweepOptions {
+    /// Parallel worker threads.
+    pub jobs: usize,
+    /// Shard `(I, N)`: runs with index mod N = I.
+    pub shard: (usize, usize),
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Simulate (and render) once per distinct (scenario, seed) and feed every run of that group
+    /// its own estimator; off runs every run separately. The rows are identical either way.
+    pub share_simulation: bool,
+}
+
+/// Runs (the shard of) a sweep into `out`, sharing simulations between runs that differ only
+/// in the estimator, the SLAM parameters or the calibration error.
 pub fn run_sweep(
     spec: &SweepSpec,
     out: &Path,
@@ -135,7 +156,54 @@ pub fn run_sweep(
     shard: (usize, usize),
     progress: bool,
 ) -> Result<()> {
-    let (si, sn) = shard;
+    run_sweep_with(
+        spec,
+        out,
+        &SweepOptions {
+            jobs,
+            shard,
+            progress,
+            share_simulation: true,
+        },
+    )
+}
+
+/// Runs that share one simulation: same scenario (after the axis values) and seed.
+struct Group {
+    scenario: sim::scenario::Scenario,
+    runs: Vec<(RunKey, super::apply::RunSetup)>,
+}
+
+fn group_runs(todo: Vec<(RunKey, super::apply::RunSetup)>, share: bool) -> Result<Vec<Group>> {
+    let mut groups: Vec<Group> = Vec::new();
+    let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    for (k, setup) in todo {
+        if !share {
+            groups.push(Group {
+                scenario: setup.scenario.clone(),
+                runs: vec![(k, setup)],
+            });
+            continue;
+        }
+        // The serialized scenario holds every simulated parameter, including the seed.
+        let key = serde_json::to_string(&setup.scenario).context("serializing a scenario")?;
+        match index.get(&key) {
+            Some(&g) => groups[g].runs.push((k, setup)),
+            None => {
+                index.insert(key, groups.len());
+                groups.push(Group {
+                    scenario: setup.scenario.clone(),
+                    runs: vec![(k, setup)],
+                });
+            }
+        }
+    }
+    Ok(groups)
+}
+
+/// Runs (the shard of) a sweep into `out` with explicit options.
+pub fn run_sweep_with(spec: &SweepSpec, out: &Path, opts: &SweepOptions) -> Result<()> {
+    let (si, sn) = opts.shard;
     if sn == 0 || si >= sn {
         bail!("--shard {si}/{sn}: need 0 ≤ I < N");
     }
@@ -145,15 +213,18 @@ pub fn run_sweep(
     let runs_path = out.join("runs.csv");
     let done = read_rows(&runs_path, &header)?;
     let paths: Vec<String> = spec.axes.iter().map(|a| a.path.clone()).collect();
-    let todo: Vec<RunKey> = spec
-        .runs()?
-        .into_iter()
-        .filter(|k| k.index % sn == si && !done.contains_key(&k.index))
-        .collect();
     // Validate every run before spending time on any.
-    for k in &todo {
-        apply(&base, &paths, &k.values, k.seed).with_context(|| format!("run {}", k.index))?;
+    let mut todo = Vec::new();
+    for k in spec.runs()? {
+        if k.index % sn != si || done.contains_key(&k.index) {
+            continue;
+        }
+        let setup =
+            apply(&base, &paths, &k.values, k.seed).with_context(|| format!("run {}", k.index))?;
+        todo.push((k, setup));
     }
+    let total = todo.len();
+    let groups = group_runs(todo, opts.share_simulation)?;
     if done.is_empty() || !runs_path.exists() {
         fs::write(&runs_path, format!("{header}\n"))?;
     }
@@ -164,39 +235,45 @@ pub fn run_sweep(
             .append(true)
             .open(out.join("timing.csv"))?,
     );
-    let bar = progress.then(|| crate::progress::bar(todo.len() as u64, &spec.name));
+    let bar = opts
+        .progress
+        .then(|| crate::progress::bar(total as u64, &spec.name));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(opts.jobs.max(1))
         .build()?;
     let results: Vec<Result<()>> = pool.install(|| {
-        todo.par_iter()
-            .map(|k| -> Result<()> {
-                let setup = apply(&base, &paths, &k.values, k.seed)?;
-                let opts = RunOptions {
-                    seed: Some(k.seed),
-                    calibration: Some(setup.calibration),
-                    slam: Some(setup.slam.clone()),
-                    progress: false,
-                };
-                let mut rec = run_vslam(setup.scenario, &opts)?;
-                if setup.estimator == EstimatorChoice::Odometry {
-                    rec.estimate = rec.odometry.clone();
-                    rec.estimate_cov = rec.odometry_cov.clone();
-                }
-                let rep = report(&rec, 10);
-                let line = row(k, &rep, vo_rotation_error(&rec));
-                if let Ok(mut f) = appender.lock() {
-                    writeln!(f, "{line}")?;
-                }
-                if let Ok(mut f) = timing.lock() {
-                    writeln!(
-                        f,
-                        "{},{:.3},{:.3}",
-                        k.index, rep.sim_ms_per_frame, rep.slam_ms_per_frame
-                    )?;
-                }
-                if let Some(b) = &bar {
-                    b.inc(1);
+        groups
+            .par_iter()
+            .map(|g| -> Result<()> {
+                let setups: Vec<_> = g
+                    .runs
+                    .iter()
+                    .map(|(_, s)| (s.calibration, s.slam.clone()))
+                    .collect();
+                let recs = run_vslam_shared(g.scenario.clone(), &setups, false)?;
+                for ((k, setup), mut rec) in g.runs.iter().zip(recs) {
+                    if setup.estimator == EstimatorChoice::Odometry {
+                        rec.estimate = rec.odometry.clone();
+                        rec.estimate_cov = rec.odometry_cov.clone();
+                    }
+                    let rep = report(&rec, 10);
+                    let line = row(k, &rep, vo_rotation_error(&rec));
+                    if let Ok(mut f) = appender.lock() {
+                        writeln!(f, "{line}")?;
+                    }
+                    if let Ok(mut f) = timing.lock() {
+                        writeln!(
+                            f,
+                            "{},{:.3},{:.3},{}",
+                            k.index,
+                            rep.sim_ms_per_frame,
+                            rep.slam_ms_per_frame,
+                            g.runs.len()
+                        )?;
+                    }
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                    }
                 }
                 Ok(())
             })

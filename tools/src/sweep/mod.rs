@@ -7,5 +7,5 @@ pub mod exec;
 pub mod spec;
 pub mod summary;
 
-pub use exec::{merge, run_sweep};
+pub use exec::{merge, run_sweep, run_sweep_with, SweepOptions};
 pub use spec::SweepSpec;
