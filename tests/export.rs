@@ -51,6 +51,26 @@ fn exports_read_back_exactly() {
         assert!((p.translation.vector - f.w_t_c.translation.vector).norm() < 1e-8);
         assert!(p.rotation.angle_to(&f.w_t_c.rotation) < 1e-8);
     }
+    // TUM body ground truth: the truth pose, and body ∘ mount = the camera ground truth.
+    let gb = tum::read_trajectory(&out.join("tum/groundtruth_body.txt")).expect("tum body gt");
+    assert_eq!(gb.len(), frames.len());
+    let mount = sim::scenario::Scenario::from_path(&scen)
+        .expect("scenario")
+        .camera
+        .mount;
+    let b_t_c = sim::camera_model::camera_pose_in_world(0.0, 0.0, 0.0, &mount);
+    for (((t, b), (_, c)), f) in gb.iter().zip(&gt).zip(&frames) {
+        assert!((t - f.tick.t_s).abs() <= 5e-7);
+        let tr = &f.tick.truth;
+        assert!((b.translation.vector.x - tr.x_m).abs() < 1e-8);
+        assert!((b.translation.vector.y - tr.y_m).abs() < 1e-8);
+        assert!(b.translation.vector.z.abs() < 1e-12);
+        let yaw = b.rotation.euler_angles().2;
+        assert!(slam::vo::fusion::wrap(yaw - tr.theta_rad).abs() < 1e-8);
+        let composed = b * b_t_c;
+        assert!((composed.translation.vector - c.translation.vector).norm() < 1e-8);
+        assert!(composed.rotation.angle_to(&c.rotation) < 1e-8);
+    }
     for ((ta, fa), (tb, fb)) in rgb.iter().zip(&depth) {
         assert_eq!(ta, tb, "rgb and depth share timestamps");
         assert_eq!(

@@ -208,7 +208,8 @@ fn readme(s: &sim::scenario::Scenario, f: Format) -> String {
          units: metres, radians; timestamps in seconds from the start of the run (EuRoC: integer nanoseconds)\n\
          frames: world x forward, y left, z up; camera optical frame x right, y down, z forward;\n\
          body frame x forward, y left, z up at the axle midpoint on the floor\n\
-         ground truth: TUM groundtruth.txt = camera optical frame in the world (tx ty tz qx qy qz qw);\n\
+         ground truth: TUM groundtruth.txt = camera optical frame in the world (tx ty tz qx qy qz qw),\n\
+         TUM groundtruth_body.txt = body frame in the world (the frame of `twin run`'s estimate.txt);\n\
          EuRoC state_groundtruth_estimate0 = body in the world; KITTI poses.txt = camera in the first camera frame\n\
          depth (TUM): 16-bit PNG, 5000 units per metre along the optical axis, 0 = no surface\n\
          encoders: 1788 ticks per wheel turn, measured RPM per 0.1 s window with Gaussian noise sigma {} RPM\n",

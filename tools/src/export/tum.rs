@@ -1,14 +1,16 @@
 //! TUM RGB-D layout: `rgb/<t>.png`, `depth/<t>.png` (16-bit, 5000 per metre), `rgb.txt`,
 //! `depth.txt` (`timestamp filename`), `groundtruth.txt` (`timestamp tx ty tz qx qy qz qw`, the
-//! camera optical frame in the world, single spaces, seconds). RGB and depth share timestamps, so
-//! their association is exact.
+//! camera optical frame in the world, single spaces, seconds) and `groundtruth_body.txt` (the
+//! robot body frame — x forward, y left, z up at the axle midpoint — in the world, the frame of
+//! `twin run`'s `estimate.txt`, so that a TUM tool compares like with like). RGB and depth share
+//! timestamps, so their association is exact.
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use super::{ExportFrame, FormatWriter};
 
@@ -21,6 +23,7 @@ pub struct TumWriter {
     rgb: BufWriter<File>,
     depth: BufWriter<File>,
     gt: BufWriter<File>,
+    gt_body: BufWriter<File>,
 }
 
 impl TumWriter {
@@ -38,12 +41,15 @@ impl TumWriter {
         let mut gt = open("groundtruth.txt")?;
         writeln!(rgb, "# color images\n# timestamp filename")?;
         writeln!(depth, "# depth maps\n# timestamp filename")?;
+        let mut gt_body = open("groundtruth_body.txt")?;
         writeln!(gt, "# ground truth trajectory (camera optical frame in the world)\n# timestamp tx ty tz qx qy qz qw")?;
+        writeln!(gt_body, "# ground truth trajectory (robot body frame in the world)\n# timestamp tx ty tz qx qy qz qw")?;
         Ok(TumWriter {
             dir: dir.to_path_buf(),
             rgb,
             depth,
             gt,
+            gt_body,
         })
     }
 }
@@ -78,6 +84,9 @@ impl FormatWriter for TumWriter {
         writeln!(self.rgb, "{stamp} rgb/{name}")?;
         writeln!(self.depth, "{stamp} depth/{name}")?;
         writeln!(self.gt, "{stamp} {}", pose_fields(&f.w_t_c))?;
+        let (x, y, theta) = f.body;
+        let w_t_b = Isometry3::new(Vector3::new(x, y, 0.0), Vector3::z() * theta);
+        writeln!(self.gt_body, "{stamp} {}", pose_fields(&w_t_b))?;
         Ok(())
     }
 
@@ -85,6 +94,7 @@ impl FormatWriter for TumWriter {
         self.rgb.flush()?;
         self.depth.flush()?;
         self.gt.flush()?;
+        self.gt_body.flush()?;
         Ok(())
     }
 }
