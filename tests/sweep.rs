@@ -163,7 +163,7 @@ fn shared_simulation_equals_separate_runs() {
     odo.fuse = false;
     let mut wrong = cal;
     wrong.fx *= 1.03;
-    let setups = vec![
+    let setups = [
         (cal, cfg),
         (cal, closed),
         (cal, odo),
