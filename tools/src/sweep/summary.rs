@@ -127,7 +127,11 @@ pub fn write_summary_and_charts(
                     pts.push((xv, m, q1, q3));
                 }
                 let name = match (second, sv) {
-                    (Some(b), Some(v)) => format!("{} = {v}", spec.axes[b].path),
+                    // The last path segment keeps the legend inside its column.
+                    (Some(b), Some(v)) => {
+                        let p = &spec.axes[b].path;
+                        format!("{} = {v}", p.rsplit('.').next().unwrap_or(p))
+                    }
                     _ => metric.clone(),
                 };
                 series.push(Series { name, points: pts });
