@@ -64,3 +64,20 @@ fn essential_5pt_ransac(bencher: divan::Bencher) {
     };
     bencher.bench(|| ransac_essential(divan::black_box(&d.n1), divan::black_box(&d.n2), &cfg));
 }
+
+/// One 5-point minimal solve (nullspace, action matrix, eigenvalues, roots) on 5 inliers.
+#[divan::bench]
+fn essential_5pt_minimal(bencher: divan::Bencher) {
+    use slam::geometry::five_point::EssentialProblem;
+    use slam::geometry::RansacProblem;
+    let d = data();
+    let p = EssentialProblem::new(&d.n1, &d.n2).expect("valid problem");
+    let samples: Vec<[usize; 5]> = (0..64)
+        .map(|k| std::array::from_fn(|i| (k * 37 + i * 911) % d.n1.len()))
+        .collect();
+    let mut k = 0;
+    bencher.bench_local(|| {
+        k = (k + 1) % samples.len();
+        p.fit_minimal(divan::black_box(&samples[k]))
+    });
+}

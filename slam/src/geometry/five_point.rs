@@ -14,8 +14,9 @@
 //! RANSAC residual: the Sampson distance in normalized coordinates (threshold = pixels / focal);
 //! refit on inliers: normalized 8-point on the inliers followed by the singular-value correction.
 
-use nalgebra::{Matrix3, SMatrix, Schur, Vector2};
+use nalgebra::{Matrix3, SMatrix, Vector2};
 
+use super::eigenvalues::eigenvalues;
 use super::essential::correct_essential;
 use super::fundamental::{epipolar_row, Matches};
 use super::linalg::{accumulate, mat3_from_row_major, nullspace9, smallest_eigvec, Matrix9};
@@ -176,27 +177,25 @@ fn solve_from_basis(b: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
     if !g.iter().all(|v| v.is_finite()) {
         return Vec::new();
     }
-    let mut m = SMatrix::<f64, 10, 10>::zeros();
-    for i in 0..6 {
-        for j in 0..10 {
-            m[(i, j)] = -g[(i, j)];
+    let mut m = [[0.0; 10]; 10];
+    for (i, row) in m.iter_mut().take(6).enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = -g[(i, j)];
         }
     }
-    m[(6, 0)] = 1.0;
-    m[(7, 1)] = 1.0;
-    m[(8, 2)] = 1.0;
-    m[(9, 6)] = 1.0;
-    let Some(schur) = Schur::try_new(m, 1e-14, 500) else {
+    m[6][0] = 1.0;
+    m[7][1] = 1.0;
+    m[8][2] = 1.0;
+    m[9][6] = 1.0;
+    let Some(eig) = eigenvalues(m) else {
         return Vec::new();
     };
     let mut out = Vec::new();
-    for ev in schur.complex_eigenvalues().iter() {
-        if ev.im.abs() > 1e-8 * (1.0 + ev.re.abs()) {
+    for &(re, im) in eig.iter() {
+        if im.abs() > 1e-8 * (1.0 + re.abs()) {
             continue;
         }
-        if let Some((x, y, z)) =
-            solve_yz(&g, ev.re).map(|(y, z)| polish(&c, ev.re, y, z, polish_steps))
-        {
+        if let Some((x, y, z)) = solve_yz(&g, re).map(|(y, z)| polish(&c, re, y, z, polish_steps)) {
             let mut v = [0.0; 9];
             for (k, vk) in v.iter_mut().enumerate() {
                 *vk = x * b[0][k] + y * b[1][k] + z * b[2][k] + b[3][k];

@@ -19,6 +19,7 @@
 // `!(x > y)` is used deliberately throughout: it is true for NaN, which must be rejected.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod eigenvalues;
 pub mod essential;
 pub mod five_point;
 pub mod fundamental;
