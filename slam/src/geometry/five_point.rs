@@ -17,11 +17,11 @@
 use nalgebra::{Matrix3, SMatrix, Vector2};
 
 use super::eigenvalues::eigenvalues;
+use super::epipolar::{EpipolarProblem, EpipolarSolver};
 use super::essential::correct_essential;
-use super::fundamental::{epipolar_row, Matches};
+use super::fundamental::epipolar_row;
 use super::linalg::{accumulate, mat3_from_row_major, nullspace9, smallest_eigvec, Matrix9};
-use super::normalize::{hartley, Normalization};
-use super::ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
+use super::ransac::{ransac, RansacConfig, RansacResult};
 use crate::error::SlamError;
 
 type Poly = [f64; 20];
@@ -269,18 +269,14 @@ fn solve_yz(g: &SMatrix<f64, 10, 10>, x: f64) -> Option<(f64, f64)> {
     (w[3].is_finite() && w[4].is_finite()).then_some((w[3], w[4]))
 }
 
-/// RANSAC problem for E with the 5-point minimal solver (matches stored once, scrambled).
-pub struct EssentialProblem {
-    m: Matches,
-    n1: Normalization,
-    n2: Normalization,
-    t1: Matrix3<f64>,
-    t2t: Matrix3<f64>,
-}
+/// The 5-point minimal solver for E (least-squares refit: normalized 8-point on the inliers
+/// followed by the singular-value correction).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FivePoint;
 
-impl EssentialProblem {
-    /// Prepares the problem from normalized (undistorted, K removed) matches.
-    pub fn new(x1n: &[Vector2<f64>], x2n: &[Vector2<f64>]) -> Result<Self, SlamError> {
+impl EpipolarSolver for FivePoint {
+    const SAMPLE_SIZE: usize = 5;
+    fn check(x1n: &[Vector2<f64>], x2n: &[Vector2<f64>]) -> Result<(), SlamError> {
         if x1n.len() != x2n.len() {
             return Err(SlamError::InvalidParameter {
                 name: "x1n/x2n",
@@ -293,30 +289,13 @@ impl EssentialProblem {
                 needed: 5,
             });
         }
-        let (n1, n2) = (hartley(x1n)?, hartley(x2n)?);
-        Ok(EssentialProblem {
-            m: Matches::new(x1n, x2n),
-            n1,
-            n2,
-            t1: n1.matrix(),
-            t2t: n2.matrix().transpose(),
-        })
+        Ok(())
     }
-}
-
-impl RansacProblem for EssentialProblem {
-    type Model = Matrix3<f64>;
-    fn sample_size(&self) -> usize {
-        5
-    }
-    fn num_data(&self) -> usize {
-        self.m.len()
-    }
-    fn fit_minimal(&self, s: &[usize]) -> Vec<Matrix3<f64>> {
+    fn fit_minimal(p: &EssentialProblem, s: &[usize]) -> Vec<Matrix3<f64>> {
         let rows: Vec<[f64; 9]> = s
             .iter()
             .map(|&i| {
-                let (a, b, c, d) = self.m.get(i);
+                let (a, b, c, d) = p.m.get(i);
                 epipolar_row(a, b, c, d)
             })
             .collect();
@@ -325,48 +304,19 @@ impl RansacProblem for EssentialProblem {
             None => Vec::new(),
         }
     }
-    fn fit_refine(&self, idx: &[usize]) -> Option<Matrix3<f64>> {
+    fn fit_refine(p: &EssentialProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
         let mut ata = Matrix9::zeros();
-        let (s1, s2) = (self.n1.scale, self.n2.scale);
-        let (c1, c2) = (self.n1.centroid, self.n2.centroid);
         for &i in idx {
-            let (a, b, c, d) = self.m.get(i);
-            let row = epipolar_row(
-                s1 * (a - c1.x),
-                s1 * (b - c1.y),
-                s2 * (c - c2.x),
-                s2 * (d - c2.y),
-            );
-            accumulate(&mut ata, &row);
+            accumulate(&mut ata, &p.normalized_row(i));
         }
         let e = mat3_from_row_major(&smallest_eigvec(ata)?);
-        correct_essential(&(self.t2t * e * self.t1))
-    }
-    fn residual_sq(&self, e: &Matrix3<f64>, i: usize) -> f64 {
-        self.m.sampson_sq(e, i)
-    }
-    fn classify(&self, e: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
-        self.m.classify(e, thresh_sq, mask)
-    }
-    fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
-        self.m.unscramble(mask)
-    }
-    fn random_order(&self) -> bool {
-        true
-    }
-    fn inlier_prefix(
-        &self,
-        model: &Matrix3<f64>,
-        thresh_sq: f64,
-        max: usize,
-        out: &mut Vec<usize>,
-    ) -> usize {
-        self.m.inlier_prefix(model, thresh_sq, max, out)
-    }
-    fn cost(&self, e: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
-        self.m.soa.sampson_cost(e, thresh_sq, bail_out)
+        correct_essential(&(p.t2t * e * p.t1))
     }
 }
+
+/// RANSAC problem for E with the 5-point minimal solver on normalized (undistorted, K removed)
+/// matches (stored once, scrambled).
+pub type EssentialProblem = EpipolarProblem<FivePoint>;
 
 /// RANSAC essential matrix (5-point) on normalized matches; `cfg.threshold` is the Sampson
 /// distance in normalized units (pixels / focal length).

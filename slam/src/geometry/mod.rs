@@ -12,7 +12,7 @@
 //!   plane nᵀX1 = d.
 //!
 //! Modules: [`ransac`] (generic driver, Eq 3.43–3.46), [`normalize`] (Hartley),
-//! [`fundamental`] (8-point F), [`essential`] (E from F, correction, decomposition,
+//! [`fundamental`] (8-point F), [`epipolar`] (the RANSAC problem shared by F and E), [`essential`] (E from F, correction, decomposition,
 //! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition), [`homography_refine`] (transfer-error LM),
 //! [`gric`] (model selection, pure rotation), [`refine`] (Sampson LM), [`triangulate`], and [`two_view`] (the pipeline).
 
@@ -20,6 +20,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod eigenvalues;
+pub mod epipolar;
 pub mod essential;
 pub mod five_point;
 pub mod fundamental;

@@ -1,0 +1,351 @@
+//! The RANSAC problem shared by the epipolar estimators (F by the 8-point algorithm in
+//! [`super::fundamental`], E by the 5-point algorithm in [`super::five_point`]): the matches,
+//! stored once in a scrambled structure-of-arrays order, their Hartley normalization (thesis
+//! Eq 4.91), and the tight Sampson-distance loops used for scoring, classification and the
+//! local optimization. Only the minimal and least-squares fits differ between F and E; they are
+//! supplied by an [`EpipolarSolver`], and [`EpipolarProblem`] implements [`RansacProblem`] once
+//! for both.
+//!
+//! The residual is the Sampson distance of [`super::fundamental::sampson_sq`] (pixels for F,
+//! normalized units for E).
+
+use std::marker::PhantomData;
+
+use nalgebra::{Matrix3, Vector2};
+
+use super::fundamental::{epipolar_row, sampson_sq};
+use super::normalize::{hartley, Normalization};
+use super::ransac::RansacProblem;
+use crate::error::SlamError;
+
+/// The model-specific part of an epipolar RANSAC problem (minimal and least-squares fits).
+pub trait EpipolarSolver: Sized {
+    /// Size of a minimal sample.
+    const SAMPLE_SIZE: usize;
+    /// Checks the caller's matches before the problem is built (lengths, count).
+    fn check(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Result<(), SlamError>;
+    /// All models fitting the minimal sample `s` (stored positions).
+    fn fit_minimal(p: &EpipolarProblem<Self>, s: &[usize]) -> Vec<Matrix3<f64>>;
+    /// Least-squares model on the stored positions `idx`.
+    fn fit_refine(p: &EpipolarProblem<Self>, idx: &[usize]) -> Option<Matrix3<f64>>;
+}
+
+/// An epipolar RANSAC problem: matches stored once (scrambled), Hartley normalization computed
+/// once and applied on the fly when fitting; `S` supplies the fits.
+pub struct EpipolarProblem<S> {
+    pub(crate) m: Matches,
+    pub(crate) n1: Normalization,
+    pub(crate) n2: Normalization,
+    /// T1 (view-1 normalization).
+    pub(crate) t1: Matrix3<f64>,
+    /// T2ᵀ (view-2 normalization, transposed), so that M = T2ᵀ M̂ T1.
+    pub(crate) t2t: Matrix3<f64>,
+    solver: PhantomData<S>,
+}
+
+impl<S: EpipolarSolver> EpipolarProblem<S> {
+    /// Prepares the problem (input checked by `S`, normalization computed once).
+    pub fn new(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Result<Self, SlamError> {
+        S::check(x1, x2)?;
+        let (n1, n2) = (hartley(x1)?, hartley(x2)?);
+        Ok(EpipolarProblem {
+            m: Matches::new(x1, x2),
+            n1,
+            n2,
+            t1: n1.matrix(),
+            t2t: n2.matrix().transpose(),
+            solver: PhantomData,
+        })
+    }
+
+    /// The epipolar row (Eq 4.90) of the match stored at `i`, Hartley-normalized.
+    #[inline]
+    pub(crate) fn normalized_row(&self, i: usize) -> [f64; 9] {
+        let (a, b, c, d) = self.m.get(i);
+        let (s1, s2) = (self.n1.scale, self.n2.scale);
+        let (c1, c2) = (self.n1.centroid, self.n2.centroid);
+        epipolar_row(
+            s1 * (a - c1.x),
+            s1 * (b - c1.y),
+            s2 * (c - c2.x),
+            s2 * (d - c2.y),
+        )
+    }
+}
+
+impl<S: EpipolarSolver> RansacProblem for EpipolarProblem<S> {
+    type Model = Matrix3<f64>;
+    fn sample_size(&self) -> usize {
+        S::SAMPLE_SIZE
+    }
+    fn num_data(&self) -> usize {
+        self.m.len()
+    }
+    fn fit_minimal(&self, s: &[usize]) -> Vec<Matrix3<f64>> {
+        S::fit_minimal(self, s)
+    }
+    fn fit_refine(&self, idx: &[usize]) -> Option<Matrix3<f64>> {
+        S::fit_refine(self, idx)
+    }
+    fn residual_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {
+        self.m.sampson_sq(m, i)
+    }
+    fn classify(&self, m: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        self.m.classify(m, thresh_sq, mask)
+    }
+    fn to_caller_order(&self, mask: Vec<bool>) -> Vec<bool> {
+        self.m.unscramble(mask)
+    }
+    fn random_order(&self) -> bool {
+        true
+    }
+    fn inlier_prefix(
+        &self,
+        model: &Matrix3<f64>,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        self.m.inlier_prefix(model, thresh_sq, max, out)
+    }
+    fn cost(&self, m: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
+        self.m.soa.sampson_cost(m, thresh_sq, bail_out)
+    }
+}
+
+/// Row-major copy of a 3×3 matrix.
+#[inline]
+fn row_major(m: &Matrix3<f64>) -> [f64; 9] {
+    std::array::from_fn(|k| m[(k / 3, k % 3)])
+}
+
+/// Squared Sampson distance with F given row-major.
+#[inline(always)]
+fn sampson_kernel(f: &[f64; 9], x: f64, y: f64, xp: f64, yp: f64) -> f64 {
+    let a = f[0] * x + f[1] * y + f[2];
+    let b = f[3] * x + f[4] * y + f[5];
+    let c = f[6] * x + f[7] * y + f[8];
+    let a2 = f[0] * xp + f[3] * yp + f[6];
+    let b2 = f[1] * xp + f[4] * yp + f[7];
+    let e = xp * a + yp * b + c;
+    e * e / (a * a + b * b + a2 * a2 + b2 * b2)
+}
+
+/// Matches stored once, in a fixed scrambled order (the stride permutation i ↦ (i·P) mod n,
+/// P ≈ 0.618 n coprime to n) so that a prefix is a fair sample for early rejection; `perm` maps
+/// a stored position to the caller's index. All RANSAC-internal indices are stored positions;
+/// the final mask is unscrambled once. Deterministic.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Matches {
+    pub soa: Soa,
+    perm: Vec<u32>,
+}
+
+impl Matches {
+    pub fn new(x1: &[Vector2<f64>], x2: &[Vector2<f64>]) -> Self {
+        let n = x1.len().min(x2.len());
+        let mut m = Matches {
+            soa: Soa {
+                u1: Vec::with_capacity(n),
+                v1: Vec::with_capacity(n),
+                u2: Vec::with_capacity(n),
+                v2: Vec::with_capacity(n),
+            },
+            perm: Vec::with_capacity(n),
+        };
+        if n == 0 {
+            return m;
+        }
+        let gcd = |mut a: usize, mut b: usize| {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        };
+        let mut p = ((n as f64 * 0.618_033_988_75) as usize).max(1);
+        while gcd(p, n) != 1 {
+            p += 1;
+        }
+        let mut i = 0;
+        for _ in 0..n {
+            m.soa.u1.push(x1[i].x);
+            m.soa.v1.push(x1[i].y);
+            m.soa.u2.push(x2[i].x);
+            m.soa.v2.push(x2[i].y);
+            m.perm.push(i as u32);
+            i += p;
+            if i >= n {
+                i -= n;
+            }
+        }
+        m
+    }
+
+    pub fn len(&self) -> usize {
+        self.perm.len()
+    }
+
+    /// The match stored at position `k`: (u1, v1, u2, v2).
+    #[inline]
+    pub fn get(&self, k: usize) -> (f64, f64, f64, f64) {
+        (
+            self.soa.u1[k],
+            self.soa.v1[k],
+            self.soa.u2[k],
+            self.soa.v2[k],
+        )
+    }
+
+    /// Maps a mask in stored order to the caller's order.
+    pub fn unscramble(&self, mask: Vec<bool>) -> Vec<bool> {
+        let mut out = vec![false; mask.len()];
+        for (k, &b) in mask.iter().enumerate() {
+            if let Some(&i) = self.perm.get(k) {
+                out[i as usize] = b;
+            }
+        }
+        out
+    }
+
+    pub fn sampson_sq(&self, m: &Matrix3<f64>, i: usize) -> f64 {
+        let (a, b, c, d) = self.get(i);
+        sampson_sq(m, &Vector2::new(a, b), &Vector2::new(c, d))
+    }
+
+    /// Indices of the first `max` inliers in stored order; returns the number scanned.
+    pub fn inlier_prefix(
+        &self,
+        m: &Matrix3<f64>,
+        thresh_sq: f64,
+        max: usize,
+        out: &mut Vec<usize>,
+    ) -> usize {
+        let f = row_major(m);
+        let n = self.len();
+        let mut k = 0;
+        while k + 4 <= n {
+            let d = self.soa.sampson4(&f, k);
+            for (l, &dl) in d.iter().enumerate() {
+                if dl <= thresh_sq {
+                    out.push(k + l);
+                }
+            }
+            k += 4;
+            if out.len() >= max {
+                return k;
+            }
+        }
+        while k < n {
+            let s = &self.soa;
+            if sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]) <= thresh_sq {
+                out.push(k);
+            }
+            k += 1;
+        }
+        n
+    }
+
+    /// Inlier mask in stored order; returns (count, MSAC cost).
+    pub fn classify(&self, m: &Matrix3<f64>, thresh_sq: f64, mask: &mut [bool]) -> (usize, f64) {
+        let f = row_major(m);
+        let s = &self.soa;
+        let (mut count, mut cost) = (0, 0.0);
+        let n = self.len().min(mask.len());
+        let mut k = 0;
+        while k + 4 <= n {
+            let d = s.sampson4(&f, k);
+            for (l, &dl) in d.iter().enumerate() {
+                let inl = dl <= thresh_sq;
+                mask[k + l] = inl;
+                count += inl as usize;
+                cost += if inl { dl } else { thresh_sq };
+            }
+            k += 4;
+        }
+        while k < n {
+            let d = sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]);
+            let inl = d <= thresh_sq;
+            mask[k] = inl;
+            count += inl as usize;
+            cost += if inl { d } else { thresh_sq };
+            k += 1;
+        }
+        (count, cost)
+    }
+}
+
+/// Matches in structure-of-arrays form, for tight residual loops.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Soa {
+    pub u1: Vec<f64>,
+    pub v1: Vec<f64>,
+    pub u2: Vec<f64>,
+    pub v2: Vec<f64>,
+}
+
+impl Soa {
+    pub fn len(&self) -> usize {
+        self.u1.len()
+    }
+
+    /// Squared Sampson distances of 4 consecutive matches starting at `k` (4 independent
+    /// lanes written out so that the compiler vectorizes them).
+    #[inline(always)]
+    fn sampson4(&self, f: &[f64; 9], k: usize) -> [f64; 4] {
+        let mut x = [0.0; 4];
+        let mut y = [0.0; 4];
+        let mut xp = [0.0; 4];
+        let mut yp = [0.0; 4];
+        x.copy_from_slice(&self.u1[k..k + 4]);
+        y.copy_from_slice(&self.v1[k..k + 4]);
+        xp.copy_from_slice(&self.u2[k..k + 4]);
+        yp.copy_from_slice(&self.v2[k..k + 4]);
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            let a = f[0] * x[l] + f[1] * y[l] + f[2];
+            let b = f[3] * x[l] + f[4] * y[l] + f[5];
+            let c = f[6] * x[l] + f[7] * y[l] + f[8];
+            let a2 = f[0] * xp[l] + f[3] * yp[l] + f[6];
+            let b2 = f[1] * xp[l] + f[4] * yp[l] + f[7];
+            let e = xp[l] * a + yp[l] * b + c;
+            out[l] = e * e / (a * a + b * b + a2 * a2 + b2 * b2);
+        }
+        out
+    }
+
+    /// MSAC cost Σ min(d², τ²) of the Sampson distances with bail-out every 64 matches.
+    pub fn sampson_cost(&self, m: &Matrix3<f64>, thresh_sq: f64, bail_out: f64) -> Option<f64> {
+        let f = row_major(m);
+        let n = self.len();
+        let mut total = 0.0;
+        let mut k = 0;
+        while k < n {
+            let end = (k + 64).min(n);
+            let mut acc = [0.0; 4];
+            while k + 4 <= end {
+                let d = self.sampson4(&f, k);
+                for l in 0..4 {
+                    // Branch-free truncation; NaN (den = 0) maps to τ².
+                    acc[l] += if d[l] < thresh_sq { d[l] } else { thresh_sq };
+                }
+                k += 4;
+            }
+            while k < end {
+                let d = sampson_kernel(&f, self.u1[k], self.v1[k], self.u2[k], self.v2[k]);
+                acc[0] += if d < thresh_sq { d } else { thresh_sq };
+                k += 1;
+            }
+            total += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            // Exact bail-out, plus a statistical one on the (scrambled) prefix: a model whose
+            // partial cost exceeds the best model's pro-rata cost by 3 standard deviations
+            // (each term lies in [0, τ²]) is rejected early (cf. the T(d,d) / SPRT tests).
+            let m = end as f64;
+            if total > bail_out
+                || (end < n && total > bail_out * m / n as f64 + 1.5 * thresh_sq * m.sqrt())
+            {
+                return None;
+            }
+        }
+        Some(total)
+    }
+}
