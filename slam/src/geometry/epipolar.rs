@@ -222,26 +222,32 @@ impl Matches {
     ) -> usize {
         let f = row_major(m);
         let n = self.len();
+        // Branch-free compaction: every index is written, the write position advances only
+        // for inliers (the inlier test is unpredictable, a branch would mispredict often).
+        let base = out.len();
+        out.resize(base + n, 0);
+        let buf = &mut out[base..];
+        let mut w = 0;
         let mut k = 0;
         while k + 4 <= n {
             let d = self.soa.sampson4(&f, k);
             for (l, &dl) in d.iter().enumerate() {
-                if dl <= thresh_sq {
-                    out.push(k + l);
-                }
+                buf[w] = k + l;
+                w += (dl <= thresh_sq) as usize;
             }
             k += 4;
-            if out.len() >= max {
+            if w >= max {
+                out.truncate(base + w);
                 return k;
             }
         }
         while k < n {
             let s = &self.soa;
-            if sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]) <= thresh_sq {
-                out.push(k);
-            }
+            buf[w] = k;
+            w += (sampson_kernel(&f, s.u1[k], s.v1[k], s.u2[k], s.v2[k]) <= thresh_sq) as usize;
             k += 1;
         }
+        out.truncate(base + w);
         n
     }
 
