@@ -14,6 +14,7 @@ use std::marker::PhantomData;
 use nalgebra::{Matrix3, Vector2};
 
 use super::fundamental::{epipolar_row, sampson_sq};
+use super::linalg::Matrix9;
 use super::normalize::{hartley, Normalization};
 use super::ransac::RansacProblem;
 use crate::error::SlamError;
@@ -70,6 +71,38 @@ impl<S: EpipolarSolver> EpipolarProblem<S> {
             s2 * (c - c2.x),
             s2 * (d - c2.y),
         )
+    }
+    /// The normal matrix AᵀA (upper triangle, Eq 4.91) of the Hartley-normalized epipolar rows
+    /// of the matches stored at `idx`. A row is the Kronecker product x̂2 ⊗ x̂1 of the homogeneous
+    /// points, so (AᵀA)[3i+j][3k+l] = Σ x̂2ᵢ x̂2ₖ x̂1ⱼ x̂1ₗ: the 36 moments of the 6 distinct
+    /// products of each point are accumulated (36 multiply-adds a match instead of 45) and the
+    /// 9×9 matrix is assembled once.
+    pub(crate) fn normal_matrix(&self, idx: &[usize]) -> Matrix9 {
+        let (s1, s2) = (self.n1.scale, self.n2.scale);
+        let (c1, c2) = (self.n1.centroid, self.n2.centroid);
+        let mut mom = [[0.0; 6]; 6];
+        for &i in idx {
+            let (a, b, c, d) = self.m.get(i);
+            let (u1, v1) = (s1 * (a - c1.x), s1 * (b - c1.y));
+            let (u2, v2) = (s2 * (c - c2.x), s2 * (d - c2.y));
+            let p1 = [u1 * u1, u1 * v1, u1, v1 * v1, v1, 1.0];
+            let p2 = [u2 * u2, u2 * v2, u2, v2 * v2, v2, 1.0];
+            for (row, &q2) in mom.iter_mut().zip(&p2) {
+                for (m, &q1) in row.iter_mut().zip(&p1) {
+                    *m += q2 * q1;
+                }
+            }
+        }
+        // Index of the product xᵢxₖ (i, k ∈ 0..3) among the 6 distinct ones.
+        const PAIR: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+        let mut ata = Matrix9::zeros();
+        for r in 0..9 {
+            for c in r..9 {
+                let (i, j, k, l) = (r / 3, r % 3, c / 3, c % 3);
+                ata[(r, c)] = mom[PAIR[i][k]][PAIR[j][l]];
+            }
+        }
+        ata
     }
 }
 
@@ -353,5 +386,36 @@ impl Soa {
             }
         }
         Some(total)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::five_point::FivePoint;
+    use crate::geometry::linalg::accumulate;
+
+    #[test]
+    fn moment_normal_matrix_equals_stacked_rows() {
+        let x1: Vec<Vector2<f64>> = (0..37)
+            .map(|i| Vector2::new((i * 17 % 23) as f64 * 13.0, (i * 7 % 19) as f64 * 9.0))
+            .collect();
+        let x2: Vec<Vector2<f64>> = x1
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p * 0.9 + Vector2::new(3.0 + (i % 5) as f64, -2.0))
+            .collect();
+        let p = EpipolarProblem::<FivePoint>::new(&x1, &x2).unwrap();
+        let idx: Vec<usize> = (0..37).step_by(2).collect();
+        let mut want = Matrix9::zeros();
+        for &i in &idx {
+            accumulate(&mut want, &p.normalized_row(i));
+        }
+        let got = p.normal_matrix(&idx);
+        let worst = (0..9)
+            .flat_map(|r| (r..9).map(move |c| (r, c)))
+            .map(|rc| (got[rc] - want[rc]).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12 * want.amax(), "worst {worst:e}");
     }
 }

@@ -20,7 +20,7 @@ use super::eigenvalues::eigenvalues;
 use super::epipolar::{EpipolarProblem, EpipolarSolver};
 use super::essential::correct_essential;
 use super::fundamental::epipolar_row;
-use super::linalg::{accumulate, mat3_from_row_major, nullspace9, smallest_eigvec, Matrix9};
+use super::linalg::{mat3_from_row_major, nullspace9, smallest_eigvec};
 use super::ransac::{ransac, RansacConfig, RansacResult};
 use crate::error::SlamError;
 
@@ -305,11 +305,7 @@ impl EpipolarSolver for FivePoint {
         }
     }
     fn fit_refine(p: &EssentialProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
-        let mut ata = Matrix9::zeros();
-        for &i in idx {
-            accumulate(&mut ata, &p.normalized_row(i));
-        }
-        let e = mat3_from_row_major(&smallest_eigvec(ata)?);
+        let e = mat3_from_row_major(&smallest_eigvec(p.normal_matrix(idx))?);
         correct_essential(&(p.t2t * e * p.t1))
     }
 }

@@ -118,11 +118,7 @@ impl EpipolarSolver for EightPoint {
             .collect()
     }
     fn fit_refine(p: &FundamentalProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
-        let mut ata = Matrix9::zeros();
-        for &i in idx {
-            accumulate(&mut ata, &p.normalized_row(i));
-        }
-        Self::denormalize(p, &smallest_eigvec(ata)?)
+        Self::denormalize(p, &smallest_eigvec(p.normal_matrix(idx))?)
     }
 }
 
