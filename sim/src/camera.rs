@@ -59,6 +59,69 @@ pub struct CameraSpec {
     /// Vignetting strength: gain = 1 − vignetting · (r / r_corner)² (0 = off).
     #[serde(default)]
     pub vignetting: f64,
+    /// An optional second (right) camera forming a stereo rig with this one (thesis §1.1
+    /// Figure 2: two webcams side by side). `None` (the default) = monocular.
+    #[serde(default)]
+    pub stereo: Option<StereoRigSpec>,
+}
+
+/// The right camera of a stereo rig, relative to the left (the `camera:` section's own camera).
+///
+/// Frames: the offsets and angles are in the *left optical frame* (x right, y down, z forward).
+/// The right optical centre sits at `(baseline_m + dx_m, dy_m, dz_m)`; its orientation is the
+/// left's rotated by `R_lr = Rx(pitch) · Ry(yaw) · Rz(roll)` (about the left optical axes, applied
+/// right to left). Intrinsics and distortion default to the left camera's when absent; image size,
+/// rate, supersampling, noise and vignetting are always the left camera's.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StereoRigSpec {
+    /// Distance between the optical centres along left optical +x (to the right), metres (> 0).
+    pub baseline_m: f64,
+    /// Extra offset along left optical x beyond the baseline, metres.
+    #[serde(default)]
+    pub dx_m: f64,
+    /// Offset along left optical y (down), metres.
+    #[serde(default)]
+    pub dy_m: f64,
+    /// Offset along left optical z (forward), metres.
+    #[serde(default)]
+    pub dz_m: f64,
+    /// Rotation about the left optical z axis, degrees.
+    #[serde(default)]
+    pub roll_deg: f64,
+    /// Rotation about the left optical x axis, degrees.
+    #[serde(default)]
+    pub pitch_deg: f64,
+    /// Rotation about the left optical y axis, degrees.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Right focal length x, pixels (default: the left's).
+    #[serde(default)]
+    pub fx: Option<f64>,
+    /// Right focal length y, pixels (default: the left's).
+    #[serde(default)]
+    pub fy: Option<f64>,
+    /// Right principal point x, pixels (default: the left's).
+    #[serde(default)]
+    pub cx: Option<f64>,
+    /// Right principal point y, pixels (default: the left's).
+    #[serde(default)]
+    pub cy: Option<f64>,
+    /// Right radial distortion k1 (default: the left's).
+    #[serde(default)]
+    pub k1: Option<f64>,
+    /// Right radial distortion k2 (default: the left's).
+    #[serde(default)]
+    pub k2: Option<f64>,
+    /// Right tangential distortion p1 (default: the left's).
+    #[serde(default)]
+    pub p1: Option<f64>,
+    /// Right tangential distortion p2 (default: the left's).
+    #[serde(default)]
+    pub p2: Option<f64>,
+    /// Right radial distortion k3 (default: the left's).
+    #[serde(default)]
+    pub k3: Option<f64>,
 }
 
 /// Pose of the camera on the robot body. Body frame: x forward, y left, z up, origin at the

@@ -20,6 +20,7 @@ pub mod rng;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod stereo_rig;
 pub mod texture;
 pub mod truth;
 pub mod world;

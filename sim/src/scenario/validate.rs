@@ -347,7 +347,62 @@ impl Scenario {
         ] {
             cx.finite(&format!("camera.mount.{n}"), v)?;
         }
-        cx.positive("camera.mount.z_m", m.z_m)
+        cx.positive("camera.mount.z_m", m.z_m)?;
+        match &c.stereo {
+            Some(st) => Self::validate_stereo(cx, c, st),
+            None => Ok(()),
+        }
+    }
+
+    fn validate_stereo(
+        cx: &Ctx,
+        c: &crate::camera::CameraSpec,
+        st: &crate::camera::StereoRigSpec,
+    ) -> Result<(), ScenarioError> {
+        cx.positive("camera.stereo.baseline_m", st.baseline_m)?;
+        for (n, v) in [
+            ("dx_m", st.dx_m),
+            ("dy_m", st.dy_m),
+            ("dz_m", st.dz_m),
+            ("roll_deg", st.roll_deg),
+            ("pitch_deg", st.pitch_deg),
+            ("yaw_deg", st.yaw_deg),
+        ] {
+            cx.finite(&format!("camera.stereo.{n}"), v)?;
+        }
+        for (n, v) in [
+            ("roll_deg", st.roll_deg),
+            ("pitch_deg", st.pitch_deg),
+            ("yaw_deg", st.yaw_deg),
+        ] {
+            if v.abs() > 30.0 {
+                return Err(cx.err(
+                    &format!("camera.stereo.{n}"),
+                    format!("misalignment must be within ±30°, got {v}"),
+                ));
+            }
+        }
+        if st.baseline_m + st.dx_m <= 0.0 {
+            return Err(cx.err(
+                "camera.stereo.dx_m",
+                "the right camera must stay to the right of the left one (baseline_m + dx_m > 0)",
+            ));
+        }
+        let r = crate::stereo_rig::right_camera_spec(c, st);
+        cx.positive("camera.stereo.fx", r.fx)?;
+        cx.positive("camera.stereo.fy", r.fy)?;
+        for (n, v) in [
+            ("cx", r.cx),
+            ("cy", r.cy),
+            ("k1", r.k1),
+            ("k2", r.k2),
+            ("p1", r.p1),
+            ("p2", r.p2),
+            ("k3", r.k3),
+        ] {
+            cx.finite(&format!("camera.stereo.{n}"), v)?;
+        }
+        Ok(())
     }
 
     fn validate_noise(&self, cx: &Ctx) -> Result<(), ScenarioError> {
