@@ -51,6 +51,7 @@ fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {
                 t_s: f.tick.t_s,
                 image: None,
                 wheels: &wheels,
+                right: None,
             });
             let truth = between(&t0, &t);
             let mut e = r.odometry - truth;

@@ -16,6 +16,7 @@ pub mod plot;
 pub mod progress;
 pub mod runner;
 pub mod scenario;
+pub mod stereo;
 pub mod sweep;
 pub mod tum;
 pub mod twin;

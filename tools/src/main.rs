@@ -35,6 +35,8 @@ enum Command {
     Sweep(cmd::sweep::SweepArgs),
     /// Place-recognition vocabulary tools.
     Vocab(cmd::vocab::VocabArgs),
+    /// Stereo rig: rectify, block match and compare depth with ground truth at one frame.
+    Stereo(cmd::stereo::StereoArgs),
 }
 
 fn done(r: anyhow::Result<()>) -> anyhow::Result<std::process::ExitCode> {
@@ -54,6 +56,7 @@ fn main() -> std::process::ExitCode {
         Command::Export(a) => done(cmd::export::run(a)),
         Command::Sweep(a) => done(cmd::sweep::run(a)),
         Command::Vocab(a) => done(cmd::vocab::run(a)),
+        Command::Stereo(a) => done(cmd::stereo::run(a)),
     };
     match result {
         Ok(code) => code,

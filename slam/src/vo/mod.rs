@@ -5,6 +5,7 @@ pub mod frontend;
 pub mod fusion;
 pub mod loops;
 pub mod planar;
+pub mod stereo_scale;
 pub mod system;
 
 pub use system::{between, compose, Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

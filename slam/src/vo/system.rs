@@ -18,6 +18,7 @@ use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures
 use super::fusion::{wrap, HeadingFusion};
 use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
 use super::planar::refine_heading;
+use super::stereo_scale::{ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
@@ -34,6 +35,8 @@ pub struct Frame<'a> {
     pub image: Option<&'a GrayImage>,
     /// Encoder windows completed since the previous frame.
     pub wheels: &'a [WheelReading],
+    /// The right image of a stereo rig (used with [`ScaleSource::Stereo`]).
+    pub right: Option<&'a GrayImage>,
 }
 
 /// Configuration of the VSLAM.
@@ -67,6 +70,9 @@ pub struct VslamConfig {
     /// Scale the VO translation by the encoder distance (false reproduces the thesis's first
     /// attempt with unit scale per keyframe — a deliberately broken configuration).
     pub encoder_scale: bool,
+    /// Where the translation length comes from when `encoder_scale` is on (stereo needs a rig,
+    /// see [`Vslam::with_stereo`]; without one the encoders are used).
+    pub scale: ScaleSource,
     /// Loop closure (active when a vocabulary is given, see [`Vslam::with_vocabulary`]).
     pub loop_closure: LoopClosureConfig,
 }
@@ -86,6 +92,7 @@ impl Default for VslamConfig {
             gate_chi2: 10.83,
             max_tilt_deg: 5.0,
             encoder_scale: true,
+            scale: ScaleSource::Encoders,
             loop_closure: LoopClosureConfig::default(),
         }
     }
@@ -171,6 +178,7 @@ pub struct Vslam {
     /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
     links: Vec<(Option<usize>, Vector3<f64>)>,
     last_loop: Option<LoopEvent>,
+    stereo: Option<StereoScale>,
 }
 
 impl Vslam {
@@ -225,6 +233,7 @@ impl Vslam {
             loops: None,
             links: Vec::new(),
             last_loop: None,
+            stereo: None,
         })
     }
 
@@ -243,6 +252,17 @@ impl Vslam {
             self.loops = Some(lc);
         }
         Ok(self)
+    }
+
+    /// Adds a stereo rig for [`ScaleSource::Stereo`].
+    pub fn with_stereo(mut self, stereo: StereoScale) -> Self {
+        self.stereo = Some(stereo);
+        self
+    }
+
+    /// The stereo rig, if any (with its scale statistics).
+    pub fn stereo(&self) -> Option<&StereoScale> {
+        self.stereo.as_ref()
     }
 
     /// Loops verified so far.
@@ -292,6 +312,9 @@ impl Vslam {
         let mut status = Status::Predicted;
         if is_keyframe {
             self.attempt_heading = odom.z;
+            if let (ScaleSource::Stereo, Some(st)) = (self.cfg.scale, self.stereo.as_mut()) {
+                st.stage(frame.image, frame.right);
+            }
             status = self.keyframe_step(frame.image, &odom);
         } else {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
@@ -345,10 +368,10 @@ impl Vslam {
                 Status::Lost(reason)
             }
             Ok(m) => {
-                let scale_distance = if self.cfg.encoder_scale {
-                    distance
-                } else {
-                    1.0
+                let scale_distance = match (self.cfg.scale, self.stereo.as_mut()) {
+                    _ if !self.cfg.encoder_scale => 1.0,
+                    (ScaleSource::Stereo, Some(st)) => st.distance(&self.cfg.mount, &m, distance),
+                    _ => distance,
                 };
                 match body_motion_from_camera(&self.cfg.mount, &m.r, &m.t_unit, scale_distance) {
                     Some(mut pm) if pm.tilt_rad <= self.cfg.max_tilt_deg.to_radians() => {
@@ -357,10 +380,14 @@ impl Vslam {
                             // the camera's offset from the axle, see `planar`).
                             let (n1, n2) = &m.inliers_normalized;
                             let cap = (3.0 / self.cal.fx).powi(2);
+                            let (tx, ty) = match (self.cfg.scale, &self.stereo) {
+                                (ScaleSource::Stereo, Some(_)) => (pm.dx_m, pm.dy_m),
+                                _ => (odom_rel.x, odom_rel.y),
+                            };
                             pm.dtheta_rad = refine_heading(
                                 &self.cfg.mount,
-                                odom_rel.x,
-                                odom_rel.y,
+                                tx,
+                                ty,
                                 pm.dtheta_rad,
                                 2f64.to_radians(),
                                 n1,
@@ -419,6 +446,9 @@ impl Vslam {
                 }
                 self.last_loop = Some(ev);
             }
+        }
+        if let Some(st) = self.stereo.as_mut() {
+            st.commit();
         }
         self.keyframe = Some(features);
         self.odom_kf = *odom;

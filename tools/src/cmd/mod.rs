@@ -8,5 +8,6 @@ pub mod matching;
 pub mod render;
 pub mod run;
 pub mod sim;
+pub mod stereo;
 pub mod sweep;
 pub mod vocab;

@@ -24,6 +24,11 @@ pub trait Estimator {
     fn name(&self) -> &str;
     /// Consumes one frame.
     fn process(&mut self, frame: &Frame<'_>) -> Estimate;
+    /// Whether the estimator uses the right image of a stereo rig (the runner renders it only
+    /// then).
+    fn wants_right_image(&self) -> bool {
+        false
+    }
     /// The final trajectory (one pose per processed frame) if the estimator revises the past
     /// (e.g. after loop closure); `None` means the per-frame estimates are final.
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
@@ -55,6 +60,17 @@ impl VslamEstimator {
         })
     }
 
+    /// Adds a stereo rig for the stereo translation scale.
+    pub fn with_stereo(mut self, stereo: slam::vo::stereo_scale::StereoScale) -> Self {
+        self.inner = self.inner.with_stereo(stereo);
+        self
+    }
+
+    /// The VSLAM's stereo rig, if any.
+    pub fn stereo(&self) -> Option<&slam::vo::stereo_scale::StereoScale> {
+        self.inner.stereo()
+    }
+
     /// The loops the VSLAM closed.
     pub fn loops(&self) -> &[slam::vo::loops::LoopEvent] {
         self.inner.loops()
@@ -64,6 +80,11 @@ impl VslamEstimator {
 impl Estimator for VslamEstimator {
     fn name(&self) -> &str {
         "vslam"
+    }
+
+    fn wants_right_image(&self) -> bool {
+        self.inner.config().scale == slam::vo::stereo_scale::ScaleSource::Stereo
+            && self.inner.stereo().is_some()
     }
 
     fn process(&mut self, frame: &Frame<'_>) -> Estimate {

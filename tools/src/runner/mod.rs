@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::Result;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim::scenario::Scenario;
+use sim::stereo_rig::StereoRig;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
 use slam::{Calibration, GrayImage};
 
@@ -134,7 +135,11 @@ pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord>
     } else {
         None
     };
+    let stereo = cfg.scale == slam::vo::stereo_scale::ScaleSource::Stereo;
     let mut est = VslamEstimator::new(cfg, cal, vocabulary)?;
+    if stereo {
+        est = est.with_stereo(crate::stereo::vo_stereo_scale(&scenario)?);
+    }
     let mut rec = run_with(scenario, &mut est, opts.progress)?;
     rec.odometry = est.results.iter().map(|r| r.odometry).collect();
     rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
@@ -161,6 +166,13 @@ pub fn run_with(
         scenario.camera.width as usize,
         scenario.camera.height as usize,
     );
+    let right_renderer = match (est.wants_right_image(), StereoRig::of(&scenario.camera)) {
+        (true, Some(rig)) => {
+            let r = rig.renderer(&scenario.world, &scenario.base_dir, scenario.seed)?;
+            Some((rig, r))
+        }
+        _ => None,
+    };
     let mut twin = Twin::new(scenario, true)?;
     let bar = if show_progress {
         Some(progress::spinner("running"))
@@ -183,10 +195,21 @@ pub fn run_with(
             Some(img) => Some(GrayImage::new(w, h, img.gray)?),
             None => None,
         };
+        // The right image of a stereo rig, rendered only for keyframe candidates the estimator
+        // may use (every frame, the turn trigger cannot be predicted here).
+        let right = match &right_renderer {
+            Some((rig, r)) => Some(GrayImage::new(
+                w,
+                h,
+                r.render(&rig.right_pose(&f.w_t_c), f.tick.index).gray,
+            )?),
+            None => None,
+        };
         let frame = Frame {
             t_s: f.tick.t_s,
             image: image.as_ref(),
             wheels: &wheels,
+            right: right.as_ref(),
         };
         let t1 = Instant::now();
         let e: Estimate = est.process(&frame);
