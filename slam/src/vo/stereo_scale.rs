@@ -165,7 +165,8 @@ impl StereoScale {
 
     /// The planar body distance between the stored keyframe and the one being processed, from
     /// the stereo scale of `motion`; when the vote fails, the last stereo distance, and before any
-    /// stereo distance exists, `fallback_m`.
+    /// stereo distance exists, `fallback_m`; zero when the two-view geometry found a pure rotation
+    /// (a differential-drive robot turning in place).
     pub fn distance(
         &mut self,
         mount: &CameraMount,
@@ -193,6 +194,8 @@ impl StereoScale {
                 self.last_distance_m = Some(d);
                 d
             }
+            // Rotation only: the robot turned in place (differential drive), no translation.
+            None if motion.pure_rotation => 0.0,
             None => self.last_distance_m.unwrap_or(fallback_m),
         }
     }
@@ -365,6 +368,16 @@ impl StereoScale {
             0.5 * (votes[m / 2 - 1] + votes[m / 2])
         };
         (med > 0.0).then_some(med)
+    }
+}
+
+/// The vector of length `length_m` along (dx, dy); (dx, dy) itself when it is (near) zero.
+pub fn along(dx: f64, dy: f64, length_m: f64) -> (f64, f64) {
+    let n = (dx * dx + dy * dy).sqrt();
+    if n > 1e-9 && length_m.is_finite() {
+        (dx * length_m / n, dy * length_m / n)
+    } else {
+        (dx, dy)
     }
 }
 

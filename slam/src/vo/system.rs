@@ -18,7 +18,7 @@ use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures
 use super::fusion::{wrap, HeadingFusion};
 use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent};
 use super::planar::refine_heading;
-use super::stereo_scale::{ScaleSource, StereoScale};
+use super::stereo_scale::{self, ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
@@ -380,8 +380,12 @@ impl Vslam {
                             // the camera's offset from the axle, see `planar`).
                             let (n1, n2) = &m.inliers_normalized;
                             let cap = (3.0 / self.cal.fx).powi(2);
+                            // Stereo: the stereo length along the encoders' direction (a free
+                            // visual direction would re-open the rotation–translation ambiguity).
                             let (tx, ty) = match (self.cfg.scale, &self.stereo) {
-                                (ScaleSource::Stereo, Some(_)) => (pm.dx_m, pm.dy_m),
+                                (ScaleSource::Stereo, Some(_)) => {
+                                    stereo_scale::along(odom_rel.x, odom_rel.y, scale_distance)
+                                }
                                 _ => (odom_rel.x, odom_rel.y),
                             };
                             pm.dtheta_rad = refine_heading(
