@@ -377,7 +377,7 @@ impl Scenario {
         ] {
             if v.abs() > 30.0 {
                 return Err(cx.err(
-                    &format!("camera.stereo.{n}"),
+                    format!("camera.stereo.{n}"),
                     format!("misalignment must be within ±30°, got {v}"),
                 ));
             }
