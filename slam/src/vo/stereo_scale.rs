@@ -433,9 +433,9 @@ mod tests {
                     .map(|x| {
                         let mut s = 0.0;
                         let mut n = 0.0;
-                        for yy in y.saturating_sub(1)..(y + 2).min(H) {
-                            for xx in x.saturating_sub(1)..(x + 2).min(W + 200) {
-                                s += raw[yy][xx];
+                        for row in &raw[y.saturating_sub(1)..(y + 2).min(H)] {
+                            for v in &row[x.saturating_sub(1)..(x + 2).min(W + 200)] {
+                                s += v;
                                 n += 1.0;
                             }
                         }
@@ -551,7 +551,7 @@ mod tests {
             let r = c2_t_c1.rotation.to_rotation_matrix().into_inner();
             let t = c2_t_c1.translation.vector;
             let d = body_distance(&mount, &r, &(t / t.norm()), t.norm());
-            assert!((d - (dx * dx + dy * dy as f64).sqrt()).abs() < 1e-12);
+            assert!((d - f64::hypot(dx, dy)).abs() < 1e-12);
         }
     }
 
