@@ -166,7 +166,7 @@ mod tests {
             let (r, t) = camera_motion(&mount, dx, dy, dth);
             let n = t.norm();
             let t_unit = if n > 0.0 { t / n } else { t };
-            let d = (dx * dx + dy * dy as f64).sqrt();
+            let d = (dx * dx + dy * dy).sqrt();
             let m = body_motion_from_camera(&mount, &r, &t_unit, d).expect("scale");
             assert!((m.dx_m - dx).abs() < 1e-12, "dx {} vs {}", m.dx_m, dx);
             assert!((m.dy_m - dy).abs() < 1e-12, "dy {} vs {}", m.dy_m, dy);

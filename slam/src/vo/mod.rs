@@ -7,6 +7,7 @@ pub mod landmarks;
 pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
+pub mod stereo_scale;
 pub mod system;
 
 pub use system::{between, compose, Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

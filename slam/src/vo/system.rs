@@ -19,6 +19,7 @@ use super::fusion::{wrap, HeadingFusion};
 use super::landmarks::{camera_motion, depth_sigma, triangulate_pairs, Landmark};
 use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent, Rejections};
 use super::planar::refine_heading;
+use super::stereo_scale::{self, ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::geometry::two_view::ModelKind;
@@ -35,6 +36,8 @@ pub struct Frame<'a> {
     pub image: Option<&'a GrayImage>,
     /// Encoder windows completed since the previous frame.
     pub wheels: &'a [WheelReading],
+    /// The right image of a stereo rig (used with [`ScaleSource::Stereo`]).
+    pub right: Option<&'a GrayImage>,
 }
 
 /// Configuration of the VSLAM.
@@ -68,6 +71,9 @@ pub struct VslamConfig {
     /// Scale the VO translation by the encoder distance (false reproduces the thesis's first
     /// attempt with unit scale per keyframe — a deliberately broken configuration).
     pub encoder_scale: bool,
+    /// Where the translation length comes from when `encoder_scale` is on (stereo needs a rig,
+    /// see [`Vslam::with_stereo`]; without one the encoders are used).
+    pub scale: ScaleSource,
     /// Loop closure (active when a vocabulary is given, see [`Vslam::with_vocabulary`]).
     pub loop_closure: LoopClosureConfig,
 }
@@ -87,6 +93,7 @@ impl Default for VslamConfig {
             gate_chi2: 10.83,
             max_tilt_deg: 5.0,
             encoder_scale: true,
+            scale: ScaleSource::Encoders,
             loop_closure: LoopClosureConfig::default(),
         }
     }
@@ -175,6 +182,7 @@ pub struct Vslam {
     /// Inlier correspondences (feature indices, normalized points) of the last keyframe pair,
     /// triangulated into landmarks of the older keyframe once its metric motion is fused.
     pending_pairs: Option<PendingPairs>,
+    stereo: Option<StereoScale>,
 }
 
 struct PendingPairs {
@@ -236,6 +244,7 @@ impl Vslam {
             links: Vec::new(),
             last_loop: None,
             pending_pairs: None,
+            stereo: None,
         })
     }
 
@@ -262,6 +271,17 @@ impl Vslam {
             .as_ref()
             .map(|l| l.rejections)
             .unwrap_or_default()
+    }
+
+    /// Adds a stereo rig for [`ScaleSource::Stereo`].
+    pub fn with_stereo(mut self, stereo: StereoScale) -> Self {
+        self.stereo = Some(stereo);
+        self
+    }
+
+    /// The stereo rig, if any (with its scale statistics).
+    pub fn stereo(&self) -> Option<&StereoScale> {
+        self.stereo.as_ref()
     }
 
     /// Loops verified so far.
@@ -311,6 +331,9 @@ impl Vslam {
         let mut status = Status::Predicted;
         if is_keyframe {
             self.attempt_heading = odom.z;
+            if let (ScaleSource::Stereo, Some(st)) = (self.cfg.scale, self.stereo.as_mut()) {
+                st.stage(frame.image, frame.right);
+            }
             status = self.keyframe_step(frame.image, &odom);
         } else {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
@@ -364,10 +387,10 @@ impl Vslam {
                 Status::Lost(reason)
             }
             Ok(m) => {
-                let scale_distance = if self.cfg.encoder_scale {
-                    distance
-                } else {
-                    1.0
+                let scale_distance = match (self.cfg.scale, self.stereo.as_mut()) {
+                    _ if !self.cfg.encoder_scale => 1.0,
+                    (ScaleSource::Stereo, Some(st)) => st.distance(&self.cfg.mount, &m, distance),
+                    _ => distance,
                 };
                 match body_motion_from_camera(&self.cfg.mount, &m.r, &m.t_unit, scale_distance) {
                     Some(mut pm) if pm.tilt_rad <= self.cfg.max_tilt_deg.to_radians() => {
@@ -376,10 +399,18 @@ impl Vslam {
                             // the camera's offset from the axle, see `planar`).
                             let (n1, n2) = &m.inliers_normalized;
                             let cap = (3.0 / self.cal.fx).powi(2);
+                            // Stereo: the stereo length along the encoders' direction (a free
+                            // visual direction would re-open the rotation–translation ambiguity).
+                            let (tx, ty) = match (self.cfg.scale, &self.stereo) {
+                                (ScaleSource::Stereo, Some(_)) => {
+                                    stereo_scale::along(odom_rel.x, odom_rel.y, scale_distance)
+                                }
+                                _ => (odom_rel.x, odom_rel.y),
+                            };
                             pm.dtheta_rad = refine_heading(
                                 &self.cfg.mount,
-                                odom_rel.x,
-                                odom_rel.y,
+                                tx,
+                                ty,
                                 pm.dtheta_rad,
                                 2f64.to_radians(),
                                 n1,
@@ -484,6 +515,9 @@ impl Vslam {
                 }
                 self.last_loop = Some(ev);
             }
+        }
+        if let Some(st) = self.stereo.as_mut() {
+            st.commit();
         }
         self.keyframe = Some(features);
         self.odom_kf = *odom;

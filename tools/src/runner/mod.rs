@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim::scenario::Scenario;
+use sim::stereo_rig::StereoRig;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
 use slam::{Calibration, GrayImage};
 
@@ -156,22 +157,33 @@ pub fn run_vslam_shared(
         } else {
             None
         };
-        ests.push(VslamEstimator::new(cfg.clone(), *cal, v)?);
-    }
-    let mut recs = drive(scenario, ests.len(), show_progress, &mut |frame, out| {
-        let timed = |e: &mut VslamEstimator| {
-            let t1 = Instant::now();
-            let r = e.process(frame);
-            (r, t1.elapsed().as_secs_f64())
-        };
-        if ests.len() == 1 {
-            out.clear();
-            out.push(timed(&mut ests[0]));
-        } else {
-            use rayon::prelude::*;
-            ests.par_iter_mut().map(timed).collect_into_vec(out);
+        let mut est = VslamEstimator::new(cfg.clone(), *cal, v)?;
+        if cfg.scale == slam::vo::stereo_scale::ScaleSource::Stereo {
+            est = est.with_stereo(crate::stereo::vo_stereo_scale(&scenario)?);
         }
-    })?;
+        ests.push(est);
+    }
+    let wants_right = ests.iter().any(|e| e.wants_right_image());
+    let mut recs = drive(
+        scenario,
+        ests.len(),
+        wants_right,
+        show_progress,
+        &mut |frame, out| {
+            let timed = |e: &mut VslamEstimator| {
+                let t1 = Instant::now();
+                let r = e.process(frame);
+                (r, t1.elapsed().as_secs_f64())
+            };
+            if ests.len() == 1 {
+                out.clear();
+                out.push(timed(&mut ests[0]));
+            } else {
+                use rayon::prelude::*;
+                ests.par_iter_mut().map(timed).collect_into_vec(out);
+            }
+        },
+    )?;
     for (rec, est) in recs.iter_mut().zip(ests.iter_mut()) {
         finish(rec, est);
         rec.odometry = est.results.iter().map(|r| r.odometry).collect();
@@ -191,12 +203,19 @@ pub fn run_with(
     est: &mut dyn Estimator,
     show_progress: bool,
 ) -> Result<RunRecord> {
-    let mut recs = drive(scenario, 1, show_progress, &mut |frame, out| {
-        let t1 = Instant::now();
-        let e = est.process(frame);
-        out.clear();
-        out.push((e, t1.elapsed().as_secs_f64()));
-    })?;
+    let wants_right = est.wants_right_image();
+    let mut recs = drive(
+        scenario,
+        1,
+        wants_right,
+        show_progress,
+        &mut |frame, out| {
+            let t1 = Instant::now();
+            let e = est.process(frame);
+            out.clear();
+            out.push((e, t1.elapsed().as_secs_f64()));
+        },
+    )?;
     let mut rec = recs.pop().context("no run record")?;
     finish(&mut rec, est);
     Ok(rec)
@@ -224,6 +243,7 @@ type ProcessFn<'a> = dyn FnMut(&Frame<'_>, &mut Vec<(Estimate, f64)>) + 'a;
 fn drive(
     scenario: Scenario,
     n: usize,
+    wants_right: bool,
     show_progress: bool,
     process: &mut ProcessFn<'_>,
 ) -> Result<Vec<RunRecord>> {
@@ -238,6 +258,13 @@ fn drive(
         scenario.camera.width as usize,
         scenario.camera.height as usize,
     );
+    let right_renderer = match (wants_right, StereoRig::of(&scenario.camera)) {
+        (true, Some(rig)) => {
+            let r = rig.renderer(&scenario.world, &scenario.base_dir, scenario.seed)?;
+            Some((rig, r))
+        }
+        _ => None,
+    };
     let mut twin = Twin::new(scenario, true)?;
     let bar = if show_progress {
         Some(progress::spinner("running"))
@@ -261,10 +288,21 @@ fn drive(
             Some(img) => Some(GrayImage::new(w, h, img.gray)?),
             None => None,
         };
+        // The right image of a stereo rig, rendered only for keyframe candidates the estimator
+        // may use (every frame, the turn trigger cannot be predicted here).
+        let right = match &right_renderer {
+            Some((rig, r)) => Some(GrayImage::new(
+                w,
+                h,
+                r.render(&rig.right_pose(&f.w_t_c), f.tick.index).gray,
+            )?),
+            None => None,
+        };
         let frame = Frame {
             t_s: f.tick.t_s,
             image: image.as_ref(),
             wheels: &wheels,
+            right: right.as_ref(),
         };
         process(&frame, &mut estimates);
         if estimates.len() != n {
