@@ -24,6 +24,10 @@ pub struct Landmark {
     pub p_c: Vector3<f64>,
     /// σ of its distance along the ray, metres (from the parallax, see [`depth_sigma`]).
     pub sigma_depth_m: f64,
+    /// The keyframe it was triangulated with, as an offset from its own (+1, −1, +span).
+    pub partner_offset: isize,
+    /// Where that keyframe sees it (ideal normalized coordinates).
+    pub partner_obs: Vector2<f64>,
 }
 
 /// First-order σ of a triangulated point's distance `d` along its ray: an angular error

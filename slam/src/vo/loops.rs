@@ -27,8 +27,9 @@ use serde::{Deserialize, Serialize};
 use super::extrinsics::CameraMount;
 use super::frontend::{relative_motion, FrontendConfig, KeyframeFeatures};
 use super::fusion::wrap;
+use super::landmarks::camera_motion;
 use super::landmarks::{depth_sigma, triangulate_pairs, Landmark};
-use super::loop_pnp::{planar_pnp, PnpPoint};
+use super::loop_pnp::{planar_pnp, refine_joint, JointPoint, PnpPoint};
 use super::system::{between, compose};
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
@@ -351,11 +352,14 @@ impl LoopCloser {
         let fresh: Vec<Landmark> = matches
             .iter()
             .zip(pts)
-            .filter_map(|(m, p)| {
+            .zip(&n2)
+            .filter_map(|((m, p), o)| {
                 p.map(|(p_c, parallax)| Landmark {
                     feature: m.query,
                     p_c,
                     sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                    partner_offset: span as isize,
+                    partner_obs: *o,
                 })
             })
             .collect();
@@ -409,14 +413,39 @@ impl LoopCloser {
             self.rejections.pnp += 1;
             return None;
         };
-        let z = p.motion;
+        // Joint refinement of the loop motion and the inlier landmarks' distances with their
+        // partner views (removes the bias of PnP on fixed, noisy landmarks).
+        let joint: Vec<JointPoint> = p
+            .inlier_set
+            .iter()
+            .filter_map(|&k| {
+                let l = &lms[matches[k].query];
+                let partner = i.checked_add_signed(l.partner_offset)?;
+                let node = self.nodes.get(partner)?;
+                let p_t_i = camera_motion(mount, &between(&self.nodes[i], node)).inverse();
+                Some(JointPoint {
+                    ray_i: l.p_c.normalize(),
+                    distance_m: l.p_c.norm(),
+                    obs_j: pts[k].obs,
+                    p_t_i,
+                    obs_p: l.partner_obs,
+                })
+            })
+            .collect();
+        let (z, cov_pnp) = match refine_joint(mount, &p.motion, &joint, sigma) {
+            Some(r) if joint.len() >= cfg.min_pnp_inliers => r,
+            _ => {
+                self.rejections.pnp += 1;
+                return None;
+            }
+        };
         let dist = z.xy().norm();
         if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
             self.rejections.not_revisit += 1;
             return None;
         }
         let s = cfg.sigma_scale_rel * dist;
-        let cov_z = p.cov + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
+        let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
         let pred = between(&self.nodes[i], &self.nodes[j]);
         let mut e = z - pred;
         e.z = wrap(e.z);

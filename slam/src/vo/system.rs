@@ -479,18 +479,22 @@ impl Vslam {
                 let c1_t_c2 = camera_motion(&self.cfg.mount, &u);
                 let mut forward = Vec::new();
                 let sigma_angle = lc.config().keypoint_sigma_px / self.cal.fx;
-                for (&(a, b), p) in pp.pairs.iter().zip(pts) {
+                for (k, (&(a, b), p)) in pp.pairs.iter().zip(pts).enumerate() {
                     if let Some((p_c, parallax)) = p {
                         let q = c1_t_c2.inverse_transform_point(&p_c.into()).coords;
                         forward.push(Landmark {
                             feature: a,
                             p_c,
                             sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                            partner_offset: 1,
+                            partner_obs: pp.n2[k],
                         });
                         backward.push(Landmark {
                             feature: b,
                             p_c: q,
                             sigma_depth_m: depth_sigma(q.norm(), parallax, sigma_angle),
+                            partner_offset: -1,
+                            partner_obs: pp.n1[k],
                         });
                     }
                 }
