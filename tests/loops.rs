@@ -44,7 +44,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 #[test]
-#[ignore = "loop-closure issue open: the revisit is found and verified on every seed, but its metric measurement (PnP on triangulated landmarks facing one planar wall at 1.7 m) is biased by 2-7 cm / 1-2.4 degrees, so closing it worsens the 0.9 cm fused ATE"]
+#[ignore = "loop-closure issue open: the revisit is found and verified on every seed, but its metric measurement (one planar wall in view at 1.7 m) is still biased on 3 of 5 seeds; median ATE 0.91 cm fused, 2.42 cm after closing"]
 fn thesis_square_closes_its_loop() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     for seed in 1..=5u64 {
