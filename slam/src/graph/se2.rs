@@ -5,21 +5,8 @@
 //! is `a · b`; [`Se2::between`] is `a ⊖ b = a⁻¹ · b`, the pose of `b` seen from `a` (the
 //! measurement `z_ij` of an edge i → j, Eq 5.2). Angles are kept in (−π, π].
 
-use std::f64::consts::PI;
-
-/// Wraps an angle (radians) into (−π, π]. Non-finite input is returned unchanged.
-pub fn normalize_angle(angle_rad: f64) -> f64 {
-    if !angle_rad.is_finite() {
-        return angle_rad;
-    }
-    let mut a = angle_rad % (2.0 * PI);
-    if a <= -PI {
-        a += 2.0 * PI;
-    } else if a > PI {
-        a -= 2.0 * PI;
-    }
-    a
-}
+/// Wraps an angle to (−π, π] (the one implementation, [`crate::odometry::wrap_angle`]).
+pub use crate::odometry::wrap_angle as normalize_angle;
 
 /// A 2D rigid-body transform: translation `(x, y)` in metres and heading `theta` in radians.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -103,6 +90,7 @@ impl Se2 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     #[test]
     fn normalize_range() {

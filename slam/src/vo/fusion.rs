@@ -14,16 +14,8 @@ use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 type M6 = SMatrix<f64, 6, 6>;
 type V6 = SVector<f64, 6>;
 
-/// Wraps an angle to (−π, π].
-pub fn wrap(a: f64) -> f64 {
-    let mut a = a % std::f64::consts::TAU;
-    if a > std::f64::consts::PI {
-        a -= std::f64::consts::TAU;
-    } else if a <= -std::f64::consts::PI {
-        a += std::f64::consts::TAU;
-    }
-    a
-}
+/// Wraps an angle to (−π, π] (the one implementation, [`crate::odometry::wrap_angle`]).
+pub use crate::odometry::wrap_angle as wrap;
 
 /// The clone-augmented EKF.
 #[derive(Debug, Clone)]
