@@ -9,6 +9,7 @@
 //! makes the measurement's correlation with the past explicit, so the filter stays consistent.
 //! Innovations failing a χ² gate (1 DOF) are rejected. After each keyframe the clone is reset.
 
+use super::system::compose_with_jacobians;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type M6 = SMatrix<f64, 6, 6>;
@@ -61,23 +62,9 @@ impl HeadingFusion {
 
     /// Prediction with a body-frame increment `u` = (δx, δy, δθ) of covariance `q`.
     pub fn predict(&mut self, u: Vector3<f64>, q: &Matrix3<f64>) {
-        let th = self.x[2];
-        let (s, c) = th.sin_cos();
-        let js = Matrix3::new(
-            1.0,
-            0.0,
-            -s * u.x - c * u.y,
-            0.0,
-            1.0,
-            c * u.x - s * u.y,
-            0.0,
-            0.0,
-            1.0,
-        );
-        let ji = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-        self.x[0] += c * u.x - s * u.y;
-        self.x[1] += s * u.x + c * u.y;
-        self.x[2] = wrap(th + u.z);
+        let pose = Vector3::new(self.x[0], self.x[1], self.x[2]);
+        let (next, js, ji) = compose_with_jacobians(&pose, &u);
+        self.x.fixed_rows_mut::<3>(0).copy_from(&next);
         let mut f = M6::identity();
         f.fixed_view_mut::<3, 3>(0, 0).copy_from(&js);
         let mut gqg = M6::zeros();

@@ -30,7 +30,7 @@ use super::fusion::wrap;
 use super::landmarks::camera_motion;
 use super::landmarks::{depth_sigma, triangulate_pairs, Landmark};
 use super::loop_pnp::{planar_pnp, refine_joint, JointPoint, PnpPoint};
-use super::system::{between, compose};
+use super::system::{between, compose_with_jacobians};
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
 use crate::graph::{optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, SolverOptions};
@@ -138,27 +138,6 @@ pub struct Rejections {
 
 fn se2(v: &Vector3<f64>) -> Se2 {
     Se2::new(v.x, v.y, v.z)
-}
-
-/// SE(2) compounding `p ⊕ u` with its Jacobians with respect to p and u.
-pub fn compose_with_jacobians(
-    p: &Vector3<f64>,
-    u: &Vector3<f64>,
-) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
-    let (s, c) = p.z.sin_cos();
-    let jp = Matrix3::new(
-        1.0,
-        0.0,
-        -s * u.x - c * u.y,
-        0.0,
-        1.0,
-        c * u.x - s * u.y,
-        0.0,
-        0.0,
-        1.0,
-    );
-    let ju = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-    (compose(p, u), jp, ju)
 }
 
 /// Keyframe graph + place recognition.
@@ -492,6 +471,7 @@ impl LoopCloser {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vo::system::compose;
 
     #[test]
     fn compounding_jacobians_match_finite_differences() {

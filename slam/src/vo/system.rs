@@ -154,6 +154,27 @@ pub fn compose(p: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
     )
 }
 
+/// SE(2) compounding `p ⊕ u` with its Jacobians with respect to p and u.
+pub fn compose_with_jacobians(
+    p: &Vector3<f64>,
+    u: &Vector3<f64>,
+) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+    let (s, c) = p.z.sin_cos();
+    let jp = Matrix3::new(
+        1.0,
+        0.0,
+        -s * u.x - c * u.y,
+        0.0,
+        1.0,
+        c * u.x - s * u.y,
+        0.0,
+        0.0,
+        1.0,
+    );
+    let ju = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+    (compose(p, u), jp, ju)
+}
+
 /// The relative motion from `a` to `b` expressed in the frame of `a`.
 pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
     let (s, c) = a.z.sin_cos();
