@@ -3,65 +3,20 @@
 //! Goals: ≤ 2 ms (1×1) and ≤ 8 ms (2×2) per frame.
 
 use nalgebra::Isometry3;
-use sim::camera::{CameraSpec, MountSpec};
+use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
-use sim::world::{TextureSpec, WallSpec, WorldSpec};
 use std::path::Path;
+
+mod common;
+use common::{bench_camera, thesis_world};
 
 fn main() {
     divan::main();
 }
 
-/// 20 boards (1.2 m × 0.9 m, 8 cm gaps) on the sides of a 5 m square around the origin.
-fn thesis_world() -> WorldSpec {
-    let mut walls = Vec::new();
-    let half = 2.5;
-    let mut seed = 0;
-    for side in 0..4 {
-        for k in 0..5 {
-            let s0 = -half + 0.04 + k as f64 * 1.0;
-            let s1 = s0 + 0.92;
-            let (a, b) = match side {
-                0 => ((half, s0), (half, s1)),
-                1 => ((s1, half), (s0, half)),
-                2 => ((-half, s1), (-half, s0)),
-                _ => ((s0, -half), (s1, -half)),
-            };
-            seed += 1;
-            walls.push(WallSpec {
-                points: vec![a, b],
-                closed: false,
-                height_m: 0.9,
-                texture: TextureSpec::Poster {
-                    seed,
-                    shapes: 80,
-                    texel_m: 0.0015,
-                    tile_m: (0.92, 0.9),
-                },
-            });
-        }
-    }
-    WorldSpec {
-        walls,
-        boxes: vec![],
-        quads: vec![],
-        floor: Some(TextureSpec::Noise {
-            seed: 3,
-            scale_m: 0.25,
-            octaves: 5,
-            texel_m: 0.004,
-        }),
-        ceiling: None,
-        background: 20,
-    }
-}
-
 fn setup(supersample: u32) -> (Renderer, Isometry3<f64>) {
-    let mut cam: CameraSpec = ron::from_str("()").expect("default camera");
-    cam.supersample = supersample;
-    cam.pixel_noise_sigma = 2.0;
-    cam.vignetting = 0.2;
+    let cam = bench_camera(supersample);
     let r = Renderer::new(&thesis_world(), &cam, Path::new("."), 1).expect("renderer");
     // On the square path (1.5 m from the centre), looking along it toward a corner.
     let pose = camera_pose_in_world(-1.0, -1.5, 0.3, &MountSpec::default());

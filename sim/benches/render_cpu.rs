@@ -4,56 +4,14 @@
 //! σ = 2 and vignetting on. Prints the median and the minimum per-frame time of 5 batches.
 
 use nalgebra::Isometry3;
-use sim::camera::{CameraSpec, MountSpec};
+use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
-use sim::world::{TextureSpec, WallSpec, WorldSpec};
 use std::path::Path;
 use std::time::Instant;
 
-/// The same 20-board world as `render.rs`.
-fn thesis_world() -> WorldSpec {
-    let mut walls = Vec::new();
-    let half = 2.5;
-    let mut seed = 0;
-    for side in 0..4 {
-        for k in 0..5 {
-            let s0 = -half + 0.04 + k as f64 * 1.0;
-            let s1 = s0 + 0.92;
-            let (a, b) = match side {
-                0 => ((half, s0), (half, s1)),
-                1 => ((s1, half), (s0, half)),
-                2 => ((-half, s1), (-half, s0)),
-                _ => ((s0, -half), (s1, -half)),
-            };
-            seed += 1;
-            walls.push(WallSpec {
-                points: vec![a, b],
-                closed: false,
-                height_m: 0.9,
-                texture: TextureSpec::Poster {
-                    seed,
-                    shapes: 80,
-                    texel_m: 0.0015,
-                    tile_m: (0.92, 0.9),
-                },
-            });
-        }
-    }
-    WorldSpec {
-        walls,
-        boxes: vec![],
-        quads: vec![],
-        floor: Some(TextureSpec::Noise {
-            seed: 3,
-            scale_m: 0.25,
-            octaves: 5,
-            texel_m: 0.004,
-        }),
-        ceiling: None,
-        background: 20,
-    }
-}
+mod common;
+use common::{bench_camera, thesis_world};
 
 /// On-CPU nanoseconds of the calling thread (wall-clock fallback).
 fn thread_ns(t0: Instant) -> u64 {
@@ -69,10 +27,7 @@ fn main() {
         .build()
         .expect("pool");
     for supersample in [1u32, 2] {
-        let mut cam: CameraSpec = ron::from_str("()").expect("default camera");
-        cam.supersample = supersample;
-        cam.pixel_noise_sigma = 2.0;
-        cam.vignetting = 0.2;
+        let cam = bench_camera(supersample);
         let r = Renderer::new(&thesis_world(), &cam, Path::new("."), 1).expect("renderer");
         let poses: Vec<Isometry3<f64>> = (0..8)
             .map(|k| camera_pose_in_world(-1.0, -1.5, 0.3 + 0.7 * k as f64, &MountSpec::default()))

@@ -163,18 +163,7 @@ mod tests {
             Vector3::new(p.x + c * u.x - s * u.y, p.y + s * u.x + c * u.y, p.z + u.z)
         };
         let p0: Vector3<f64> = Vector3::new(0.3, -0.2, 0.7);
-        let (s, c) = p0.z.sin_cos();
-        let js = Matrix3::new(
-            1.0,
-            0.0,
-            -s * u.x - c * u.y,
-            0.0,
-            1.0,
-            c * u.x - s * u.y,
-            0.0,
-            0.0,
-            1.0,
-        );
+        let (_, js, _) = compose_with_jacobians(&p0, &u);
         let h = 1e-6;
         for k in 0..3 {
             let mut d = Vector3::zeros();
