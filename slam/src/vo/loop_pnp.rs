@@ -29,13 +29,13 @@ pub struct PlanarPnp {
     pub inlier_set: Vec<usize>,
 }
 
-struct Model {
+pub(crate) struct Model {
     r_bc: Matrix3<f64>,
     p_bc: Vector3<f64>,
 }
 
 impl Model {
-    fn new(mount: &CameraMount) -> Self {
+    pub(crate) fn new(mount: &CameraMount) -> Self {
         let b_t_c = mount.b_t_c();
         Model {
             r_bc: b_t_c.rotation.to_rotation_matrix().into_inner(),
@@ -65,7 +65,7 @@ impl Model {
     }
 
     /// Residual π(X_j) − n and its 2×3 Jacobian; `None` behind the camera.
-    fn residual(
+    pub(crate) fn residual(
         &self,
         u: &Vector3<f64>,
         x_i: &Vector3<f64>,
@@ -79,6 +79,25 @@ impl Model {
         let r = Vector2::new(p.x * iz, p.y * iz) - n;
         let dpi = Matrix2x3::new(iz, 0.0, -p.x * iz * iz, 0.0, iz, -p.y * iz * iz);
         Some((r, dpi * d))
+    }
+
+    /// Residual π(X_j) − n with its Jacobians with respect to the motion u (2×3) and to the
+    /// landmark X_i (2×3); `None` behind the camera.
+    pub(crate) fn residual_full(
+        &self,
+        u: &Vector3<f64>,
+        x_i: &Vector3<f64>,
+        n: &Vector2<f64>,
+    ) -> Option<(Vector2<f64>, Matrix2x3<f64>, Matrix2x3<f64>)> {
+        let (p, d) = self.point_in_j(u, x_i);
+        if p.z <= 1e-6 {
+            return None;
+        }
+        let iz = 1.0 / p.z;
+        let r = Vector2::new(p.x * iz, p.y * iz) - n;
+        let dpi = Matrix2x3::new(iz, 0.0, -p.x * iz * iz, 0.0, iz, -p.y * iz * iz);
+        let dx = self.r_bc.transpose() * Self::rz(u.z).transpose() * self.r_bc;
+        Some((r, dpi * d, dpi * dx))
     }
 
     /// (dx, dy) from one correspondence with θ fixed.
@@ -228,93 +247,6 @@ pub fn planar_pnp(
     })
 }
 
-/// A landmark for the joint refinement: its ray from camera i (unit, fixed by its observation
-/// there), its distance along the ray, where camera j sees it, and the view it was
-/// triangulated with (pose known from the graph) and where that view sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct JointPoint {
-    /// Unit ray in camera i.
-    pub ray_i: Vector3<f64>,
-    /// Initial distance along the ray, metres.
-    pub distance_m: f64,
-    /// Observation in camera j (normalized).
-    pub obs_j: Vector2<f64>,
-    /// Camera p ← camera i.
-    pub p_t_i: nalgebra::Isometry3<f64>,
-    /// Observation in camera p (normalized).
-    pub obs_p: Vector2<f64>,
-}
-
-fn project(p: &Vector3<f64>) -> Option<Vector2<f64>> {
-    (p.z > 1e-6).then(|| Vector2::new(p.x / p.z, p.y / p.z))
-}
-
-/// Joint maximum-likelihood refinement of the loop motion `u` and every landmark's distance
-/// from the observations in the partner view p and in camera j (Gauss–Newton, the distances
-/// eliminated by their Schur complement each iteration). Refining the structure with the pose
-/// removes the errors-in-variables bias of PnP on fixed, noisy landmarks, which pulls the
-/// estimate towards the pure-rotation solution when the scene is nearly planar. Returns the
-/// motion and its marginal covariance (σ² S⁻¹, scaled by the variance factor when larger than
-/// one).
-pub fn refine_joint(
-    mount: &CameraMount,
-    u0: &Vector3<f64>,
-    pts: &[JointPoint],
-    sigma: f64,
-) -> Option<(Vector3<f64>, Matrix3<f64>)> {
-    if pts.len() < 3 {
-        return None;
-    }
-    let model = Model::new(mount);
-    let mut u = *u0;
-    let mut d: Vec<f64> = pts.iter().map(|p| p.distance_m).collect();
-    let w = 1.0 / (sigma * sigma);
-    let resid = |u: &Vector3<f64>, k: usize, dk: f64| -> Option<(Vector2<f64>, Vector2<f64>)> {
-        let x_i = pts[k].ray_i * dk;
-        let rp = project(&(pts[k].p_t_i * nalgebra::Point3::from(x_i)).coords)? - pts[k].obs_p;
-        let (rj, _) = model.residual(u, &x_i, &pts[k].obs_j)?;
-        Some((rp, rj))
-    };
-    let mut s_inv = Matrix3::zeros();
-    let mut cost = 0.0;
-    for _ in 0..15 {
-        let mut s = Matrix3::zeros();
-        let mut rhs = Vector3::zeros();
-        let mut per: Vec<(f64, Vector3<f64>, f64)> = Vec::with_capacity(pts.len());
-        cost = 0.0;
-        for k in 0..pts.len() {
-            let (rp, _) = resid(&u, k, d[k])?;
-            let (rj, ju) = model.residual(&u, &(pts[k].ray_i * d[k]), &pts[k].obs_j)?;
-            let h = 1e-6 * d[k].max(1e-3);
-            let (rp1, rj1) = resid(&u, k, d[k] + h)?;
-            let (rp0, rj0) = resid(&u, k, d[k] - h)?;
-            let (ap, aj) = ((rp1 - rp0) / (2.0 * h), (rj1 - rj0) / (2.0 * h));
-            let hdd = w * (ap.norm_squared() + aj.norm_squared());
-            let hud = ju.transpose() * aj * w;
-            let bd = w * (ap.dot(&rp) + aj.dot(&rj));
-            let bu = ju.transpose() * rj * w;
-            s += ju.transpose() * ju * w - hud * hud.transpose() / hdd;
-            rhs += bu - hud * (bd / hdd);
-            per.push((hdd, hud, bd));
-            cost += w * (rp.norm_squared() + rj.norm_squared());
-        }
-        s_inv = s.try_inverse()?;
-        let du = -(s_inv * rhs);
-        for (k, (hdd, hud, bd)) in per.iter().enumerate() {
-            d[k] -= (bd + hud.dot(&du)) / hdd;
-            d[k] = d[k].max(1e-3);
-        }
-        u += du;
-        if du.norm() < 1e-12 {
-            break;
-        }
-    }
-    let dof = (3 * pts.len()).saturating_sub(3).max(1) as f64;
-    let vf = (cost / dof).max(1.0);
-    let cov = s_inv * vf;
-    (u.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite())).then_some((u, cov))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -459,86 +391,5 @@ mod tests {
             mean > 2.0 && mean < 8.0,
             "mean NEES {mean} (3 if consistent, 6.6 measured)"
         );
-    }
-
-    fn joint_scene(u: &Vector3<f64>, n: usize) -> (Vec<JointPoint>, Vec<f64>) {
-        let mount = CameraMount::default();
-        let c_i_t_c_j = camera_motion(&mount, u);
-        // The partner view: 0.3 m straight ahead of camera i.
-        let c_i_t_c_p = camera_motion(&mount, &Vector3::new(0.3, 0.0, 0.02));
-        let (pts, _) = scene(u, n);
-        let mut out = Vec::new();
-        let mut truth = Vec::new();
-        for p in pts {
-            let q = c_i_t_c_j.inverse_transform_point(&p.into()).coords;
-            let r = c_i_t_c_p.inverse_transform_point(&p.into()).coords;
-            out.push(JointPoint {
-                ray_i: p.normalize(),
-                distance_m: p.norm(),
-                obs_j: Vector2::new(q.x / q.z, q.y / q.z),
-                p_t_i: c_i_t_c_p.inverse(),
-                obs_p: Vector2::new(r.x / r.z, r.y / r.z),
-            });
-            truth.push(p.norm());
-        }
-        (out, truth)
-    }
-
-    /// Exact observations, landmark distances started 5 % off: the joint refinement lands on
-    /// the true motion to machine precision (PnP on the perturbed landmarks alone does not).
-    #[test]
-    fn joint_refinement_removes_landmark_errors() {
-        let u = Vector3::new(-0.005, -0.047, -0.35);
-        let (mut pts, _) = joint_scene(&u, 80);
-        for (k, p) in pts.iter_mut().enumerate() {
-            p.distance_m *= if k % 2 == 0 { 1.05 } else { 0.95 };
-        }
-        let fixed: Vec<PnpPoint> = pts
-            .iter()
-            .map(|p| PnpPoint {
-                p_c: p.ray_i * p.distance_m,
-                sigma_depth_m: 0.0,
-                obs: p.obs_j,
-            })
-            .collect();
-        let pnp = planar_pnp(&CameraMount::default(), &fixed, u.z, 0.5 / 816.0, 1e6).expect("pnp");
-        let (r, _) =
-            refine_joint(&CameraMount::default(), &pnp.motion, &pts, 0.5 / 816.0).expect("joint");
-        assert!(
-            (pnp.motion - u).norm() > 1e-4,
-            "PnP on perturbed landmarks is not exact: {:?}",
-            pnp.motion
-        );
-        assert!((r - u).norm() < 1e-9, "joint {:?} vs {u:?}", r);
-    }
-
-    /// Noisy observations (0.5 px) in both views: the motion within 5 mm / 0.1°, and within 4σ
-    /// of its reported covariance.
-    #[test]
-    fn joint_refinement_noisy() {
-        let u = Vector3::new(0.02, 0.04, -0.3);
-        let (mut pts, _) = joint_scene(&u, 120);
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let sigma = 0.5 / 816.0;
-        let mut g = || (0..12).map(|_| rng.random_range(0.0..1.0)).sum::<f64>() - 6.0;
-        for p in pts.iter_mut() {
-            p.obs_j += Vector2::new(g(), g()) * sigma;
-            p.obs_p += Vector2::new(g(), g()) * sigma;
-            p.distance_m *= 1.0 + 0.03 * g();
-        }
-        let (r, cov) = refine_joint(
-            &CameraMount::default(),
-            &Vector3::new(0.0, 0.0, -0.3),
-            &pts,
-            sigma,
-        )
-        .expect("joint");
-        let e = r - u;
-        assert!(
-            e.xy().norm() < 0.005 && e.z.abs().to_degrees() < 0.1,
-            "error {e:?}"
-        );
-        let z = e.component_div(&cov.diagonal().map(f64::sqrt));
-        assert!(z.abs().max() < 4.0, "normalized {z:?}");
     }
 }

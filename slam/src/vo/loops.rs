@@ -1,6 +1,6 @@
 //! Loop closure for the VO (thesis §3.5, §5.4, §5.6): keyframes become pose-graph nodes, the
-//! fused relative motions between consecutive keyframes become odometry edges (information from
-//! the propagated covariance, Eq 5.6), and revisits found by bag-of-words similarity (Eq 3.47,
+//! relative motions between consecutive keyframes become odometry edges (information from the
+//! propagated covariance, Eq 5.6; fused or VO odometry, see [`GraphOdometry`]), and revisits found by bag-of-words similarity (Eq 3.47,
 //! threshold 0.85) and verified geometrically become loop edges. The graph is solved by
 //! Gauss–Newton (the thesis's method, Eq 5.11) with a Cauchy kernel on loop edges.
 //!
@@ -11,13 +11,16 @@
 //!    encoder-scaled baseline to the next keyframe ([`super::landmarks`]) — against keyframe j's
 //!    keypoints: a *metric* relative pose (dx, dy, dθ) with its covariance, accepted with at least
 //!    `min_inliers` inliers that are at least `min_inlier_ratio` of the 2D–3D matches;
+//! 2b. window refinement ([`super::loop_ba`]) of the loop motion with the inliers' distances and
+//!    the motions of the keyframes they were triangulated with (under their odometry-chain
+//!    prior): the measurement and its marginal covariance;
 //! 3. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
 //! 4. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
 //!    predicts, with the covariance compounded along the odometry chain from i to j plus the
 //!    PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
 //!
-//! The loop edge's information is the inverse of the PnP covariance plus a landmark-scale term
+//! The loop edge's information is the inverse of the window covariance plus a landmark-scale term
 //! (`sigma_scale_rel` × |t|, the landmarks' depth carries the encoder scale error of their
 //! baseline).
 
@@ -27,10 +30,10 @@ use serde::{Deserialize, Serialize};
 use super::extrinsics::CameraMount;
 use super::frontend::{relative_motion, FrontendConfig, KeyframeFeatures};
 use super::fusion::wrap;
-use super::landmarks::camera_motion;
 use super::landmarks::{depth_sigma, triangulate_pairs, Landmark};
-use super::loop_pnp::{planar_pnp, refine_joint, JointPoint, PnpPoint};
-use super::system::{between, compose_with_jacobians};
+use super::loop_ba::{refine_window, PartnerPrior, WindowPoint};
+use super::loop_pnp::{planar_pnp, PnpPoint};
+use super::system::{between, compose_with_jacobians, invert_with_jacobian};
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
 use crate::graph::{optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, SolverOptions};
@@ -40,9 +43,9 @@ use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LoopClosureConfig {
-    /// Close loops (needs a vocabulary). Off by default: on the thesis square the revisit's
-    /// metric measurement is biased (one planar wall in view, see the loop tests) and closing it
-    /// worsens the fused estimate; on the corridor loop every closed loop is a true revisit.
+    /// Close loops (needs a vocabulary). Off by default: on the thesis square the revisit (one
+    /// planar wall in view, see the loop tests) barely improves the fused estimate; on the
+    /// corridor loop every closed loop is a true revisit.
     pub enabled: bool,
     /// Bag-of-words similarity threshold (thesis: 0.85).
     pub min_score: f64,
@@ -60,7 +63,9 @@ pub struct LoopClosureConfig {
     pub pnp_chi2: f64,
     /// A loop is a revisit: its translation is at most this long, metres.
     pub max_distance_m: f64,
-    /// … and its heading change at most this large, degrees.
+    /// … and its heading change at most this large, degrees. On the thesis square, loops
+    /// between views 16–20° apart (half the image shared, one planar wall) were measured 2–8 cm
+    /// off along the lateral/rotation direction; views within 12° were within 1.3 cm.
     pub max_angle_deg: f64,
     /// χ²(3) gate of the loop pose against the graph's prediction (99.9 %: 16.27).
     pub gate_chi2: f64,
@@ -75,6 +80,20 @@ pub struct LoopClosureConfig {
     pub min_landmark_baseline_m: f64,
     /// Cauchy kernel width on loop edges (Mahalanobis units); 0 disables it.
     pub cauchy_width: f64,
+    /// Which odometry the keyframe graph is built on.
+    pub odometry: GraphOdometry,
+}
+
+/// The odometry whose keyframe poses and steps make the pose graph's nodes and edges.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum GraphOdometry {
+    /// The fused estimate (visual heading + encoders), with the fusion's relative covariance.
+    #[default]
+    Fused,
+    /// The thesis's §5.6 graph: the encoder-scaled VO path (visual heading, encoder
+    /// translation), its steps weighted by the encoder covariance of Eq 5.6 with the visual
+    /// heading's variance.
+    Vo,
 }
 
 impl Default for LoopClosureConfig {
@@ -89,13 +108,14 @@ impl Default for LoopClosureConfig {
             keypoint_sigma_px: 0.7,
             pnp_chi2: 9.21,
             max_distance_m: 0.8,
-            max_angle_deg: 30.0,
+            max_angle_deg: 12.0,
             gate_chi2: 16.27,
             sigma_scale_rel: 0.03,
             min_parallax_deg: 0.3,
             landmark_span: 4,
             min_landmark_baseline_m: 0.15,
             cauchy_width: 2.0,
+            odometry: GraphOdometry::Fused,
         }
     }
 }
@@ -216,6 +236,16 @@ impl LoopCloser {
             p = next;
         }
         cov
+    }
+
+    /// Covariance of the odometry-chain motion from node i to node q (either order): for q < i,
+    /// the chain covariance from q to i mapped through the SE(2) inverse.
+    fn relative_covariance(&self, i: usize, q: usize) -> Matrix3<f64> {
+        if q >= i {
+            return self.chain_covariance(i, q);
+        }
+        let (_, j) = invert_with_jacobian(&between(&self.nodes[q], &self.nodes[i]));
+        j * self.chain_covariance(q, i) * j.transpose()
     }
 
     /// Adds a keyframe at `pose`; `rel_cov` is the covariance of the relative motion from the
@@ -392,32 +422,48 @@ impl LoopCloser {
             self.rejections.pnp += 1;
             return None;
         };
-        // Joint refinement of the loop motion and the inlier landmarks' distances with their
-        // partner views (removes the bias of PnP on fixed, noisy landmarks).
-        let joint: Vec<JointPoint> = p
-            .inlier_set
+        // Window refinement of the loop motion, the partner keyframes' motions and the inlier
+        // landmarks' distances (see `loop_ba`: removes the bias of PnP on landmarks
+        // triangulated with the odometry's relative pose).
+        let mut partner_ids: Vec<usize> = Vec::new();
+        let mut window: Vec<WindowPoint> = Vec::new();
+        for &k in &p.inlier_set {
+            let l = &lms[matches[k].query];
+            let Some(node) = i.checked_add_signed(l.partner_offset) else {
+                continue;
+            };
+            if node >= self.nodes.len() || node == i {
+                continue;
+            }
+            let slot = match partner_ids.iter().position(|&q| q == node) {
+                Some(s) => s,
+                None => {
+                    partner_ids.push(node);
+                    partner_ids.len() - 1
+                }
+            };
+            window.push(WindowPoint {
+                ray_i: l.p_c.normalize(),
+                distance_m: l.p_c.norm(),
+                obs_j: pts[k].obs,
+                partner: slot,
+                obs_p: l.partner_obs,
+            });
+        }
+        let priors: Vec<PartnerPrior> = partner_ids
             .iter()
-            .filter_map(|&k| {
-                let l = &lms[matches[k].query];
-                let partner = i.checked_add_signed(l.partner_offset)?;
-                let node = self.nodes.get(partner)?;
-                let p_t_i = camera_motion(mount, &between(&self.nodes[i], node)).inverse();
-                Some(JointPoint {
-                    ray_i: l.p_c.normalize(),
-                    distance_m: l.p_c.norm(),
-                    obs_j: pts[k].obs,
-                    p_t_i,
-                    obs_p: l.partner_obs,
-                })
+            .map(|&q| PartnerPrior {
+                motion: between(&self.nodes[i], &self.nodes[q]),
+                cov: self.relative_covariance(i, q),
             })
             .collect();
-        let (z, cov_pnp) = match refine_joint(mount, &p.motion, &joint, sigma) {
-            Some(r) if joint.len() >= cfg.min_pnp_inliers => r,
-            _ => {
-                self.rejections.pnp += 1;
-                return None;
-            }
+        let fit = refine_window(mount, &p.motion, &priors, &window, sigma)
+            .filter(|_| window.len() >= cfg.min_pnp_inliers);
+        let Some(fit) = fit else {
+            self.rejections.pnp += 1;
+            return None;
         };
+        let (z, cov_pnp) = (fit.motion, fit.cov);
         let dist = z.xy().norm();
         if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
             self.rejections.not_revisit += 1;
@@ -488,6 +534,27 @@ mod tests {
             worst = worst
                 .max((fp - jp.column(c)).abs().max())
                 .max((fu - ju.column(c)).abs().max());
+        }
+        assert!(worst < 1e-8, "{worst}");
+    }
+
+    #[test]
+    fn inverse_jacobian_matches_finite_differences() {
+        let u = Vector3::new(0.4, -0.7, 2.3);
+        let (inv, j) = invert_with_jacobian(&u);
+        assert!(
+            compose(&u, &inv).norm() < 1e-15,
+            "u ⊕ ⊖u = {:?}",
+            compose(&u, &inv)
+        );
+        let h = 1e-6;
+        let mut worst: f64 = 0.0;
+        for c in 0..3 {
+            let mut d = Vector3::zeros();
+            d[c] = h;
+            let fd =
+                (invert_with_jacobian(&(u + d)).0 - invert_with_jacobian(&(u - d)).0) / (2.0 * h);
+            worst = worst.max((fd - j.column(c)).abs().max());
         }
         assert!(worst < 1e-8, "{worst}");
     }

@@ -4,6 +4,7 @@ pub mod extrinsics;
 pub mod frontend;
 pub mod fusion;
 pub mod landmarks;
+pub mod loop_ba;
 pub mod loop_pnp;
 pub mod loops;
 pub mod planar;

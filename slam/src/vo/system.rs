@@ -17,7 +17,7 @@ use super::extrinsics::{body_motion_from_camera, CameraMount};
 use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
 use super::fusion::{wrap, HeadingFusion};
 use super::landmarks::{camera_motion, depth_sigma, triangulate_pairs, Landmark};
-use super::loops::{LoopCloser, LoopClosureConfig, LoopEvent, Rejections};
+use super::loops::{GraphOdometry, LoopCloser, LoopClosureConfig, LoopEvent, Rejections};
 use super::planar::refine_heading;
 use super::stereo_scale::{self, ScaleSource, StereoScale};
 use crate::camera::Calibration;
@@ -175,6 +175,24 @@ pub fn compose_with_jacobians(
     (compose(p, u), jp, ju)
 }
 
+/// SE(2) inverse `⊖u = (−R(θ)ᵀ t, −θ)` with its Jacobian with respect to u.
+pub fn invert_with_jacobian(u: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let (s, c) = u.z.sin_cos();
+    let inv = Vector3::new(-c * u.x - s * u.y, s * u.x - c * u.y, wrap(-u.z));
+    let j = Matrix3::new(
+        -c,
+        -s,
+        s * u.x - c * u.y,
+        s,
+        -c,
+        c * u.x + s * u.y,
+        0.0,
+        0.0,
+        -1.0,
+    );
+    (inv, j)
+}
+
 /// The relative motion from `a` to `b` expressed in the frame of `a`.
 pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
     let (s, c) = a.z.sin_cos();
@@ -204,6 +222,8 @@ pub struct Vslam {
     /// triangulated into landmarks of the older keyframe once its metric motion is fused.
     pending_pairs: Option<PendingPairs>,
     stereo: Option<StereoScale>,
+    /// The last VO step took its heading from the images (not the encoders' fallback).
+    visual_step: bool,
 }
 
 struct PendingPairs {
@@ -264,6 +284,7 @@ impl Vslam {
             loops: None,
             links: Vec::new(),
             last_loop: None,
+            visual_step: false,
             pending_pairs: None,
             stereo: None,
         })
@@ -360,14 +381,15 @@ impl Vslam {
             self.vo = compose(&self.vo_kf, &between(&self.odom_kf, &odom));
         }
         let pose = self.fused.pose();
+        let graph_pose = self.graph_pose();
         let link = match (
             self.loops
                 .as_ref()
                 .and_then(|l| l.nodes().len().checked_sub(1)),
             self.loops.as_ref(),
         ) {
-            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &pose)),
-            _ => (None, pose),
+            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &graph_pose)),
+            _ => (None, graph_pose),
         };
         self.links.push(link);
         FrameResult {
@@ -380,6 +402,32 @@ impl Vslam {
             keyframe: is_keyframe,
             status,
             loop_closed: self.last_loop.take(),
+        }
+    }
+
+    /// The current pose of the odometry the loop graph is built on.
+    fn graph_pose(&self) -> Vector3<f64> {
+        match self.cfg.loop_closure.odometry {
+            GraphOdometry::Fused => self.fused.pose(),
+            GraphOdometry::Vo => self.vo,
+        }
+    }
+
+    /// The graph odometry's step since the last keyframe and its covariance.
+    fn graph_step_covariance(&self) -> Matrix3<f64> {
+        match self.cfg.loop_closure.odometry {
+            GraphOdometry::Fused => self.fused.relative_covariance(),
+            GraphOdometry::Vo => {
+                let mut c = self.odometry.relative_covariance();
+                if self.visual_step {
+                    for k in 0..2 {
+                        c[(k, 2)] = 0.0;
+                        c[(2, k)] = 0.0;
+                    }
+                    c[(2, 2)] = self.cfg.vo_heading_sigma_deg.to_radians().powi(2);
+                }
+                c
+            }
         }
     }
 
@@ -405,6 +453,7 @@ impl Vslam {
         let status = match relative_motion(&prev, &features, &self.cal, &self.cfg.frontend) {
             Err(reason) => {
                 self.vo_kf = compose(&self.vo_kf, &odom_rel);
+                self.visual_step = false;
                 Status::Lost(reason)
             }
             Ok(m) => {
@@ -445,6 +494,7 @@ impl Vslam {
                             Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad)
                         };
                         self.vo_kf = compose(&self.vo_kf, &step);
+                        self.visual_step = true;
                         let accepted = if self.cfg.fuse {
                             let r = self.cfg.vo_heading_sigma_deg.to_radians().powi(2);
                             self.fused.update_heading_change(pm.dtheta_rad, r).accepted
@@ -470,6 +520,7 @@ impl Vslam {
                     }
                     _ => {
                         self.vo_kf = compose(&self.vo_kf, &odom_rel);
+                        self.visual_step = false;
                         Status::Lost(LostReason::Implausible)
                     }
                 }
@@ -482,11 +533,15 @@ impl Vslam {
 
     fn start_keyframe(&mut self, features: KeyframeFeatures, odom: &Vector3<f64>) {
         let pending = self.pending_pairs.take();
+        self.vo = self.vo_kf;
+        let graph_pose = self.graph_pose();
+        let rel_cov = self.graph_step_covariance();
+        let odometry = self.cfg.loop_closure.odometry;
         if let Some(lc) = self.loops.as_mut() {
             // Landmarks of the previous keyframe from the pair just fused (metric baseline).
             let mut backward = Vec::new();
             if let (Some(pp), Some(prev)) = (pending, lc.nodes().last()) {
-                let u = between(prev, &self.fused.pose());
+                let u = between(prev, &graph_pose);
                 let min_parallax = lc.config().min_parallax_deg.to_radians();
                 let max_residual = 2.0 / self.cal.fx;
                 let pts = triangulate_pairs(
@@ -522,10 +577,9 @@ impl Vslam {
                 let last = lc.nodes().len() - 1;
                 lc.add_landmarks(last, forward);
             }
-            let rel_cov = self.fused.relative_covariance();
             let ev = lc.add_keyframe(
                 self.frame_index.saturating_sub(1),
-                self.fused.pose(),
+                graph_pose,
                 &rel_cov,
                 features.clone(),
                 &self.cal,
@@ -536,7 +590,10 @@ impl Vslam {
             lc.add_landmarks(newest, backward);
             if let Some(ev) = ev {
                 if let Some(p) = lc.nodes().last() {
-                    self.fused.set_pose(*p);
+                    match odometry {
+                        GraphOdometry::Fused => self.fused.set_pose(*p),
+                        GraphOdometry::Vo => self.vo_kf = *p,
+                    }
                 }
                 self.last_loop = Some(ev);
             }
@@ -548,5 +605,6 @@ impl Vslam {
         self.odom_kf = *odom;
         self.vo = self.vo_kf;
         self.fused.reset_clone();
+        self.odometry.reset_clone();
     }
 }
