@@ -7,10 +7,11 @@ use std::path::Path;
 
 use nalgebra::Isometry3;
 use slam::vo::frontend::LostReason;
+use slam::vo::loops::GraphOdometry;
 use slam::vo::system::between;
 use slam::vo::Status;
 use twin::runner::report::{ate_rmse, truth_in_start_frame};
-use twin::runner::{run_vslam, RunOptions, RunRecord};
+use twin::runner::{run_vslam, run_vslam_shared, RunOptions, RunRecord};
 
 fn scenario(name: &str) -> sim::scenario::Scenario {
     let s = sim::scenario::Scenario::from_path(
@@ -43,67 +44,90 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// Test 3. Each seed runs one simulation feeding three estimators: no loop closure (the
+/// baseline), loops on the fused graph (the system's default), and loops on the thesis's §5.6
+/// VO graph (whose baseline is the VO path, as in the thesis's 10.33 → 4.80 cm).
 #[test]
-#[ignore = "loop-closure issue open: the revisit is found and verified on every seed, but its metric measurement (one planar wall in view at 1.7 m) is still biased on 3 of 5 seeds; median ATE 0.91 cm fused, 2.42 cm after closing"]
+#[ignore = "loop-closure issue open: the revisit is closed on 4 of 5 seeds and no longer hurts (fused median 0.85 → 0.80 cm, VO graph 3.16 → 2.43 cm) but does not halve the ATE; with true loop measurements injected the fused graph reached only 0.58×"]
 fn thesis_square_closes_its_loop() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
+    let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());
+    let mut missed = Vec::new();
     for seed in 1..=5u64 {
-        let s = scenario("thesis_square.ron");
-        let opts = with_loops(&s, Some(seed));
-        let rec = run_vslam(s, &opts).expect("run");
-        let truth = truth_in_start_frame(&rec.truth);
-        println!("seed {seed}: candidates refused {:?}", rec.loop_rejections);
-        assert!(!rec.loops.is_empty(), "seed {seed}: no loop closed");
+        let mut s = scenario("thesis_square.ron");
+        s.seed = seed;
+        let cal = twin::runner::true_calibration(&s);
+        let base = twin::runner::slam_config(&s).expect("config");
+        let mut fused = base.clone();
+        fused.loop_closure.enabled = true;
+        let mut vo = fused.clone();
+        vo.loop_closure.odometry = GraphOdometry::Vo;
+        let recs =
+            run_vslam_shared(s, &[(cal, base), (cal, fused), (cal, vo)], false).expect("run");
+        let truth = truth_in_start_frame(&recs[0].truth);
+        for (name, rec) in [("fused", &recs[1]), ("vo", &recs[2])] {
+            println!(
+                "seed {seed} {name} graph: candidates refused {:?}",
+                rec.loop_rejections
+            );
+            check_loops(seed, rec);
+        }
+        let rec = &recs[1];
         let cam = |f: u64| rec.truth_camera[f as usize];
         let n = rec.truth_camera.len() as u64;
-        // Every closed loop joins keyframes that truly view the same place, and its metric
-        // measurement agrees with the true relative motion …
-        for l in &rec.loops {
-            let truth = between(
-                &rec.truth[l.match_frame as usize],
-                &rec.truth[l.query_frame as usize],
-            );
-            println!(
-                "  loop {}→{}: measured {:?}, true {:?}",
-                l.match_frame,
-                l.query_frame,
-                l.motion.as_slice(),
-                truth.as_slice()
-            );
-            assert!(
-                overlaps(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
-                "seed {seed}: false loop {l:?}"
-            );
-        }
-        // … and one of them is the return to the start: a keyframe of the final 10 s matched to
-        // one within 0.5 m / 15° of the start camera.
-        assert!(
-            rec.loops.iter().any(|l| l.query_frame + 100 >= n
+        // One of the loops is the return to the start: a keyframe of the final 10 s matched
+        // to one within 0.5 m / 15° of the start camera.
+        if !rec.loops.iter().any(|l| {
+            l.query_frame + 100 >= n
                 && overlaps(&cam(l.match_frame), &cam(0), 0.5, 15.0)
-                && overlaps(&cam(l.query_frame), &cam(0), 0.5, 15.0)),
-            "seed {seed}: the revisit of the start was not among the loops {:?}",
-            rec.loops
-        );
+                && overlaps(&cam(l.query_frame), &cam(0), 0.5, 15.0)
+        }) {
+            println!("seed {seed}: the revisit of the start was not closed");
+            missed.push(seed);
+        }
         let (b, a) = (
-            ate_rmse(&rec.fused, &truth),
-            ate_rmse(&rec.estimate, &truth),
+            ate_rmse(&recs[0].estimate, &truth),
+            ate_rmse(&recs[1].estimate, &truth),
         );
-        println!(
-            "seed {seed}: loops {:?}; ATE before {:.4} m, after {:.4} m",
-            rec.loops
-                .iter()
-                .map(|l| (l.match_kf, l.query_kf))
-                .collect::<Vec<_>>(),
-            b,
-            a
+        let (vb, va) = (
+            ate_rmse(&recs[0].vo, &truth),
+            ate_rmse(&recs[2].estimate, &truth),
         );
+        println!("seed {seed}: fused ATE {b:.4} → {a:.4} m; VO ATE {vb:.4} → {va:.4} m (VO graph)");
         before.push(b);
         after.push(a);
+        vo_before.push(vb);
+        vo_after.push(va);
     }
     let (mb, ma) = (median(before), median(after));
-    println!("median ATE before loop closure {mb:.4} m, after {ma:.4} m");
+    let (vb, va) = (median(vo_before), median(vo_after));
+    println!("median ATE: fused {mb:.4} → {ma:.4} m; VO {vb:.4} → {va:.4} m");
+    assert!(missed.is_empty(), "revisit not closed on seeds {missed:?}");
     assert!(ma <= 0.5 * mb, "after {ma} > 0.5 × before {mb}");
     assert!(ma <= 0.015, "after {ma} m > 1.5 cm");
+}
+
+/// Every closed loop joins keyframes that truly view the same place; its measurement is
+/// printed beside the true relative motion.
+fn check_loops(seed: u64, rec: &RunRecord) {
+    let cam = |f: u64| rec.truth_camera[f as usize];
+    for l in &rec.loops {
+        let truth = between(
+            &rec.truth[l.match_frame as usize],
+            &rec.truth[l.query_frame as usize],
+        );
+        println!(
+            "  loop {}→{}: measured {:?}, true {:?}",
+            l.match_frame,
+            l.query_frame,
+            l.motion.as_slice(),
+            truth.as_slice()
+        );
+        assert!(
+            overlaps(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
+            "seed {seed}: false loop {l:?}"
+        );
+    }
 }
 
 /// Two keyframes view the same place: camera centres within `d` metres and optical axes within

@@ -104,7 +104,10 @@ impl Estimator for VslamEstimator {
     }
 
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
-        if self.inner.loops().is_empty() {
+        // The VO graph's trajectory is the thesis's VO path even before a loop closes.
+        let vo_graph = self.inner.config().loop_closure.enabled
+            && self.inner.config().loop_closure.odometry == slam::vo::loops::GraphOdometry::Vo;
+        if self.inner.loops().is_empty() && !vo_graph {
             None
         } else {
             Some(self.inner.trajectory())
