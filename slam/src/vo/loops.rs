@@ -11,11 +11,11 @@
 //!    encoder-scaled baseline to the next keyframe ([`super::landmarks`]) — against keyframe j's
 //!    keypoints: a *metric* relative pose (dx, dy, dθ) with its covariance, accepted with at least
 //!    `min_inliers` inliers that are at least `min_inlier_ratio` of the 2D–3D matches;
-//! 2b. window refinement ([`super::loop_ba`]) of the loop motion with the inliers' distances and
+//! 3. window refinement ([`super::loop_ba`]) of the loop motion with the inliers' distances and
 //!    the motions of the keyframes they were triangulated with (under their odometry-chain
 //!    prior): the measurement and its marginal covariance;
-//! 3. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
-//! 4. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
+//! 4. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
+//! 5. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
 //!    predicts, with the covariance compounded along the odometry chain from i to j plus the
 //!    PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
