@@ -71,14 +71,7 @@ impl Model {
         x_i: &Vector3<f64>,
         n: &Vector2<f64>,
     ) -> Option<(Vector2<f64>, Matrix2x3<f64>)> {
-        let (p, d) = self.point_in_j(u, x_i);
-        if p.z <= 1e-6 {
-            return None;
-        }
-        let iz = 1.0 / p.z;
-        let r = Vector2::new(p.x * iz, p.y * iz) - n;
-        let dpi = Matrix2x3::new(iz, 0.0, -p.x * iz * iz, 0.0, iz, -p.y * iz * iz);
-        Some((r, dpi * d))
+        self.residual_full(u, x_i, n).map(|(r, j, _)| (r, j))
     }
 
     /// Residual π(X_j) − n with its Jacobians with respect to the motion u (2×3) and to the
