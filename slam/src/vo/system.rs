@@ -224,6 +224,8 @@ pub struct Vslam {
     stereo: Option<StereoScale>,
     /// The last VO step took its heading from the images (not the encoders' fallback).
     visual_step: bool,
+    /// The last processed frame was a keyframe.
+    last_was_keyframe: bool,
 }
 
 struct PendingPairs {
@@ -285,6 +287,7 @@ impl Vslam {
             links: Vec::new(),
             last_loop: None,
             visual_step: false,
+            last_was_keyframe: false,
             pending_pairs: None,
             stereo: None,
         })
@@ -344,6 +347,30 @@ impl Vslam {
             .collect()
     }
 
+    /// Ends the sequence: with loop closure active, the last processed frame (whose `image` is
+    /// given again) becomes a keyframe if it was not one, so that a run ending mid-turn still
+    /// offers its final view for a loop (the thesis square ends facing its start). The last
+    /// frame's trajectory link moves to that keyframe. Returns the loop it closed, if any.
+    /// Without loop closure, or when the last frame was a keyframe, it does nothing.
+    pub fn end_of_sequence(&mut self, image: Option<&GrayImage>) -> Option<LoopEvent> {
+        if self.loops.is_none() || self.last_was_keyframe || self.frame_index == 0 {
+            return None;
+        }
+        let image = image?;
+        let odom = self.odometry.pose();
+        self.attempt_heading = odom.z;
+        self.last_was_keyframe = true;
+        let nodes_before = self.loops.as_ref().map_or(0, |l| l.nodes().len());
+        self.keyframe_step(Some(image), &odom);
+        let lc = self.loops.as_ref()?;
+        if lc.nodes().len() > nodes_before {
+            if let Some(link) = self.links.last_mut() {
+                *link = (Some(lc.nodes().len() - 1), Vector3::zeros());
+            }
+        }
+        self.last_loop.take()
+    }
+
     /// The configuration.
     pub fn config(&self) -> &VslamConfig {
         &self.cfg
@@ -370,6 +397,7 @@ impl Vslam {
             || (self.cfg.max_keyframe_rotation_deg > 0.0
                 && turned >= self.cfg.max_keyframe_rotation_deg);
         self.frame_index += 1;
+        self.last_was_keyframe = is_keyframe;
         let mut status = Status::Predicted;
         if is_keyframe {
             self.attempt_heading = odom.z;

@@ -29,6 +29,10 @@ pub trait Estimator {
     fn wants_right_image(&self) -> bool {
         false
     }
+    /// Called once after the last frame, with that frame's image: an estimator may make it a
+    /// final keyframe (the project's VSLAM does when closing loops, so a run that ends mid-turn
+    /// still offers its last view).
+    fn end_of_sequence(&mut self, _last_image: Option<&slam::GrayImage>) {}
     /// The final trajectory (one pose per processed frame) if the estimator revises the past
     /// (e.g. after loop closure); `None` means the per-frame estimates are final.
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
@@ -90,6 +94,10 @@ impl Estimator for VslamEstimator {
     fn wants_right_image(&self) -> bool {
         self.inner.config().scale == slam::vo::stereo_scale::ScaleSource::Stereo
             && self.inner.stereo().is_some()
+    }
+
+    fn end_of_sequence(&mut self, last_image: Option<&slam::GrayImage>) {
+        self.inner.end_of_sequence(last_image);
     }
 
     fn process(&mut self, frame: &Frame<'_>) -> Estimate {

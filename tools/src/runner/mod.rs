@@ -164,7 +164,7 @@ pub fn run_vslam_shared(
         ests.push(est);
     }
     let wants_right = ests.iter().any(|e| e.wants_right_image());
-    let mut recs = drive(
+    let (mut recs, last_image) = drive(
         scenario,
         ests.len(),
         wants_right,
@@ -185,6 +185,7 @@ pub fn run_vslam_shared(
         },
     )?;
     for (rec, est) in recs.iter_mut().zip(ests.iter_mut()) {
+        est.end_of_sequence(last_image.as_ref());
         finish(rec, est);
         rec.odometry = est.results.iter().map(|r| r.odometry).collect();
         rec.odometry_cov = est.results.iter().map(|r| r.odometry_cov).collect();
@@ -204,7 +205,7 @@ pub fn run_with(
     show_progress: bool,
 ) -> Result<RunRecord> {
     let wants_right = est.wants_right_image();
-    let mut recs = drive(
+    let (mut recs, last_image) = drive(
         scenario,
         1,
         wants_right,
@@ -217,6 +218,7 @@ pub fn run_with(
         },
     )?;
     let mut rec = recs.pop().context("no run record")?;
+    est.end_of_sequence(last_image.as_ref());
     finish(&mut rec, est);
     Ok(rec)
 }
@@ -237,7 +239,8 @@ fn finish(rec: &mut RunRecord, est: &mut dyn Estimator) {
 }
 
 /// The online loop: simulate and render a frame, hand it to `process`, which returns one
-/// (estimate, estimator seconds) per estimator; one record per estimator.
+/// (estimate, estimator seconds) per estimator; one record per estimator, and the last frame's
+/// image (for [`Estimator::end_of_sequence`]).
 type ProcessFn<'a> = dyn FnMut(&Frame<'_>, &mut Vec<(Estimate, f64)>) + 'a;
 
 fn drive(
@@ -246,7 +249,7 @@ fn drive(
     wants_right: bool,
     show_progress: bool,
     process: &mut ProcessFn<'_>,
-) -> Result<Vec<RunRecord>> {
+) -> Result<(Vec<RunRecord>, Option<GrayImage>)> {
     let mut base = RunRecord {
         scenario: scenario.name.clone(),
         seed: scenario.seed,
@@ -273,6 +276,7 @@ fn drive(
     };
     let mut wheels: Vec<WheelReading> = Vec::new();
     let mut estimates: Vec<(Estimate, f64)> = Vec::with_capacity(n);
+    let mut last_image = None;
     loop {
         let t0 = Instant::now();
         let Some(f) = twin.next_frame() else { break };
@@ -305,6 +309,7 @@ fn drive(
             right: right.as_ref(),
         };
         process(&frame, &mut estimates);
+        last_image = image;
         if estimates.len() != n {
             bail!(
                 "estimators returned {} estimates for {n} estimators",
@@ -340,5 +345,5 @@ fn drive(
         rec.walls = base.walls.clone();
         rec.sim_seconds = base.sim_seconds;
     }
-    Ok(recs)
+    Ok((recs, last_image))
 }
