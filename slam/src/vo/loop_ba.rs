@@ -66,6 +66,43 @@ pub struct WindowFit {
     /// χ² of the reprojection residuals over its degrees of freedom (1 when the keypoint σ is
     /// right).
     pub variance_factor: f64,
+    /// First-order change of the motion per unit amplitude (normalized units) of each
+    /// systematic error field of [`systematic_fields`], applied to the loop view's observations
+    /// (the first 7) and, independently, to the partner views' (the last 7).
+    pub sensitivities: Vec<Vector3<f64>>,
+}
+
+impl WindowFit {
+    /// The motion's covariance with systematic image-model errors added to the noise
+    /// covariance: each field independent with σ `sigma_sys` (normalized units),
+    /// `Σ + σ_sys² Σ_f δu_f δu_fᵀ`.
+    pub fn covariance_with_model_error(&self, sigma_sys: f64) -> Matrix3<f64> {
+        self.sensitivities
+            .iter()
+            .fold(self.cov, |c, s| c + s * s.transpose() * (sigma_sys * sigma_sys))
+    }
+}
+
+/// Half extents of the normalized image used to scale the error fields (about ±0.39 × ±0.3 for
+/// the thesis camera).
+const FIELD_X: f64 = 0.4;
+const FIELD_Y: f64 = 0.3;
+
+/// Smooth systematic error fields over the image (unit amplitude at the image edge, normalized
+/// units): uniform shifts, scales, and the quadratic terms that separate a rotation from a
+/// lateral translation in front of a plane — the terms a small principal-point, focal-length
+/// or distortion error, or a keypoint detector bias, produces and that the noise model misses.
+pub fn systematic_fields(n: &Vector2<f64>) -> [Vector2<f64>; 7] {
+    let (x, y) = (n.x / FIELD_X, n.y / FIELD_Y);
+    [
+        Vector2::new(1.0, 0.0),
+        Vector2::new(0.0, 1.0),
+        Vector2::new(x, 0.0),
+        Vector2::new(0.0, y),
+        Vector2::new(x * x, 0.0),
+        Vector2::new(x * y, 0.0),
+        Vector2::new(0.0, x * y),
+    ]
 }
 
 /// Huber threshold on a residual's norm, in keypoint σ.
@@ -148,7 +185,29 @@ pub fn refine_window(
             }
         }
     }
-    let inv = lin.s.cholesky()?.inverse();
+    let ch = lin.s.clone().cholesky()?;
+    // First-order sensitivity to each error field: δstate = −S⁻¹ ∂rhs/∂ε.
+    let eps = 1e-7;
+    let mut sensitivities = Vec::with_capacity(14);
+    for view in [View::Loop, View::Partner] {
+        for f in 0..7 {
+            let moved: Vec<WindowPoint> = pts
+                .iter()
+                .map(|p| {
+                    let mut q = *p;
+                    match view {
+                        View::Loop => q.obs_j += systematic_fields(&p.obs_j)[f] * eps,
+                        View::Partner => q.obs_p += systematic_fields(&p.obs_p)[f] * eps,
+                    }
+                    q
+                })
+                .collect();
+            let l2 = prob.linearize_with(&st, &moved)?;
+            let d = ch.solve(&(-(&l2.rhs - &lin.rhs) / eps));
+            sensitivities.push(Vector3::new(d[0], d[1], d[2]));
+        }
+    }
+    let inv = ch.inverse();
     let dof = (3 * pts.len()).saturating_sub(3).max(1) as f64;
     let variance_factor = lin.chi2 / dof;
     let cov: Matrix3<f64> = inv.fixed_view::<3, 3>(0, 0).into_owned() * variance_factor.max(1.0);
@@ -159,7 +218,14 @@ pub fn refine_window(
         partners: st.v,
         distances_m: st.d,
         variance_factor,
+        sensitivities,
     })
+}
+
+#[derive(Clone, Copy)]
+enum View {
+    Loop,
+    Partner,
 }
 
 struct Window<'a> {
@@ -192,6 +258,10 @@ struct Linearized {
 
 impl Window<'_> {
     fn linearize(&self, st: &State) -> Option<Linearized> {
+        self.linearize_with(st, self.pts)
+    }
+
+    fn linearize_with(&self, st: &State, pts: &[WindowPoint]) -> Option<Linearized> {
         let m = 3 + 3 * self.partners.len();
         let w0 = 1.0 / (self.sigma * self.sigma);
         let mut s = DMatrix::<f64>::zeros(m, m);
@@ -204,9 +274,9 @@ impl Window<'_> {
             s.view_mut((o, o), (3, 3)).add_assign(info);
             rhs.rows_mut(o, 3).add_assign(&(info * e));
         }
-        let mut per = Vec::with_capacity(self.pts.len());
+        let mut per = Vec::with_capacity(pts.len());
         let mut chi2 = 0.0;
-        for (k, pt) in self.pts.iter().enumerate() {
+        for (k, pt) in pts.iter().enumerate() {
             let x = pt.ray_i * st.d[k];
             let p = pt.partner;
             let (rj, ju, xj) = self.model.residual_full(&st.u, &x, &pt.obs_j)?;

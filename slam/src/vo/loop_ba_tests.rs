@@ -11,6 +11,17 @@ use rand_chacha::ChaCha8Rng;
 /// A wall 1.5–1.9 m ahead of camera i, seen from the loop view `u` and a partner 0.3 m
 /// straight ahead (the forward-moving pair of the thesis square's first side).
 fn scene(u: &Vector3<f64>, partner: &Vector3<f64>, n: usize) -> Vec<WindowPoint> {
+    scene_with_relief(u, partner, n, 0.2)
+}
+
+/// The same wall with its depth varying by ±`relief_m` (0.2 m: boxes on it; 0.02 m: a flat
+/// poster wall, where lateral offset and rotation are nearly confounded).
+fn scene_with_relief(
+    u: &Vector3<f64>,
+    partner: &Vector3<f64>,
+    n: usize,
+    relief_m: f64,
+) -> Vec<WindowPoint> {
     let mount = CameraMount::default();
     let c_i_t_c_j = camera_motion(&mount, u);
     let c_i_t_c_p = camera_motion(&mount, partner);
@@ -20,7 +31,7 @@ fn scene(u: &Vector3<f64>, partner: &Vector3<f64>, n: usize) -> Vec<WindowPoint>
             let x = Vector3::new(
                 -0.6 + 1.2 * f,
                 0.25 * (f * 17.0).sin(),
-                1.7 + 0.2 * (f * 7.0).cos(),
+                1.7 + relief_m * (f * 7.0).cos(),
             );
             let q = c_i_t_c_j.inverse_transform_point(&x.into()).coords;
             let r = c_i_t_c_p.inverse_transform_point(&x.into()).coords;
@@ -224,4 +235,52 @@ fn bad_input_is_refused() {
         cov: Matrix3::zeros(),
     }];
     assert!(refine_window(&m, &u, &singular, &pts, SIGMA).is_none());
+}
+
+/// The model-error sensitivities are derivatives of the refined motion with respect to the
+/// amplitude of each error field: they equal central finite differences of the whole
+/// refinement (loop-view and partner-view fields), and on a flat poster wall the quadratic
+/// field moves the motion mostly along the lateral/rotation direction.
+#[test]
+fn model_error_sensitivities_match_finite_differences() {
+    let u = Vector3::new(-0.005, -0.047, -0.05);
+    let v = Vector3::new(0.3, 0.0, 0.0);
+    let pts = scene_with_relief(&u, &v, 120, 0.02);
+    let m = CameraMount::default();
+    let p = [prior(v, 0.003, 0.3f64.to_radians())];
+    let fit = refine_window(&m, &u, &p, &pts, SIGMA).expect("fit");
+    assert_eq!(fit.sensitivities.len(), 14);
+    let h = 0.01 / 816.0;
+    let mut worst: f64 = 0.0;
+    for k in 0..14 {
+        let solve = |a: f64| {
+            let moved: Vec<WindowPoint> = pts
+                .iter()
+                .map(|q| {
+                    let mut q = *q;
+                    if k < 7 {
+                        q.obs_j += systematic_fields(&q.obs_j)[k] * a;
+                    } else {
+                        q.obs_p += systematic_fields(&q.obs_p)[k - 7] * a;
+                    }
+                    q
+                })
+                .collect();
+            refine_window(&m, &u, &p, &moved, SIGMA).expect("fit").motion
+        };
+        let fd = (solve(h) - solve(-h)) / (2.0 * h);
+        let s = fit.sensitivities[k];
+        worst = worst.max((fd - s).norm() / s.norm().max(1e-3));
+    }
+    println!("worst relative sensitivity error {worst:.2e}");
+    assert!(worst < 1e-3, "sensitivity vs finite differences: {worst}");
+    // x² field in the loop view: lateral metres per radian of heading ≈ the wall distance.
+    let s = fit.sensitivities[4];
+    assert!(
+        (s.y / s.z).abs() > 1.0 && (s.y / s.z).abs() < 2.5,
+        "quadratic-field sensitivity {s:?}"
+    );
+    let c0 = fit.cov;
+    let c = fit.covariance_with_model_error(1.0 / 816.0);
+    assert!(c[(1, 1)] > c0[(1, 1)] && (c - c.transpose()).norm() < 1e-18);
 }

@@ -20,7 +20,8 @@
 //!    PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
 //!
-//! The loop edge's information is the inverse of the window covariance plus a landmark-scale term
+//! The loop edge's information is the inverse of the window covariance (keypoint noise plus
+//! smooth systematic image errors of `model_error_px`) plus a landmark-scale term
 //! (`sigma_scale_rel` × |t|, the landmarks' depth carries the encoder scale error of their
 //! baseline).
 
@@ -82,6 +83,12 @@ pub struct LoopClosureConfig {
     pub cauchy_width: f64,
     /// Which odometry the keyframe graph is built on.
     pub odometry: GraphOdometry,
+    /// σ of the smooth systematic image errors a loop measurement's covariance must carry
+    /// besides keypoint noise, pixels at the image edge ([`super::loop_ba::systematic_fields`]).
+    /// 2 px makes the covariance consistent on the thesis square's revisits: mean NEES 2.8
+    /// over the 26 revisit candidates that reached the window refinement, against 3 expected
+    /// (noise alone: 9 to 820).
+    pub model_error_px: f64,
 }
 
 /// The odometry whose keyframe poses and steps make the pose graph's nodes and edges.
@@ -116,6 +123,7 @@ impl Default for LoopClosureConfig {
             min_landmark_baseline_m: 0.15,
             cauchy_width: 2.0,
             odometry: GraphOdometry::Fused,
+            model_error_px: 2.0,
         }
     }
 }
@@ -463,7 +471,10 @@ impl LoopCloser {
             self.rejections.pnp += 1;
             return None;
         };
-        let (z, cov_pnp) = (fit.motion, fit.cov);
+        let (z, cov_pnp) = (
+            fit.motion,
+            fit.covariance_with_model_error(cfg.model_error_px / cal.fx),
+        );
         let dist = z.xy().norm();
         if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
             self.rejections.not_revisit += 1;
