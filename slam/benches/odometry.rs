@@ -1,11 +1,21 @@
-//! Per-window cost of dead reckoning and of the fusion EKF (predict, rotation update, keyframe).
+//! Per-window cost of dead reckoning and of the fusion EKF (predict, heading-change update,
+//! keyframe clone reset).
 
-use nalgebra::Matrix3;
-use slam::filter::{FusionConfig, OdometryFusion};
-use slam::odometry::{DeadReckoning, Pose2, RobotGeometry, WheelReading};
+use nalgebra::{Matrix3, Vector3};
+use slam::odometry::{DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::vo::fusion::HeadingFusion;
 
 fn main() {
     divan::main();
+}
+
+/// The fusion filter at the origin with the thesis encoder model and a 99 % gate.
+fn fusion() -> (HeadingFusion, DiffDriveModel) {
+    let f = HeadingFusion::with_gate_probability(Vector3::zeros(), Matrix3::zeros(), 0.99).unwrap();
+    (
+        f,
+        DiffDriveModel::new(RobotGeometry::default(), 1.144).unwrap(),
+    )
 }
 
 #[divan::bench]
@@ -17,23 +27,21 @@ fn dead_reckoning_update(b: divan::Bencher) {
 
 #[divan::bench]
 fn fusion_predict(b: divan::Bencher) {
-    let mut f =
-        OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
+    let (mut f, m) = fusion();
     let r = WheelReading::new(0.1, 19.5, 20.5);
-    b.bench_local(|| f.predict(divan::black_box(&r)).unwrap());
+    b.bench_local(|| f.predict_reading(&m, divan::black_box(&r)).unwrap());
 }
 
 #[divan::bench]
 fn fusion_rotation_update_and_keyframe(b: divan::Bencher) {
-    let mut f =
-        OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
+    let (mut f, m) = fusion();
     let r = WheelReading::new(0.1, 19.5, 20.5);
     for _ in 0..10 {
-        f.predict(&r).unwrap();
+        f.predict_reading(&m, &r).unwrap();
     }
     b.bench_local(|| {
-        let o = f.update_rotation(divan::black_box(0.01), 0.005).unwrap();
-        f.mark_keyframe().unwrap();
+        let o = f.update_heading_change(divan::black_box(0.01), 0.005 * 0.005);
+        f.reset_clone();
         o
     });
 }

@@ -1,22 +1,35 @@
-//! Encoder + VO-rotation EKF fusion on synthetic data: the thesis square driven twice, noisy
-//! encoders (σ = 1.144 RPM per wheel and 0.1 s window), VO relative rotations every 1 s
-//! (σ = 0.005 rad, 5 % gross outliers). Fusion must reduce the heading error of dead reckoning,
-//! reject the outliers and stay consistent.
+//! Encoder + VO-rotation EKF fusion ([`HeadingFusion`]) on synthetic data: the thesis square
+//! driven twice, noisy encoders (σ = 1.144 RPM per wheel and 0.1 s window), VO relative
+//! rotations every 1 s (σ = 0.005 rad, 5 % gross outliers). Fusion must reduce the heading error
+//! of dead reckoning, reject the outliers and stay consistent.
 
-use nalgebra::{Matrix3, SVector};
+use nalgebra::{Matrix3, SVector, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use slam::filter::{numerical_jacobian, FusionConfig, OdometryFusion};
+use slam::filter::numerical_jacobian;
 use slam::odometry::{
     wrap_angle, DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading,
 };
+use slam::vo::fusion::HeadingFusion;
 use slam::SlamError;
 use std::f64::consts::FRAC_PI_2;
 
 const SIGMA_RPM: f64 = 1.144;
 const SIGMA_VO: f64 = 0.005;
 const DT: f64 = 0.1;
+/// Shortest keyframe-to-current baseline for a direction update (m).
+const MIN_BASELINE_M: f64 = 0.02;
+
+/// The filter at the origin with zero covariance; `gate_probability = None`: no gate.
+fn filter(gate_probability: Option<f64>) -> HeadingFusion {
+    match gate_probability {
+        Some(p) => {
+            HeadingFusion::with_gate_probability(Vector3::zeros(), Matrix3::zeros(), p).unwrap()
+        }
+        None => HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), f64::INFINITY),
+    }
+}
 
 fn square(g: &RobotGeometry, laps: usize) -> Vec<WheelReading> {
     let v = 20.0 * g.metres_per_rpm_second();
@@ -54,15 +67,12 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let g = RobotGeometry::default();
     let truth_r = square(&g, 2);
     let m = DiffDriveModel::new(g, 0.0).unwrap();
+    let noisy = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
     let vo = Normal::new(0.0, SIGMA_VO).unwrap();
-    let cfg = FusionConfig {
-        gate_probability,
-        ..FusionConfig::default()
-    };
     let mut dr = DeadReckoning::new(g, SIGMA_RPM, Pose2::default()).unwrap();
-    let mut fu = OdometryFusion::new(cfg, Pose2::default(), Matrix3::zeros()).unwrap();
+    let mut fu = filter(gate_probability);
     let mut truth = Pose2::default().to_vector();
     let mut truth_kf = truth;
     let (mut injected, mut rej_out, mut rej_in) = (0, 0, 0);
@@ -74,7 +84,7 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
             rd.right_rpm + enc.sample(&mut rng),
         );
         dr.update(&meas).unwrap();
-        fu.predict(&meas).unwrap();
+        fu.predict_reading(&noisy, &meas).unwrap();
         if (i + 1) % 10 == 0 {
             let outlier = rng.random::<f64>() < 0.05;
             let err = if outlier {
@@ -83,7 +93,7 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
                 vo.sample(&mut rng)
             };
             let z = wrap_angle(truth[2] - truth_kf[2] + err);
-            let out = fu.update_rotation(z, SIGMA_VO).unwrap();
+            let out = fu.update_heading_change(z, SIGMA_VO * SIGMA_VO);
             injected += outlier as usize;
             if !out.accepted {
                 if outlier {
@@ -96,25 +106,25 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
                 let d = truth - truth_kf;
                 if d.fixed_rows::<2>(0).norm() > 0.05 {
                     let bearing = wrap_angle(d[1].atan2(d[0]) - truth_kf[2] + vo.sample(&mut rng));
-                    match fu.update_direction(bearing, SIGMA_VO) {
+                    match fu.update_direction(bearing, SIGMA_VO * SIGMA_VO, MIN_BASELINE_M) {
                         Ok(_) | Err(SlamError::Degenerate(_)) => {}
                         Err(e) => panic!("{e}"),
                     }
                 }
             }
-            fu.mark_keyframe().unwrap();
+            fu.reset_clone();
             truth_kf = truth;
         }
     }
     let t = Pose2::from_vector(&truth);
     let ed = dr.pose().error_to(&t);
-    let ef = fu.pose().error_to(&t);
+    let ef = Pose2::from_vector(&fu.pose()).error_to(&t);
     RunStats {
         dr_heading_sq: ed[2] * ed[2],
         fu_heading_sq: ef[2] * ef[2],
         dr_pos_sq: ed.fixed_rows::<2>(0).norm_squared(),
         fu_pos_sq: ef.fixed_rows::<2>(0).norm_squared(),
-        fu_nees_theta: ef[2] * ef[2] / fu.covariance()[(2, 2)],
+        fu_nees_theta: ef[2] * ef[2] / fu.cov()[(2, 2)],
         injected,
         rejected_outliers: rej_out,
         rejected_inliers: rej_in,
@@ -199,17 +209,24 @@ fn direction_updates_reduce_position_error() {
 #[test]
 fn measurement_jacobians_match_finite_differences() {
     let s = SVector::<f64, 6>::from_row_slice(&[1.2, 0.4, 0.3, 0.2, -0.1, -0.2]);
-    let models = OdometryFusion::measurement_models(&s);
-    for (k, (_, jac)) in models.iter().enumerate() {
-        let num = numerical_jacobian(
-            |x: &SVector<f64, 6>| {
-                SVector::<f64, 1>::new(OdometryFusion::measurement_models(x)[k].0)
-            },
-            &s,
-            1e-6,
-        );
-        assert!((num - jac).abs().max() < 1e-9, "model {k}");
+    let (_, heading_jac) = HeadingFusion::heading_change_model(&s);
+    let (_, direction_jac) = HeadingFusion::direction_model(&s).unwrap();
+    type Model = fn(&SVector<f64, 6>) -> f64;
+    let models: [(Model, SVector<f64, 6>); 2] = [
+        (|x| HeadingFusion::heading_change_model(x).0, heading_jac),
+        (
+            |x| HeadingFusion::direction_model(x).unwrap().0,
+            direction_jac,
+        ),
+    ];
+    for (k, (h, jac)) in models.iter().enumerate() {
+        let num = numerical_jacobian(|x: &SVector<f64, 6>| SVector::<f64, 1>::new(h(x)), &s, 1e-6);
+        let err = (num - jac.transpose()).abs().max();
+        assert!(err < 1e-9, "model {k}: {err}");
     }
+    // The bearing has no derivative where the clone and the current position coincide.
+    let same = SVector::<f64, 6>::from_row_slice(&[0.2, -0.1, 0.3, 0.2, -0.1, -0.2]);
+    assert!(HeadingFusion::direction_model(&same).is_none());
 }
 
 #[test]
@@ -217,36 +234,45 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     // Exact encoders and exact VO: the filter stays on the truth to machine precision.
     let g = RobotGeometry::default();
     let m = DiffDriveModel::new(g, 0.0).unwrap();
-    let mut fu =
-        OdometryFusion::new(FusionConfig::default(), Pose2::default(), Matrix3::zeros()).unwrap();
+    let noisy = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
+    let r = SIGMA_VO * SIGMA_VO;
+    let mut fu = filter(Some(0.99));
     let mut truth = Pose2::default().to_vector();
     let mut kf = truth;
     for (i, rd) in square(&g, 1).iter().enumerate() {
         truth = DiffDriveModel::apply(&truth, &m.increment(rd));
-        fu.predict(rd).unwrap();
+        fu.predict_reading(&noisy, rd).unwrap();
         if (i + 1) % 10 == 0 {
-            let out = fu
-                .update_rotation(wrap_angle(truth[2] - kf[2]), SIGMA_VO)
-                .unwrap();
+            let out = fu.update_heading_change(wrap_angle(truth[2] - kf[2]), r);
             assert!(out.accepted && out.innovation_rad.abs() < 1e-12);
-            fu.mark_keyframe().unwrap();
+            fu.reset_clone();
             kf = truth;
         }
     }
-    let e = fu.pose().error_to(&Pose2::from_vector(&truth));
+    let e = Pose2::from_vector(&fu.pose()).error_to(&Pose2::from_vector(&truth));
     assert!(e.abs().max() < 1e-12, "{e}");
-    assert!(fu.update_rotation(f64::NAN, 0.01).is_err());
-    assert!(fu.update_rotation(0.0, 0.0).is_err());
-    fu.mark_keyframe().unwrap();
+    assert!((fu.gate_chi2() - 6.634896601).abs() < 1e-6);
+    // Bad input: flagged or a typed error, the state unchanged.
+    let (pose, cov) = (fu.pose(), *fu.full_covariance());
+    assert!(!fu.update_heading_change(f64::NAN, r).accepted);
+    assert!(!fu.update_heading_change(0.0, f64::NAN).accepted);
+    assert!(fu
+        .predict_reading(&noisy, &WheelReading::new(0.0, 1.0, 1.0))
+        .is_err());
+    assert!(fu
+        .predict_reading(&noisy, &WheelReading::new(0.1, f64::NAN, 1.0))
+        .is_err());
+    assert!(fu.update_direction(0.0, 0.0, MIN_BASELINE_M).is_err());
+    assert!(fu.update_direction(0.0, r, -1.0).is_err());
+    fu.reset_clone();
+    assert_eq!(fu.keyframe_pose(), fu.pose());
     assert!(matches!(
-        fu.update_direction(0.0, 0.01),
+        fu.update_direction(0.0, r, MIN_BASELINE_M),
         Err(SlamError::Degenerate(_))
     ));
-    let bad = FusionConfig {
-        gate_probability: Some(1.5),
-        ..FusionConfig::default()
-    };
-    assert!(OdometryFusion::new(bad, Pose2::default(), Matrix3::zeros()).is_err());
+    assert_eq!(fu.pose(), pose);
+    assert_eq!(fu.cov(), cov.fixed_view::<3, 3>(0, 0).into_owned());
+    assert!(HeadingFusion::with_gate_probability(pose, Matrix3::zeros(), 1.5).is_err());
 }
 
 #[test]
@@ -265,11 +291,7 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
         let mut rng = ChaCha8Rng::seed_from_u64(500 + k);
         let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
         let vo = Normal::new(0.0, SIGMA_VO).unwrap();
-        let cfg = FusionConfig {
-            gate_probability: None,
-            ..FusionConfig::default()
-        };
-        let mut fu = OdometryFusion::new(cfg, Pose2::default(), Matrix3::zeros()).unwrap();
+        let mut fu = filter(None);
         let mut naive =
             ExtendedKalmanFilter::<3>::new(nalgebra::Vector3::zeros(), Matrix3::zeros()).unwrap();
         let mut truth = Pose2::default().to_vector();
@@ -282,7 +304,7 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
                 rd.left_rpm + enc.sample(&mut rng),
                 rd.right_rpm + enc.sample(&mut rng),
             );
-            fu.predict(&meas).unwrap();
+            fu.predict_reading(&m, &meas).unwrap();
             let inc = m.increment(&meas);
             let s = *naive.state();
             let ji = DiffDriveModel::jacobian_input(&s);
@@ -296,8 +318,8 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
                 .unwrap();
             if (i + 1) % 10 == 0 {
                 let dz = wrap_angle(truth[2] - truth_kf[2] + vo.sample(&mut rng));
-                fu.update_rotation(dz, SIGMA_VO).unwrap();
-                fu.mark_keyframe().unwrap();
+                fu.update_heading_change(dz, SIGMA_VO * SIGMA_VO);
+                fu.reset_clone();
                 let z = Vector1::new(wrap_angle(naive_kf_theta + dz));
                 naive
                     .update_with_residual(
@@ -315,8 +337,8 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
         }
         let en = wrap_angle(naive.state()[2] - truth[2]);
         nees_naive += en * en / naive.covariance()[(2, 2)];
-        let ec = wrap_angle(fu.pose().theta_rad - truth[2]);
-        nees_clone += ec * ec / fu.covariance()[(2, 2)];
+        let ec = wrap_angle(fu.pose()[2] - truth[2]);
+        nees_clone += ec * ec / fu.cov()[(2, 2)];
     }
     let (nees_naive, nees_clone) = (nees_naive / runs as f64, nees_clone / runs as f64);
     let (lo, hi) = slam::filter::mean_nees_bounds(1, runs as usize, 0.95).unwrap();

@@ -2,17 +2,16 @@
 //!
 //! A linear Kalman filter ([`kf`], Eq 3.14–3.20), an extended Kalman filter with user-supplied
 //! models and Jacobians ([`ekf`], Eq 3.21–3.27), χ² quantiles for innovation gating and NEES
-//! bounds ([`chi2`]), finite-difference Jacobians for checking analytic ones ([`numdiff`]) and
-//! the encoder + visual-rotation fusion filter ([`fusion`]).
+//! bounds ([`chi2`]) and finite-difference Jacobians for checking analytic ones ([`numdiff`]).
+//! The encoder + visual-motion fusion filter (clone-augmented EKF) is
+//! [`crate::vo::fusion::HeadingFusion`].
 
 pub mod chi2;
 pub mod ekf;
-pub mod fusion;
 pub mod kf;
 pub mod numdiff;
 
 pub use chi2::{chi2_cdf, chi2_quantile, chi2_quantile_wilson_hilferty, mean_nees_bounds};
 pub use ekf::ExtendedKalmanFilter;
-pub use fusion::{FusionConfig, GateOutcome, OdometryFusion};
 pub use kf::{KalmanFilter, UpdateReport};
 pub use numdiff::numerical_jacobian;

@@ -1,15 +1,36 @@
-//! Fusion of encoder odometry with visual relative rotations: an extended Kalman filter
-//! (thesis Eq 3.21–3.27) with stochastic cloning of the last keyframe pose.
+//! Fusion of encoder odometry with visual relative motion: an extended Kalman filter
+//! (thesis Eq 3.21–3.27) with stochastic cloning of the last keyframe pose (§3.2, §5.6).
 //!
 //! State x = [p; p_k] with p = (x, y, θ) the current body pose in the world and p_k a clone of the
-//! pose at the last keyframe. Prediction (Eq 5.4–5.6) with a body-frame increment u = (δx, δy, δθ)
-//! of covariance Q: p ← (x + cosθ δx − sinθ δy, y + sinθ δx + cosθ δy, θ + δθ),
-//! P ← F P Fᵀ + G Q Gᵀ with F = blkdiag(J_s, I), G = [J_i; 0]. At a keyframe the VO measures the
-//! heading change z = Δθ_vo = h(x) + w, h(x) = θ − θ_k, H = [0 0 1 0 0 −1], w ~ N(0, σ²): the clone
-//! makes the measurement's correlation with the past explicit, so the filter stays consistent.
-//! Innovations failing a χ² gate (1 DOF) are rejected. After each keyframe the clone is reset.
+//! pose at the last keyframe. Frames: world x forward, y left, θ CCW.
+//!
+//! * **Prediction** (Eq 5.4–5.6) with a body-frame increment u = (δx, δy, δθ) of covariance Q:
+//!   p ← (x + cosθ δx − sinθ δy, y + sinθ δx + cosθ δy, θ + δθ), P ← F P Fᵀ + G Q Gᵀ with
+//!   F = blkdiag(J_s, I), G = [J_i; 0]; the clone is constant. [`HeadingFusion::predict_reading`]
+//!   takes u and Q from one encoder window through [`crate::odometry::DiffDriveModel`] (the exact
+//!   arc of Eq 2.30, the same model and Q as dead reckoning).
+//! * **Heading change** ([`HeadingFusion::update_heading_change`]): at a keyframe the VO measures
+//!   z = Δθ_vo = h(x) + w, h(x) = θ − θ_k, H = [0 0 1 0 0 −1], w ~ N(0, σ²), wrapped residual.
+//! * **Translation direction** (optional, [`HeadingFusion::update_direction`]): VO's unit
+//!   translation between the two frames, as a bearing in the keyframe body frame,
+//!   h(x) = atan2(y − y_k, x − x_k) − θ_k (callers convert a camera-frame direction with the
+//!   camera extrinsics first). Needs a baseline the caller states as sufficient.
+//! * **Keyframe** ([`HeadingFusion::reset_clone`]): the clone becomes the current pose,
+//!   P ← A P Aᵀ with A = [[I, 0], [I, 0]], so the clone carries the full correlation.
+//!
+//! Why cloning: Δθ_vo is *relative*. Turning it into an absolute heading measurement
+//! θ_k,fused + Δθ_vo and updating θ with it would treat the prior heading as independent of the
+//! measurement, counting the keyframe-heading information twice and making the filter
+//! over-confident. With the clone, S = P_θθ + P_kk − 2P_θk + σ² is exactly the variance of the
+//! relative-rotation innovation, so the update is consistent (NEES test in
+//! `slam/tests/odometry_fusion.rs`). Innovations failing a χ² gate (1 DOF, threshold given
+//! directly or as a probability, [`HeadingFusion::with_gate_probability`]) are rejected and leave
+//! the state unchanged; updates use the Joseph form.
 
 use super::system::compose_with_jacobians;
+use crate::error::SlamError;
+use crate::filter::chi2_quantile;
+use crate::odometry::{DiffDriveModel, WheelReading};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type M6 = SMatrix<f64, 6, 6>;
@@ -50,6 +71,31 @@ impl HeadingFusion {
         HeadingFusion { x, p, gate_chi2 }
     }
 
+    /// As [`Self::new`] with the gate given as a probability `gate_probability` of the 1-DOF χ²
+    /// distribution (e.g. 0.99 → 6.63); errors unless it lies in (0, 1).
+    pub fn with_gate_probability(
+        pose: Vector3<f64>,
+        cov: Matrix3<f64>,
+        gate_probability: f64,
+    ) -> Result<Self, SlamError> {
+        Ok(Self::new(pose, cov, chi2_quantile(gate_probability, 1)?))
+    }
+
+    /// The 1-DOF χ² gate threshold in use (∞: no gating).
+    pub fn gate_chi2(&self) -> f64 {
+        self.gate_chi2
+    }
+
+    /// The keyframe clone p_k (x, y, θ).
+    pub fn keyframe_pose(&self) -> Vector3<f64> {
+        self.x.fixed_rows::<3>(3).into_owned()
+    }
+
+    /// The full 6×6 covariance of [p; p_k].
+    pub fn full_covariance(&self) -> &SMatrix<f64, 6, 6> {
+        &self.p
+    }
+
     /// Current pose (x, y, θ).
     pub fn pose(&self) -> Vector3<f64> {
         self.x.fixed_rows::<3>(0).into_owned()
@@ -74,12 +120,85 @@ impl HeadingFusion {
         self.symmetrize();
     }
 
+    /// Prediction with one encoder window: u = (δx, δy, δθ) is the exact arc increment of
+    /// `reading` under `model` (Eq 2.30) and Q its noise `model.body_noise` (Eq 5.6), as the VSLAM
+    /// does per reading. Errors (state unchanged) for an invalid reading
+    /// ([`WheelReading::validate`]: non-finite, or a window that is not positive).
+    pub fn predict_reading(
+        &mut self,
+        model: &DiffDriveModel,
+        reading: &WheelReading,
+    ) -> Result<(), SlamError> {
+        reading.validate()?;
+        let inc = model.increment(reading);
+        let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+        self.predict(u, &model.body_noise(reading));
+        Ok(())
+    }
+
     /// Visual update with the measured heading change since the last keyframe (variance `r`).
     pub fn update_heading_change(&mut self, dtheta_rad: f64, r: f64) -> UpdateOutcome {
+        let (predicted, h) = Self::heading_change_model(&self.x);
+        self.scalar_update(wrap(dtheta_rad - predicted), &h, r)
+    }
+
+    /// Visual update with the translation direction since the last keyframe: `bearing_rad` is the
+    /// angle of the keyframe→current displacement in the keyframe body frame (CCW from its
+    /// forward axis), of variance `r`. Errors with [`SlamError::InvalidParameter`] for a
+    /// non-positive or non-finite `r` or `min_baseline_m`, and with [`SlamError::Degenerate`]
+    /// (state unchanged) when the estimated baseline is shorter than `min_baseline_m`, where the
+    /// bearing is ill-defined. A non-finite bearing is rejected like a gated outlier.
+    pub fn update_direction(
+        &mut self,
+        bearing_rad: f64,
+        r: f64,
+        min_baseline_m: f64,
+    ) -> Result<UpdateOutcome, SlamError> {
+        for (name, v) in [("r", r), ("min_baseline_m", min_baseline_m)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SlamError::InvalidParameter {
+                    name,
+                    reason: format!("must be finite and positive, got {v}"),
+                });
+            }
+        }
+        let baseline = (self.x[0] - self.x[3]).hypot(self.x[1] - self.x[4]);
+        if !(baseline >= min_baseline_m) {
+            return Err(SlamError::Degenerate(
+                "baseline too short for a direction update",
+            ));
+        }
+        let (predicted, h) = Self::direction_model(&self.x).ok_or(SlamError::Degenerate(
+            "zero baseline for a direction update",
+        ))?;
+        Ok(self.scalar_update(wrap(bearing_rad - predicted), &h, r))
+    }
+
+    /// The heading-change measurement at a state `[p; p_k]`: the prediction `θ − θ_k` (unwrapped;
+    /// residuals are wrapped) and its gradient `∂h/∂x = (0, 0, 1, 0, 0, −1)`.
+    pub fn heading_change_model(state: &SVector<f64, 6>) -> (f64, SVector<f64, 6>) {
         let mut h = V6::zeros();
         h[2] = 1.0;
         h[5] = -1.0;
-        let innovation = wrap(dtheta_rad - (self.x[2] - self.x[5]));
+        (state[2] - state[5], h)
+    }
+
+    /// The direction measurement at a state `[p; p_k]`: the prediction
+    /// `atan2(y − y_k, x − x_k) − θ_k` (unwrapped) and its gradient; `None` when the two
+    /// positions coincide (or the state is not finite), where the bearing has no derivative.
+    pub fn direction_model(state: &SVector<f64, 6>) -> Option<(f64, SVector<f64, 6>)> {
+        let (wx, wy) = (state[0] - state[3], state[1] - state[4]);
+        let d2 = wx * wx + wy * wy;
+        if !(d2 > 0.0 && d2.is_finite() && state[5].is_finite()) {
+            return None;
+        }
+        let (gx, gy) = (-wy / d2, wx / d2);
+        let h = V6::from_column_slice(&[gx, gy, 0.0, -gx, -gy, -1.0]);
+        Some((wy.atan2(wx) - state[5], h))
+    }
+
+    /// Gated scalar EKF update with a wrapped `innovation`, gradient `h` and variance `r`.
+    fn scalar_update(&mut self, innovation: f64, h: &V6, r: f64) -> UpdateOutcome {
         let ph = self.p * h;
         let s = h.dot(&ph) + r;
         let nis = innovation * innovation / s;
