@@ -7,6 +7,7 @@
 //! `NIS = νᵀ S⁻¹ ν` exceeds a threshold (e.g. a χ² quantile, see [`super::chi2`]) the
 //! measurement is rejected and the state left unchanged.
 
+use super::ekf::ExtendedKalmanFilter;
 use crate::error::SlamError;
 use nalgebra::{SMatrix, SVector};
 
@@ -93,31 +94,28 @@ pub(crate) fn kalman_update<const N: usize, const M: usize>(
     })
 }
 
-/// Linear Kalman filter with an `N`-dimensional state.
+/// Linear Kalman filter with an `N`-dimensional state: the [`ExtendedKalmanFilter`] with linear
+/// models `f(x) = F x + B u`, `h(x) = H x` (whose Jacobians are `F` and `H`), so the predict and
+/// update arithmetic exists once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KalmanFilter<const N: usize> {
-    x: SVector<f64, N>,
-    p: SMatrix<f64, N, N>,
+    ekf: ExtendedKalmanFilter<N>,
 }
 
 impl<const N: usize> KalmanFilter<N> {
     /// Filter with initial mean `x0` and covariance `p0` (finite, symmetric, PSD).
     pub fn new(x0: SVector<f64, N>, p0: SMatrix<f64, N, N>) -> Result<Self, SlamError> {
-        if !x0.iter().all(|v| v.is_finite()) {
-            return Err(SlamError::NonFinite("initial state"));
-        }
-        check_cov(&p0, "initial covariance")?;
-        Ok(Self { x: x0, p: p0 })
+        ExtendedKalmanFilter::new(x0, p0).map(|ekf| Self { ekf })
     }
 
     /// State mean.
     pub fn state(&self) -> &SVector<f64, N> {
-        &self.x
+        self.ekf.state()
     }
 
     /// State covariance.
     pub fn covariance(&self) -> &SMatrix<f64, N, N> {
-        &self.p
+        self.ekf.covariance()
     }
 
     /// Prediction without input: `x = F x`, `P = F P Fᵀ + Q`.
@@ -134,7 +132,8 @@ impl<const N: usize> KalmanFilter<N> {
         )
     }
 
-    /// Prediction with input (Eq 3.14–3.15): `x = F x + B u`, `P = F P Fᵀ + Q`.
+    /// Prediction with input (Eq 3.14–3.15): `x = F x + B u`, `P = F P Fᵀ + Q`. On error (a
+    /// non-finite model, an invalid `Q` or a non-finite result) the state is unchanged.
     pub fn predict_with_input<const U: usize>(
         &mut self,
         f: &SMatrix<f64, N, N>,
@@ -148,12 +147,7 @@ impl<const N: usize> KalmanFilter<N> {
         {
             return Err(SlamError::NonFinite("prediction model"));
         }
-        check_cov(q, "process covariance Q")?;
-        let x = f * self.x + b * u;
-        let p = f * self.p * f.transpose() + q;
-        self.x = x;
-        self.p = (p + p.transpose()) * 0.5;
-        Ok(())
+        self.ekf.predict(|x| f * x + b * u, |_| *f, q)
     }
 
     /// Update with `z = H x + w`, `w ~ N(0, R)` (Eq 3.16–3.20). With `gate = Some(g)` the
@@ -165,10 +159,6 @@ impl<const N: usize> KalmanFilter<N> {
         r: &SMatrix<f64, M, M>,
         gate: Option<f64>,
     ) -> Result<UpdateReport<N, M>, SlamError> {
-        if !z.iter().all(|v| v.is_finite()) {
-            return Err(SlamError::NonFinite("measurement"));
-        }
-        let nu = z - h * self.x;
-        kalman_update(&mut self.x, &mut self.p, nu, h, r, gate)
+        self.ekf.update(z, |x| h * x, |_| *h, r, gate)
     }
 }
