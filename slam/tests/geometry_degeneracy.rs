@@ -3,13 +3,36 @@
 mod geometry_synth;
 
 use geometry_synth::*;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::geometry::{estimate_two_view, ModelKind, Solver, TwoViewConfig};
 use slam::{Calibration, SlamError};
 
 const TRIALS: usize = 100;
+/// Image noise of every scene here (px).
+const NOISE_PX: f64 = 0.5;
+
+/// `n` correspondences of points 1–4 m deep under the motion (`r`, `t`) in the thesis camera,
+/// [`NOISE_PX`] noise, a fraction `outlier_frac` of outliers.
+fn depth_scene(
+    rng: &mut ChaCha8Rng,
+    r: Matrix3<f64>,
+    t: Vector3<f64>,
+    n: usize,
+    outlier_frac: f64,
+) -> Scene {
+    let (cal, depths) = (Calibration::thesis(), Structure::Depths(1.0, 4.0));
+    make_scene(rng, &cal, r, t, n, NOISE_PX, outlier_frac, depths)
+}
+
+/// The default two-view configuration with RANSAC seed `seed`.
+fn seeded(seed: u64) -> TwoViewConfig {
+    TwoViewConfig {
+        seed,
+        ..Default::default()
+    }
+}
 
 #[test]
 fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
@@ -34,14 +57,13 @@ fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
             r,
             t,
             200,
-            0.5,
+            NOISE_PX,
             0.2,
             Structure::Plane(nrm, d),
         );
         let cfg = TwoViewConfig {
-            seed: trial as u64,
             plane_normal_prior: Some([nrm.x, nrm.y, nrm.z]),
-            ..Default::default()
+            ..seeded(trial as u64)
         };
         let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
         if res.model == ModelKind::Homography {
@@ -59,21 +81,8 @@ fn gric_chooses_h_for_planar_scenes_and_f_for_general_ones() {
     for trial in 0..TRIALS {
         let b = rng.random_range(0.2..0.5);
         let (r, t) = generic_motion(&mut rng, 0.15, b);
-        let s = make_scene(
-            &mut rng,
-            &cal,
-            r,
-            t,
-            200,
-            0.5,
-            0.2,
-            Structure::Depths(1.0, 4.0),
-        );
-        let cfg = TwoViewConfig {
-            seed: trial as u64,
-            ..Default::default()
-        };
-        let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
+        let s = depth_scene(&mut rng, r, t, 200, 0.2);
+        let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &seeded(trial as u64)).unwrap();
         chose_f += (res.model == ModelKind::Fundamental) as usize;
         flagged += res.pure_rotation as usize;
     }
@@ -94,21 +103,8 @@ fn pure_rotation_is_flagged() {
     let mut parallax = Vec::new();
     for trial in 0..TRIALS {
         let r = random_rotation(&mut rng, 0.1);
-        let s = make_scene(
-            &mut rng,
-            &cal,
-            r,
-            Vector3::zeros(),
-            200,
-            0.5,
-            0.2,
-            Structure::Depths(1.0, 4.0),
-        );
-        let cfg = TwoViewConfig {
-            seed: trial as u64,
-            ..Default::default()
-        };
-        let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
+        let s = depth_scene(&mut rng, r, Vector3::zeros(), 200, 0.2);
+        let res = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &seeded(trial as u64)).unwrap();
         parallax.push(res.median_parallax_deg);
         if res.pure_rotation {
             flagged += 1;
@@ -127,16 +123,7 @@ fn adversarial_inputs_give_typed_errors() {
     let cfg = TwoViewConfig::default();
     let mut rng = ChaCha8Rng::seed_from_u64(13);
     let (r, t) = robot_motion(0.1, 0.05);
-    let s = make_scene(
-        &mut rng,
-        &cal,
-        r,
-        t,
-        100,
-        0.5,
-        0.0,
-        Structure::Depths(1.0, 4.0),
-    );
+    let s = depth_scene(&mut rng, r, t, 100, 0.0);
     // Too few.
     for solver in [Solver::EightPointF, Solver::FivePointE, Solver::Gric] {
         let c = TwoViewConfig { solver, ..cfg };
@@ -204,21 +191,11 @@ fn same_input_and_seed_give_identical_output() {
     let cal = Calibration::thesis();
     let mut rng = ChaCha8Rng::seed_from_u64(14);
     let (r, t) = robot_motion(0.08, 0.03);
-    let s = make_scene(
-        &mut rng,
-        &cal,
-        r,
-        t,
-        200,
-        0.5,
-        0.3,
-        Structure::Depths(1.0, 4.0),
-    );
+    let s = depth_scene(&mut rng, r, t, 200, 0.3);
     for solver in [Solver::EightPointF, Solver::FivePointE, Solver::Gric] {
         let cfg = TwoViewConfig {
             solver,
-            seed: 5,
-            ..Default::default()
+            ..seeded(5)
         };
         let a = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();
         let b = estimate_two_view(&s.x1, &s.x2, &cal, &cal, &cfg).unwrap();

@@ -103,6 +103,36 @@ fn ate(est: &[Se2], truth: &[Se2]) -> f64 {
     (s / est.len() as f64).sqrt()
 }
 
+/// Largest coordinate difference (x, y in m, wrapped θ in rad) between two pose sets.
+fn worst_pose_difference(a: &[Se2], b: &[Se2]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| {
+            (a.x - b.x)
+                .abs()
+                .max((a.y - b.y).abs())
+                .max(slam::graph::normalize_angle(a.theta - b.theta).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Adds `d` to coordinate `c` (0: x, 1: y, else θ) of a pose.
+fn bump(p: &mut Se2, c: usize, d: f64) {
+    match c {
+        0 => p.x += d,
+        1 => p.y += d,
+        _ => p.theta += d,
+    }
+}
+
+/// Default solver options with the robust kernel `robust`.
+fn robust_opts(robust: RobustKernel) -> SolverOptions {
+    SolverOptions {
+        robust,
+        ..SolverOptions::default()
+    }
+}
+
 fn opts(method: Method) -> SolverOptions {
     SolverOptions {
         method,
@@ -127,17 +157,7 @@ fn exact_data_is_recovered_to_machine_precision() {
             );
         }
         let r = optimize(&mut g, &opts(method)).expect("solves");
-        let worst = g
-            .poses
-            .iter()
-            .zip(&syn.truth)
-            .map(|(a, b)| {
-                (a.x - b.x)
-                    .abs()
-                    .max((a.y - b.y).abs())
-                    .max(slam::graph::normalize_angle(a.theta - b.theta).abs())
-            })
-            .fold(0.0, f64::max);
+        let worst = worst_pose_difference(&g.poses, &syn.truth);
         println!(
             "{method:?}: exact data, worst pose error {worst:.2e}, chi2 {:.2e}, {} iterations",
             r.chi2_final, r.iterations
@@ -162,17 +182,7 @@ fn noisy_manhattan_recovers_truth_within_noise() {
     let ate_lm = ate(&lm.poses, &syn.truth);
     let dof = 3 * g0.edges.len() - 3 * (g0.poses.len() - 1);
     let ratio = r_lm.chi2_final / dof as f64;
-    let gn_lm = gn
-        .poses
-        .iter()
-        .zip(&lm.poses)
-        .map(|(a, b)| {
-            (a.x - b.x)
-                .abs()
-                .max((a.y - b.y).abs())
-                .max(slam::graph::normalize_angle(a.theta - b.theta).abs())
-        })
-        .fold(0.0, f64::max);
+    let gn_lm = worst_pose_difference(&gn.poses, &lm.poses);
     println!(
         "poses {} edges {} (loops {}): ATE odometry {ate_odo:.4} m -> optimized {ate_lm:.4} m; \
          chi2 {:.1} -> {:.2}, chi2/dof {ratio:.3} (dof {dof}); LM {} it, GN {} it; |GN-LM| {gn_lm:.2e}",
@@ -206,13 +216,8 @@ fn numeric_gradient(g: &PoseGraph) -> Vec<f64> {
         for c in 0..3 {
             let mut gp = g.clone();
             let mut gm = g.clone();
-            let bump = |p: &mut Se2, d: f64| match c {
-                0 => p.x += d,
-                1 => p.y += d,
-                _ => p.theta += d,
-            };
-            bump(&mut gp.poses[k], h);
-            bump(&mut gm.poses[k], -h);
+            bump(&mut gp.poses[k], c, h);
+            bump(&mut gm.poses[k], c, -h);
             out[3 * k + c] = (gp.chi2() - gm.chi2()) / (2.0 * h);
         }
     }
@@ -240,13 +245,8 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
             for c in 0..3 {
                 let mut pp = g.poses.clone();
                 let mut pm = g.poses.clone();
-                let bump = |p: &mut Se2, s: f64| match c {
-                    0 => p.x += s,
-                    1 => p.y += s,
-                    _ => p.theta += s,
-                };
-                bump(&mut pp[node], d);
-                bump(&mut pm[node], -d);
+                bump(&mut pp[node], c, d);
+                bump(&mut pm[node], c, -d);
                 let col =
                     (e.error(&pp[e.from], &pp[e.to]) - e.error(&pm[e.from], &pm[e.to])) / (2.0 * d);
                 for r in 0..3 {
@@ -353,14 +353,7 @@ fn robust_kernels_survive_wrong_loops() {
         RobustKernel::Cauchy(RobustKernel::DEFAULT_CAUCHY),
     ] {
         let mut g = bad.clone();
-        let r = optimize(
-            &mut g,
-            &SolverOptions {
-                robust: kernel,
-                ..SolverOptions::default()
-            },
-        )
-        .expect("robust solve");
+        let r = optimize(&mut g, &robust_opts(kernel)).expect("robust solve");
         let ate_robust = ate(&g.poses, &syn.truth);
         // Every wrong loop ends up (almost) switched off.
         let max_weight = wrong
@@ -387,14 +380,7 @@ fn robust_kernels_survive_wrong_loops() {
         );
         // On the clean graph the kernel costs (almost) nothing.
         let mut g = syn.graph.clone();
-        optimize(
-            &mut g,
-            &SolverOptions {
-                robust: kernel,
-                ..SolverOptions::default()
-            },
-        )
-        .expect("robust solve on clean graph");
+        optimize(&mut g, &robust_opts(kernel)).expect("robust solve on clean graph");
         let ate_robust_clean = ate(&g.poses, &syn.truth);
         println!("{kernel:?} on the clean graph: ATE {ate_robust_clean:.4} m");
         assert!((ate_robust_clean - ate_clean).abs() <= 0.10 * ate_clean);

@@ -9,6 +9,22 @@ use rand_distr::{Distribution, Normal};
 use slam::filter::{mean_nees_bounds, numerical_jacobian, ExtendedKalmanFilter, KalmanFilter};
 use slam::odometry::wrap_angle;
 
+/// Discrete white-noise-acceleration (constant-velocity) model with period `t` (s) and
+/// acceleration noise `sa`: transition F, noise gain g, Q = g gᵀ σ_a², position measurement H.
+fn constant_velocity(
+    t: f64,
+    sa: f64,
+) -> (Matrix2<f64>, Vector2<f64>, Matrix2<f64>, RowVector2<f64>) {
+    let g = Vector2::new(t * t / 2.0, t);
+    let q = g * g.transpose() * (sa * sa);
+    (
+        Matrix2::new(1.0, t, 0.0, 1.0),
+        g,
+        q,
+        RowVector2::new(1.0, 0.0),
+    )
+}
+
 #[test]
 fn scalar_random_walk_reaches_analytic_steady_state() {
     let (q, r) = (0.3, 2.0);
@@ -37,10 +53,7 @@ fn constant_velocity_gain_matches_alpha_beta_steady_state() {
     // Discrete white-noise acceleration model; steady-state gain (α, β/T) with tracking index
     // λ = σ_a T² / σ_r (Kalata; Bar-Shalom et al. §6.5).
     let (t, sa, sr) = (0.1, 0.5, 0.05);
-    let f = Matrix2::new(1.0, t, 0.0, 1.0);
-    let g = Vector2::new(t * t / 2.0, t);
-    let q = g * g.transpose() * (sa * sa);
-    let h = RowVector2::new(1.0, 0.0);
+    let (f, _, q, h) = constant_velocity(t, sa);
     let mut kf = KalmanFilter::<2>::new(Vector2::zeros(), Matrix2::identity() * 100.0).unwrap();
     let mut w = Vector2::zeros();
     for _ in 0..5000 {
@@ -96,10 +109,7 @@ fn static_kf_equals_batch_least_squares() {
 #[test]
 fn constant_velocity_kf_is_consistent_and_gates_outliers() {
     let (t, sa, sr) = (0.1, 0.5, 0.05);
-    let f = Matrix2::new(1.0, t, 0.0, 1.0);
-    let g = Vector2::new(t * t / 2.0, t);
-    let q = g * g.transpose() * (sa * sa);
-    let h = RowVector2::new(1.0, 0.0);
+    let (f, g, q, h) = constant_velocity(t, sa);
     let r = Matrix1::new(sr * sr);
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let na = Normal::new(0.0, sa).unwrap();
@@ -164,6 +174,30 @@ fn unicycle(s: &Vector3<f64>, u: &Vector2<f64>) -> (Vector3<f64>, Matrix3<f64>, 
     (x, f, b)
 }
 
+/// EKF prediction with the unicycle control `u` and process covariance `q`.
+fn predict_unicycle(ekf: &mut ExtendedKalmanFilter<3>, u: &Vector2<f64>, q: &Matrix3<f64>) {
+    ekf.predict(|s| unicycle(s, u).0, |s| unicycle(s, u).1, q)
+        .unwrap();
+}
+
+/// EKF update with the range–bearing measurement `z` of landmark `lm` (bearing residual wrapped).
+fn update_range_bearing(
+    ekf: &mut ExtendedKalmanFilter<3>,
+    lm: &Vector2<f64>,
+    z: &Vector2<f64>,
+    r: &Matrix2<f64>,
+) {
+    ekf.update_with_residual(
+        z,
+        |s| range_bearing(s, lm).0,
+        |s| range_bearing(s, lm).1,
+        r,
+        None,
+        |a, b| Vector2::new(a[0] - b[0], wrap_angle(a[1] - b[1])),
+    )
+    .unwrap();
+}
+
 #[test]
 fn ekf_model_jacobians_match_finite_differences() {
     let lm = Vector2::new(3.0, 1.5);
@@ -211,28 +245,15 @@ fn ekf_range_bearing_localization() {
     let r = Matrix2::new(sr * sr, 0.0, 0.0, sb * sb);
     let qu = Matrix2::new(0.01f64.powi(2), 0.0, 0.0, 0.005f64.powi(2));
     let u = Vector2::new(0.1, 0.05);
-    let resid =
-        |a: &Vector2<f64>, b: &Vector2<f64>| Vector2::new(a[0] - b[0], wrap_angle(a[1] - b[1]));
     // exact
     let mut truth = Vector3::new(0.0, 0.0, 0.0);
     let mut ekf = ExtendedKalmanFilter::<3>::new(truth, Matrix3::identity() * 1e-6).unwrap();
     for _ in 0..100 {
         let (xn, _, b) = unicycle(&truth, &u);
         truth = xn;
-        let q = b * qu * b.transpose();
-        ekf.predict(|s| unicycle(s, &u).0, |s| unicycle(s, &u).1, &q)
-            .unwrap();
+        predict_unicycle(&mut ekf, &u, &(b * qu * b.transpose()));
         for lm in &lms {
-            let z = range_bearing(&truth, lm).0;
-            ekf.update_with_residual(
-                &z,
-                |s| range_bearing(s, lm).0,
-                |s| range_bearing(s, lm).1,
-                &r,
-                None,
-                resid,
-            )
-            .unwrap();
+            update_range_bearing(&mut ekf, lm, &range_bearing(&truth, lm).0, &r);
         }
     }
     let e = ekf.state() - truth;
@@ -256,24 +277,11 @@ fn ekf_range_bearing_localization() {
             let un = u + Vector2::new(0.01 * n01.sample(&mut rng), 0.005 * n01.sample(&mut rng));
             truth = unicycle(&truth, &un).0;
             let b = unicycle(ekf.state(), &u).2;
-            ekf.predict(
-                |s| unicycle(s, &u).0,
-                |s| unicycle(s, &u).1,
-                &(b * qu * b.transpose()),
-            )
-            .unwrap();
+            predict_unicycle(&mut ekf, &u, &(b * qu * b.transpose()));
             for lm in &lms {
                 let z = range_bearing(&truth, lm).0
                     + Vector2::new(sr * n01.sample(&mut rng), sb * n01.sample(&mut rng));
-                ekf.update_with_residual(
-                    &z,
-                    |s| range_bearing(s, lm).0,
-                    |s| range_bearing(s, lm).1,
-                    &r,
-                    None,
-                    resid,
-                )
-                .unwrap();
+                update_range_bearing(&mut ekf, lm, &z, &r);
             }
         }
         let mut e = ekf.state() - truth;

@@ -52,6 +52,16 @@ fn square(g: &RobotGeometry, laps: usize) -> Vec<WheelReading> {
     out
 }
 
+/// The encoder reading of a true window: each wheel speed plus N(0, σ²) RPM (left first).
+fn measured(truth: &WheelReading, rng: &mut ChaCha8Rng) -> WheelReading {
+    let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
+    WheelReading::new(
+        truth.dt_s,
+        truth.left_rpm + enc.sample(rng),
+        truth.right_rpm + enc.sample(rng),
+    )
+}
+
 struct RunStats {
     dr_heading_sq: f64,
     fu_heading_sq: f64,
@@ -69,7 +79,6 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let m = DiffDriveModel::new(g, 0.0).unwrap();
     let noisy = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
     let vo = Normal::new(0.0, SIGMA_VO).unwrap();
     let mut dr = DeadReckoning::new(g, SIGMA_RPM, Pose2::default()).unwrap();
     let mut fu = filter(gate_probability);
@@ -78,11 +87,7 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let (mut injected, mut rej_out, mut rej_in) = (0, 0, 0);
     for (i, rd) in truth_r.iter().enumerate() {
         truth = DiffDriveModel::apply(&truth, &m.increment(rd));
-        let meas = WheelReading::new(
-            rd.dt_s,
-            rd.left_rpm + enc.sample(&mut rng),
-            rd.right_rpm + enc.sample(&mut rng),
-        );
+        let meas = measured(rd, &mut rng);
         dr.update(&meas).unwrap();
         fu.predict_reading(&noisy, &meas).unwrap();
         if (i + 1) % 10 == 0 {
@@ -289,7 +294,6 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
     let (mut nees_naive, mut nees_clone) = (0.0, 0.0);
     for k in 0..runs {
         let mut rng = ChaCha8Rng::seed_from_u64(500 + k);
-        let enc = Normal::new(0.0, SIGMA_RPM).unwrap();
         let vo = Normal::new(0.0, SIGMA_VO).unwrap();
         let mut fu = filter(None);
         let mut naive =
@@ -299,11 +303,7 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
         let mut naive_kf_theta = 0.0;
         for (i, rd) in truth_r.iter().enumerate() {
             truth = DiffDriveModel::apply(&truth, &m0.increment(rd));
-            let meas = WheelReading::new(
-                rd.dt_s,
-                rd.left_rpm + enc.sample(&mut rng),
-                rd.right_rpm + enc.sample(&mut rng),
-            );
+            let meas = measured(rd, &mut rng);
             fu.predict_reading(&m, &meas).unwrap();
             let inc = m.increment(&meas);
             let s = *naive.state();

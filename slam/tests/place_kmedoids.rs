@@ -1,27 +1,12 @@
 //! k-medoids (thesis §3.5.2) on synthetic binary descriptors.
 
+mod common;
+
+use common::{flip, random_desc};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::place::{kmedoids, KMedoidsConfig, KMedoidsResult, PlaceError};
 use slam::{hamming, Descriptor};
-
-fn random_desc(rng: &mut ChaCha8Rng) -> Descriptor {
-    [rng.random(), rng.random(), rng.random(), rng.random()]
-}
-
-/// Flip `n` distinct random bits.
-fn flip(d: &Descriptor, n: usize, rng: &mut ChaCha8Rng) -> Descriptor {
-    let mut out = *d;
-    let mut flipped = Vec::new();
-    while flipped.len() < n {
-        let b: usize = rng.random_range(0..256);
-        if !flipped.contains(&b) {
-            flipped.push(b);
-            out[b / 64] ^= 1 << (b % 64);
-        }
-    }
-    out
-}
 
 /// `k` random centres, `m` members each within ≤ `radius` bits; returns (data, true labels).
 fn clusters(k: usize, m: usize, radius: usize, seed: u64) -> (Vec<Descriptor>, Vec<usize>) {

@@ -1,26 +1,12 @@
 //! Vocabulary tree (thesis §5.4): descent, IDF, file format.
 
+mod common;
+
+use common::{flip, random_desc};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::place::{PlaceError, VocabConfig, Vocabulary};
 use slam::Descriptor;
-
-fn random_desc(rng: &mut ChaCha8Rng) -> Descriptor {
-    [rng.random(), rng.random(), rng.random(), rng.random()]
-}
-
-fn flip(d: &Descriptor, n: usize, rng: &mut ChaCha8Rng) -> Descriptor {
-    let mut out = *d;
-    let mut flipped = Vec::new();
-    while flipped.len() < n {
-        let b: usize = rng.random_range(0..256);
-        if !flipped.contains(&b) {
-            flipped.push(b);
-            out[b / 64] ^= 1 << (b % 64);
-        }
-    }
-    out
-}
 
 /// Two-level synthetic structure: 10 random top centres, 10 sub-centres each (24 bits away),
 /// `m` members per sub-centre within ≤ 3 bits. Returns (sub-centres, members per sub-centre).
