@@ -164,24 +164,17 @@ fn json_ate_equals_an_independent_computation_from_the_tum_files() {
     let rep = report(&rec, 10);
     let dir = std::env::temp_dir().join(format!("vslam-twin-gate6-{}", std::process::id()));
     twin::cmd::run::write_outputs(&dir, &rec, &rep).expect("outputs");
-    let read = |name: &str| -> Vec<(f64, f64, f64)> {
-        std::fs::read_to_string(dir.join(name))
-            .expect("tum file")
-            .lines()
-            .filter(|l| !l.starts_with('#'))
-            .map(|l| {
-                let v: Vec<f64> = l.split(' ').map(|x| x.parse().expect("number")).collect();
-                (v[0], v[1], v[2])
-            })
-            .collect()
+    let read = |name: &str| {
+        let file = std::fs::File::open(dir.join(name)).expect("tum file");
+        twin::tum::read_tum(std::io::BufReader::new(file)).expect("tum poses")
     };
     let gt = read("groundtruth.txt");
     let est = read("estimate.txt");
     assert_eq!(gt.len(), est.len());
     let mut s = 0.0;
     for (g, e) in gt.iter().zip(&est) {
-        assert_eq!(g.0, e.0, "timestamps associate exactly");
-        s += (g.1 - e.1).powi(2) + (g.2 - e.2).powi(2);
+        assert_eq!(g.t_s, e.t_s, "timestamps associate exactly");
+        s += (g.x - e.x).powi(2) + (g.y - e.y).powi(2);
     }
     let ate = (s / gt.len() as f64).sqrt();
     let json: serde_json::Value =

@@ -6,13 +6,14 @@
 //! timestamps, so their association is exact.
 
 use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::io::{BufReader, BufWriter, Write};
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Vector3};
 
 use super::{ExportFrame, FormatWriter};
+use crate::tum::read_tum;
 
 /// Depth scale of TUM depth PNGs, units per metre.
 pub const DEPTH_SCALE: f64 = 5000.0;
@@ -99,35 +100,16 @@ impl FormatWriter for TumWriter {
     }
 }
 
-/// Reads a TUM trajectory file: (timestamp, pose) per line, comments skipped.
+/// Reads a TUM trajectory file: (timestamp, pose) per line, comments skipped; the lines are
+/// parsed by the project's one TUM reader, [`crate::tum::read_tum`] (8 finite numbers a line).
 pub fn read_trajectory(path: &Path) -> Result<Vec<(f64, Isometry3<f64>)>> {
-    let text = fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split_whitespace()
-            .map(|x| x.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .with_context(|| format!("{}:{}: bad number", path.display(), i + 1))?;
-        if v.len() != 8 {
-            anyhow::bail!(
-                "{}:{}: expected 8 fields, found {}",
-                path.display(),
-                i + 1,
-                v.len()
-            );
-        }
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(v[7], v[4], v[5], v[6]));
-        out.push((
-            v[0],
-            Isometry3::from_parts(Translation3::new(v[1], v[2], v[3]), q),
-        ));
-    }
-    Ok(out)
+    let context = || format!("reading {}", path.display());
+    let poses =
+        read_tum(BufReader::new(File::open(path).with_context(context)?)).with_context(context)?;
+    poses
+        .iter()
+        .map(|p| Ok((p.t_s, p.isometry().with_context(context)?)))
+        .collect()
 }
 
 /// Reads `rgb.txt` / `depth.txt`: (timestamp, relative file name).
