@@ -12,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use sim::camera_model::camera_pose_in_world;
 use sim::scenario::Scenario;
 
-use super::{ns, ExportFrame, FormatWriter};
+use super::{ns, write_gray, ExportFrame, FormatWriter};
 
 /// Writes the EuRoC layout.
 pub struct EurocWriter {
@@ -106,12 +106,7 @@ impl FormatWriter for EurocWriter {
     fn frame(&mut self, f: &ExportFrame, img: &sim::render::RenderedFrame) -> Result<()> {
         let t = ns(f.t_s);
         let name = format!("{t}.png");
-        sim::image_io::write_gray_png(
-            &self.cam_dir.join("data").join(&name),
-            img.width,
-            img.height,
-            &img.gray,
-        )?;
+        write_gray(&self.cam_dir.join("data").join(&name), img)?;
         writeln!(self.cam_csv, "{t},{name}")?;
         let (x, y, th) = f.body;
         let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th);

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use nalgebra::{Isometry3, Matrix3x4};
 use slam::Calibration;
 
-use super::{ExportFrame, FormatWriter};
+use super::{write_gray, ExportFrame, FormatWriter};
 
 /// Writes the KITTI layout.
 pub struct KittiWriter {
@@ -74,7 +74,7 @@ impl FormatWriter for KittiWriter {
         writeln!(self.poses, "{}", pose_line(&rel))?;
         writeln!(self.times, "{:e}", f.t_s)?;
         let name = format!("{:06}.png", self.count);
-        sim::image_io::write_gray_png(&self.img_dir.join(name), img.width, img.height, &img.gray)?;
+        write_gray(&self.img_dir.join(name), img)?;
         self.count += 1;
         Ok(())
     }

@@ -52,6 +52,12 @@ pub fn ns(t_s: f64) -> u64 {
     (t_s * 1e9).round() as u64
 }
 
+/// Writes a rendered frame's gray image as an 8-bit PNG at `path` (every format's camera images).
+pub(crate) fn write_gray(path: &Path, img: &sim::render::RenderedFrame) -> Result<()> {
+    sim::image_io::write_gray_png(path, img.width, img.height, &img.gray)?;
+    Ok(())
+}
+
 /// A temporary directory next to `target`, renamed onto it by [`Staging::commit`].
 pub struct Staging {
     tmp: PathBuf,

@@ -12,7 +12,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use nalgebra::{Isometry3, Vector3};
 
-use super::{ExportFrame, FormatWriter};
+use super::{write_gray, ExportFrame, FormatWriter};
 use crate::tum::read_tum;
 
 /// Depth scale of TUM depth PNGs, units per metre.
@@ -69,12 +69,7 @@ impl FormatWriter for TumWriter {
     fn frame(&mut self, f: &ExportFrame, img: &sim::render::RenderedFrame) -> Result<()> {
         let stamp = format!("{:.6}", f.t_s);
         let name = format!("{stamp}.png");
-        sim::image_io::write_gray_png(
-            &self.dir.join("rgb").join(&name),
-            img.width,
-            img.height,
-            &img.gray,
-        )?;
+        write_gray(&self.dir.join("rgb").join(&name), img)?;
         sim::image_io::write_depth_png(
             &self.dir.join("depth").join(&name),
             img.width,
