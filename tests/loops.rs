@@ -48,7 +48,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// baseline), loops on the fused graph (the system's default), and loops on the thesis's §5.6
 /// VO graph (whose baseline is the VO path, as in the thesis's 10.33 → 4.80 cm).
 #[test]
-#[ignore = "loop-closure issue open: the revisit is closed on 4 of 5 seeds and no longer hurts (fused median 0.85 → 0.80 cm, VO graph 3.16 → 2.43 cm) but does not halve the ATE; with true loop measurements injected the fused graph reached only 0.58×"]
+#[ignore = "loop-closure issue open: the revisit is closed on all 5 seeds and helps (fused median 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm) but does not halve the ATE; with true loop measurements injected the fused graph reached only 0.58×"]
 fn thesis_square_closes_its_loop() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());

@@ -62,8 +62,17 @@ pub struct VslamConfig {
     pub frontend: FrontendConfig,
     /// Fuse the visual heading changes (false: the fused estimate is the odometry).
     pub fuse: bool,
-    /// σ of a visual heading change, degrees.
+    /// σ of a visual heading change, degrees (σ₀ below).
     pub vo_heading_sigma_deg: f64,
+    /// … plus this fraction of the heading change itself (a turn's VO heading error grows with
+    /// the rotation): σ² = σ₀² + (k·|Δθ|)². Defaults σ₀ 0.03°, k 0.01 from the thesis square's
+    /// 380 keyframe steps over 5 seeds: the VO heading error had σ 0.022° between keyframes
+    /// while driving and 0.12° over the 12° steps of a turn.
+    pub vo_heading_sigma_rel: f64,
+    /// σ of the VO translation direction, degrees: the lateral error of a VO step is its length
+    /// times this (thesis square, 252 driving keyframe steps: 4.9 mm lateral per 79 mm step,
+    /// 3.6°). Used for the VO graph's step covariance ([`GraphOdometry::Vo`]).
+    pub vo_direction_sigma_deg: f64,
     /// χ² gate of the visual update (1 DOF).
     pub gate_chi2: f64,
     /// A visual rotation tilted more than this out of the floor plane is rejected, degrees.
@@ -89,7 +98,9 @@ impl Default for VslamConfig {
             mount: CameraMount::default(),
             frontend: FrontendConfig::default(),
             fuse: true,
-            vo_heading_sigma_deg: 0.3,
+            vo_heading_sigma_deg: 0.03,
+            vo_heading_sigma_rel: 0.01,
+            vo_direction_sigma_deg: 3.6,
             gate_chi2: 10.83,
             max_tilt_deg: 5.0,
             encoder_scale: true,
@@ -226,6 +237,10 @@ pub struct Vslam {
     visual_step: bool,
     /// The last processed frame was a keyframe.
     last_was_keyframe: bool,
+    /// The last visual heading change, radians.
+    last_vo_dtheta: f64,
+    /// The last VO step's translation when it took the VO direction (zero for pure rotation).
+    last_vo_step: Vector3<f64>,
 }
 
 struct PendingPairs {
@@ -256,9 +271,13 @@ impl Vslam {
                 });
             }
         }
-        if !(cfg.encoder_sigma_rpm >= 0.0 && cfg.vo_heading_sigma_deg > 0.0) {
+        if !(cfg.encoder_sigma_rpm >= 0.0
+            && cfg.vo_heading_sigma_deg > 0.0
+            && cfg.vo_heading_sigma_rel >= 0.0
+            && cfg.vo_direction_sigma_deg >= 0.0)
+        {
             return Err(SlamError::InvalidParameter {
-                name: "encoder_sigma_rpm/vo_heading_sigma_deg",
+                name: "encoder_sigma_rpm/vo_heading_sigma_deg/vo_heading_sigma_rel/vo_direction_sigma_deg",
                 reason: "σ must be non-negative (encoders) and positive (VO)".into(),
             });
         }
@@ -288,6 +307,8 @@ impl Vslam {
             last_loop: None,
             visual_step: false,
             last_was_keyframe: false,
+            last_vo_dtheta: 0.0,
+            last_vo_step: Vector3::zeros(),
             pending_pairs: None,
             stereo: None,
         })
@@ -433,6 +454,12 @@ impl Vslam {
         }
     }
 
+    /// Variance of a visual heading change `dtheta_rad` (see `vo_heading_sigma_rel`).
+    fn vo_heading_variance(&self, dtheta_rad: f64) -> f64 {
+        self.cfg.vo_heading_sigma_deg.to_radians().powi(2)
+            + (self.cfg.vo_heading_sigma_rel * dtheta_rad).powi(2)
+    }
+
     /// The current pose of the odometry the loop graph is built on.
     fn graph_pose(&self) -> Vector3<f64> {
         match self.cfg.loop_closure.odometry {
@@ -452,7 +479,11 @@ impl Vslam {
                         c[(k, 2)] = 0.0;
                         c[(2, k)] = 0.0;
                     }
-                    c[(2, 2)] = self.cfg.vo_heading_sigma_deg.to_radians().powi(2);
+                    c[(2, 2)] = self.vo_heading_variance(self.last_vo_dtheta);
+                    // A translation along the VO direction errs across it.
+                    let (dx, dy) = (self.last_vo_step.x, self.last_vo_step.y);
+                    let n = Vector3::new(-dy, dx, 0.0);
+                    c += n * n.transpose() * self.cfg.vo_direction_sigma_deg.to_radians().powi(2);
                 }
                 c
             }
@@ -517,14 +548,17 @@ impl Vslam {
                             );
                         }
                         let step = if m.pure_rotation || distance < 1e-4 {
+                            self.last_vo_step = Vector3::zeros();
                             Vector3::new(odom_rel.x, odom_rel.y, pm.dtheta_rad)
                         } else {
+                            self.last_vo_step = Vector3::new(pm.dx_m, pm.dy_m, 0.0);
                             Vector3::new(pm.dx_m, pm.dy_m, pm.dtheta_rad)
                         };
                         self.vo_kf = compose(&self.vo_kf, &step);
                         self.visual_step = true;
+                        self.last_vo_dtheta = pm.dtheta_rad;
                         let accepted = if self.cfg.fuse {
-                            let r = self.cfg.vo_heading_sigma_deg.to_radians().powi(2);
+                            let r = self.vo_heading_variance(pm.dtheta_rad);
                             self.fused.update_heading_change(pm.dtheta_rad, r).accepted
                         } else {
                             true
