@@ -77,9 +77,9 @@ impl WindowFit {
     /// covariance: each field independent with σ `sigma_sys` (normalized units),
     /// `Σ + σ_sys² Σ_f δu_f δu_fᵀ`.
     pub fn covariance_with_model_error(&self, sigma_sys: f64) -> Matrix3<f64> {
-        self.sensitivities
-            .iter()
-            .fold(self.cov, |c, s| c + s * s.transpose() * (sigma_sys * sigma_sys))
+        self.sensitivities.iter().fold(self.cov, |c, s| {
+            c + s * s.transpose() * (sigma_sys * sigma_sys)
+        })
     }
 }
 

@@ -266,7 +266,9 @@ fn model_error_sensitivities_match_finite_differences() {
                     q
                 })
                 .collect();
-            refine_window(&m, &u, &p, &moved, SIGMA).expect("fit").motion
+            refine_window(&m, &u, &p, &moved, SIGMA)
+                .expect("fit")
+                .motion
         };
         let fd = (solve(h) - solve(-h)) / (2.0 * h);
         let s = fit.sensitivities[k];
