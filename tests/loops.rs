@@ -44,12 +44,20 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Test 3. Each seed runs one simulation feeding three estimators: no loop closure (the
-/// baseline), loops on the fused graph (the system's default), and loops on the thesis's §5.6
-/// VO graph (whose baseline is the VO path, as in the thesis's 10.33 → 4.80 cm).
-#[test]
-#[ignore = "loop-closure issue open: the revisit is closed on all 5 seeds and helps (fused median 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm) but does not halve the ATE; with true loop measurements injected the fused graph reached only 0.58×"]
-fn thesis_square_closes_its_loop() {
+/// Median ATEs over the thesis square's seeds 1–5, each seed one simulation feeding three
+/// estimators: no loop closure (the baseline), loops on the fused graph (the system's default),
+/// and loops on the thesis's §5.6 VO graph (whose baseline is the VO path, as in the thesis's
+/// 10.33 → 4.80 cm).
+struct SquareResult {
+    fused_before: f64,
+    fused_after: f64,
+    vo_before: f64,
+    vo_after: f64,
+    /// Seeds whose return to the start was not closed on the fused graph.
+    missed: Vec<u64>,
+}
+
+fn thesis_square_runs() -> SquareResult {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());
     let mut missed = Vec::new();
@@ -99,10 +107,56 @@ fn thesis_square_closes_its_loop() {
         vo_before.push(vb);
         vo_after.push(va);
     }
-    let (mb, ma) = (median(before), median(after));
-    let (vb, va) = (median(vo_before), median(vo_after));
-    println!("median ATE: fused {mb:.4} → {ma:.4} m; VO {vb:.4} → {va:.4} m");
-    assert!(missed.is_empty(), "revisit not closed on seeds {missed:?}");
+    let r = SquareResult {
+        fused_before: median(before),
+        fused_after: median(after),
+        vo_before: median(vo_before),
+        vo_after: median(vo_after),
+        missed,
+    };
+    println!(
+        "median ATE: fused {:.4} → {:.4} m; VO {:.4} → {:.4} m",
+        r.fused_before, r.fused_after, r.vo_before, r.vo_after
+    );
+    r
+}
+
+/// What loop closure achieves on the thesis square, guarded against regression: the revisit of
+/// the start is closed on every seed, every loop is a true revisit, and closing improves the
+/// median ATE of both graphs (measured: fused 0.64 → 0.55 cm, VO 3.16 → 2.02 cm).
+#[test]
+fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
+    let r = thesis_square_runs();
+    assert!(
+        r.missed.is_empty(),
+        "revisit not closed on seeds {:?}",
+        r.missed
+    );
+    assert!(
+        r.fused_after < 0.95 * r.fused_before,
+        "fused {} → {}",
+        r.fused_before,
+        r.fused_after
+    );
+    assert!(
+        r.vo_after < 0.8 * r.vo_before,
+        "VO {} → {}",
+        r.vo_before,
+        r.vo_after
+    );
+}
+
+/// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm.
+#[test]
+#[ignore = "loop-closure issue open: not met. Closing helps (fused median 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm), but even true loop measurements injected into the fused graph reach only 0.53 cm (0.84×)"]
+fn thesis_square_closes_its_loop() {
+    let r = thesis_square_runs();
+    assert!(
+        r.missed.is_empty(),
+        "revisit not closed on seeds {:?}",
+        r.missed
+    );
+    let (mb, ma) = (r.fused_before, r.fused_after);
     assert!(ma <= 0.5 * mb, "after {ma} > 0.5 × before {mb}");
     assert!(ma <= 0.015, "after {ma} m > 1.5 cm");
 }
