@@ -99,6 +99,45 @@ pub fn triangulate_pairs(
         .collect()
 }
 
+/// Landmarks of both keyframes of a fused pair: the inlier correspondences `pairs` (feature
+/// indices in keyframe 1 and 2) with their normalized points `n = (n1, n2)`, triangulated with the
+/// metric body motion `u` from 1 to 2 (see [`triangulate_pairs`] for `min_parallax_rad` and
+/// `max_residual`). Returns keyframe 1's landmarks (partner +1) and keyframe 2's (partner −1),
+/// with depth σ from the parallax and the keypoint angle σ `sigma_angle`.
+pub fn pair_landmarks(
+    mount: &CameraMount,
+    u: &Vector3<f64>,
+    pairs: &[(usize, usize)],
+    n: (&[Vector2<f64>], &[Vector2<f64>]),
+    min_parallax_rad: f64,
+    max_residual: f64,
+    sigma_angle: f64,
+) -> (Vec<Landmark>, Vec<Landmark>) {
+    let pts = triangulate_pairs(mount, u, n.0, n.1, min_parallax_rad, max_residual);
+    let c1_t_c2 = camera_motion(mount, u);
+    let (mut forward, mut backward) = (Vec::new(), Vec::new());
+    for (k, (&(a, b), p)) in pairs.iter().zip(pts).enumerate() {
+        if let Some((p_c, parallax)) = p {
+            let q = c1_t_c2.inverse_transform_point(&p_c.into()).coords;
+            forward.push(Landmark {
+                feature: a,
+                p_c,
+                sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                partner_offset: 1,
+                partner_obs: n.1[k],
+            });
+            backward.push(Landmark {
+                feature: b,
+                p_c: q,
+                sigma_depth_m: depth_sigma(q.norm(), parallax, sigma_angle),
+                partner_offset: -1,
+                partner_obs: n.0[k],
+            });
+        }
+    }
+    (forward, backward)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,8 @@
 //! Encoder-scaled monocular visual odometry fused with dead reckoning (thesis §5.5–5.6).
 
+pub mod config;
 pub mod extrinsics;
+pub mod frame;
 pub mod frontend;
 pub mod fusion;
 pub mod landmarks;
@@ -8,6 +10,7 @@ pub mod loop_ba;
 pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
+pub mod se2;
 pub mod stereo_scale;
 pub mod system;
 

@@ -11,205 +11,22 @@
 //! the robot's design values (wheel radius, track, camera mount).
 
 use nalgebra::{Matrix3, Vector3};
-use serde::{Deserialize, Serialize};
 
-use super::extrinsics::{body_motion_from_camera, CameraMount};
-use super::frontend::{extract, relative_motion, FrontendConfig, KeyframeFeatures, LostReason};
+pub use super::config::VslamConfig;
+use super::extrinsics::body_motion_from_camera;
+pub use super::frame::{Frame, FrameResult, Status};
+use super::frontend::{extract, relative_motion, KeyframeFeatures, LostReason};
 use super::fusion::{wrap, HeadingFusion};
-use super::landmarks::{camera_motion, depth_sigma, triangulate_pairs, Landmark};
-use super::loops::{GraphOdometry, LoopCloser, LoopClosureConfig, LoopEvent, Rejections};
+use super::landmarks::pair_landmarks;
+use super::loops::{GraphOdometry, LoopCloser, LoopEvent, Rejections};
 use super::planar::refine_heading;
+pub use super::se2::{between, compose, compose_with_jacobians, invert_with_jacobian};
 use super::stereo_scale::{self, ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
-use crate::geometry::two_view::ModelKind;
 use crate::image::GrayImage;
 pub use crate::odometry::WheelReading;
 use crate::odometry::{DiffDriveModel, RobotGeometry};
-
-/// One input frame: timestamp, image (if the camera produced one) and encoder windows.
-#[derive(Debug, Clone, Copy)]
-pub struct Frame<'a> {
-    /// Timestamp, seconds.
-    pub t_s: f64,
-    /// The camera image.
-    pub image: Option<&'a GrayImage>,
-    /// Encoder windows completed since the previous frame.
-    pub wheels: &'a [WheelReading],
-    /// The right image of a stereo rig (used with [`ScaleSource::Stereo`]).
-    pub right: Option<&'a GrayImage>,
-}
-
-/// Configuration of the VSLAM.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct VslamConfig {
-    /// Every `stride`-th frame is a keyframe (thesis: 10 at 10 Hz → 1 Hz).
-    pub stride: usize,
-    /// An extra keyframe is taken as soon as the encoders say the robot turned this much since
-    /// the last one, degrees (0 disables): at the thesis's 1 Hz an in-place turn sweeps half the
-    /// field of view between keyframes and the views stop overlapping.
-    pub max_keyframe_rotation_deg: f64,
-    /// Nominal wheel radius, metres (thesis: 0.040).
-    pub wheel_radius_m: f64,
-    /// Track width, metres.
-    pub track_m: f64,
-    /// Encoder noise σ per wheel and window, RPM (thesis: 1.144).
-    pub encoder_sigma_rpm: f64,
-    /// Camera mount on the body (design values).
-    pub mount: CameraMount,
-    /// Visual front-end.
-    pub frontend: FrontendConfig,
-    /// Fuse the visual heading changes (false: the fused estimate is the odometry).
-    pub fuse: bool,
-    /// σ of a visual heading change, degrees (σ₀ below).
-    pub vo_heading_sigma_deg: f64,
-    /// … plus this fraction of the heading change itself (a turn's VO heading error grows with
-    /// the rotation): σ² = σ₀² + (k·|Δθ|)². Defaults σ₀ 0.03°, k 0.01 from the thesis square's
-    /// 380 keyframe steps over 5 seeds: the VO heading error had σ 0.022° between keyframes
-    /// while driving and 0.12° over the 12° steps of a turn.
-    pub vo_heading_sigma_rel: f64,
-    /// σ of the VO translation direction, degrees: the lateral error of a VO step is its length
-    /// times this (thesis square, 252 driving keyframe steps: 4.9 mm lateral per 79 mm step,
-    /// 3.6°). Used for the VO graph's step covariance ([`GraphOdometry::Vo`]).
-    pub vo_direction_sigma_deg: f64,
-    /// χ² gate of the visual update (1 DOF).
-    pub gate_chi2: f64,
-    /// A visual rotation tilted more than this out of the floor plane is rejected, degrees.
-    pub max_tilt_deg: f64,
-    /// Scale the VO translation by the encoder distance (false reproduces the thesis's first
-    /// attempt with unit scale per keyframe — a deliberately broken configuration).
-    pub encoder_scale: bool,
-    /// Where the translation length comes from when `encoder_scale` is on (stereo needs a rig,
-    /// see [`Vslam::with_stereo`]; without one the encoders are used).
-    pub scale: ScaleSource,
-    /// Loop closure (active when a vocabulary is given, see [`Vslam::with_vocabulary`]).
-    pub loop_closure: LoopClosureConfig,
-}
-
-impl Default for VslamConfig {
-    fn default() -> Self {
-        VslamConfig {
-            stride: 10,
-            max_keyframe_rotation_deg: 12.0,
-            wheel_radius_m: 0.04,
-            track_m: 0.20,
-            encoder_sigma_rpm: 1.144,
-            mount: CameraMount::default(),
-            frontend: FrontendConfig::default(),
-            fuse: true,
-            vo_heading_sigma_deg: 0.03,
-            vo_heading_sigma_rel: 0.01,
-            vo_direction_sigma_deg: 3.6,
-            gate_chi2: 10.83,
-            max_tilt_deg: 5.0,
-            encoder_scale: true,
-            scale: ScaleSource::Encoders,
-            loop_closure: LoopClosureConfig::default(),
-        }
-    }
-}
-
-/// What happened at a frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Status {
-    /// Not a keyframe: odometry prediction only.
-    Predicted,
-    /// First keyframe: features stored.
-    Initialized,
-    /// Keyframe tracked: the visual estimate was used.
-    Tracking {
-        /// Model chosen by the two-view geometry.
-        model: ModelKind,
-        /// Its inliers.
-        inliers: usize,
-        /// Rotation only (translation from the encoders).
-        pure_rotation: bool,
-    },
-    /// Keyframe not tracked: the estimate fell back to odometry.
-    Lost(LostReason),
-    /// Tracked but the fusion gate rejected the visual heading.
-    Rejected,
-}
-
-/// The estimate after a frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameResult {
-    /// Timestamp, seconds.
-    pub t_s: f64,
-    /// Final estimate (x, y, θ) of the body in the world.
-    pub pose: Vector3<f64>,
-    /// Its covariance.
-    pub cov: Matrix3<f64>,
-    /// Dead-reckoning estimate.
-    pub odometry: Vector3<f64>,
-    /// Covariance of the dead-reckoning estimate (Eq 5.6).
-    pub odometry_cov: Matrix3<f64>,
-    /// Thesis-style VO estimate.
-    pub vo: Vector3<f64>,
-    /// Whether this frame was a keyframe.
-    pub keyframe: bool,
-    /// What happened.
-    pub status: Status,
-    /// The loop closed at this frame, if any.
-    pub loop_closed: Option<LoopEvent>,
-}
-
-/// Composes a body-frame increment onto a pose.
-pub fn compose(p: &Vector3<f64>, u: &Vector3<f64>) -> Vector3<f64> {
-    let (s, c) = p.z.sin_cos();
-    Vector3::new(
-        p.x + c * u.x - s * u.y,
-        p.y + s * u.x + c * u.y,
-        wrap(p.z + u.z),
-    )
-}
-
-/// SE(2) compounding `p ⊕ u` with its Jacobians with respect to p and u.
-pub fn compose_with_jacobians(
-    p: &Vector3<f64>,
-    u: &Vector3<f64>,
-) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
-    let (s, c) = p.z.sin_cos();
-    let jp = Matrix3::new(
-        1.0,
-        0.0,
-        -s * u.x - c * u.y,
-        0.0,
-        1.0,
-        c * u.x - s * u.y,
-        0.0,
-        0.0,
-        1.0,
-    );
-    let ju = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-    (compose(p, u), jp, ju)
-}
-
-/// SE(2) inverse `⊖u = (−R(θ)ᵀ t, −θ)` with its Jacobian with respect to u.
-pub fn invert_with_jacobian(u: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
-    let (s, c) = u.z.sin_cos();
-    let inv = Vector3::new(-c * u.x - s * u.y, s * u.x - c * u.y, wrap(-u.z));
-    let j = Matrix3::new(
-        -c,
-        -s,
-        s * u.x - c * u.y,
-        s,
-        -c,
-        c * u.x + s * u.y,
-        0.0,
-        0.0,
-        -1.0,
-    );
-    (inv, j)
-}
-
-/// The relative motion from `a` to `b` expressed in the frame of `a`.
-pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
-    let (s, c) = a.z.sin_cos();
-    let (dx, dy) = (b.x - a.x, b.y - a.y);
-    Vector3::new(c * dx + s * dy, -s * dx + c * dy, wrap(b.z - a.z))
-}
 
 /// The VSLAM system.
 pub struct Vslam {
@@ -604,38 +421,16 @@ impl Vslam {
             let mut backward = Vec::new();
             if let (Some(pp), Some(prev)) = (pending, lc.nodes().last()) {
                 let u = between(prev, &graph_pose);
-                let min_parallax = lc.config().min_parallax_deg.to_radians();
-                let max_residual = 2.0 / self.cal.fx;
-                let pts = triangulate_pairs(
+                let forward;
+                (forward, backward) = pair_landmarks(
                     &self.cfg.mount,
                     &u,
-                    &pp.n1,
-                    &pp.n2,
-                    min_parallax,
-                    max_residual,
+                    &pp.pairs,
+                    (&pp.n1, &pp.n2),
+                    lc.config().min_parallax_deg.to_radians(),
+                    2.0 / self.cal.fx,
+                    lc.config().keypoint_sigma_px / self.cal.fx,
                 );
-                let c1_t_c2 = camera_motion(&self.cfg.mount, &u);
-                let mut forward = Vec::new();
-                let sigma_angle = lc.config().keypoint_sigma_px / self.cal.fx;
-                for (k, (&(a, b), p)) in pp.pairs.iter().zip(pts).enumerate() {
-                    if let Some((p_c, parallax)) = p {
-                        let q = c1_t_c2.inverse_transform_point(&p_c.into()).coords;
-                        forward.push(Landmark {
-                            feature: a,
-                            p_c,
-                            sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
-                            partner_offset: 1,
-                            partner_obs: pp.n2[k],
-                        });
-                        backward.push(Landmark {
-                            feature: b,
-                            p_c: q,
-                            sigma_depth_m: depth_sigma(q.norm(), parallax, sigma_angle),
-                            partner_offset: -1,
-                            partner_obs: pp.n1[k],
-                        });
-                    }
-                }
                 let last = lc.nodes().len() - 1;
                 lc.add_landmarks(last, forward);
             }

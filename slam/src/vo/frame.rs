@@ -1,0 +1,68 @@
+//! The VSLAM's per-frame input ([`Frame`]) and output ([`FrameResult`], [`Status`]).
+
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::frontend::LostReason;
+use super::loops::LoopEvent;
+use crate::geometry::two_view::ModelKind;
+use crate::image::GrayImage;
+use crate::odometry::WheelReading;
+
+/// One input frame: timestamp, image (if the camera produced one) and encoder windows.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// Timestamp, seconds.
+    pub t_s: f64,
+    /// The camera image.
+    pub image: Option<&'a GrayImage>,
+    /// Encoder windows completed since the previous frame.
+    pub wheels: &'a [WheelReading],
+    /// The right image of a stereo rig (used with [`super::stereo_scale::ScaleSource::Stereo`]).
+    pub right: Option<&'a GrayImage>,
+}
+
+/// What happened at a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    /// Not a keyframe: odometry prediction only.
+    Predicted,
+    /// First keyframe: features stored.
+    Initialized,
+    /// Keyframe tracked: the visual estimate was used.
+    Tracking {
+        /// Model chosen by the two-view geometry.
+        model: ModelKind,
+        /// Its inliers.
+        inliers: usize,
+        /// Rotation only (translation from the encoders).
+        pure_rotation: bool,
+    },
+    /// Keyframe not tracked: the estimate fell back to odometry.
+    Lost(LostReason),
+    /// Tracked but the fusion gate rejected the visual heading.
+    Rejected,
+}
+
+/// The estimate after a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameResult {
+    /// Timestamp, seconds.
+    pub t_s: f64,
+    /// Final estimate (x, y, θ) of the body in the world.
+    pub pose: Vector3<f64>,
+    /// Its covariance.
+    pub cov: Matrix3<f64>,
+    /// Dead-reckoning estimate.
+    pub odometry: Vector3<f64>,
+    /// Covariance of the dead-reckoning estimate (Eq 5.6).
+    pub odometry_cov: Matrix3<f64>,
+    /// Thesis-style VO estimate.
+    pub vo: Vector3<f64>,
+    /// Whether this frame was a keyframe.
+    pub keyframe: bool,
+    /// What happened.
+    pub status: Status,
+    /// The loop closed at this frame, if any.
+    pub loop_closed: Option<LoopEvent>,
+}

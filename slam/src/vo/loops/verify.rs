@@ -1,0 +1,186 @@
+//! Verification of a loop candidate (the gates of the parent module's docs) and the longer-
+//! baseline re-triangulation of keyframe landmarks it relies on.
+
+use nalgebra::{Matrix3, Vector2, Vector3};
+
+use super::LoopCloser;
+use crate::camera::Calibration;
+use crate::features::matching::match_descriptors;
+use crate::vo::extrinsics::CameraMount;
+use crate::vo::frontend::{relative_motion, FrontendConfig};
+use crate::vo::fusion::wrap;
+use crate::vo::landmarks::{depth_sigma, triangulate_pairs, Landmark};
+use crate::vo::loop_ba::{refine_window, PartnerPrior, WindowPoint};
+use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
+use crate::vo::system::between;
+
+impl LoopCloser {
+    /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
+    /// with their graph relative pose (see the module docs of `landmarks`); the reprojection
+    /// check in both views filters the matches.
+    pub(super) fn retriangulate(
+        &mut self,
+        id: usize,
+        cal: &Calibration,
+        frontend: &FrontendConfig,
+        mount: &CameraMount,
+    ) {
+        let span = self.cfg.landmark_span;
+        if span == 0 || id < span {
+            return;
+        }
+        let i = id - span;
+        let u = between(&self.nodes[i], &self.nodes[id]);
+        if u.xy().norm() < self.cfg.min_landmark_baseline_m {
+            return;
+        }
+        let sigma_angle = self.cfg.keypoint_sigma_px / cal.fx;
+        let (a, b) = (&self.features[i], &self.features[id]);
+        let matches = match_descriptors(&a.descriptors, &b.descriptors, &frontend.matching);
+        let n1: Vec<Vector2<f64>> = matches
+            .iter()
+            .map(|m| cal.pixel_to_normalized(a.points_px[m.query]))
+            .collect();
+        let n2: Vec<Vector2<f64>> = matches
+            .iter()
+            .map(|m| cal.pixel_to_normalized(b.points_px[m.train]))
+            .collect();
+        let pts = triangulate_pairs(
+            mount,
+            &u,
+            &n1,
+            &n2,
+            self.cfg.min_parallax_deg.to_radians(),
+            2.0 / cal.fx,
+        );
+        let fresh: Vec<Landmark> = matches
+            .iter()
+            .zip(pts)
+            .zip(&n2)
+            .filter_map(|((m, p), o)| {
+                p.map(|(p_c, parallax)| Landmark {
+                    feature: m.query,
+                    p_c,
+                    sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
+                    partner_offset: span as isize,
+                    partner_obs: *o,
+                })
+            })
+            .collect();
+        if fresh.len() >= self.cfg.min_pnp_inliers {
+            // The longer baseline wins: its landmarks replace the consecutive-pair ones.
+            self.landmarks[i] = fresh;
+        }
+    }
+
+    /// The verification gates of the module docs; the loop pose, its covariance, the PnP
+    /// inliers and the consistency χ².
+    pub(super) fn verify(
+        &mut self,
+        i: usize,
+        j: usize,
+        cal: &Calibration,
+        frontend: &FrontendConfig,
+        mount: &CameraMount,
+    ) -> Option<(Vector3<f64>, Matrix3<f64>, usize, f64)> {
+        let cfg = &self.cfg;
+        let (old, cur) = (&self.features[i], &self.features[j]);
+        let two_view = relative_motion(old, cur, cal, frontend)
+            .ok()
+            .filter(|m| m.inliers >= cfg.min_inliers);
+        let Some(m) = two_view else {
+            self.rejections.epipolar += 1;
+            return None;
+        };
+        // Heading change of the body from the camera rotation.
+        let r_bc = mount.b_t_c().rotation.to_rotation_matrix().into_inner();
+        let r_b = r_bc * m.r.transpose() * r_bc.transpose();
+        let theta0 = r_b[(1, 0)].atan2(r_b[(0, 0)]);
+        // 2D–3D matches: keyframe i's landmarks against keyframe j's keypoints.
+        let lms = &self.landmarks[i];
+        let descs: Vec<_> = lms.iter().map(|l| old.descriptors[l.feature]).collect();
+        let matches = match_descriptors(&descs, &cur.descriptors, &frontend.matching);
+        let pts: Vec<PnpPoint> = matches
+            .iter()
+            .map(|mm| PnpPoint {
+                p_c: lms[mm.query].p_c,
+                sigma_depth_m: lms[mm.query].sigma_depth_m,
+                obs: cal.pixel_to_normalized(cur.points_px[mm.train]),
+            })
+            .collect();
+        let sigma = cfg.keypoint_sigma_px / cal.fx;
+        let pnp = planar_pnp(mount, &pts, theta0, sigma, cfg.pnp_chi2).filter(|p| {
+            p.inliers >= cfg.min_pnp_inliers
+                && p.inliers as f64 >= cfg.min_inlier_ratio * matches.len() as f64
+        });
+        let Some(p) = pnp else {
+            self.rejections.pnp += 1;
+            return None;
+        };
+        // Window refinement of the loop motion, the partner keyframes' motions and the inlier
+        // landmarks' distances (see `loop_ba`: removes the bias of PnP on landmarks
+        // triangulated with the odometry's relative pose).
+        let mut partner_ids: Vec<usize> = Vec::new();
+        let mut window: Vec<WindowPoint> = Vec::new();
+        for &k in &p.inlier_set {
+            let l = &lms[matches[k].query];
+            let Some(node) = i.checked_add_signed(l.partner_offset) else {
+                continue;
+            };
+            if node >= self.nodes.len() || node == i {
+                continue;
+            }
+            let slot = match partner_ids.iter().position(|&q| q == node) {
+                Some(s) => s,
+                None => {
+                    partner_ids.push(node);
+                    partner_ids.len() - 1
+                }
+            };
+            window.push(WindowPoint {
+                ray_i: l.p_c.normalize(),
+                distance_m: l.p_c.norm(),
+                obs_j: pts[k].obs,
+                partner: slot,
+                obs_p: l.partner_obs,
+            });
+        }
+        let priors: Vec<PartnerPrior> = partner_ids
+            .iter()
+            .map(|&q| PartnerPrior {
+                motion: between(&self.nodes[i], &self.nodes[q]),
+                cov: self.relative_covariance(i, q),
+            })
+            .collect();
+        let fit = refine_window(mount, &p.motion, &priors, &window, sigma)
+            .filter(|_| window.len() >= cfg.min_pnp_inliers);
+        let Some(fit) = fit else {
+            self.rejections.pnp += 1;
+            return None;
+        };
+        let (z, cov_pnp) = (
+            fit.motion,
+            fit.covariance_with_model_error(cfg.model_error_px / cal.fx),
+        );
+        let dist = z.xy().norm();
+        if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
+            self.rejections.not_revisit += 1;
+            return None;
+        }
+        let s = cfg.sigma_scale_rel * dist;
+        let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
+        let pred = between(&self.nodes[i], &self.nodes[j]);
+        let mut e = z - pred;
+        e.z = wrap(e.z);
+        let s_tot = self.chain_covariance(i, j) + cov_z;
+        let d2 = s_tot
+            .try_inverse()
+            .map(|si| (e.transpose() * si * e)[0])
+            .unwrap_or(f64::INFINITY);
+        if !(d2 <= cfg.gate_chi2) {
+            self.rejections.inconsistent += 1;
+            return None;
+        }
+        Some((z, cov_z, p.inliers, d2))
+    }
+}
