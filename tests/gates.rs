@@ -185,3 +185,61 @@ fn json_ate_equals_an_independent_computation_from_the_tum_files() {
     assert!((ate - reported).abs() < 1e-6);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The runner renders only the frames an estimator will use. The VSLAM's prediction of its
+/// keyframes (`Vslam::needs_image`) must be exact, and skipping the other frames must change
+/// nothing: the thesis square and the stereo rig (whose right image follows the left) with
+/// every frame rendered, against the skipping runner, bit for bit.
+#[test]
+fn skipping_unused_frames_changes_nothing() {
+    use std::cell::RefCell;
+    use twin::runner::estimator::{Estimate, Estimator, VslamEstimator};
+
+    struct EveryFrame {
+        inner: VslamEstimator,
+        predicted: RefCell<Vec<bool>>,
+        keyframes: Vec<bool>,
+    }
+    impl Estimator for EveryFrame {
+        fn name(&self) -> &str {
+            "every-frame"
+        }
+        fn wants_right_image(&self) -> bool {
+            self.inner.wants_right_image()
+        }
+        fn process(&mut self, frame: &slam::vo::Frame<'_>) -> Estimate {
+            self.predicted
+                .borrow_mut()
+                .push(self.inner.wants_image(frame.wheels));
+            let e = self.inner.process(frame);
+            self.keyframes.push(e.keyframe);
+            e
+        }
+    }
+
+    for name in ["thesis_square.ron", "stereo_square.ron"] {
+        let s = scenario(name);
+        let cfg = slam_config(&s).expect("config");
+        let skipping = run_vslam(s.clone(), &RunOptions::default()).expect("run");
+        let cal = twin::runner::true_calibration(&s);
+        let mut inner = VslamEstimator::new(cfg.clone(), cal, None).expect("vslam");
+        if cfg.scale == slam::vo::stereo_scale::ScaleSource::Stereo {
+            inner = inner.with_stereo(twin::stereo::vo_stereo_scale(&s).expect("rig"));
+        }
+        let mut every = EveryFrame {
+            inner,
+            predicted: RefCell::new(Vec::new()),
+            keyframes: Vec::new(),
+        };
+        let full = twin::runner::run_with(s, &mut every, false).expect("run");
+        let rendered = every.predicted.borrow().iter().filter(|&&p| p).count();
+        println!(
+            "{name}: {} frames, {rendered} needed an image",
+            every.keyframes.len()
+        );
+        assert_eq!(*every.predicted.borrow(), every.keyframes, "{name}: prediction");
+        assert!(rendered < every.keyframes.len() / 2, "{name}: {rendered} images");
+        assert_eq!(skipping.estimate, full.estimate, "{name}: estimates differ");
+        assert_eq!(skipping.keyframe, full.keyframe, "{name}: keyframes differ");
+    }
+}

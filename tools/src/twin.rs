@@ -53,6 +53,13 @@ impl Twin {
 
     /// Advances to the next camera frame; `None` when the motion script is finished.
     pub fn next_frame(&mut self) -> Option<TwinFrame> {
+        self.next_frame_if(|_| true)
+    }
+
+    /// Advances to the next camera frame, rendering it only when `render` says so for its tick
+    /// (the image is `None` otherwise). An image depends only on the pose and the frame index,
+    /// so skipping frames changes none of the others.
+    pub fn next_frame_if(&mut self, render: impl FnOnce(&FrameTick) -> bool) -> Option<TwinFrame> {
         let tick = self.sim.advance_frame()?;
         let w_t_c = camera_pose_in_world(
             tick.truth.x_m,
@@ -60,8 +67,17 @@ impl Twin {
             tick.truth.theta_rad,
             &self.scenario.camera.mount,
         );
-        let image = self.renderer.as_ref().map(|r| r.render(&w_t_c, tick.index));
+        let image = match &self.renderer {
+            Some(r) if render(&tick) => Some(r.render(&w_t_c, tick.index)),
+            _ => None,
+        };
         Some(TwinFrame { tick, w_t_c, image })
+    }
+
+    /// Renders the camera at `w_t_c` as frame `index` (the same image [`Self::next_frame`] gives
+    /// for that frame); `None` without a renderer.
+    pub fn render(&self, w_t_c: &Isometry3<f64>, index: u64) -> Option<RenderedFrame> {
+        self.renderer.as_ref().map(|r| r.render(w_t_c, index))
     }
 
     /// The simulated time so far, seconds.

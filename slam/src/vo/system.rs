@@ -214,26 +214,59 @@ impl Vslam {
         &self.cfg
     }
 
+    /// The odometry increments (Eq 2.30) and their noise Q (Eq 5.6) of the valid readings; a
+    /// corrupt reading is dropped, never propagated as NaN.
+    fn increments<'w>(
+        &'w self,
+        wheels: &'w [WheelReading],
+    ) -> impl Iterator<Item = (Vector3<f64>, Matrix3<f64>)> + 'w {
+        wheels
+            .iter()
+            .filter(|w| {
+                w.dt_s.is_finite()
+                    && w.left_rpm.is_finite()
+                    && w.right_rpm.is_finite()
+                    && w.dt_s >= 0.0
+            })
+            .map(|w| {
+                let inc = self.model.increment(w);
+                let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+                (u, self.model.body_noise(w))
+            })
+    }
+
+    /// Whether the next frame, bringing these encoder windows, will be a keyframe: every
+    /// `stride`-th frame, or once the odometry heading has turned `max_keyframe_rotation_deg`
+    /// since the last keyframe attempt.
+    fn keyframe_due(&self, odometry_heading: f64) -> bool {
+        let turned = wrap(odometry_heading - self.attempt_heading)
+            .abs()
+            .to_degrees();
+        self.frame_index.is_multiple_of(self.cfg.stride as u64)
+            || (self.cfg.max_keyframe_rotation_deg > 0.0
+                && turned >= self.cfg.max_keyframe_rotation_deg)
+    }
+
+    /// Whether [`Self::process`] will use the image of the next frame, which brings `wheels`
+    /// (true exactly when that frame will be a keyframe): a simulation can skip rendering the
+    /// others. The prediction runs the same odometry steps on a copy of the filter.
+    pub fn needs_image(&self, wheels: &[WheelReading]) -> bool {
+        let mut odometry = self.odometry.clone();
+        for (u, q) in self.increments(wheels) {
+            odometry.predict(u, &q);
+        }
+        self.keyframe_due(odometry.pose().z)
+    }
+
     /// Processes one frame.
     pub fn process(&mut self, frame: &Frame<'_>) -> FrameResult {
-        for w in frame.wheels {
-            if !(w.dt_s.is_finite() && w.left_rpm.is_finite() && w.right_rpm.is_finite())
-                || w.dt_s < 0.0
-            {
-                continue; // a corrupt reading is dropped, never propagated as NaN
-            }
-            // Exact arc increment (Eq 2.30) and its noise Q (Eq 5.6) from the odometry model.
-            let inc = self.model.increment(w);
-            let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
-            let q = self.model.body_noise(w);
+        let steps: Vec<_> = self.increments(frame.wheels).collect();
+        for (u, q) in steps {
             self.odometry.predict(u, &q);
             self.fused.predict(u, &q);
         }
         let odom = self.odometry.pose();
-        let turned = wrap(odom.z - self.attempt_heading).abs().to_degrees();
-        let is_keyframe = self.frame_index.is_multiple_of(self.cfg.stride as u64)
-            || (self.cfg.max_keyframe_rotation_deg > 0.0
-                && turned >= self.cfg.max_keyframe_rotation_deg);
+        let is_keyframe = self.keyframe_due(odom.z);
         self.frame_index += 1;
         self.last_was_keyframe = is_keyframe;
         let mut status = Status::Predicted;

@@ -29,6 +29,12 @@ pub trait Estimator {
     fn wants_right_image(&self) -> bool {
         false
     }
+    /// Whether the estimator will use the image of the next frame, which brings these encoder
+    /// windows (the runner renders a frame only when some estimator needs it). The default,
+    /// true, is always safe.
+    fn wants_image(&self, _wheels: &[slam::vo::WheelReading]) -> bool {
+        true
+    }
     /// Called once after the last frame, with that frame's image: an estimator may make it a
     /// final keyframe (the project's VSLAM does when closing loops, so a run that ends mid-turn
     /// still offers its last view).
@@ -96,6 +102,10 @@ impl Estimator for VslamEstimator {
             && self.inner.stereo().is_some()
     }
 
+    fn wants_image(&self, wheels: &[slam::vo::WheelReading]) -> bool {
+        self.inner.needs_image(wheels)
+    }
+
     fn end_of_sequence(&mut self, last_image: Option<&slam::GrayImage>) {
         self.inner.end_of_sequence(last_image);
     }
@@ -141,6 +151,10 @@ impl OdometryEstimator {
 impl Estimator for OdometryEstimator {
     fn name(&self) -> &str {
         "odometry"
+    }
+
+    fn wants_image(&self, _wheels: &[slam::vo::WheelReading]) -> bool {
+        false
     }
 
     fn process(&mut self, frame: &Frame<'_>) -> Estimate {

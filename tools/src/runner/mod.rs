@@ -169,20 +169,7 @@ pub fn run_vslam_shared(
         ests.len(),
         wants_right,
         show_progress,
-        &mut |frame, out| {
-            let timed = |e: &mut VslamEstimator| {
-                let t1 = Instant::now();
-                let r = e.process(frame);
-                (r, t1.elapsed().as_secs_f64())
-            };
-            if ests.len() == 1 {
-                out.clear();
-                out.push(timed(&mut ests[0]));
-            } else {
-                use rayon::prelude::*;
-                ests.par_iter_mut().map(timed).collect_into_vec(out);
-            }
-        },
+        &mut Many(&mut ests),
     )?;
     for (rec, est) in recs.iter_mut().zip(ests.iter_mut()) {
         est.end_of_sequence(last_image.as_ref());
@@ -205,18 +192,7 @@ pub fn run_with(
     show_progress: bool,
 ) -> Result<RunRecord> {
     let wants_right = est.wants_right_image();
-    let (mut recs, last_image) = drive(
-        scenario,
-        1,
-        wants_right,
-        show_progress,
-        &mut |frame, out| {
-            let t1 = Instant::now();
-            let e = est.process(frame);
-            out.clear();
-            out.push((e, t1.elapsed().as_secs_f64()));
-        },
-    )?;
+    let (mut recs, last_image) = drive(scenario, 1, wants_right, show_progress, &mut One(est))?;
     let mut rec = recs.pop().context("no run record")?;
     est.end_of_sequence(last_image.as_ref());
     finish(&mut rec, est);
@@ -238,17 +214,63 @@ fn finish(rec: &mut RunRecord, est: &mut dyn Estimator) {
     }
 }
 
-/// The online loop: simulate and render a frame, hand it to `process`, which returns one
-/// (estimate, estimator seconds) per estimator; one record per estimator, and the last frame's
-/// image (for [`Estimator::end_of_sequence`]).
-type ProcessFn<'a> = dyn FnMut(&Frame<'_>, &mut Vec<(Estimate, f64)>) + 'a;
+/// What the online loop feeds: one or several estimators.
+trait Sink {
+    /// Whether some estimator will use the image of the frame bringing `wheels`.
+    fn wants_image(&self, wheels: &[WheelReading]) -> bool;
+    /// Hands a frame to every estimator: one (estimate, estimator seconds) each, in order.
+    fn process(&mut self, frame: &Frame<'_>, out: &mut Vec<(Estimate, f64)>);
+}
 
+/// The project's VSLAM in several configurations, run in parallel on the rayon pool.
+struct Many<'a>(&'a mut Vec<VslamEstimator>);
+
+impl Sink for Many<'_> {
+    fn wants_image(&self, wheels: &[WheelReading]) -> bool {
+        self.0.iter().any(|e| e.wants_image(wheels))
+    }
+
+    fn process(&mut self, frame: &Frame<'_>, out: &mut Vec<(Estimate, f64)>) {
+        let timed = |e: &mut VslamEstimator| {
+            let t1 = Instant::now();
+            let r = e.process(frame);
+            (r, t1.elapsed().as_secs_f64())
+        };
+        if self.0.len() == 1 {
+            out.clear();
+            out.push(timed(&mut self.0[0]));
+        } else {
+            use rayon::prelude::*;
+            self.0.par_iter_mut().map(timed).collect_into_vec(out);
+        }
+    }
+}
+
+/// Any one estimator.
+struct One<'a>(&'a mut dyn Estimator);
+
+impl Sink for One<'_> {
+    fn wants_image(&self, wheels: &[WheelReading]) -> bool {
+        self.0.wants_image(wheels)
+    }
+
+    fn process(&mut self, frame: &Frame<'_>, out: &mut Vec<(Estimate, f64)>) {
+        let t1 = Instant::now();
+        let e = self.0.process(frame);
+        out.clear();
+        out.push((e, t1.elapsed().as_secs_f64()));
+    }
+}
+
+/// The online loop: simulate a frame, render it (and the stereo rig's right image) only when an
+/// estimator will use it, and hand it to the sink; one record per estimator, and the last
+/// frame's image (rendered at the end if it was skipped) for [`Estimator::end_of_sequence`].
 fn drive(
     scenario: Scenario,
     n: usize,
     wants_right: bool,
     show_progress: bool,
-    process: &mut ProcessFn<'_>,
+    sink: &mut dyn Sink,
 ) -> Result<(Vec<RunRecord>, Option<GrayImage>)> {
     let mut base = RunRecord {
         scenario: scenario.name.clone(),
@@ -277,30 +299,37 @@ fn drive(
     let mut wheels: Vec<WheelReading> = Vec::new();
     let mut estimates: Vec<(Estimate, f64)> = Vec::with_capacity(n);
     let mut last_image = None;
-    loop {
-        let t0 = Instant::now();
-        let Some(f) = twin.next_frame() else { break };
-        base.sim_seconds += t0.elapsed().as_secs_f64();
+    let mut last_view = None;
+    let to_wheels = |tick: &sim::sim::FrameTick, wheels: &mut Vec<WheelReading>| {
         wheels.clear();
         wheels.extend(
-            f.tick
-                .encoders
+            tick.encoders
                 .iter()
                 .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm)),
         );
+    };
+    loop {
+        let t0 = Instant::now();
+        let Some(f) = twin.next_frame_if(|tick| {
+            to_wheels(tick, &mut wheels);
+            sink.wants_image(&wheels)
+        }) else {
+            break;
+        };
+        base.sim_seconds += t0.elapsed().as_secs_f64();
+        to_wheels(&f.tick, &mut wheels);
         let image = match f.image {
             Some(img) => Some(GrayImage::new(w, h, img.gray)?),
             None => None,
         };
-        // The right image of a stereo rig, rendered only for keyframe candidates the estimator
-        // may use (every frame, the turn trigger cannot be predicted here).
-        let right = match &right_renderer {
-            Some((rig, r)) => Some(GrayImage::new(
+        // The right image of a stereo rig, rendered with the left one.
+        let right = match (&right_renderer, &image) {
+            (Some((rig, r)), Some(_)) => Some(GrayImage::new(
                 w,
                 h,
                 r.render(&rig.right_pose(&f.w_t_c), f.tick.index).gray,
             )?),
-            None => None,
+            _ => None,
         };
         let frame = Frame {
             t_s: f.tick.t_s,
@@ -308,8 +337,9 @@ fn drive(
             wheels: &wheels,
             right: right.as_ref(),
         };
-        process(&frame, &mut estimates);
+        sink.process(&frame, &mut estimates);
         last_image = image;
+        last_view = Some((f.w_t_c, f.tick.index));
         if estimates.len() != n {
             bail!(
                 "estimators returned {} estimates for {n} estimators",
@@ -334,6 +364,11 @@ fn drive(
     }
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let (None, Some((w_t_c, index))) = (&last_image, last_view) {
+        if let Some(img) = twin.render(&w_t_c, index) {
+            last_image = Some(GrayImage::new(w, h, img.gray)?);
+        }
     }
     for rec in recs.iter_mut() {
         rec.scenario = base.scenario.clone();
