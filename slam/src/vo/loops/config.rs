@@ -50,7 +50,7 @@ pub struct LoopClosureConfig {
     /// besides keypoint noise, pixels at the image edge ([`super::loop_ba::systematic_fields`]).
     /// 2 px makes the covariance consistent on the thesis square's revisits: mean NEES 2.8
     /// over the 26 revisit candidates that reached the window refinement, against 3 expected
-    /// (noise alone: 9 to 820).
+    /// (noise alone: 9 to 817).
     pub model_error_px: f64,
 }
 
