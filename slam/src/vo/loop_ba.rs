@@ -90,8 +90,10 @@ const FIELD_Y: f64 = 0.3;
 
 /// Smooth systematic error fields over the image (unit amplitude at the image edge, normalized
 /// units): uniform shifts, scales, and the quadratic terms that separate a rotation from a
-/// lateral translation in front of a plane — the terms a small principal-point, focal-length
-/// or distortion error, or a keypoint detector bias, produces and that the noise model misses.
+/// lateral translation in front of a plane — the terms a small principal-point, focal-length or
+/// distortion error, or a keypoint detector bias, would produce. Their sensitivities give the
+/// solution's exposure to whatever the noise model misses (on the thesis square: errors of the
+/// triangulated structure, which act through the same poorly observed direction).
 pub fn systematic_fields(n: &Vector2<f64>) -> [Vector2<f64>; 7] {
     let (x, y) = (n.x / FIELD_X, n.y / FIELD_Y);
     [

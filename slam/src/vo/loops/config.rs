@@ -46,11 +46,13 @@ pub struct LoopClosureConfig {
     pub cauchy_width: f64,
     /// Which odometry the keyframe graph is built on.
     pub odometry: GraphOdometry,
-    /// σ of the smooth systematic image errors a loop measurement's covariance must carry
-    /// besides keypoint noise, pixels at the image edge ([`super::loop_ba::systematic_fields`]).
-    /// 2 px makes the covariance consistent on the thesis square's revisits: mean NEES 2.8
-    /// over the 26 revisit candidates that reached the window refinement, against 3 expected
-    /// (noise alone: 9 to 817).
+    /// σ of smooth image-space error fields ([`super::loop_ba::systematic_fields`], pixels at
+    /// the image edge) that a loop measurement's covariance carries besides keypoint noise,
+    /// standing in for errors the noise model misses. On the thesis square those come from the
+    /// landmark structure, not the images: with rendered depth the same loops are exact to
+    /// 0.3 mm. 2 px makes the covariance consistent there: mean NEES 2.8 over the 26 revisit
+    /// candidates that reached the window refinement, against 3 expected (noise alone: 9 to
+    /// 817).
     pub model_error_px: f64,
 }
 
