@@ -22,6 +22,7 @@
 //! Sub-pixel refinement fits a parabola through the costs at d − 1, d, d + 1:
 //! `d* = d + (C₋ − C₊) / (2 (C₋ − 2C + C₊))`, clamped to ±0.5.
 
+use super::checks::Texture;
 use super::cost::Cost;
 use super::diamond::match_diamond;
 use super::exhaustive::exhaustive;
@@ -150,98 +151,6 @@ pub(crate) struct Geometry {
     pub y_hi: usize,
     pub dmin: i32,
     pub dmax: i32,
-}
-
-/// Block sums of the horizontal gradient magnitude (integral image).
-pub(crate) struct Texture {
-    integral: Vec<u32>,
-    w1: usize,
-    threshold: u32,
-}
-
-impl Texture {
-    pub(crate) fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
-        let (w, h) = (img.width(), img.height());
-        let w1 = w + 1;
-        let mut integral = vec![0u32; w1 * (h + 1)];
-        for y in 0..h {
-            let row = img.row(y);
-            let mut acc = 0u32;
-            for x in 0..w {
-                if x > 0 && x + 1 < w {
-                    acc += row[x + 1].abs_diff(row[x - 1]) as u32;
-                }
-                integral[(y + 1) * w1 + x + 1] = integral[y * w1 + x + 1] + acc;
-            }
-        }
-        let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
-        Texture {
-            integral,
-            w1,
-            threshold,
-        }
-    }
-
-    /// Whether the block centred at (x, y), radius r, is textured enough.
-    #[inline]
-    pub fn ok(&self, x: usize, y: usize, r: usize) -> bool {
-        let (x0, y0, x1, y1) = (x - r, y - r, x + r + 1, y + r + 1);
-        let i = &self.integral;
-        let s = i[y1 * self.w1 + x1] + i[y0 * self.w1 + x0]
-            - i[y0 * self.w1 + x1]
-            - i[y1 * self.w1 + x0];
-        s >= self.threshold
-    }
-}
-
-/// The raw cost a second minimum must exceed for the best cost `c` to be unique.
-#[inline]
-pub(crate) fn uniqueness_bound(cfg: &BlockMatchConfig, c: u32) -> f64 {
-    let floor = cfg.uniqueness_floor as f64 * (cfg.block * cfg.block) as f64;
-    (1.0 + cfg.uniqueness as f64) * c as f64 + floor
-}
-
-/// Range-edge and uniqueness checks (module docs, checks 2 and 3) of the match d with cost `c`,
-/// best cost `second` at least 2 disparities away and costs `cm`/`cp` at d ∓ 1.
-#[inline]
-pub(crate) fn accepted(
-    cfg: &BlockMatchConfig,
-    d: i32,
-    c: u32,
-    second: u32,
-    cm: Option<u32>,
-    cp: Option<u32>,
-) -> bool {
-    d > cfg.min_disp
-        && d < cfg.max_disp - 1
-        && (second as f64) > uniqueness_bound(cfg, c)
-        && cm.is_some()
-        && cp.is_some()
-}
-
-/// Uniqueness, range-edge and sub-pixel logic shared by both searches. `cm`/`cp` are the exact
-/// costs at d − 1 and d + 1. Returns the refined disparity, or `None` when rejected.
-pub(crate) fn refine(
-    cfg: &BlockMatchConfig,
-    d: i32,
-    c: u32,
-    second: u32,
-    cm: Option<u32>,
-    cp: Option<u32>,
-) -> Option<f32> {
-    if !accepted(cfg, d, c, second, cm, cp) {
-        return None;
-    }
-    let (cm, cp) = (cm? as f64, cp? as f64);
-    let c = c as f64;
-    let mut offset = 0.0;
-    if cfg.subpixel {
-        let denom = cm - 2.0 * c + cp;
-        if denom > 0.0 {
-            offset = (0.5 * (cm - cp) / denom).clamp(-0.5, 0.5);
-        }
-    }
-    Some((d as f64 + offset) as f32)
 }
 
 fn validate(

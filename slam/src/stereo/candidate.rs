@@ -3,7 +3,7 @@
 //! arithmetic): from the same candidate of the pixel above (one block row in, one out) or of the
 //! previous pixel of the row (one block column in, one out).
 
-use super::cost::{block_cost, block_cost_down, pixel_cost};
+use super::cost::{pixel_cost, Blocks};
 
 /// Block costs of one reference pixel (x, y). `right_ref = false`: left block (x, y) against
 /// right block (x − d, y + dy); `true`: right block (x, y) against left block (x + d, y − dy).
@@ -31,19 +31,31 @@ impl<const SQ: bool> PixelCost<'_, SQ> {
         ((l.0 as usize, l.1 as usize), (r.0 as usize, r.1 as usize))
     }
 
+    /// The left and right blocks of candidate (d, dy).
+    #[inline(always)]
+    fn blocks(&self, d: i32, dy: i32) -> Blocks<'_> {
+        let (l, r) = self.centres(d, dy);
+        Blocks {
+            left: self.ld,
+            right: self.rd,
+            width: self.w,
+            l,
+            r,
+            radius: self.r,
+        }
+    }
+
     /// Full block cost.
     #[inline]
     pub fn block(&self, d: i32, dy: i32) -> u32 {
-        let (l, r) = self.centres(d, dy);
-        block_cost::<SQ>(self.ld, self.rd, self.w, l, r, self.r)
+        self.blocks(d, dy).cost::<SQ>()
     }
 
     /// Exact cost from the exact cost `prev` of the same candidate at the pixel above (x, y − 1):
     /// both blocks moved one row down (two block rows instead of S).
     #[inline(always)]
     pub fn down(&self, prev: u32, d: i32, dy: i32) -> u32 {
-        let (l, r) = self.centres(d, dy);
-        block_cost_down::<SQ>(self.ld, self.rd, self.w, l, r, self.r, prev)
+        self.blocks(d, dy).cost_down::<SQ>(prev)
     }
 
     /// Cost of one block column at horizontal offset `dx` from the block centres.
@@ -85,14 +97,8 @@ mod tests {
     /// references.
     #[test]
     fn shifted_cost_equals_direct_cost() {
-        let mut state = 12345u32;
-        let mut next = move || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 24) as u8
-        };
         let (w, h) = (60, 30);
-        let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
-        let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        let (left, right) = super::super::cost::random_pair(12345, w * h);
         for right_ref in [false, true] {
             for (d, dy) in [(0, 0), (5, 1), (12, -1), (3, 0)] {
                 let at = |x: usize| PixelCost::<true> {

@@ -118,54 +118,71 @@ unsafe fn row_sse2<const SQ: bool>(a: *const u8, b: *const u8, s: usize) -> u32 
     }
 }
 
-/// Raw cost between the left block centred at (xl, yl) and the right block centred at (xr, yr),
-/// both images `width` wide, block radius `r`. Callers guarantee both blocks lie inside the
-/// images.
-#[inline]
-pub(crate) fn block_cost<const SQ: bool>(
-    left: &[u8],
-    right: &[u8],
-    width: usize,
-    (xl, yl): (usize, usize),
-    (xr, yr): (usize, usize),
-    r: usize,
-) -> u32 {
-    let s = 2 * r + 1;
-    let mut lo = (yl - r) * width + xl - r;
-    let mut ro = (yr - r) * width + xr - r;
-    let mut sum = 0u32;
-    for _ in 0..s {
-        sum += row_cost::<SQ>(left, right, lo, ro, s);
-        lo += width;
-        ro += width;
-    }
-    sum
+/// A left block centred at `l` and a right block centred at `r` (column, row), both of radius
+/// `radius`, in two images `width` wide, row-major. Callers guarantee both blocks lie inside the
+/// images (and, for [`Blocks::cost_down`], the row above them too).
+#[derive(Clone, Copy)]
+pub(crate) struct Blocks<'a> {
+    pub left: &'a [u8],
+    pub right: &'a [u8],
+    pub width: usize,
+    pub l: (usize, usize),
+    pub r: (usize, usize),
+    pub radius: usize,
 }
 
-/// Exact cost of the blocks centred at (xl, yl) and (xr, yr) from the exact cost `prev` of the
-/// blocks one row higher (centres (xl, yl − 1) and (xr, yr − 1)): the bottom row enters, the
-/// row above the block leaves. Integer arithmetic, so the result equals [`block_cost`].
-#[inline(always)]
-pub(crate) fn block_cost_down<const SQ: bool>(
-    left: &[u8],
-    right: &[u8],
-    width: usize,
-    (xl, yl): (usize, usize),
-    (xr, yr): (usize, usize),
-    r: usize,
-    prev: u32,
-) -> u32 {
-    let s = 2 * r + 1;
-    let (lx, rx) = (xl - r, xr - r);
-    let add = row_cost::<SQ>(left, right, (yl + r) * width + lx, (yr + r) * width + rx, s);
-    let sub = row_cost::<SQ>(
-        left,
-        right,
-        (yl - r - 1) * width + lx,
-        (yr - r - 1) * width + rx,
-        s,
-    );
-    prev + add - sub
+impl Blocks<'_> {
+    /// Offsets of the blocks' first column on image row `row_l` of the left image and `row_r` of
+    /// the right one.
+    #[inline(always)]
+    fn row_start(&self, row_l: usize, row_r: usize) -> (usize, usize) {
+        let rad = self.radius;
+        (
+            row_l * self.width + self.l.0 - rad,
+            row_r * self.width + self.r.0 - rad,
+        )
+    }
+
+    /// Raw cost of the two blocks.
+    #[inline]
+    pub fn cost<const SQ: bool>(&self) -> u32 {
+        let (r, s) = (self.radius, 2 * self.radius + 1);
+        let (mut lo, mut ro) = self.row_start(self.l.1 - r, self.r.1 - r);
+        let mut sum = 0u32;
+        for _ in 0..s {
+            sum += row_cost::<SQ>(self.left, self.right, lo, ro, s);
+            lo += self.width;
+            ro += self.width;
+        }
+        sum
+    }
+
+    /// Exact cost of the blocks from the exact cost `prev` of the blocks one row higher (centres
+    /// one row up): the bottom row enters, the row above the block leaves. Integer arithmetic,
+    /// so the result equals [`Blocks::cost`].
+    #[inline(always)]
+    pub fn cost_down<const SQ: bool>(&self, prev: u32) -> u32 {
+        let (r, s) = (self.radius, 2 * self.radius + 1);
+        let (al, ar) = self.row_start(self.l.1 + r, self.r.1 + r);
+        let (sl, sr) = self.row_start(self.l.1 - r - 1, self.r.1 - r - 1);
+        let add = row_cost::<SQ>(self.left, self.right, al, ar, s);
+        let sub = row_cost::<SQ>(self.left, self.right, sl, sr, s);
+        prev + add - sub
+    }
+}
+
+/// Two `n`-pixel test images of uniform random bytes (one linear congruential stream from
+/// `seed`, left image first).
+#[cfg(test)]
+pub(crate) fn random_pair(seed: u32, n: usize) -> (Vec<u8>, Vec<u8>) {
+    let mut state = seed;
+    let mut next = move || {
+        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (state >> 24) as u8
+    };
+    let left: Vec<u8> = (0..n).map(|_| next()).collect();
+    let right: Vec<u8> = (0..n).map(|_| next()).collect();
+    (left, right)
 }
 
 #[cfg(test)]
@@ -177,14 +194,8 @@ mod tests {
     /// one-row-down update equals the direct cost.
     #[test]
     fn block_cost_matches_the_definition() {
-        let mut state = 7u32;
-        let mut next = move || {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (state >> 24) as u8
-        };
         let (w, h) = (40, 40);
-        let left: Vec<u8> = (0..w * h).map(|_| next()).collect();
-        let right: Vec<u8> = (0..w * h).map(|_| next()).collect();
+        let (left, right) = random_pair(7, w * h);
         for r in 1..=9 {
             for (xl, yl, xr, yr) in [
                 (20, 20, 17, 21),
@@ -201,16 +212,21 @@ mod tests {
                         ssd += (a.abs_diff(b) as u32).pow(2);
                     }
                 }
-                let got = block_cost::<false>(&left, &right, w, (xl, yl), (xr, yr), r);
-                assert_eq!(got, sad, "SAD r={r}");
-                let got = block_cost::<true>(&left, &right, w, (xl, yl), (xr, yr), r);
-                assert_eq!(got, ssd, "SSD r={r}");
-                let up = |v: (usize, usize)| (v.0, v.1 - 1);
-                let prev = block_cost::<false>(&left, &right, w, up((xl, yl)), up((xr, yr)), r);
-                let down = block_cost_down::<false>(&left, &right, w, (xl, yl), (xr, yr), r, prev);
+                let blocks = |l: (usize, usize), r_c: (usize, usize)| Blocks {
+                    left: &left,
+                    right: &right,
+                    width: w,
+                    l,
+                    r: r_c,
+                    radius: r,
+                };
+                let here = blocks((xl, yl), (xr, yr));
+                let above = blocks((xl, yl - 1), (xr, yr - 1));
+                assert_eq!(here.cost::<false>(), sad, "SAD r={r}");
+                assert_eq!(here.cost::<true>(), ssd, "SSD r={r}");
+                let down = here.cost_down::<false>(above.cost::<false>());
                 assert_eq!(down, sad, "SAD down r={r}");
-                let prev = block_cost::<true>(&left, &right, w, up((xl, yl)), up((xr, yr)), r);
-                let down = block_cost_down::<true>(&left, &right, w, (xl, yl), (xr, yr), r, prev);
+                let down = here.cost_down::<true>(above.cost::<true>());
                 assert_eq!(down, ssd, "SSD down r={r}");
             }
         }

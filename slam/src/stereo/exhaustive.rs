@@ -8,7 +8,8 @@
 //! the right pixel xr's cost at disparity d is the left cost of pixel xr + d, already in the row's
 //! cost table. The checks and sub-pixel refinement are those of [`super::block_match`].
 
-use super::block_match::{refine, BlockMatchConfig, Disparity, Geometry, Texture};
+use super::block_match::{BlockMatchConfig, Disparity, Geometry};
+use super::checks::{refine, second_best, Minimum, Texture};
 use super::cost::pixel_cost;
 use crate::image::GrayImage;
 
@@ -116,17 +117,16 @@ pub(crate) fn exhaustive<const SQ: bool>(
             }
             let costs = &rowcost[(x - g.x_lo) * nd..(x - g.x_lo + 1) * nd];
             let (kb, cb) = argmin(costs);
-            let second = costs
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| k.abs_diff(kb) >= 2)
-                .map(|(_, &c)| c)
-                .min()
-                .unwrap_or(u32::MAX);
             let d = g.dmax - 1 - kb as i32;
-            let cm = costs.get(kb + 1).copied();
-            let cp = kb.checked_sub(1).map(|k| costs[k]);
-            let Some(value) = refine(cfg, d, cb, second, cm, cp) else {
+            let m = Minimum {
+                d,
+                dy: 0,
+                cost: cb,
+                second: second_best(costs, kb),
+                cm: costs.get(kb + 1).copied(),
+                cp: kb.checked_sub(1).map(|k| costs[k]),
+            };
+            let Some(value) = refine(cfg, &m) else {
                 continue;
             };
             if cfg.lr_check && (right_best[(x as i64 - d as i64) as usize].1 - d).abs() > 1 {

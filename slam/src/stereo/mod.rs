@@ -14,11 +14,13 @@
 //!
 //! Modules: [`triangulate`] (Eq 4.64–4.71), [`rectify`] (Eq 4.108–4.116), [`remap`]
 //! (rectification look-up tables and bilinear resampling), [`essential`] (rectification of an
-//! uncalibrated rig from `E = [t]× R`), [`block_match`], [`exhaustive`] and [`diamond`] (Eq 4.117–4.119,
-//! incremental box sums, diamond search of Zhu and Ma), [`depth`] (Z = f b / d, point clouds).
+//! uncalibrated rig from `E = [t]× R`), [`block_match`], [`cost`], [`exhaustive`] and [`diamond`]
+//! (Eq 4.117–4.119, incremental box sums, diamond search of Zhu and Ma; the per-pixel checks and
+//! the sub-pixel step in `checks`), [`depth`] (Z = f b / d, point clouds).
 
 pub mod block_match;
 mod candidate;
+pub(crate) mod checks;
 pub mod cost;
 pub mod depth;
 pub mod diamond;

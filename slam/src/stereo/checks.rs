@@ -1,0 +1,114 @@
+//! The per-pixel checks and the sub-pixel step shared by both block-matching searches (thesis
+//! §4.3.3; see [`super::block_match`] for the full list):
+//! - texture: the block sum of `|L(x+1,y) − L(x−1,y)|` (an integral image) must reach
+//!   `min_texture · S²`;
+//! - range and uniqueness: the minimum d must not lie on the first or last disparity, and the best
+//!   cost C2 at least 2 disparities away must satisfy `C2 > (1 + uniqueness) · C1 +
+//!   uniqueness_floor · S²`;
+//! - sub-pixel: the parabola through the costs at d − 1, d, d + 1 has its vertex at
+//!   `d* = d + (C₋ − C₊) / (2 (C₋ − 2C + C₊))`, clamped to ±0.5.
+
+use super::block_match::BlockMatchConfig;
+use crate::image::GrayImage;
+
+/// Block sums of the horizontal gradient magnitude (integral image).
+pub(crate) struct Texture {
+    integral: Vec<u32>,
+    w1: usize,
+    threshold: u32,
+}
+
+impl Texture {
+    pub(crate) fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
+        let (w, h) = (img.width(), img.height());
+        let w1 = w + 1;
+        let mut integral = vec![0u32; w1 * (h + 1)];
+        for y in 0..h {
+            let row = img.row(y);
+            let mut acc = 0u32;
+            for x in 0..w {
+                if x > 0 && x + 1 < w {
+                    acc += row[x + 1].abs_diff(row[x - 1]) as u32;
+                }
+                integral[(y + 1) * w1 + x + 1] = integral[y * w1 + x + 1] + acc;
+            }
+        }
+        let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
+        Texture {
+            integral,
+            w1,
+            threshold,
+        }
+    }
+
+    /// Whether the block centred at (x, y), radius r, is textured enough.
+    #[inline]
+    pub fn ok(&self, x: usize, y: usize, r: usize) -> bool {
+        let (x0, y0, x1, y1) = (x - r, y - r, x + r + 1, y + r + 1);
+        let i = &self.integral;
+        let s = i[y1 * self.w1 + x1] + i[y0 * self.w1 + x0]
+            - i[y0 * self.w1 + x1]
+            - i[y1 * self.w1 + x0];
+        s >= self.threshold
+    }
+}
+
+/// The raw cost a second minimum must exceed for the best cost `c` to be unique.
+#[inline]
+pub(crate) fn uniqueness_bound(cfg: &BlockMatchConfig, c: u32) -> f64 {
+    let floor = cfg.uniqueness_floor as f64 * (cfg.block * cfg.block) as f64;
+    (1.0 + cfg.uniqueness as f64) * c as f64 + floor
+}
+
+/// The integer minimum (d, dy) of one pixel's search with what the checks need: its raw cost,
+/// the best raw cost `second` at least 2 disparities away (`u32::MAX` if none) and the exact
+/// costs `cm`/`cp` at d ∓ 1 (when evaluable).
+#[derive(Clone, Copy)]
+pub(crate) struct Minimum {
+    pub d: i32,
+    pub dy: i32,
+    pub cost: u32,
+    pub second: u32,
+    pub cm: Option<u32>,
+    pub cp: Option<u32>,
+}
+
+/// Range-edge and uniqueness checks (module docs, checks 2 and 3) of the minimum `m`.
+#[inline]
+pub(crate) fn accepted(cfg: &BlockMatchConfig, m: &Minimum) -> bool {
+    m.d > cfg.min_disp
+        && m.d < cfg.max_disp - 1
+        && (m.second as f64) > uniqueness_bound(cfg, m.cost)
+        && m.cm.is_some()
+        && m.cp.is_some()
+}
+
+/// Uniqueness, range-edge and sub-pixel logic shared by both searches. Returns the refined
+/// disparity, or `None` when rejected.
+pub(crate) fn refine(cfg: &BlockMatchConfig, m: &Minimum) -> Option<f32> {
+    if !accepted(cfg, m) {
+        return None;
+    }
+    let (cm, cp) = (m.cm? as f64, m.cp? as f64);
+    let c = m.cost as f64;
+    let mut offset = 0.0;
+    if cfg.subpixel {
+        let denom = cm - 2.0 * c + cp;
+        if denom > 0.0 {
+            offset = (0.5 * (cm - cp) / denom).clamp(-0.5, 0.5);
+        }
+    }
+    Some((m.d as f64 + offset) as f32)
+}
+
+/// The cheapest of `costs` at least 2 indices from `best` (`u32::MAX` if none): the second
+/// minimum of the uniqueness check over a contiguous disparity range.
+pub(crate) fn second_best(costs: &[u32], best: usize) -> u32 {
+    costs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| k.abs_diff(best) >= 2)
+        .map(|(_, &c)| c)
+        .min()
+        .unwrap_or(u32::MAX)
+}
