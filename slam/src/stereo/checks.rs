@@ -103,6 +103,7 @@ pub(crate) fn refine(cfg: &BlockMatchConfig, m: &Minimum) -> Option<f32> {
 
 /// The cheapest of `costs` at least 2 indices from `best` (`u32::MAX` if none): the second
 /// minimum of the uniqueness check over a contiguous disparity range.
+#[inline]
 pub(crate) fn second_best(costs: &[u32], best: usize) -> u32 {
     costs
         .iter()

@@ -138,8 +138,8 @@ impl Blocks<'_> {
     fn row_start(&self, row_l: usize, row_r: usize) -> (usize, usize) {
         let rad = self.radius;
         (
-            row_l * self.width + self.l.0 - rad,
-            row_r * self.width + self.r.0 - rad,
+            row_l * self.width + (self.l.0 - rad),
+            row_r * self.width + (self.r.0 - rad),
         )
     }
 

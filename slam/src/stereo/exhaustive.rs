@@ -117,14 +117,17 @@ pub(crate) fn exhaustive<const SQ: bool>(
             }
             let costs = &rowcost[(x - g.x_lo) * nd..(x - g.x_lo + 1) * nd];
             let (kb, cb) = argmin(costs);
+            let second = second_best(costs, kb);
             let d = g.dmax - 1 - kb as i32;
+            let cm = costs.get(kb + 1).copied();
+            let cp = kb.checked_sub(1).map(|k| costs[k]);
             let m = Minimum {
                 d,
                 dy: 0,
                 cost: cb,
-                second: second_best(costs, kb),
-                cm: costs.get(kb + 1).copied(),
-                cp: kb.checked_sub(1).map(|k| costs[k]),
+                second,
+                cm,
+                cp,
             };
             let Some(value) = refine(cfg, &m) else {
                 continue;

@@ -46,7 +46,7 @@ pub(crate) fn match_diamond<const SQ: bool>(
         tex,
         r,
         window: |_| band,
-        at: |x, y| pixel(x, y, false),
+        at: move |x, y| pixel(x, y, false),
     };
     // Right reference: every right pixel a left match can land on; window keeps the left block
     // (xr + d, yr − dy) inside the image.
@@ -146,7 +146,7 @@ pub(crate) fn match_diamond<const SQ: bool>(
                     tex: tex_r,
                     r,
                     window: right_window,
-                    at: |xr, yr| pixel(xr, yr, true),
+                    at: move |xr, yr| pixel(xr, yr, true),
                 };
                 for yr in g.y_lo..g.y_hi {
                     right_pass.search_row(&mut s, &mut rp, yr, |xr, f| {

@@ -87,7 +87,7 @@ where
                 pr.starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
             }
             let seeded = pr.starts.len() as i32 == win.d_hi - win.d_lo;
-            let mut f = s.run(win, &pr.starts, stamp, |_| (self.at)(x, y));
+            let mut f = s.run(win, &pr.starts, stamp, move |_| (self.at)(x, y));
             let mut ok = accept(x, &f);
             if !ok && !seeded {
                 // Rejected from the predictors (e.g. a new surface): search again from a coarse
@@ -97,7 +97,7 @@ where
                 pr.starts.push((f.d, f.dy));
                 pr.starts
                     .extend((win.d_lo..win.d_hi).step_by(RESEED).map(|d| (d, 0)));
-                f = s.run(win, &pr.starts, stamp, |_| (self.at)(x, y));
+                f = s.run(win, &pr.starts, stamp, move |_| (self.at)(x, y));
                 ok = accept(x, &f);
             }
             if ok {

@@ -36,6 +36,8 @@ impl Searcher {
         if win.dy_max == 0 {
             return self.run_1d(win, starts, stamp, at);
         }
+        let ldsp: &[(i32, i32)] = if win.dy_max == 0 { &LDSP[..2] } else { &LDSP };
+        let sdsp: &[(i32, i32)] = if win.dy_max == 0 { &SDSP[..2] } else { &SDSP };
         let mut centre = ((win.d_lo + win.d_hi) / 2, 0);
         let mut cost = u32::MAX;
         for &s in starts {
@@ -50,14 +52,33 @@ impl Searcher {
         }
         // Large diamond until the centre is the minimum (bounded: the cost strictly decreases).
         for _ in 0..(win.d_hi - win.d_lo + 8) {
-            let best = self.step(win, &LDSP, (centre, cost), stamp, &at);
+            let mut best = (centre, cost);
+            for off in ldsp {
+                let p = (centre.0 + off.0, centre.1 + off.1);
+                if win.contains(p) {
+                    let v = self.get(p, &at(p), stamp);
+                    if v < best.1 {
+                        best = (p, v);
+                    }
+                }
+            }
             if best.0 == centre {
                 break;
             }
             (centre, cost) = best;
         }
         // Small diamond once.
-        let ((d, dy), cost) = self.step(win, &SDSP, (centre, cost), stamp, &at);
+        let mut best = (centre, cost);
+        for off in sdsp {
+            let p = (centre.0 + off.0, centre.1 + off.1);
+            if win.contains(p) {
+                let v = self.get(p, &at(p), stamp);
+                if v < best.1 {
+                    best = (p, v);
+                }
+            }
+        }
+        let ((d, dy), cost) = best;
         let mut side = |p: (i32, i32)| win.contains(p).then(|| self.get(p, &at(p), stamp));
         let cm = side((d - 1, dy));
         let cp = side((d + 1, dy));
@@ -69,30 +90,6 @@ impl Searcher {
             cm,
             cp,
         }
-    }
-
-    /// The cheapest (first of equals) of `centre` and the points of `pattern` around it that lie
-    /// in `win`, with its cost.
-    #[inline(always)]
-    fn step<'a, const SQ: bool>(
-        &mut self,
-        win: Window,
-        pattern: &[(i32, i32)],
-        (centre, cost): ((i32, i32), u32),
-        stamp: u32,
-        at: &impl Fn((i32, i32)) -> PixelCost<'a, SQ>,
-    ) -> ((i32, i32), u32) {
-        let mut best = (centre, cost);
-        for off in pattern {
-            let p = (centre.0 + off.0, centre.1 + off.1);
-            if win.contains(p) {
-                let v = self.get(p, &at(p), stamp);
-                if v < best.1 {
-                    best = (p, v);
-                }
-            }
-        }
-        best
     }
 
     /// [`Searcher::run`] for a window of one row (dy = 0): the same pattern points in the same
