@@ -237,8 +237,15 @@ fn skipping_unused_frames_changes_nothing() {
             "{name}: {} frames, {rendered} needed an image",
             every.keyframes.len()
         );
-        assert_eq!(*every.predicted.borrow(), every.keyframes, "{name}: prediction");
-        assert!(rendered < every.keyframes.len() / 2, "{name}: {rendered} images");
+        assert_eq!(
+            *every.predicted.borrow(),
+            every.keyframes,
+            "{name}: prediction"
+        );
+        assert!(
+            rendered < every.keyframes.len() / 2,
+            "{name}: {rendered} images"
+        );
         assert_eq!(skipping.estimate, full.estimate, "{name}: estimates differ");
         assert_eq!(skipping.keyframe, full.keyframe, "{name}: keyframes differ");
     }
