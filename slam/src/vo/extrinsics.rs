@@ -123,6 +123,18 @@ pub fn body_motion_from_camera(
     })
 }
 
+/// A mount off the axle, yawed and pitched: the test fixture of the extrinsics-dependent tests.
+#[cfg(test)]
+pub(crate) fn test_mount() -> CameraMount {
+    CameraMount {
+        x_m: 0.07,
+        y_m: 0.01,
+        z_m: 0.15,
+        yaw_deg: 5.0,
+        pitch_deg: 8.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,13 +162,7 @@ mod tests {
 
     #[test]
     fn recovers_planar_motion_exactly() {
-        let mount = CameraMount {
-            x_m: 0.07,
-            y_m: 0.01,
-            z_m: 0.15,
-            yaw_deg: 5.0,
-            pitch_deg: 8.0,
-        };
+        let mount = test_mount();
         for &(dx, dy, dth) in &[
             (0.084, 0.0, 0.0),
             (0.05, 0.01, 0.2),

@@ -136,13 +136,7 @@ fn lateral_motion_scale_from_two_stereo_views() {
 
 #[test]
 fn body_distance_inverts_the_encoder_scale_choice() {
-    let mount = CameraMount {
-        x_m: 0.07,
-        y_m: 0.01,
-        z_m: 0.15,
-        yaw_deg: 5.0,
-        pitch_deg: 8.0,
-    };
+    let mount = crate::vo::extrinsics::test_mount();
     for &(dx, dy, dth) in &[(0.084, 0.0, 0.0), (0.05, 0.01, 0.2), (0.1, -0.02, -0.3)] {
         let b_t_c = mount.b_t_c();
         let b1_t_b2 = Isometry3::from_parts(
