@@ -11,7 +11,7 @@ use slam::vo::loops::GraphOdometry;
 use slam::vo::system::between;
 use slam::vo::Status;
 use twin::runner::report::{ate_rmse, truth_in_start_frame};
-use twin::runner::{run_vslam, run_vslam_shared, RunOptions, RunRecord};
+use twin::runner::{run_vslam_shared, RunOptions, RunRecord};
 
 fn scenario(name: &str) -> sim::scenario::Scenario {
     let s = sim::scenario::Scenario::from_path(
@@ -146,9 +146,15 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
     );
 }
 
-/// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm.
+/// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm. Not met, and
+/// not reachable in this experiment: the square is revisited once, at its end, and what drift is
+/// left is mostly a position random walk. Per keyframe step over seeds 1–5: the VO errs 4.7 mm
+/// across each 81 mm step, independently (NEES 2.4); the fused estimate 1.0 mm along it, plus
+/// 0.11° per turning step (NEES 2.2). One exact loop on a position random walk leaves
+/// √((N − 1)/3N) ≈ 0.57 of its RMS (`graph_single_loop`). Measured with the true relative pose
+/// injected as the loop (1 mm, 0.06°): fused 0.84×, VO graph 0.61×.
 #[test]
-#[ignore = "loop-closure issue open: not met. Closing helps (fused median 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm), but even true loop measurements injected into the fused graph reach only 0.53 cm (0.84×)"]
+#[ignore = "loop-closure issue: not reachable here. One end revisit of a position random walk leaves ≥ 0.57× (graph_single_loop); true loops injected reach fused 0.84×, VO graph 0.61×; real loops fused 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm"]
 fn thesis_square_closes_its_loop() {
     let r = thesis_square_runs();
     assert!(
@@ -196,8 +202,10 @@ fn overlaps(a: &Isometry3<f64>, b: &Isometry3<f64>, d: f64, deg: f64) -> bool {
 #[test]
 fn corridor_loop_detection_precision_and_recall() {
     let s = scenario("corridor_loop.ron");
-    let opts = with_loops(&s, None);
-    let rec: RunRecord = run_vslam(s, &opts).expect("run");
+    let cal = twin::runner::true_calibration(&s);
+    let loops = with_loops(&s, None).slam.expect("config");
+    let recs = run_vslam_shared(s, &[(cal, loops)], false).expect("run");
+    let rec: &RunRecord = &recs[0];
     println!(
         "corridor_loop: candidates refused {:?}",
         rec.loop_rejections
@@ -258,4 +266,43 @@ fn corridor_loop_detection_precision_and_recall() {
     );
     assert_eq!(precision, 1.0, "a wrong loop was accepted");
     assert!(recall >= 0.8, "recall {recall}");
+}
+
+/// Closing the corridor loop removes most of its drift. This 24 m loop drifts mostly in heading
+/// (its fused estimate leaves the start 17–45 cm off), and the 3 m of the first side driven
+/// again at the end give some 25 loops that pin the end pose and heading: the case where one
+/// revisit at the end corrects most of a path, unlike the thesis square's lateral random walk
+/// (`slam/tests/graph_single_loop.rs` derives both). Median over seeds 1–5.
+#[test]
+fn corridor_loop_closing_removes_most_of_the_drift() {
+    let (mut before, mut after) = (Vec::new(), Vec::new());
+    for seed in 1..=5u64 {
+        let mut s = scenario("corridor_loop.ron");
+        s.seed = seed;
+        let cal = twin::runner::true_calibration(&s);
+        let base = twin::runner::slam_config(&s).expect("config");
+        let loops = with_loops(&s, None).slam.expect("config");
+        let recs = run_vslam_shared(s, &[(cal, base), (cal, loops)], false).expect("run");
+        let truth = truth_in_start_frame(&recs[0].truth);
+        let (b, a) = (
+            ate_rmse(&recs[0].estimate, &truth),
+            ate_rmse(&recs[1].estimate, &truth),
+        );
+        println!(
+            "corridor_loop seed {seed}: ATE {:.2} cm without loop closure, {:.2} cm with ({} loops)",
+            100.0 * b,
+            100.0 * a,
+            recs[1].loops.len()
+        );
+        before.push(b);
+        after.push(a);
+    }
+    let (mb, ma) = (median(before), median(after));
+    println!(
+        "corridor_loop median ATE: {:.2} → {:.2} cm ({:.2}×)",
+        100.0 * mb,
+        100.0 * ma,
+        ma / mb
+    );
+    assert!(ma <= 0.5 * mb, "median ATE {mb} → {ma} m");
 }
