@@ -54,11 +54,16 @@ impl Se2 {
         [r[0] + self.x, r[1] + self.y]
     }
 
-    /// Composition `self ⊕ other = self · other`.
+    /// Composition `self ⊕ other = self · other` (Eq 2.30's compounding of a body-frame
+    /// increment `other` onto the pose `self`).
     #[inline]
     pub fn compose(&self, other: &Se2) -> Se2 {
-        let [x, y] = self.transform_point([other.x, other.y]);
-        Se2::new(x, y, self.theta + other.theta)
+        let (c, s) = self.cos_sin();
+        Se2::new(
+            self.x + c * other.x - s * other.y,
+            self.y + s * other.x + c * other.y,
+            self.theta + other.theta,
+        )
     }
 
     /// The inverse transform `self⁻¹ = (−Rᵀ t, −θ)`.
@@ -84,6 +89,25 @@ impl Se2 {
     /// True when all three components are finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    }
+}
+
+/// A pose vector `(x, y, θ)`, θ taken as given (not re-normalized: wrapping is not bitwise
+/// idempotent, and a pose already in (−π, π] must convert exactly).
+impl From<nalgebra::Vector3<f64>> for Se2 {
+    fn from(v: nalgebra::Vector3<f64>) -> Self {
+        Se2 {
+            x: v.x,
+            y: v.y,
+            theta: v.z,
+        }
+    }
+}
+
+/// The pose as the vector `(x, y, θ)`.
+impl From<Se2> for nalgebra::Vector3<f64> {
+    fn from(p: Se2) -> Self {
+        nalgebra::Vector3::new(p.x, p.y, p.theta)
     }
 }
 
