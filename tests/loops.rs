@@ -268,11 +268,11 @@ fn corridor_loop_detection_precision_and_recall() {
     assert!(recall >= 0.8, "recall {recall}");
 }
 
-/// Closing the corridor loop removes most of its drift. This 24 m loop drifts mostly in heading
-/// (its fused estimate leaves the start 17–45 cm off), and the 3 m of the first side driven
-/// again at the end give some 25 loops that pin the end pose and heading: the case where one
-/// revisit at the end corrects most of a path, unlike the thesis square's lateral random walk
-/// (`slam/tests/graph_single_loop.rs` derives both). Median over seeds 1–5.
+/// Closing the corridor loop removes most of its drift. Without loops the fused estimate of
+/// this 24 m loop ends 29–54 cm off; the 3 m of the first side driven again at the end give some
+/// 25 loops that pin the end pose and heading. The measured 0.14× is below anything one end
+/// revisit allows for a position random walk (≥ 0.57×, `slam/tests/graph_single_loop.rs`), so
+/// this drift is mostly heading, which such a revisit removes. Median over seeds 1–5.
 #[test]
 fn corridor_loop_closing_removes_most_of_the_drift() {
     let (mut before, mut after) = (Vec::new(), Vec::new());
