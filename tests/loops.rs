@@ -10,7 +10,7 @@ use slam::vo::frontend::LostReason;
 use slam::vo::loops::GraphOdometry;
 use slam::vo::system::between;
 use slam::vo::Status;
-use twin::runner::report::{ate_rmse, truth_in_start_frame};
+use twin::runner::report::{ate_rmse, corner_frames, truth_in_start_frame};
 use twin::runner::{run_vslam_shared, RunOptions, RunRecord};
 
 fn scenario(name: &str) -> sim::scenario::Scenario {
@@ -102,6 +102,23 @@ fn thesis_square_runs() -> SquareResult {
             ate_rmse(&recs[2].estimate, &truth),
         );
         println!("seed {seed}: fused ATE {b:.4} → {a:.4} m; VO ATE {vb:.4} → {va:.4} m (VO graph)");
+        // The thesis's own metric (Eq 5.3): RMSE at the path's corners.
+        let corners = corner_frames(&recs[0].truth_v_omega);
+        let at = |traj: &[nalgebra::Vector3<f64>]| {
+            let s: f64 = corners
+                .iter()
+                .map(|&i| (traj[i].xy() - truth[i].xy()).norm_squared())
+                .sum();
+            (s / corners.len().max(1) as f64).sqrt()
+        };
+        println!(
+            "seed {seed}: corner RMSE (Eq 5.3, {} corners) fused {:.4} → {:.4} m; VO {:.4} → {:.4} m",
+            corners.len(),
+            at(&recs[0].estimate),
+            at(&recs[1].estimate),
+            at(&recs[0].vo),
+            at(&recs[2].estimate)
+        );
         before.push(b);
         after.push(a);
         vo_before.push(vb);
