@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
-use nalgebra::Isometry3;
 use slam::vo::frontend::LostReason;
 use slam::vo::loops::GraphOdometry;
 use slam::vo::system::between;
 use slam::vo::Status;
+use twin::metrics::views_overlap;
 use twin::runner::report::{ate_rmse, corner_frames, truth_in_start_frame};
 use twin::runner::{run_vslam_shared, RunOptions, RunRecord};
 
@@ -87,8 +87,8 @@ fn thesis_square_runs() -> SquareResult {
         // to one within 0.5 m / 15° of the start camera.
         if !rec.loops.iter().any(|l| {
             l.query_frame + 100 >= n
-                && overlaps(&cam(l.match_frame), &cam(0), 0.5, 15.0)
-                && overlaps(&cam(l.query_frame), &cam(0), 0.5, 15.0)
+                && views_overlap(&cam(l.match_frame), &cam(0), 0.5, 15.0)
+                && views_overlap(&cam(l.query_frame), &cam(0), 0.5, 15.0)
         }) {
             println!("seed {seed}: the revisit of the start was not closed");
             missed.push(seed);
@@ -201,19 +201,10 @@ fn check_loops(seed: u64, rec: &RunRecord) {
             truth.as_slice()
         );
         assert!(
-            overlaps(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
+            views_overlap(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
             "seed {seed}: false loop {l:?}"
         );
     }
-}
-
-/// Two keyframes view the same place: camera centres within `d` metres and optical axes within
-/// `deg` degrees.
-fn overlaps(a: &Isometry3<f64>, b: &Isometry3<f64>, d: f64, deg: f64) -> bool {
-    let da = a.rotation * nalgebra::Vector3::z();
-    let db = b.rotation * nalgebra::Vector3::z();
-    (a.translation.vector - b.translation.vector).norm() <= d
-        && da.dot(&db).clamp(-1.0, 1.0).acos().to_degrees() <= deg
 }
 
 #[test]
@@ -236,23 +227,14 @@ fn corridor_loop_detection_precision_and_recall() {
         .collect();
     let cam = |f: usize| rec.truth_camera[f];
     let exclude = 10usize;
-    // Precision: every verified loop joins keyframes that truly view the same place.
-    let correct = rec
-        .loops
-        .iter()
-        .filter(|l| {
-            overlaps(
-                &cam(l.match_frame as usize),
-                &cam(l.query_frame as usize),
-                1.0,
-                30.0,
-            )
-        })
-        .count();
+    // Precision: every verified loop joins keyframes that truly view the same place (the
+    // harness's verdict, also in `twin run`'s report).
+    let correct = twin::runner::report::report(rec, 10).loops_true;
     // Recall: keyframes with a true revisit (close and aligned, not recent) that closed a loop.
     let revisits: Vec<usize> = (0..kf.len())
         .filter(|&j| {
-            (0..j.saturating_sub(exclude)).any(|i| overlaps(&cam(kf[i]), &cam(kf[j]), 0.3, 10.0))
+            (0..j.saturating_sub(exclude))
+                .any(|i| views_overlap(&cam(kf[i]), &cam(kf[j]), 0.3, 10.0))
         })
         .map(|j| kf[j])
         .collect();

@@ -3,7 +3,8 @@
 //! Timestamped poses ([`TimedPose`]), association of an estimate with ground truth by timestamp
 //! ([`associate`]), rigid / similarity alignment ([`align`]: SE(2), SE(3) Umeyama, Sim(3)),
 //! absolute trajectory error ([`ate`]), relative pose error ([`rpe`]), the thesis corner RMSE
-//! (Eq 5.3) and drift per metre travelled ([`corner`]). Every result records the alignment used
+//! (Eq 5.3) and drift per metre travelled ([`corner`]), and the ground truth of loop closures
+//! ([`revisit`]). Every result records the alignment used
 //! ([`Alignment`]).
 //!
 //! Frames: world x forward, y left, z up. Poses are body-to-world (`w_T_b`): position of the body
@@ -13,12 +14,14 @@ pub mod align;
 pub mod associate;
 pub mod ate;
 pub mod corner;
+pub mod revisit;
 pub mod rpe;
 
 pub use align::{align_points, AlignmentTransform};
 pub use associate::associate;
 pub use ate::{ate, AteResult};
 pub use corner::{corner_rmse, drift_per_metre, Corner, CornerResult, DriftResult};
+pub use revisit::{judge_loops, views_overlap, LoopVerdict};
 pub use rpe::{rpe, RpeResult};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};

@@ -52,6 +52,8 @@ pub struct RunRecord {
     pub loops: Vec<slam::vo::loops::LoopEvent>,
     /// Loop candidates it refused, by reason.
     pub loop_rejections: slam::vo::loops::Rejections,
+    /// Whether the VSLAM had loop closure enabled.
+    pub loop_closure: bool,
     /// The estimate without loop closure (fused VO + encoders) per frame.
     pub fused: Vec<Vector3<f64>>,
     /// Wall and box outline segments in the world, for plots.
@@ -171,7 +173,8 @@ pub fn run_vslam_shared(
         show_progress,
         &mut Many(&mut ests),
     )?;
-    for (rec, est) in recs.iter_mut().zip(ests.iter_mut()) {
+    for ((rec, est), (_, cfg)) in recs.iter_mut().zip(ests.iter_mut()).zip(setups) {
+        rec.loop_closure = cfg.loop_closure.enabled;
         est.end_of_sequence(last_image.as_ref());
         finish(rec, est);
         rec.odometry = est.results.iter().map(|r| r.odometry).collect();

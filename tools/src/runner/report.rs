@@ -50,6 +50,23 @@ pub struct RunReport {
     pub drift_per_m: f64,
     /// Keyframes where tracking was lost.
     pub frames_lost: usize,
+    /// Whether loop closure was enabled.
+    pub loop_closure: bool,
+    /// Loops closed.
+    pub loops_closed: usize,
+    /// Of those, true revisits by ground truth (views within 1 m and 30°, [`crate::metrics::revisit`]).
+    pub loops_true: usize,
+    /// Loops closed between views of different places (`loops_closed − loops_true`; gate it
+    /// with `Max(0)`).
+    pub loops_false: usize,
+    /// Loop candidates refused by two-view RANSAC.
+    pub loops_refused_epipolar: usize,
+    /// Refused by PnP or the window refinement.
+    pub loops_refused_pnp: usize,
+    /// Refused as too far or too much turned to be a revisit.
+    pub loops_refused_not_revisit: usize,
+    /// Refused as inconsistent with the odometry graph.
+    pub loops_refused_inconsistent: usize,
     /// Simulation (physics + render) wall time per frame, ms.
     pub sim_ms_per_frame: f64,
     /// Estimator wall time per frame, ms.
@@ -156,6 +173,12 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
         .filter(|(t, k)| **k && !**t)
         .count();
     let frames = n.max(1) as f64;
+    let verdict = crate::metrics::judge_loops(
+        rec.loops
+            .iter()
+            .map(|l| (l.match_frame as usize, l.query_frame as usize)),
+        &rec.truth_camera,
+    );
     RunReport {
         scenario: rec.scenario.clone(),
         seed: rec.seed,
@@ -178,6 +201,14 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
             0.0
         },
         frames_lost: lost,
+        loop_closure: rec.loop_closure,
+        loops_closed: verdict.closed,
+        loops_true: verdict.true_loops,
+        loops_false: verdict.closed - verdict.true_loops,
+        loops_refused_epipolar: rec.loop_rejections.epipolar,
+        loops_refused_pnp: rec.loop_rejections.pnp,
+        loops_refused_not_revisit: rec.loop_rejections.not_revisit,
+        loops_refused_inconsistent: rec.loop_rejections.inconsistent,
         sim_ms_per_frame: rec.sim_seconds * 1e3 / frames,
         slam_ms_per_frame: rec.slam_seconds * 1e3 / frames,
         slam_ms_per_keyframe: rec.slam_seconds * 1e3 / keyframes.max(1) as f64,
@@ -260,6 +291,17 @@ pub fn table(r: &RunReport) -> String {
     );
     s += &format!("  drift                 {:8.3} %\n", r.drift_per_m * 100.0);
     s += &format!("  keyframes lost        {:8}\n", r.frames_lost);
+    if r.loop_closure {
+        s += &format!(
+            "  loops closed          {:8}  ({} true by ground truth)\n  loop candidates refused  {} epipolar, {} PnP, {} not a revisit, {} inconsistent\n",
+            r.loops_closed,
+            r.loops_true,
+            r.loops_refused_epipolar,
+            r.loops_refused_pnp,
+            r.loops_refused_not_revisit,
+            r.loops_refused_inconsistent
+        );
+    }
     s += &format!(
         "  time per frame        sim {:.2} ms, slam {:.2} ms ({:.2} ms per keyframe)\n",
         r.sim_ms_per_frame, r.slam_ms_per_frame, r.slam_ms_per_keyframe
