@@ -61,11 +61,13 @@ fn num(path: &str, v: &Value) -> Result<f64> {
         .with_context(|| format!("{path} needs a number, got {v}"))
 }
 
-/// Builds the run from the base scenario and the axis values.
+/// Builds the run from the base scenario and the axis values. The SLAM configuration is the
+/// swept scenario's (see [`slam_config`]): the robot's design values and the encoder σ the
+/// filter assumes follow a swept `robot.*` or `noise.encoder_sigma_rpm`, as they would for that
+/// scenario run alone, unless the base's `slam` section or a `slam.*` axis sets them.
 pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> Result<RunSetup> {
     let mut scen_json = serde_json::to_value(base).context("serializing the base scenario")?;
-    let mut slam_json =
-        serde_json::to_value(slam_config(base)?).context("serializing the SLAM configuration")?;
+    let mut slam_axes: Vec<(&str, &Value)> = Vec::new();
     let mut estimator = EstimatorChoice::Fused;
     let mut cal_err = (0.0, 0.0, 0.0, 0.0);
     let mut nonplanar: Option<f64> = None;
@@ -90,7 +92,7 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
                 }
                 nonplanar = Some(f);
             }
-            p if p.starts_with("slam.") => set_path(&mut slam_json, &p["slam.".len()..], v)?,
+            p if p.starts_with("slam.") => slam_axes.push((&p["slam.".len()..], v)),
             p => set_path(&mut scen_json, p, v)?,
         }
     }
@@ -98,6 +100,7 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
         serde_json::from_value(scen_json).context("applying the scenario parameters")?;
     scenario.base_dir = base.base_dir.clone();
     scenario.origin = base.origin.clone();
+    scenario.slam = base.slam.clone();
     scenario.seed = seed;
     if let Some(f) = nonplanar {
         let keep = (f * scenario.world.boxes.len() as f64).round() as usize;
@@ -106,6 +109,11 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
     scenario
         .validate()
         .context("the swept scenario is invalid")?;
+    let mut slam_json = serde_json::to_value(slam_config(&scenario)?)
+        .context("serializing the SLAM configuration")?;
+    for (path, v) in slam_axes {
+        set_path(&mut slam_json, path, v)?;
+    }
     let mut slam: VslamConfig =
         serde_json::from_value(slam_json).context("applying the SLAM parameters")?;
     match estimator {
@@ -132,4 +140,40 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
         calibration,
         estimator,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+    use std::path::Path;
+
+    fn base() -> Scenario {
+        Scenario::from_path(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron"),
+        )
+        .expect("thesis_square")
+    }
+
+    fn run(paths: &[&str], values: &[Value]) -> RunSetup {
+        let paths: Vec<String> = paths.iter().map(|p| p.to_string()).collect();
+        apply(&base(), &paths, values, 1).expect("apply")
+    }
+
+    #[test]
+    fn the_filter_follows_the_swept_robot_unless_a_slam_axis_sets_it() {
+        let b = base();
+        assert!((b.noise.encoder_sigma_rpm - 1.144).abs() < 1e-12);
+        let r = run(&["noise.encoder_sigma_rpm"], &[json!(2.5)]);
+        assert_eq!(r.scenario.noise.encoder_sigma_rpm, 2.5);
+        assert_eq!(r.slam.encoder_sigma_rpm, 2.5);
+        let r = run(
+            &["noise.encoder_sigma_rpm", "slam.encoder_sigma_rpm"],
+            &[json!(2.5), json!(1.144)],
+        );
+        assert_eq!(r.scenario.noise.encoder_sigma_rpm, 2.5);
+        assert_eq!(r.slam.encoder_sigma_rpm, 1.144);
+        let r = run(&["robot.track_m"], &[json!(0.2)]);
+        assert_eq!(r.slam.track_m, 0.2);
+    }
 }

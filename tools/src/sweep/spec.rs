@@ -4,6 +4,9 @@
 //!
 //! An axis names a parameter by path:
 //! - a scenario field, e.g. `noise.encoder_sigma_rpm`, `camera.pixel_noise_sigma`, `physics_hz`;
+//!   the SLAM's robot values follow it as for that scenario run alone (a swept
+//!   `noise.encoder_sigma_rpm` is also the σ the filter assumes); to hold the filter's σ fixed
+//!   while the world's varies, add a `slam.encoder_sigma_rpm` axis with one value;
 //! - a SLAM parameter under `slam.`, e.g. `slam.stride`, `slam.frontend.two_view.solver`;
 //! - `estimator`: `odometry`, `fused` or `loop_closed` (which estimate is reported as final);
 //! - `calibration_error.fx_rel`, `calibration_error.fy_rel`, `calibration_error.k1`,
