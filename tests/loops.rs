@@ -57,13 +57,17 @@ struct SquareResult {
     missed: Vec<u64>,
 }
 
-fn thesis_square_runs() -> SquareResult {
+fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());
     let mut missed = Vec::new();
     for seed in 1..=5u64 {
         let mut s = scenario("thesis_square.ron");
         s.seed = seed;
+        if let Some(sigma) = encoder_sigma_rpm {
+            // World and filter alike (`slam_config` takes the filter's σ from the scenario).
+            s.noise.encoder_sigma_rpm = sigma;
+        }
         let cal = twin::runner::true_calibration(&s);
         let base = twin::runner::slam_config(&s).expect("config");
         let mut fused = base.clone();
@@ -143,7 +147,7 @@ fn thesis_square_runs() -> SquareResult {
 /// median ATE of both graphs (measured: fused 0.64 → 0.55 cm, VO 3.16 → 2.02 cm).
 #[test]
 fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
-    let r = thesis_square_runs();
+    let r = thesis_square_runs(None);
     assert!(
         r.missed.is_empty(),
         "revisit not closed on seeds {:?}",
@@ -163,6 +167,22 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
     );
 }
 
+/// With noisier encoders (3 RPM against the thesis's 1.144) the drift left after fusion is
+/// larger against the loop's error, and the one revisit does halve it: the issue's test-3 gate
+/// holds there (measured: median fused ATE 2.00 → 0.95 cm, 0.48×).
+#[test]
+fn thesis_square_with_noisier_encoders_halves_its_drift_by_closing_the_loop() {
+    let r = thesis_square_runs(Some(3.0));
+    assert!(
+        r.missed.is_empty(),
+        "revisit not closed on seeds {:?}",
+        r.missed
+    );
+    let (mb, ma) = (r.fused_before, r.fused_after);
+    assert!(ma <= 0.5 * mb, "after {ma} > 0.5 × before {mb}");
+    assert!(ma <= 0.015, "after {ma} m > 1.5 cm");
+}
+
 /// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm. Not met, and
 /// not reachable in this experiment: the square is revisited once, at its end, and what drift is
 /// left is mostly a position random walk. Per keyframe step over seeds 1–5: the VO errs 4.7 mm
@@ -173,7 +193,7 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
 #[test]
 #[ignore = "loop-closure issue: not reachable here. One end revisit of a position random walk leaves ≥ 0.57× (graph_single_loop); true loops injected reach fused 0.84×, VO graph 0.61×; real loops fused 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm"]
 fn thesis_square_closes_its_loop() {
-    let r = thesis_square_runs();
+    let r = thesis_square_runs(None);
     assert!(
         r.missed.is_empty(),
         "revisit not closed on seeds {:?}",
