@@ -17,6 +17,8 @@
 //! Gaussian quantile table, so rows render in parallel (rayon) yet the image is identical for
 //! any thread count.
 
+#[cfg(test)]
+mod golden;
 pub mod noise;
 pub mod trace;
 
