@@ -20,11 +20,11 @@
 #[cfg(test)]
 mod golden;
 pub mod noise;
+mod row;
 pub mod trace;
 
 use crate::camera::CameraSpec;
 use crate::camera_model::{CameraModel, CameraModelError, RayTable};
-use crate::texture::Material;
 use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
@@ -33,7 +33,8 @@ use noise::GaussTable;
 use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Mutex;
-use trace::{trace, FramePlanes, Hit};
+use row::{RowContext, RowScratch};
+use trace::FramePlanes;
 
 /// Why a renderer could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -77,6 +78,8 @@ pub struct Renderer {
     noise: Option<GaussTable>,
     /// Vignetting strength divided by the squared principal-point-to-corner distance.
     vig_per_px2: f32,
+    /// (i − cx)² of every pixel column i (the column part of the vignetting radius).
+    col_dx2: Vec<f32>,
     seed: u64,
     scratch: Mutex<FrameGeometry>,
 }
@@ -140,6 +143,9 @@ impl Renderer {
         let rays = model.ray_table(camera.supersample)?;
         let scene = Scene::build(world, base_dir)?;
         let vig_per_px2 = vignetting_per_px2(&model, camera.vignetting);
+        let col_dx2 = (0..model.width)
+            .map(|i| (i as f32 - model.cx as f32).powi(2))
+            .collect();
         Ok(Renderer {
             scene,
             camera: model,
@@ -147,6 +153,7 @@ impl Renderer {
             noise: (camera.pixel_noise_sigma > 0.0)
                 .then(|| GaussTable::new(camera.pixel_noise_sigma)),
             vig_per_px2,
+            col_dx2,
             seed,
             scratch: Mutex::new(FrameGeometry::default()),
         })
@@ -211,128 +218,5 @@ impl Renderer {
             .for_each_init(RowScratch::default, |scratch, (j, (g, d))| {
                 ctx.row(j, g, d, scratch)
             });
-    }
-}
-
-/// Per-worker buffers of one row: the hits of every sample and their shaded values.
-#[derive(Default)]
-struct RowScratch {
-    hits: Vec<Hit>,
-    values: Vec<f32>,
-}
-
-struct RowContext<'a> {
-    r: &'a Renderer,
-    geom: &'a FrameGeometry,
-    planes: FramePlanes,
-    rot: [[f32; 3]; 3],
-    frame_index: u64,
-}
-
-impl RowContext<'_> {
-    #[inline]
-    fn world_dir(&self, c: [f32; 3]) -> [f32; 3] {
-        let m = &self.rot;
-        std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2])
-    }
-
-    /// Shades `hits` into `values` (background where nothing was hit), one material dispatch
-    /// per run of samples with the same material. Footprint t / (fx·S·max(|cos θ|, 0.01)).
-    fn shade_row(&self, hits: &[Hit], values: &mut [f32], footprint_per_m: f32) {
-        let background = f32::from(self.r.scene.background);
-        let materials = &self.r.scene.materials;
-        let fp = |h: &Hit| h.t * footprint_per_m / h.cos_incidence.max(0.01);
-        let mut k = 0;
-        while k < hits.len() {
-            let m = hits[k].material;
-            let end = hits[k..]
-                .iter()
-                .position(|h| h.material != m)
-                .map_or(hits.len(), |n| k + n);
-            let (hs, out) = (&hits[k..end], &mut values[k..end]);
-            match materials.get(m as usize) {
-                None => out.fill(background),
-                Some(Material::Uniform(g)) => out.fill(*g),
-                Some(Material::Checker(c)) => {
-                    for (o, h) in out.iter_mut().zip(hs) {
-                        *o = c.sample(h.u, h.v, fp(h));
-                    }
-                }
-                Some(Material::Raster(t)) => {
-                    for (o, h) in out.iter_mut().zip(hs) {
-                        *o = t.sample(h.u, h.v, fp(h));
-                    }
-                }
-            }
-            k = end;
-        }
-    }
-
-    fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32], scratch: &mut RowScratch) {
-        let r = self.r;
-        let s = r.rays.supersample as usize;
-        let ss = s * s;
-        let w = gray.len();
-        let mid = if s % 2 == 1 {
-            (s / 2) * s + s / 2
-        } else {
-            usize::MAX
-        };
-        let footprint_per_m = (1.0 / (r.camera.fx * s as f64)) as f32;
-        let samples = &r.rays.samples[j * w * ss..(j + 1) * w * ss];
-        let centres = &r.rays.centres[j * w..(j + 1) * w];
-        // Pass 1: geometry of every sample, and the depth of the pixel centre.
-        scratch.hits.clear();
-        scratch.hits.resize(w * ss, Hit::MISS);
-        let mut hint = 0usize;
-        for (i, ((px, hs), dep)) in samples
-            .chunks_exact(ss)
-            .zip(scratch.hits.chunks_exact_mut(ss))
-            .zip(depth.iter_mut())
-            .enumerate()
-        {
-            let mut centre_depth = 0.0f32;
-            for (k, (ray, h)) in px.iter().zip(hs.iter_mut()).enumerate() {
-                if ray[2] != 0.0 {
-                    *h = trace(self.geom, &self.planes, self.world_dir(*ray), &mut hint);
-                    if k == mid && h.is_hit() {
-                        centre_depth = h.t * ray[2];
-                    }
-                }
-            }
-            if mid == usize::MAX {
-                let ray = centres[i];
-                if ray[2] != 0.0 {
-                    let hit = trace(self.geom, &self.planes, self.world_dir(ray), &mut hint);
-                    if hit.is_hit() {
-                        centre_depth = hit.t * ray[2];
-                    }
-                }
-            }
-            *dep = centre_depth;
-        }
-        // Pass 2: materials.
-        scratch.values.resize(w * ss, 0.0);
-        self.shade_row(&scratch.hits, &mut scratch.values, footprint_per_m);
-        // Pass 3: box filter, vignetting, noise, quantisation.
-        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
-        let cx = r.camera.cx as f32;
-        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
-        let vig = r.vig_per_px2;
-        let inv_ss = 1.0 / ss as f32;
-        for (i, (vals, g)) in scratch
-            .values
-            .chunks_exact(ss)
-            .zip(gray.iter_mut())
-            .enumerate()
-        {
-            let acc: f32 = vals.iter().sum();
-            let gain = 1.0 - vig * ((i as f32 - cx).powi(2) + dy2);
-            let mut v = acc * inv_ss * gain;
-            if let Some(n) = r.noise.as_ref() {
-                v += n.sample(row_seed, i);
-            }
-            *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
-        }
     }
 }

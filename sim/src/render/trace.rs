@@ -57,6 +57,14 @@ impl Hit {
 /// Returns [`Hit::MISS`] when nothing is hit.
 #[inline(always)]
 pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut usize) -> Hit {
+    let hit = trace_walls(g, planes, d, hint);
+    floor_or_ceiling(planes, d, hit)
+}
+
+/// The faces and rectangles part of [`trace`]: the nearest wall or rectangle hit of `d`, before
+/// the floor and ceiling planes are considered ([`floor_or_ceiling`]).
+#[inline(always)]
+pub fn trace_walls(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut usize) -> Hit {
     let mut hit = Hit::MISS;
     let k = if d[0] * d[0] + d[1] * d[1] > 1e-14 {
         let k = g.locate([d[0], d[1]], *hint);
@@ -66,7 +74,8 @@ pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut us
             let den = d[0] * f.e[1] - d[1] * f.e[0];
             let inv = 1.0 / den;
             let t = f.k * inv;
-            if !(t > 0.0) || t.is_infinite() {
+            // Same as `!(t > 0.0) || t.is_infinite()` (NaN included), in two comparisons.
+            if !(t > 0.0 && t < f32::INFINITY) {
                 continue;
             }
             let z = t * d[2];
@@ -113,6 +122,12 @@ pub fn trace(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &mut us
             };
         }
     }
+    hit
+}
+
+/// The floor (d_z < 0) or ceiling (d_z > 0) hit of `d` when it is nearer than `hit`, else `hit`.
+#[inline(always)]
+pub fn floor_or_ceiling(planes: &FramePlanes, d: [f32; 3], hit: Hit) -> Hit {
     if d[2] < 0.0 {
         let t = -planes.cz / d[2];
         if t < hit.t {

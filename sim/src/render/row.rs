@@ -1,0 +1,214 @@
+//! One image row of [`super::Renderer::render_into`], as passes over structure-of-arrays
+//! buffers so that the lane-independent arithmetic compiles to SIMD:
+//!
+//! 1. world directions d = w_R_c · ray of every sample (vectorised);
+//! 2. the walls and rectangles of every sample ([`trace_walls`]), sequentially, because the
+//!    angular-interval hint is carried from sample to sample (and, for even S, through the
+//!    pixel-centre depth ray) exactly as in the single-ray [`trace`];
+//! 3. the floor and ceiling planes where nearer (vectorised), then the centre depth for odd S;
+//! 4. the texture footprint t / (fx·S·max(|cos θ|, 0.01)) (vectorised) and the materials, one
+//!    dispatch per run of samples with the same material;
+//! 5. box filter, vignetting, noise and quantisation.
+//!
+//! Every value is computed by the same f32 expression, in the same order, as in a per-ray
+//! loop; only the loop structure differs, so the image is bit-identical to it.
+
+use super::trace::{floor_or_ceiling, trace, trace_walls, FramePlanes, Hit};
+use super::{row_noise_seed, Renderer};
+use crate::texture::Material;
+use crate::world::visibility::FrameGeometry;
+
+/// Per-worker buffers of one row: the world directions and the hits of every sample (one array
+/// per field) and their shaded values.
+#[derive(Default)]
+pub(super) struct RowScratch {
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    dz: Vec<f32>,
+    t: Vec<f32>,
+    material: Vec<u32>,
+    u: Vec<f32>,
+    v: Vec<f32>,
+    cos: Vec<f32>,
+    values: Vec<f32>,
+}
+
+/// Everything a row needs from the frame.
+pub(super) struct RowContext<'a> {
+    pub(super) r: &'a Renderer,
+    pub(super) geom: &'a FrameGeometry,
+    pub(super) planes: FramePlanes,
+    pub(super) rot: [[f32; 3]; 3],
+    pub(super) frame_index: u64,
+}
+
+impl RowContext<'_> {
+    #[inline(always)]
+    fn world_dir(&self, c: [f32; 3]) -> [f32; 3] {
+        let m = &self.rot;
+        std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2])
+    }
+
+    /// Pass 1: world directions of `rays` into the scratch arrays.
+    fn directions(&self, rays: &[[f32; 3]], s: &mut RowScratch) {
+        let n = rays.len();
+        for a in [&mut s.dx, &mut s.dy, &mut s.dz] {
+            a.clear();
+            a.resize(n, 0.0);
+        }
+        for (((ray, x), y), z) in rays
+            .iter()
+            .zip(s.dx.iter_mut())
+            .zip(s.dy.iter_mut())
+            .zip(s.dz.iter_mut())
+        {
+            [*x, *y, *z] = self.world_dir(*ray);
+        }
+    }
+
+    /// Pass 3: the floor or ceiling wherever it is nearer than the wall hit.
+    fn planes_pass(&self, s: &mut RowScratch) {
+        let p = &self.planes;
+        let it = s
+            .t
+            .iter_mut()
+            .zip(s.material.iter_mut())
+            .zip(s.u.iter_mut())
+            .zip(s.v.iter_mut())
+            .zip(s.cos.iter_mut())
+            .zip(s.dx.iter().zip(s.dy.iter()).zip(s.dz.iter()));
+        for (((((t, m), u), v), c), ((x, y), z)) in it {
+            let hit = Hit {
+                t: *t,
+                material: *m,
+                u: *u,
+                v: *v,
+                cos_incidence: *c,
+            };
+            let h = floor_or_ceiling(p, [*x, *y, *z], hit);
+            (*t, *m, *u, *v, *c) = (h.t, h.material, h.u, h.v, h.cos_incidence);
+        }
+    }
+
+    /// Pass 4: shades the hits into `values` (background where nothing was hit), one material
+    /// dispatch per run of samples with the same material.
+    fn shade(&self, s: &mut RowScratch, footprint_per_m: f32) {
+        let n = s.t.len();
+        s.values.clear();
+        s.values.resize(n, 0.0);
+        // The footprint, into `values` first (overwritten by the shaded value below).
+        for ((o, t), c) in s.values.iter_mut().zip(&s.t).zip(&s.cos) {
+            *o = *t * footprint_per_m / c.max(0.01);
+        }
+        let background = f32::from(self.r.scene.background);
+        let materials = &self.r.scene.materials;
+        let mut k = 0;
+        while k < n {
+            let m = s.material[k];
+            let end = s.material[k..]
+                .iter()
+                .position(|&x| x != m)
+                .map_or(n, |len| k + len);
+            let out = &mut s.values[k..end];
+            let (us, vs) = (&s.u[k..end], &s.v[k..end]);
+            match materials.get(m as usize) {
+                None => out.fill(background),
+                Some(Material::Uniform(g)) => out.fill(*g),
+                Some(Material::Checker(c)) => {
+                    for ((o, u), v) in out.iter_mut().zip(us).zip(vs) {
+                        *o = c.sample(*u, *v, *o);
+                    }
+                }
+                Some(Material::Raster(t)) => {
+                    for ((o, u), v) in out.iter_mut().zip(us).zip(vs) {
+                        *o = t.sample(*u, *v, *o);
+                    }
+                }
+            }
+            k = end;
+        }
+    }
+
+    /// Renders row `j` into `gray` and `depth`.
+    pub(super) fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+        let r = self.r;
+        let ss = (r.rays.supersample * r.rays.supersample) as usize;
+        let sup = r.rays.supersample as usize;
+        let w = gray.len();
+        let n = w * ss;
+        let mid = (sup % 2 == 1).then_some((sup / 2) * sup + sup / 2);
+        let footprint_per_m = (1.0 / (r.camera.fx * sup as f64)) as f32;
+        let samples = &r.rays.samples[j * n..(j + 1) * n];
+        let centres = &r.rays.centres[j * w..(j + 1) * w];
+        self.directions(samples, s);
+        // Pass 2: walls, in the order of the single-ray loop (the hint is carried along).
+        for a in [&mut s.t, &mut s.u, &mut s.v, &mut s.cos] {
+            a.clear();
+            a.resize(n, 0.0);
+        }
+        s.material.clear();
+        s.material.resize(n, 0);
+        let mut hint = 0usize;
+        for (i, dep) in depth.iter_mut().enumerate() {
+            let px = i * ss..(i + 1) * ss;
+            let dirs = s.dx[px.clone()].iter().zip(&s.dy[px.clone()]).zip(&s.dz[px.clone()]);
+            let hits = s.t[px.clone()]
+                .iter_mut()
+                .zip(&mut s.material[px.clone()])
+                .zip(&mut s.u[px.clone()])
+                .zip(&mut s.v[px.clone()])
+                .zip(&mut s.cos[px.clone()]);
+            for ((((((t, m), u), v), c), ((x, y), z)), ray) in hits.zip(dirs).zip(&samples[px]) {
+                let h = if ray[2] != 0.0 {
+                    trace_walls(self.geom, &self.planes, [*x, *y, *z], &mut hint)
+                } else {
+                    Hit::MISS
+                };
+                (*t, *m, *u, *v, *c) = (h.t, h.material, h.u, h.v, h.cos_incidence);
+            }
+            if mid.is_none() {
+                let ray = centres[i];
+                let mut centre_depth = 0.0f32;
+                if ray[2] != 0.0 {
+                    let hit = trace(self.geom, &self.planes, self.world_dir(ray), &mut hint);
+                    if hit.is_hit() {
+                        centre_depth = hit.t * ray[2];
+                    }
+                }
+                *dep = centre_depth;
+            }
+        }
+        self.planes_pass(s);
+        if let Some(mid) = mid {
+            for (i, dep) in depth.iter_mut().enumerate() {
+                let k = i * ss + mid;
+                *dep = if s.material[k] != u32::MAX {
+                    s.t[k] * samples[k][2]
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.shade(s, footprint_per_m);
+        // Pass 5: box filter, vignetting, noise, quantisation.
+        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+        let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
+        let vig = r.vig_per_px2;
+        let inv_ss = 1.0 / ss as f32;
+        for (i, ((vals, g), dx2)) in s
+            .values
+            .chunks_exact(ss)
+            .zip(gray.iter_mut())
+            .zip(&r.col_dx2)
+            .enumerate()
+        {
+            let acc: f32 = vals.iter().sum();
+            let gain = 1.0 - vig * (dx2 + dy2);
+            let mut v = acc * inv_ss * gain;
+            if let Some(n) = r.noise.as_ref() {
+                v += n.sample(row_seed, i);
+            }
+            *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
+        }
+    }
+}
