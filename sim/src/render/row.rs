@@ -13,7 +13,9 @@
 //! Every value is computed by the same f32 expression, in the same order, as in a per-ray
 //! loop; only the loop structure differs, so the image is bit-identical to it.
 
-use super::trace::{floor_or_ceiling, trace, trace_walls, FramePlanes, Hit};
+#[cfg(doc)]
+use super::trace::floor_or_ceiling;
+use super::trace::{trace, trace_walls, FramePlanes, Hit};
 use super::{row_noise_seed, Renderer};
 use crate::texture::Material;
 use crate::world::visibility::FrameGeometry;
@@ -31,6 +33,8 @@ pub(super) struct RowScratch {
     v: Vec<f32>,
     cos: Vec<f32>,
     values: Vec<f32>,
+    acc: Vec<f32>,
+    noise: Vec<f32>,
 }
 
 /// Everything a row needs from the frame.
@@ -50,6 +54,7 @@ impl RowContext<'_> {
     }
 
     /// Pass 1: world directions of `rays` into the scratch arrays.
+    #[inline(always)]
     fn directions(&self, rays: &[[f32; 3]], s: &mut RowScratch) {
         let n = rays.len();
         for a in [&mut s.dx, &mut s.dy, &mut s.dz] {
@@ -66,32 +71,49 @@ impl RowContext<'_> {
         }
     }
 
-    /// Pass 3: the floor or ceiling wherever it is nearer than the wall hit.
+    /// Pass 3: the floor or ceiling wherever it is nearer than the wall hit (the expressions of
+    /// [`floor_or_ceiling`], with the branch on the ceiling hoisted out of the loop).
+    #[inline(always)]
     fn planes_pass(&self, s: &mut RowScratch) {
         let p = &self.planes;
-        let it = s
-            .t
-            .iter_mut()
-            .zip(s.material.iter_mut())
-            .zip(s.u.iter_mut())
-            .zip(s.v.iter_mut())
-            .zip(s.cos.iter_mut())
-            .zip(s.dx.iter().zip(s.dy.iter()).zip(s.dz.iter()));
-        for (((((t, m), u), v), c), ((x, y), z)) in it {
-            let hit = Hit {
-                t: *t,
-                material: *m,
-                u: *u,
-                v: *v,
-                cos_incidence: *c,
-            };
-            let h = floor_or_ceiling(p, [*x, *y, *z], hit);
-            (*t, *m, *u, *v, *c) = (h.t, h.material, h.u, h.v, h.cos_incidence);
+        let n = s.t.len();
+        let (t, m, u, v, c) = (
+            &mut s.t[..n],
+            &mut s.material[..n],
+            &mut s.u[..n],
+            &mut s.v[..n],
+            &mut s.cos[..n],
+        );
+        let (dx, dy, dz) = (&s.dx[..n], &s.dy[..n], &s.dz[..n]);
+        for k in 0..n {
+            let d2 = dz[k];
+            let tf = -p.cz / d2;
+            if d2 < 0.0 && tf < t[k] {
+                t[k] = tf;
+                m[k] = p.floor_material;
+                u[k] = p.cxy[0] + tf * dx[k];
+                v[k] = -(p.cxy[1] + tf * dy[k]);
+                c[k] = -d2;
+            }
+        }
+        if let Some((h, mat)) = p.ceiling {
+            for k in 0..n {
+                let d2 = dz[k];
+                let tc = h / d2;
+                if d2 > 0.0 && tc < t[k] {
+                    t[k] = tc;
+                    m[k] = mat;
+                    u[k] = p.cxy[0] + tc * dx[k];
+                    v[k] = p.cxy[1] + tc * dy[k];
+                    c[k] = d2;
+                }
+            }
         }
     }
 
     /// Pass 4: shades the hits into `values` (background where nothing was hit), one material
     /// dispatch per run of samples with the same material.
+    #[inline(always)]
     fn shade(&self, s: &mut RowScratch, footprint_per_m: f32) {
         let n = s.t.len();
         s.values.clear();
@@ -191,24 +213,33 @@ impl RowContext<'_> {
         }
         self.shade(s, footprint_per_m);
         // Pass 5: box filter, vignetting, noise, quantisation.
-        let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+        s.acc.clear();
+        if ss == 1 {
+            // The one-term sum is the value itself (up to the sign of a zero, which the
+            // quantisation below maps to gray 0 either way).
+            s.acc.extend_from_slice(&s.values);
+        } else {
+            s.acc
+                .extend(s.values.chunks_exact(ss).map(|vals| vals.iter().sum::<f32>()));
+        }
         let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
         let vig = r.vig_per_px2;
         let inv_ss = 1.0 / ss as f32;
-        for (i, ((vals, g), dx2)) in s
-            .values
-            .chunks_exact(ss)
-            .zip(gray.iter_mut())
-            .zip(&r.col_dx2)
-            .enumerate()
-        {
-            let acc: f32 = vals.iter().sum();
-            let gain = 1.0 - vig * (dx2 + dy2);
-            let mut v = acc * inv_ss * gain;
-            if let Some(n) = r.noise.as_ref() {
-                v += n.sample(row_seed, i);
+        let shade = |acc: f32, dx2: f32| acc * inv_ss * (1.0 - vig * (dx2 + dy2));
+        let quantise = |v: f32| (v.clamp(0.0, 255.0) + 0.5) as u8;
+        let (acc, dx2) = (&s.acc[..w], &r.col_dx2[..w]);
+        if let Some(n) = r.noise.as_ref() {
+            let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
+            s.noise.clear();
+            s.noise.extend((0..w).map(|i| n.sample(row_seed, i)));
+            let noise = &s.noise[..w];
+            for i in 0..w {
+                gray[i] = quantise(shade(acc[i], dx2[i]) + noise[i]);
             }
-            *g = (v.clamp(0.0, 255.0) + 0.5) as u8;
+        } else {
+            for i in 0..w {
+                gray[i] = quantise(shade(acc[i], dx2[i]));
+            }
         }
     }
 }
