@@ -31,9 +31,9 @@ use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
 use noise::GaussTable;
 use rayon::prelude::*;
+use row::{RowContext, RowScratch};
 use std::path::Path;
 use std::sync::Mutex;
-use row::{RowContext, RowScratch};
 use trace::FramePlanes;
 
 /// Why a renderer could not be built.

@@ -17,7 +17,7 @@
 use super::trace::floor_or_ceiling;
 use super::trace::{trace, trace_walls, FramePlanes, Hit};
 use super::{row_noise_seed, Renderer};
-use crate::texture::Material;
+use crate::texture::{Material, SampleScratch};
 use crate::world::visibility::FrameGeometry;
 
 /// Per-worker buffers of one row: the world directions and the hits of every sample (one array
@@ -34,6 +34,7 @@ pub(super) struct RowScratch {
     cos: Vec<f32>,
     values: Vec<f32>,
     acc: Vec<f32>,
+    texture: SampleScratch,
     noise: Vec<f32>,
 }
 
@@ -141,11 +142,7 @@ impl RowContext<'_> {
                         *o = c.sample(*u, *v, *o);
                     }
                 }
-                Some(Material::Raster(t)) => {
-                    for ((o, u), v) in out.iter_mut().zip(us).zip(vs) {
-                        *o = t.sample(*u, *v, *o);
-                    }
-                }
+                Some(Material::Raster(t)) => t.sample_batch(us, vs, out, &mut s.texture),
             }
             k = end;
         }
@@ -173,7 +170,10 @@ impl RowContext<'_> {
         let mut hint = 0usize;
         for (i, dep) in depth.iter_mut().enumerate() {
             let px = i * ss..(i + 1) * ss;
-            let dirs = s.dx[px.clone()].iter().zip(&s.dy[px.clone()]).zip(&s.dz[px.clone()]);
+            let dirs = s.dx[px.clone()]
+                .iter()
+                .zip(&s.dy[px.clone()])
+                .zip(&s.dz[px.clone()]);
             let hits = s.t[px.clone()]
                 .iter_mut()
                 .zip(&mut s.material[px.clone()])
@@ -219,8 +219,11 @@ impl RowContext<'_> {
             // quantisation below maps to gray 0 either way).
             s.acc.extend_from_slice(&s.values);
         } else {
-            s.acc
-                .extend(s.values.chunks_exact(ss).map(|vals| vals.iter().sum::<f32>()));
+            s.acc.extend(
+                s.values
+                    .chunks_exact(ss)
+                    .map(|vals| vals.iter().sum::<f32>()),
+            );
         }
         let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
         let vig = r.vig_per_px2;

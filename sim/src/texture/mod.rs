@@ -10,11 +10,13 @@
 //! Texture coordinates: u and v in metres on the surface, v increasing downwards on the printed
 //! image (row index). All procedural textures are seeded and deterministic.
 
+mod batch;
 mod checker;
 mod poster;
 mod procedural;
 mod raster;
 
+pub use batch::SampleScratch;
 pub use checker::Checker;
 pub use raster::{MipTexture, Texture, Wrap};
 

@@ -105,22 +105,42 @@ fn floor_f32(q: f32) -> f32 {
     r - if r > q { 1.0 } else { 0.0 }
 }
 
+/// [`Level::axis`] of a repeating texture.
+#[inline(always)]
+pub(super) fn axis_repeat(x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
+    let xw = x - nf * floor_f32(x * inv_nf); // [0, n] up to rounding
+                                             // Texel centres at half-integers: i = floor(xw − ½) ∈ [−1, n − 1] (+ rounding).
+    let fixed = (xw * 256.0) as i32 + 128;
+    // Unsigned min also maps garbage (NaN, huge) into the padded range.
+    (
+        ((fixed >> 8) as u32).min(n as u32) as usize,
+        (fixed & 255) as u32,
+    )
+}
+
+/// [`Level::axis`] of a clamped texture.
+#[inline(always)]
+pub(super) fn axis_clamp(x: f32, nf: f32) -> (usize, u32) {
+    let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32 + 256;
+    ((fixed >> 8) as usize, (fixed & 255) as u32)
+}
+
 /// One mip level with the constants of the fast sampler. The texels are stored padded with one
 /// column/row before and two after (the wrapped or clamped neighbours), so the bilinear pair of
 /// texel index i ∈ [−1, n] is (i, i + 1) at padded index i + 1, without wrap tests.
 #[derive(Debug, Clone)]
-struct Level {
-    tex: Texture,
-    padded: Vec<u8>,
-    stride: usize,
-    inv_tu: f32,
-    inv_tv: f32,
-    w: i32,
-    h: i32,
-    wf: f32,
-    hf: f32,
-    inv_wf: f32,
-    inv_hf: f32,
+pub(super) struct Level {
+    pub(super) tex: Texture,
+    pub(super) padded: Vec<u8>,
+    pub(super) stride: usize,
+    pub(super) inv_tu: f32,
+    pub(super) inv_tv: f32,
+    pub(super) w: i32,
+    pub(super) h: i32,
+    pub(super) wf: f32,
+    pub(super) hf: f32,
+    pub(super) inv_wf: f32,
+    pub(super) inv_hf: f32,
 }
 
 impl Level {
@@ -153,22 +173,10 @@ impl Level {
     /// Padded index of the first texel of the bilinear pair (texel i at i + 1) and the 8-bit
     /// fixed-point fraction along one axis at texel coordinate x.
     #[inline(always)]
-    fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
+    pub(super) fn axis(&self, x: f32, n: i32, nf: f32, inv_nf: f32) -> (usize, u32) {
         match self.tex.wrap {
-            Wrap::Repeat => {
-                let xw = x - nf * floor_f32(x * inv_nf); // [0, n] up to rounding
-                                                         // Texel centres at half-integers: i = floor(xw − ½) ∈ [−1, n − 1] (+ rounding).
-                let fixed = (xw * 256.0) as i32 + 128;
-                // Unsigned min also maps garbage (NaN, huge) into the padded range.
-                (
-                    ((fixed >> 8) as u32).min(n as u32) as usize,
-                    (fixed & 255) as u32,
-                )
-            }
-            Wrap::Clamp => {
-                let fixed = ((x - 0.5).clamp(0.0, nf - 1.0) * 256.0) as i32 + 256;
-                ((fixed >> 8) as usize, (fixed & 255) as u32)
-            }
+            Wrap::Repeat => axis_repeat(x, n, nf, inv_nf),
+            Wrap::Clamp => axis_clamp(x, nf),
         }
     }
 
@@ -190,7 +198,7 @@ impl Level {
 /// A texture with its mip chain.
 #[derive(Debug, Clone)]
 pub struct MipTexture {
-    levels: Vec<Level>,
+    pub(super) levels: Vec<Level>,
     /// √2 / (finest texel size): footprint → texel ratio, rounded in log2 by the √2.
     sqrt2_inv_texel0: f32,
 }
@@ -225,9 +233,9 @@ impl MipTexture {
         self.levels.len()
     }
 
-    /// Bilinear sample from the level matching a footprint of `footprint_m` metres.
+    /// Index of the mip level matching a footprint of `footprint_m` metres.
     #[inline(always)]
-    pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
+    pub(super) fn level_of(&self, footprint_m: f32) -> usize {
         // Level ≈ round(log2(footprint / texel)): floor(log2(√2·ratio)) from the float exponent.
         let ratio = footprint_m * self.sqrt2_inv_texel0;
         // +∞ gives exponent 128, clamped to the coarsest level below; NaN gives level 0.
@@ -236,7 +244,13 @@ impl MipTexture {
         } else {
             0
         };
-        self.levels[level.min(self.levels.len() - 1)].sample(u_m, v_m)
+        level.min(self.levels.len() - 1)
+    }
+
+    /// Bilinear sample from the level matching a footprint of `footprint_m` metres.
+    #[inline(always)]
+    pub fn sample(&self, u_m: f32, v_m: f32, footprint_m: f32) -> f32 {
+        self.levels[self.level_of(footprint_m)].sample(u_m, v_m)
     }
 }
 
