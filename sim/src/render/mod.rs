@@ -22,6 +22,7 @@ mod golden;
 pub mod noise;
 mod row;
 pub mod trace;
+mod walls;
 
 use crate::camera::CameraSpec;
 use crate::camera_model::{CameraModel, CameraModelError, RayTable};

@@ -15,7 +15,8 @@
 
 #[cfg(doc)]
 use super::trace::floor_or_ceiling;
-use super::trace::{trace, trace_walls, FramePlanes, Hit};
+use super::trace::{trace, FramePlanes, Hit};
+use super::walls::Run;
 use super::{row_noise_seed, Renderer};
 use crate::texture::{Material, SampleScratch};
 use crate::world::visibility::FrameGeometry;
@@ -32,6 +33,8 @@ pub(super) struct RowScratch {
     u: Vec<f32>,
     v: Vec<f32>,
     cos: Vec<f32>,
+    interval: Vec<u32>,
+    done: Vec<u32>,
     values: Vec<f32>,
     acc: Vec<f32>,
     texture: SampleScratch,
@@ -160,33 +163,37 @@ impl RowContext<'_> {
         let samples = &r.rays.samples[j * n..(j + 1) * n];
         let centres = &r.rays.centres[j * w..(j + 1) * w];
         self.directions(samples, s);
-        // Pass 2: walls, in the order of the single-ray loop (the hint is carried along).
-        for a in [&mut s.t, &mut s.u, &mut s.v, &mut s.cos] {
+        // Pass 2: the angular interval of every sample, in the order of the single-ray loop
+        // (the hint is carried along, through the centre depth rays for even S too), then the
+        // walls and rectangles per run of samples in the same interval.
+        let miss = Hit::MISS;
+        for (a, x) in [
+            (&mut s.t, miss.t),
+            (&mut s.u, miss.u),
+            (&mut s.v, miss.v),
+            (&mut s.cos, miss.cos_incidence),
+        ] {
             a.clear();
-            a.resize(n, 0.0);
+            a.resize(n, x);
         }
         s.material.clear();
-        s.material.resize(n, 0);
+        s.material.resize(n, miss.material);
+        s.interval.clear();
+        s.interval.resize(n, u32::MAX);
+        s.done.clear();
+        s.done.resize(n, 0);
         let mut hint = 0usize;
         for (i, dep) in depth.iter_mut().enumerate() {
-            let px = i * ss..(i + 1) * ss;
-            let dirs = s.dx[px.clone()]
-                .iter()
-                .zip(&s.dy[px.clone()])
-                .zip(&s.dz[px.clone()]);
-            let hits = s.t[px.clone()]
-                .iter_mut()
-                .zip(&mut s.material[px.clone()])
-                .zip(&mut s.u[px.clone()])
-                .zip(&mut s.v[px.clone()])
-                .zip(&mut s.cos[px.clone()]);
-            for ((((((t, m), u), v), c), ((x, y), z)), ray) in hits.zip(dirs).zip(&samples[px]) {
-                let h = if ray[2] != 0.0 {
-                    trace_walls(self.geom, &self.planes, [*x, *y, *z], &mut hint)
-                } else {
-                    Hit::MISS
-                };
-                (*t, *m, *u, *v, *c) = (h.t, h.material, h.u, h.v, h.cos_incidence);
+            for k in i * ss..(i + 1) * ss {
+                if samples[k][2] != 0.0 {
+                    let d = [s.dx[k], s.dy[k]];
+                    if d[0] * d[0] + d[1] * d[1] > 1e-14 {
+                        hint = self.geom.locate(d, hint);
+                    } else {
+                        s.done[k] = 1;
+                    }
+                    s.interval[k] = hint as u32;
+                }
             }
             if mid.is_none() {
                 let ray = centres[i];
@@ -199,6 +206,34 @@ impl RowContext<'_> {
                 }
                 *dep = centre_depth;
             }
+        }
+        let g = self.geom;
+        let mut a = 0;
+        while a < n {
+            let iv = s.interval[a];
+            let b = s.interval[a..]
+                .iter()
+                .position(|&x| x != iv)
+                .map_or(n, |len| a + len);
+            if iv != u32::MAX {
+                let k = iv as usize;
+                let mut run = Run {
+                    dx: &s.dx[a..b],
+                    dy: &s.dy[a..b],
+                    dz: &s.dz[a..b],
+                    t: &mut s.t[a..b],
+                    material: &mut s.material[a..b],
+                    u: &mut s.u[a..b],
+                    v: &mut s.v[a..b],
+                    cos: &mut s.cos[a..b],
+                    done: &mut s.done[a..b],
+                };
+                let faces = &g.faces[g.face_start[k] as usize..g.face_start[k + 1] as usize];
+                run.faces(faces, self.planes.cz);
+                let rects = &g.rects[g.rect_start[k] as usize..g.rect_start[k + 1] as usize];
+                run.rects(rects);
+            }
+            a = b;
         }
         self.planes_pass(s);
         if let Some(mid) = mid {

@@ -1,0 +1,106 @@
+//! The walls and rectangles of a run of samples in one angular interval, as branch-free loops
+//! over the run (SIMD): exactly the values of [`super::trace::trace_walls`] for every sample.
+//!
+//! Per face, front to back, each sample not yet settled evaluates t = k·(1/cross(d, e)) and its
+//! height z = t·d_z; it takes the face when t ∈ (0, ∞), z ≥ −cz and not z > top, and is settled
+//! by that or by passing below the floor with d_z < 0 (every farther face is lower still) — the
+//! `continue`/`break` logic of the single-ray loop as lane masks. Rectangles follow, each taken
+//! where nearer than the current hit and inside.
+
+use crate::world::visibility::{FaceRel, RectRel};
+
+/// The samples of one run: directions in, hits out (one array per field, same length).
+pub(super) struct Run<'a> {
+    /// World direction x of every sample.
+    pub dx: &'a [f32],
+    /// World direction y.
+    pub dy: &'a [f32],
+    /// World direction z.
+    pub dz: &'a [f32],
+    /// Hit distance (∞ = miss).
+    pub t: &'a mut [f32],
+    /// Hit material (`u32::MAX` = miss).
+    pub material: &'a mut [u32],
+    /// Texture u.
+    pub u: &'a mut [f32],
+    /// Texture v.
+    pub v: &'a mut [f32],
+    /// |cos| of the incidence angle.
+    pub cos: &'a mut [f32],
+    /// 1 where the face loop is over (a face taken, below the floor, or no horizontal
+    /// component), 0 where it goes on.
+    pub done: &'a mut [u32],
+}
+
+impl Run<'_> {
+    /// Tests `faces` (front to back) on every sample of the run; `cz` is the camera height.
+    #[inline(always)]
+    pub fn faces(&mut self, faces: &[FaceRel], cz: f32) {
+        let n = self.t.len();
+        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
+        let (t, m, u, v, c) = (
+            &mut self.t[..n],
+            &mut self.material[..n],
+            &mut self.u[..n],
+            &mut self.v[..n],
+            &mut self.cos[..n],
+        );
+        let done = &mut self.done[..n];
+        for f in faces {
+            for k in 0..n {
+                let (x, y, z) = (dx[k], dy[k], dz[k]);
+                let den = x * f.e[1] - y * f.e[0];
+                let inv = 1.0 / den;
+                let tf = f.k * inv;
+                let valid = tf > 0.0 && tf < f32::INFINITY;
+                let zf = tf * z;
+                let below = zf < -cz;
+                let accept = valid && !below && !(zf > f.top);
+                let settled = accept || (valid && below && z < 0.0);
+                if done[k] == 0 && accept {
+                    let s = (f.a[0] * y - f.a[1] * x) * inv;
+                    t[k] = tf;
+                    m[k] = f.material;
+                    u[k] = f.u0 + s * f.len;
+                    v[k] = f.height - (cz + zf);
+                    c[k] = (f.n[0] * x + f.n[1] * y).abs();
+                }
+                done[k] |= u32::from(settled);
+            }
+            if done.iter().all(|&d| d != 0) {
+                break;
+            }
+        }
+    }
+
+    /// Tests `rects` on every sample of the run (after [`Self::faces`]).
+    #[inline(always)]
+    pub fn rects(&mut self, rects: &[RectRel]) {
+        let n = self.t.len();
+        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
+        let (t, m, u, v, c) = (
+            &mut self.t[..n],
+            &mut self.material[..n],
+            &mut self.u[..n],
+            &mut self.v[..n],
+            &mut self.cos[..n],
+        );
+        for r in rects {
+            for k in 0..n {
+                let (x, y, z) = (dx[k], dy[k], dz[k]);
+                let nd = r.n[0] * x + r.n[1] * y + r.n[2] * z;
+                let tr = r.np / nd;
+                let q = [tr * x - r.p[0], tr * y - r.p[1], tr * z - r.p[2]];
+                let lx = q[0] * r.ex[0] + q[1] * r.ex[1] + q[2] * r.ex[2];
+                let ly = q[0] * r.ey[0] + q[1] * r.ey[1] + q[2] * r.ey[2];
+                if tr > 0.0 && tr < t[k] && lx.abs() <= r.half[0] && ly.abs() <= r.half[1] {
+                    t[k] = tr;
+                    m[k] = r.material;
+                    u[k] = lx + r.half[0];
+                    v[k] = r.half[1] - ly;
+                    c[k] = nd.abs();
+                }
+            }
+        }
+    }
+}
