@@ -17,6 +17,7 @@
 //! Gaussian quantile table, so rows render in parallel (rayon) yet the image is identical for
 //! any thread count.
 
+mod batch;
 #[cfg(test)]
 mod golden;
 pub mod noise;

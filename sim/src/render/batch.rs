@@ -1,0 +1,172 @@
+//! A batch of rays of one image row (the supersamples, or the pixel-centre depth rays) traced as
+//! passes over structure-of-arrays buffers, so that the lane-independent arithmetic compiles to
+//! SIMD — exactly the values of the single-ray [`super::trace::trace`]:
+//!
+//! 1. [`RayBatch::reset`]: world directions d = w_R_c · ray (and "no hit" everywhere);
+//! 2. [`RayBatch::locate`], called by the row in the order of the single-ray loop: the angular
+//!    interval of each ray, walking from the hint carried from ray to ray;
+//! 3. [`RayBatch::walls`]: the faces and rectangles per run of rays in one interval
+//!    ([`super::walls::Run`]);
+//! 4. [`RayBatch::planes`]: the floor or ceiling wherever nearer (the expressions of
+//!    [`super::trace::floor_or_ceiling`], with the branch on the ceiling hoisted).
+
+use super::trace::{FramePlanes, Hit};
+use super::walls::Run;
+use crate::world::visibility::FrameGeometry;
+
+/// The rays of one batch and their hits, one array per field.
+#[derive(Debug, Default)]
+pub(super) struct RayBatch {
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    dz: Vec<f32>,
+    /// Hit distances (∞ = miss).
+    pub t: Vec<f32>,
+    /// Hit materials (`u32::MAX` = miss).
+    pub material: Vec<u32>,
+    /// Texture u.
+    pub u: Vec<f32>,
+    /// Texture v.
+    pub v: Vec<f32>,
+    /// |cos| of the incidence angle.
+    pub cos: Vec<f32>,
+    /// Angular interval of every ray (`u32::MAX`: not traced).
+    interval: Vec<u32>,
+    done: Vec<u32>,
+}
+
+impl RayBatch {
+    /// Pass 1: world directions `rot · ray` of `rays`, no hits, no intervals yet.
+    #[inline(always)]
+    pub fn reset(&mut self, rays: &[[f32; 3]], rot: &[[f32; 3]; 3]) {
+        let n = rays.len();
+        let miss = Hit::MISS;
+        for (a, x) in [
+            (&mut self.dx, 0.0),
+            (&mut self.dy, 0.0),
+            (&mut self.dz, 0.0),
+            (&mut self.t, miss.t),
+            (&mut self.u, miss.u),
+            (&mut self.v, miss.v),
+            (&mut self.cos, miss.cos_incidence),
+        ] {
+            a.clear();
+            a.resize(n, x);
+        }
+        for (a, x) in [
+            (&mut self.material, miss.material),
+            (&mut self.interval, u32::MAX),
+            (&mut self.done, 0),
+        ] {
+            a.clear();
+            a.resize(n, x);
+        }
+        let m = rot;
+        for (((c, x), y), z) in rays
+            .iter()
+            .zip(self.dx.iter_mut())
+            .zip(self.dy.iter_mut())
+            .zip(self.dz.iter_mut())
+        {
+            [*x, *y, *z] =
+                std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2]);
+        }
+    }
+
+    /// Pass 2 for ray `k` (optical-frame z `ray_z`; 0 = invalid ray, not traced): its angular
+    /// interval, walking from `hint`, which it updates as the single-ray trace does.
+    #[inline(always)]
+    pub fn locate(&mut self, k: usize, ray_z: f32, g: &FrameGeometry, hint: &mut usize) {
+        if ray_z != 0.0 {
+            let d = [self.dx[k], self.dy[k]];
+            if d[0] * d[0] + d[1] * d[1] > 1e-14 {
+                *hint = g.locate(d, *hint);
+            } else {
+                self.done[k] = 1; // no horizontal component: no face test
+            }
+            self.interval[k] = *hint as u32;
+        }
+    }
+
+    /// Pass 3: faces and rectangles, per run of rays in the same interval.
+    #[inline(always)]
+    pub fn walls(&mut self, g: &FrameGeometry, cz: f32) {
+        let n = self.t.len();
+        let mut a = 0;
+        while a < n {
+            let iv = self.interval[a];
+            let b = self.interval[a..]
+                .iter()
+                .position(|&x| x != iv)
+                .map_or(n, |len| a + len);
+            if iv != u32::MAX {
+                let k = iv as usize;
+                let mut run = Run {
+                    dx: &self.dx[a..b],
+                    dy: &self.dy[a..b],
+                    dz: &self.dz[a..b],
+                    t: &mut self.t[a..b],
+                    material: &mut self.material[a..b],
+                    u: &mut self.u[a..b],
+                    v: &mut self.v[a..b],
+                    cos: &mut self.cos[a..b],
+                    done: &mut self.done[a..b],
+                };
+                run.faces(
+                    &g.faces[g.face_start[k] as usize..g.face_start[k + 1] as usize],
+                    cz,
+                );
+                run.rects(&g.rects[g.rect_start[k] as usize..g.rect_start[k + 1] as usize]);
+            }
+            a = b;
+        }
+    }
+
+    /// Pass 4: the floor or ceiling wherever it is nearer than the wall hit.
+    #[inline(always)]
+    pub fn planes(&mut self, p: &FramePlanes) {
+        let n = self.t.len();
+        let (t, m, u, v, c) = (
+            &mut self.t[..n],
+            &mut self.material[..n],
+            &mut self.u[..n],
+            &mut self.v[..n],
+            &mut self.cos[..n],
+        );
+        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
+        for k in 0..n {
+            let d2 = dz[k];
+            let tf = -p.cz / d2;
+            if d2 < 0.0 && tf < t[k] {
+                t[k] = tf;
+                m[k] = p.floor_material;
+                u[k] = p.cxy[0] + tf * dx[k];
+                v[k] = -(p.cxy[1] + tf * dy[k]);
+                c[k] = -d2;
+            }
+        }
+        if let Some((h, mat)) = p.ceiling {
+            for k in 0..n {
+                let d2 = dz[k];
+                let tc = h / d2;
+                if d2 > 0.0 && tc < t[k] {
+                    t[k] = tc;
+                    m[k] = mat;
+                    u[k] = p.cxy[0] + tc * dx[k];
+                    v[k] = p.cxy[1] + tc * dy[k];
+                    c[k] = d2;
+                }
+            }
+        }
+    }
+
+    /// Depth (z along the optical axis) of ray `k` with optical-frame z `ray_z`; 0 on a miss.
+    #[inline(always)]
+    pub fn depth(&self, k: usize, ray_z: f32) -> f32 {
+        if self.material[k] != u32::MAX {
+            self.t[k] * ray_z
+        } else {
+            0.0
+        }
+    }
+}
