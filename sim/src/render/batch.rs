@@ -88,6 +88,48 @@ impl RayBatch {
         }
     }
 
+    /// Whether every ray of `range` (optical-frame rays `rays`, same range) keeps the hint
+    /// `k` in [`Self::locate`]: not traced, no horizontal component, or inside interval k by
+    /// the first test of [`FrameGeometry::locate`] (the same two cross products).
+    #[inline(always)]
+    pub fn all_stay(
+        &self,
+        range: std::ops::Range<usize>,
+        rays: &[[f32; 3]],
+        g: &FrameGeometry,
+        k: usize,
+    ) -> bool {
+        let nb = g.breaks.len();
+        let (b0, b1) = (g.breaks[k], g.breaks[if k + 1 == nb { 0 } else { k + 1 }]);
+        let mut ok = true;
+        for ((&x, &y), ray) in self.dx[range.clone()].iter().zip(&self.dy[range]).zip(rays) {
+            let c0 = b0[0] * y - b0[1] * x;
+            let c1 = x * b1[1] - y * b1[0];
+            let horizontal = x * x + y * y > 1e-14;
+            ok &= ray[2] == 0.0 || !horizontal || (!(c0 < 0.0) && !(c1 <= 0.0));
+        }
+        ok
+    }
+
+    /// [`Self::locate`] for every ray of `range` when [`Self::all_stay`] holds for hint `k`.
+    #[inline(always)]
+    pub fn stay(&mut self, range: std::ops::Range<usize>, rays: &[[f32; 3]], k: usize) {
+        let it = self.dx[range.clone()]
+            .iter()
+            .zip(&self.dy[range.clone()])
+            .zip(&mut self.interval[range.clone()])
+            .zip(&mut self.done[range])
+            .zip(rays);
+        for ((((&x, &y), iv), done), ray) in it {
+            if ray[2] != 0.0 {
+                *iv = k as u32;
+                if !(x * x + y * y > 1e-14) {
+                    *done = 1;
+                }
+            }
+        }
+    }
+
     /// Pass 3: faces and rectangles, per run of rays in the same interval.
     #[inline(always)]
     pub fn walls(&mut self, g: &FrameGeometry, cz: f32) {

@@ -32,6 +32,9 @@ pub(super) struct RowScratch {
     noise: Vec<f32>,
 }
 
+/// Pixels per chunk of the interval search.
+const LOCATE_CHUNK: usize = 16;
+
 /// Everything a row needs from the frame.
 pub(super) struct RowContext<'a> {
     pub(super) r: &'a Renderer,
@@ -113,13 +116,30 @@ impl RowContext<'_> {
         if mid.is_none() {
             s.centres.reset(centres, &self.rot);
         }
+        // In chunks of pixels: when every ray of the chunk keeps the hint (the usual case,
+        // intervals span many pixels) they all get its interval at once; otherwise the chunk
+        // walks ray by ray.
         let mut hint = 0usize;
-        for (i, (px, centre)) in samples.chunks_exact(ss).zip(centres).enumerate() {
-            for (q, ray) in px.iter().enumerate() {
-                s.samples.locate(i * ss + q, ray[2], g, &mut hint);
+        for i0 in (0..w).step_by(LOCATE_CHUNK) {
+            let i1 = (i0 + LOCATE_CHUNK).min(w);
+            let (px, cr) = (i0 * ss..i1 * ss, i0..i1);
+            let k = hint.min(g.breaks.len() - 1);
+            if s.samples.all_stay(px.clone(), &samples[px.clone()], g, k)
+                && (mid.is_some() || s.centres.all_stay(cr.clone(), &centres[cr.clone()], g, k))
+            {
+                s.samples.stay(px.clone(), &samples[px], k);
+                if mid.is_none() {
+                    s.centres.stay(cr.clone(), &centres[cr], k);
+                }
+                continue;
             }
-            if mid.is_none() {
-                s.centres.locate(i, centre[2], g, &mut hint);
+            for i in i0..i1 {
+                for k in i * ss..(i + 1) * ss {
+                    s.samples.locate(k, samples[k][2], g, &mut hint);
+                }
+                if mid.is_none() {
+                    s.centres.locate(i, centres[i][2], g, &mut hint);
+                }
             }
         }
         s.samples.walls(g, self.planes.cz);
