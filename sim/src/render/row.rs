@@ -133,12 +133,12 @@ impl RowContext<'_> {
                 }
                 continue;
             }
-            for i in i0..i1 {
-                for k in i * ss..(i + 1) * ss {
-                    s.samples.locate(k, samples[k][2], g, &mut hint);
+            for (i, (px, centre)) in samples[px].chunks_exact(ss).zip(&centres[cr]).enumerate() {
+                for (q, ray) in px.iter().enumerate() {
+                    s.samples.locate((i0 + i) * ss + q, ray[2], g, &mut hint);
                 }
                 if mid.is_none() {
-                    s.centres.locate(i, centres[i][2], g, &mut hint);
+                    s.centres.locate(i0 + i, centre[2], g, &mut hint);
                 }
             }
         }
