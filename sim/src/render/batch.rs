@@ -212,3 +212,76 @@ impl RayBatch {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::trace::trace;
+    use crate::world::scene::Scene;
+    use crate::world::spec::WorldSpec;
+    use nalgebra::Vector3;
+    use std::path::Path;
+
+    #[test]
+    fn batch_passes_equal_the_single_ray_trace_bit_for_bit() {
+        let spec: WorldSpec = ron::from_str(
+            "(walls: [(points: [(-2, -2), (3, -2), (3, 2.5), (-2, 2.5)], closed: true,
+                       height_m: 1.0, texture: Uniform(gray: 90)),
+                      (points: [(0.5, -1), (0.5, 1)], height_m: 0.3, texture: Uniform(gray: 9))],
+              boxes: [(center: (1.2, 0.3), size: (0.3, 0.4), yaw_deg: 25, height_m: 0.5,
+                       texture: Uniform(gray: 50))],
+              quads: [(center: (0.8, -0.9, 0.6), rpy_deg: (10, -20, 30), size: (0.5, 0.4),
+                       texture: Uniform(gray: 70))],
+              ceiling: Some((height_m: 1.4, texture: Uniform(gray: 200))))",
+        )
+        .expect("world");
+        let scene = Scene::build(&spec, Path::new(".")).expect("scene");
+        let mut g = FrameGeometry::default();
+        g.prepare(&scene, Vector3::new(-0.3, 0.1, 0.25));
+        let planes = FramePlanes {
+            cz: 0.25,
+            cxy: [-0.3, 0.1],
+            floor_material: scene.floor_material as u32,
+            ceiling: scene.ceiling.map(|(h, m)| ((h - 0.25) as f32, m as u32)),
+        };
+        // Rays sweeping the full turn at several elevations, with invalid (zero) and
+        // vertical rays mixed in; the identity rotation keeps them in the world frame.
+        let mut rays = Vec::new();
+        for e in [-0.9f32, -0.2, 0.0, 0.15, 0.7] {
+            for k in 0..700 {
+                let a = k as f32 * 0.009 - 3.1;
+                let d = [a.cos() * e.cos(), a.sin() * e.cos(), e.sin()];
+                rays.push(match k % 97 {
+                    0 => [0.0; 3],
+                    1 => [0.0, 0.0, -1.0],
+                    2 => [0.0, 0.0, 1.0],
+                    _ => d,
+                });
+            }
+        }
+        let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut b = RayBatch::default();
+        b.reset(&rays, &id);
+        let mut hint = 0;
+        for (k, r) in rays.iter().enumerate() {
+            b.locate(k, r[2], &g, &mut hint);
+        }
+        b.walls(&g, planes.cz);
+        b.planes(&planes);
+        let mut hint = 0;
+        let mut kinds = std::collections::BTreeSet::new();
+        for (k, r) in rays.iter().enumerate() {
+            let want = if r[2] != 0.0 {
+                trace(&g, &planes, *r, &mut hint)
+            } else {
+                Hit::MISS
+            };
+            kinds.insert(want.material);
+            let got = [b.t[k], b.u[k], b.v[k], b.cos[k]].map(f32::to_bits);
+            let exp = [want.t, want.u, want.v, want.cos_incidence].map(f32::to_bits);
+            assert_eq!((got, b.material[k]), (exp, want.material), "ray {k}");
+        }
+        // Walls, box, quad, floor, ceiling and misses all occur.
+        assert!(kinds.len() >= 6, "{kinds:?}");
+    }
+}
