@@ -16,6 +16,14 @@
 //! with a portable FNV-1a hash, each pixel an independent SplitMix64 draw mapped through a
 //! Gaussian quantile table, so rows render in parallel (rayon) yet the image is identical for
 //! any thread count.
+//!
+//! Speed: each row is rendered as passes over structure-of-arrays ray batches (module `row`):
+//! world directions, angular intervals (sequential, carrying the hint as the single-ray
+//! [`trace`] does), walls and rectangles per run of rays in one interval, floor and ceiling,
+//! footprints, materials per run (rasters batched, `MipTexture::sample_batch`), then the
+//! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it). Every
+//! value is the same IEEE expression as in the single-ray trace, so the pixels are identical
+//! to it (`batch` and `golden` tests).
 
 mod batch;
 #[cfg(test)]

@@ -16,7 +16,7 @@ pub struct SampleScratch {
 }
 
 impl MipTexture {
-    /// Samples (u[k], v[k]) with footprint `values[k]` (metres) into `values[k]`, for all k:
+    /// Samples `(u[k], v[k])` with footprint `values[k]` (metres) into `values[k]`, for all k:
     /// the same values as [`MipTexture::sample`].
     pub fn sample_batch(&self, u: &[f32], v: &[f32], values: &mut [f32], s: &mut SampleScratch) {
         #[cfg(target_arch = "x86_64")]
