@@ -46,7 +46,7 @@ impl Run<'_> {
             &mut self.cos[..n],
         );
         let done = &mut self.done[..n];
-        for f in faces {
+        for (fi, f) in faces.iter().enumerate() {
             for k in 0..n {
                 let (x, y, z) = (dx[k], dy[k], dz[k]);
                 let den = x * f.e[1] - y * f.e[0];
@@ -67,7 +67,7 @@ impl Run<'_> {
                 }
                 done[k] |= u32::from(settled);
             }
-            if done.iter().all(|&d| d != 0) {
+            if fi + 1 < faces.len() && done.iter().all(|&d| d != 0) {
                 break;
             }
         }
