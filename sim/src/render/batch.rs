@@ -12,6 +12,7 @@
 
 use super::trace::{FramePlanes, Hit};
 use super::walls::Run;
+use crate::texture::run_end;
 use crate::world::visibility::FrameGeometry;
 
 /// The rays of one batch and their hits, one array per field.
@@ -137,10 +138,7 @@ impl RayBatch {
         let mut a = 0;
         while a < n {
             let iv = self.interval[a];
-            let b = self.interval[a..]
-                .iter()
-                .position(|&x| x != iv)
-                .map_or(n, |len| a + len);
+            let b = run_end(&self.interval[..n], a);
             if iv != u32::MAX {
                 let k = iv as usize;
                 let mut run = Run {

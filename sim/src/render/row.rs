@@ -17,7 +17,7 @@
 use super::batch::RayBatch;
 use super::trace::FramePlanes;
 use super::{row_noise_seed, Renderer};
-use crate::texture::{Material, SampleScratch};
+use crate::texture::{run_end, Material, SampleScratch};
 use crate::world::visibility::FrameGeometry;
 
 /// Per-worker buffers of one row: the supersample and pixel-centre ray batches and the shaded
@@ -62,10 +62,7 @@ impl RowContext<'_> {
         let mut k = 0;
         while k < n {
             let m = h.material[k];
-            let end = h.material[k..]
-                .iter()
-                .position(|&x| x != m)
-                .map_or(n, |len| k + len);
+            let end = run_end(&h.material[..n], k);
             let out = &mut s.values[k..end];
             let (us, vs) = (&h.u[k..end], &h.v[k..end]);
             match materials.get(m as usize) {

@@ -15,6 +15,25 @@ pub struct SampleScratch {
     texels: Vec<[u32; 4]>,
 }
 
+/// End of the run of values equal to `xs[start]` beginning at `start` (`xs.len()` if it runs to
+/// the end), comparing eight values at a time.
+#[inline(always)]
+pub(crate) fn run_end(xs: &[u32], start: usize) -> usize {
+    let x = xs[start];
+    let mut end = start + 1;
+    while let Some(c) = xs.get(end..end + 8) {
+        if c.iter().fold(true, |ok, &y| ok & (y == x)) {
+            end += 8;
+        } else {
+            break;
+        }
+    }
+    xs[end..]
+        .iter()
+        .position(|&y| y != x)
+        .map_or(xs.len(), |len| end + len)
+}
+
 impl MipTexture {
     /// Samples `(u[k], v[k])` with footprint `values[k]` (metres) into `values[k]`, for all k:
     /// the same values as [`MipTexture::sample`].
@@ -57,10 +76,7 @@ impl MipTexture {
         let mut k = 0;
         while k < n {
             let l = s.level[k];
-            let end = s.level[k..n]
-                .iter()
-                .position(|&x| x != l)
-                .map_or(n, |len| k + len);
+            let end = run_end(&s.level[..n], k);
             let lv = &self.levels[l as usize];
             let r = k..end;
             addresses(
@@ -113,6 +129,18 @@ fn addresses(lv: &Level, u: &[f32], v: &[f32], index: &mut [u32], ax: &mut [u32]
 mod tests {
     use super::*;
     use crate::texture::{Texture, Wrap};
+
+    #[test]
+    fn run_ends() {
+        let xs = [
+            3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 5, 5, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7, 7,
+        ];
+        assert_eq!(run_end(&xs, 0), 11);
+        assert_eq!(run_end(&xs, 4), 11);
+        assert_eq!(run_end(&xs, 11), 13);
+        assert_eq!(run_end(&xs, 13), xs.len());
+        assert_eq!(run_end(&xs, xs.len() - 1), xs.len());
+    }
 
     #[test]
     fn batch_equals_single_samples_bit_for_bit() {

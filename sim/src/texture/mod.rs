@@ -16,6 +16,7 @@ mod poster;
 mod procedural;
 mod raster;
 
+pub(crate) use batch::run_end;
 pub use batch::SampleScratch;
 pub use checker::Checker;
 pub use raster::{MipTexture, Texture, Wrap};
