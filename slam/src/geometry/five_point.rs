@@ -1,109 +1,32 @@
-//! The calibrated 5-point relative pose solver (Nistér 2004, in the Gröbner-basis / action-matrix
-//! form of Stewénius, Engels & Nistér 2006) and its RANSAC estimation.
+//! The calibrated 5-point relative pose solver (Nistér 2004) and its RANSAC estimation.
 //!
 //! Five matches in normalized coordinates give 5 rows of the epipolar system (Eq 4.89–4.91);
 //! its 4-D nullspace parametrizes E = x E₁ + y E₂ + z E₃ + E₄. The essential-matrix constraints
-//! det E = 0 and 2 E Eᵀ E − tr(E Eᵀ) E = 0 give 10 cubic equations in (x, y, z), written over the
-//! 20 monomials of degree ≤ 3 in graded order [x³, x²y, x²z, xy², xyz, xz², y³, y²z, yz², z³ | x²,
-//! xy, xz, y², yz, z², x, y, z, 1]. Eliminating the 10 cubic monomials (10×10 solve) expresses
-//! them in the quotient-ring basis b = [x², xy, xz, y², yz, z², x, y, z, 1]; multiplication by x
-//! maps b to [x³, x²y, x²z, xy², xyz, xz², x², xy, xz, x], giving the 10×10 action matrix M with
-//! M b = x b at every solution. Its real eigenvalues are the x of the (up to 10) real solutions;
-//! y, z follow from the eigenvector (a 6×5 least-squares solve given x).
+//! det E = 0 and 2 E Eᵀ E − tr(E Eᵀ) E = 0 give 10 cubic equations in (x, y, z)
+//! ([`constraints`]). They are solved by Nistér's hidden-variable method ([`nister`]): a 10×10
+//! elimination, a 3×3 polynomial matrix B(z) whose determinant is a degree-10 polynomial, its
+//! real roots by Sturm sequences ([`sturm`]) and (x, y) from the nullspace of B(z). When that
+//! polynomial degenerates (negligible leading coefficient, a root near infinity), the Gröbner
+//! basis / action-matrix method of Stewénius, Engels & Nistér 2006 ([`groebner`], eigenvalues of
+//! a 10×10 matrix) is used instead. [`five_point`] polishes every root by Gauss–Newton on the 10
+//! cubics; inside RANSAC the roots are used as found.
 //!
 //! RANSAC residual: the Sampson distance in normalized coordinates (threshold = pixels / focal);
 //! refit on inliers: normalized 8-point on the inliers followed by the singular-value correction.
 
-use nalgebra::{Matrix3, SMatrix, Vector2};
+mod constraints;
+mod groebner;
+mod nister;
+mod sturm;
 
-use super::eigenvalues::eigenvalues;
+use nalgebra::{Matrix3, Vector2};
+
 use super::epipolar::{EpipolarProblem, EpipolarSolver};
 use super::essential::correct_essential;
 use super::fundamental::epipolar_row;
 use super::linalg::{mat3_from_row_major, nullspace9, smallest_eigvec};
 use super::ransac::{ransac, RansacConfig, RansacResult};
 use crate::error::SlamError;
-
-type Poly = [f64; 20];
-
-const EXP: [(usize, usize, usize); 20] = [
-    (3, 0, 0),
-    (2, 1, 0),
-    (2, 0, 1),
-    (1, 2, 0),
-    (1, 1, 1),
-    (1, 0, 2),
-    (0, 3, 0),
-    (0, 2, 1),
-    (0, 1, 2),
-    (0, 0, 3),
-    (2, 0, 0),
-    (1, 1, 0),
-    (1, 0, 1),
-    (0, 2, 0),
-    (0, 1, 1),
-    (0, 0, 2),
-    (1, 0, 0),
-    (0, 1, 0),
-    (0, 0, 1),
-    (0, 0, 0),
-];
-
-/// LIN_MUL[i][v]: index of monomial i times variable v (x, y, z, 1); 255 when degree > 3.
-const LIN_MUL: [[u8; 4]; 20] = build_lin_mul();
-
-const fn build_lin_mul() -> [[u8; 4]; 20] {
-    let mut t = [[255u8; 4]; 20];
-    let mut i = 0;
-    while i < 20 {
-        let (a, b, c) = EXP[i];
-        let targets = [(a + 1, b, c), (a, b + 1, c), (a, b, c + 1), (a, b, c)];
-        let mut v = 0;
-        while v < 4 {
-            let (ta, tb, tc) = targets[v];
-            let mut k = 0;
-            while k < 20 {
-                let (ea, eb, ec) = EXP[k];
-                if ea == ta && eb == tb && ec == tc {
-                    t[i][v] = k as u8;
-                }
-                k += 1;
-            }
-            v += 1;
-        }
-        i += 1;
-    }
-    t
-}
-
-/// A linear polynomial a_x x + a_y y + a_z z + a_1 as a full polynomial.
-fn lin_poly(l: &[f64; 4]) -> Poly {
-    let mut p = [0.0; 20];
-    p[16..20].copy_from_slice(l);
-    p
-}
-
-/// p · l for p of degree ≤ 2 and l linear.
-fn mul_lin(p: &Poly, l: &[f64; 4]) -> Poly {
-    let mut out = [0.0; 20];
-    for (i, &c) in p.iter().enumerate().skip(10) {
-        if c == 0.0 {
-            continue;
-        }
-        for v in 0..4 {
-            out[LIN_MUL[i][v] as usize] += c * l[v];
-        }
-    }
-    out
-}
-
-fn add(a: &Poly, b: &Poly, s: f64) -> Poly {
-    let mut o = *a;
-    for (x, y) in o.iter_mut().zip(b) {
-        *x += s * y;
-    }
-    o
-}
 
 /// All essential matrices (unit Frobenius norm) consistent with 5 normalized matches.
 pub fn five_point(x1n: &[Vector2<f64>], x2n: &[Vector2<f64>]) -> Vec<Matrix3<f64>> {
@@ -113,160 +36,21 @@ pub fn five_point(x1n: &[Vector2<f64>], x2n: &[Vector2<f64>]) -> Vec<Matrix3<f64
     let rows: Vec<[f64; 9]> = (0..5)
         .map(|i| epipolar_row(x1n[i].x, x1n[i].y, x2n[i].x, x2n[i].y))
         .collect();
-    match nullspace9(&rows, 4) {
-        Some(basis) => solve_from_basis(&basis, 3),
-        None => Vec::new(),
-    }
+    solve_rows(&rows, 3)
 }
 
-/// Solves the 10 cubic constraints for the nullspace basis `b`; `polish_steps` Gauss–Newton
-/// steps refine each root.
-fn solve_from_basis(b: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
-    // E[i][j] = x b0 + y b1 + z b2 + b3 (row-major index 3i + j).
-    let e: [[[f64; 4]; 3]; 3] =
-        std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|k| b[k][3 * i + j])));
-    let ep: [[Poly; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| lin_poly(&e[i][j])));
-    let mut eet = [[[0.0; 20]; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            for k in 0..3 {
-                eet[i][j] = add(&eet[i][j], &mul_lin(&ep[i][k], &e[j][k]), 1.0);
-            }
-        }
-    }
-    let tr = add(&add(&eet[0][0], &eet[1][1], 1.0), &eet[2][2], 1.0);
-    let mut c = SMatrix::<f64, 10, 20>::zeros();
-    let minor = |a: usize, b: usize, cc: usize, d: usize| {
-        add(
-            &mul_lin(&ep[1][a], &e[2][b]),
-            &mul_lin(&ep[1][cc], &e[2][d]),
-            -1.0,
-        )
-    };
-    let det = add(
-        &add(
-            &mul_lin(&minor(1, 2, 2, 1), &e[0][0]),
-            &mul_lin(&minor(0, 2, 2, 0), &e[0][1]),
-            -1.0,
-        ),
-        &mul_lin(&minor(0, 1, 1, 0), &e[0][2]),
-        1.0,
-    );
-    for (k, v) in det.iter().enumerate() {
-        c[(0, k)] = *v;
-    }
-    for i in 0..3 {
-        for j in 0..3 {
-            let mut p = mul_lin(&tr, &e[i][j]);
-            for v in p.iter_mut() {
-                *v = -*v;
-            }
-            for k in 0..3 {
-                p = add(&p, &mul_lin(&eet[i][k], &e[k][j]), 2.0);
-            }
-            for (m, v) in p.iter().enumerate() {
-                c[(1 + 3 * i + j, m)] = *v;
-            }
-        }
-    }
-    let c3: SMatrix<f64, 10, 10> = c.fixed_columns::<10>(0).into_owned();
-    let c2: SMatrix<f64, 10, 10> = c.fixed_columns::<10>(10).into_owned();
-    let Some(g) = c3.lu().solve(&c2) else {
+/// The solutions for 5 epipolar rows: nullspace, constraints, Nistér's solver (action-matrix
+/// fallback); `polish_steps` Gauss–Newton steps per root.
+fn solve_rows(rows: &[[f64; 9]], polish_steps: usize) -> Vec<Matrix3<f64>> {
+    let Some(basis) = nullspace9(rows, 4) else {
         return Vec::new();
     };
-    if !g.iter().all(|v| v.is_finite()) {
+    let c = constraints::constraints(&basis);
+    if !c.iter().all(|v| v.is_finite()) {
         return Vec::new();
     }
-    let mut m = [[0.0; 10]; 10];
-    for (i, row) in m.iter_mut().take(6).enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = -g[(i, j)];
-        }
-    }
-    m[6][0] = 1.0;
-    m[7][1] = 1.0;
-    m[8][2] = 1.0;
-    m[9][6] = 1.0;
-    let Some(eig) = eigenvalues(m) else {
-        return Vec::new();
-    };
-    let mut out = Vec::new();
-    for &(re, im) in eig.iter() {
-        if im.abs() > 1e-8 * (1.0 + re.abs()) {
-            continue;
-        }
-        if let Some((x, y, z)) = solve_yz(&g, re).map(|(y, z)| polish(&c, re, y, z, polish_steps)) {
-            let mut v = [0.0; 9];
-            for (k, vk) in v.iter_mut().enumerate() {
-                *vk = x * b[0][k] + y * b[1][k] + z * b[2][k] + b[3][k];
-            }
-            let em = mat3_from_row_major(&v);
-            let n = em.norm();
-            if n > 0.0 && n.is_finite() {
-                out.push(em / n);
-            }
-        }
-    }
-    out
-}
-
-/// Gauss–Newton polish of a root (x, y, z) of the 10 cubic constraints.
-fn polish(
-    c: &SMatrix<f64, 10, 20>,
-    mut x: f64,
-    mut y: f64,
-    mut z: f64,
-    steps: usize,
-) -> (f64, f64, f64) {
-    for _ in 0..steps {
-        let pw = |v: f64, e: usize| -> f64 { (0..e).fold(1.0, |a, _| a * v) };
-        let mut m = SMatrix::<f64, 20, 1>::zeros();
-        let mut dm = SMatrix::<f64, 20, 3>::zeros();
-        for (k, &(a, b, cc)) in EXP.iter().enumerate() {
-            m[k] = pw(x, a) * pw(y, b) * pw(z, cc);
-            if a > 0 {
-                dm[(k, 0)] = a as f64 * pw(x, a - 1) * pw(y, b) * pw(z, cc);
-            }
-            if b > 0 {
-                dm[(k, 1)] = b as f64 * pw(x, a) * pw(y, b - 1) * pw(z, cc);
-            }
-            if cc > 0 {
-                dm[(k, 2)] = cc as f64 * pw(x, a) * pw(y, b) * pw(z, cc - 1);
-            }
-        }
-        let r = c * m;
-        let j = c * dm;
-        let Some(step) = (j.transpose() * j).lu().solve(&(j.transpose() * r)) else {
-            break;
-        };
-        if !step.iter().all(|v| v.is_finite()) {
-            break;
-        }
-        (x, y, z) = (x - step[0], y - step[1], z - step[2]);
-        if step.norm() < 1e-15 * (1.0 + x.abs() + y.abs() + z.abs()) {
-            break;
-        }
-    }
-    (x, y, z)
-}
-
-/// Given an eigenvalue x, solves the eigenvector equations x·bᵢ + Σⱼ Gᵢⱼ bⱼ = 0 (i = 0..5) for
-/// w = (y², yz, z², y, z) by least squares; returns (y, z).
-fn solve_yz(g: &SMatrix<f64, 10, 10>, x: f64) -> Option<(f64, f64)> {
-    let mut a = SMatrix::<f64, 6, 5>::zeros();
-    let mut rhs = SMatrix::<f64, 6, 1>::zeros();
-    for i in 0..6 {
-        let d = |k: usize| if i == k { 1.0 } else { 0.0 };
-        a[(i, 0)] = g[(i, 3)] + x * d(3);
-        a[(i, 1)] = g[(i, 4)] + x * d(4);
-        a[(i, 2)] = g[(i, 5)] + x * d(5);
-        a[(i, 3)] = g[(i, 7)] + x * g[(i, 1)] + x * x * d(1);
-        a[(i, 4)] = g[(i, 8)] + x * g[(i, 2)] + x * x * d(2);
-        rhs[i] = -(g[(i, 0)] * x * x + g[(i, 6)] * x + g[(i, 9)] + x * x * x * d(0));
-    }
-    let ata = a.transpose() * a;
-    let w = ata.lu().solve(&(a.transpose() * rhs))?;
-    (w[3].is_finite() && w[4].is_finite()).then_some((w[3], w[4]))
+    nister::solve_nister(&basis, &c, polish_steps)
+        .unwrap_or_else(|| groebner::solve_groebner(&basis, &c, polish_steps))
 }
 
 /// The 5-point minimal solver for E (least-squares refit: normalized 8-point on the inliers
@@ -299,10 +83,7 @@ impl EpipolarSolver for FivePoint {
                 epipolar_row(a, b, c, d)
             })
             .collect();
-        match nullspace9(&rows, 4) {
-            Some(basis) => solve_from_basis(&basis, 0),
-            None => Vec::new(),
-        }
+        solve_rows(&rows, 0)
     }
     fn fit_refine(p: &EssentialProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
         let e = mat3_from_row_major(&smallest_eigvec(p.normal_matrix(idx))?);
@@ -322,4 +103,105 @@ pub fn ransac_essential(
     cfg: &RansacConfig,
 ) -> Result<RansacResult<Matrix3<f64>>, SlamError> {
     ransac(&EssentialProblem::new(x1n, x2n)?, cfg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Vector3};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Five exact normalized matches of random points seen by two cameras, and E = [t]× R.
+    fn sample(rng: &mut ChaCha8Rng) -> (Vec<[f64; 9]>, Matrix3<f64>) {
+        let r = *Rotation3::new(Vector3::from_fn(|_, _| rng.random_range(-0.3..0.3))).matrix();
+        let t = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        let rows = (0..5)
+            .map(|_| {
+                let p1 = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(2.0..6.0),
+                );
+                let p2 = r * p1 + t;
+                epipolar_row(p1.x / p1.z, p1.y / p1.z, p2.x / p2.z, p2.y / p2.z)
+            })
+            .collect();
+        let e = super::super::linalg::skew(&t) * r;
+        (rows, e / e.norm())
+    }
+
+    fn dist(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+        (a - b).norm().min((a + b).norm())
+    }
+
+    #[test]
+    fn nister_and_groebner_find_the_same_solutions() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut err_n, mut err_g, mut pair) = (vec![], vec![], vec![]);
+        let (mut fallbacks, mut count_differs, mut total) = (0, 0, 0);
+        let best = |s: &[Matrix3<f64>], e: &Matrix3<f64>| {
+            s.iter().map(|m| dist(m, e)).fold(f64::INFINITY, f64::min)
+        };
+        for _ in 0..500 {
+            let (rows, e_true) = sample(&mut rng);
+            let basis = nullspace9(&rows, 4).unwrap();
+            let c = constraints::constraints(&basis);
+            let g = groebner::solve_groebner(&basis, &c, 0);
+            let Some(n) = nister::solve_nister(&basis, &c, 0) else {
+                fallbacks += 1;
+                continue;
+            };
+            total += n.len();
+            count_differs += (n.len() != g.len()) as usize;
+            err_n.push(best(&n, &e_true));
+            err_g.push(best(&g, &e_true));
+            pair.extend(n.iter().map(|m| best(&g, m)));
+        }
+        let q = |v: &mut Vec<f64>, f: f64| {
+            v.sort_by(f64::total_cmp);
+            v[((v.len() - 1) as f64 * f) as usize]
+        };
+        let (n50, n100) = (q(&mut err_n, 0.5), q(&mut err_n, 1.0));
+        let (g50, g100) = (q(&mut err_g, 0.5), q(&mut err_g, 1.0));
+        let (p50, p99) = (q(&mut pair, 0.5), q(&mut pair, 0.99));
+        println!(
+            "unpolished 5-point, 500 exact samples: Nistér {fallbacks} fallbacks, {:.2} real \
+             solutions, count differs from Gröbner in {count_differs}; |E − E_true| median / worst: \
+             Nistér {n50:.1e} / {n100:.1e}, Gröbner {g50:.1e} / {g100:.1e}; Nistér to nearest \
+             Gröbner solution median {p50:.1e}, 99 % {p99:.1e}",
+            total as f64 / (500 - fallbacks) as f64
+        );
+        assert!(fallbacks <= 5 && count_differs <= 10);
+        assert!(n50 < 1e-12 && n100 < 1e-6 && g100 < 1e-6);
+        assert!(p50 < 1e-12 && p99 < 1e-6);
+    }
+
+    #[test]
+    fn polished_solutions_are_exact() {
+        let mut rng = ChaCha8Rng::seed_from_u64(12);
+        let mut worst = 0.0_f64;
+        for _ in 0..200 {
+            let (rows, e_true) = sample(&mut rng);
+            let sols = solve_rows(&rows, 3);
+            let best = sols
+                .iter()
+                .map(|m| dist(m, &e_true))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(best);
+        }
+        println!("5-point polished: worst |E − E_true| {worst:.2e}");
+        assert!(worst < 1e-12, "worst {worst:e}");
+    }
+
+    #[test]
+    fn bad_input_gives_no_solution() {
+        let p = Vector2::new(0.1, 0.2);
+        assert!(five_point(&[p; 4], &[p; 4]).is_empty());
+        assert!(five_point(&[p; 5], &[p; 5]).is_empty());
+        let mut q = [Vector2::new(0.3, -0.1); 5];
+        q[2].x = f64::NAN;
+        let r: Vec<Vector2<f64>> = (0..5).map(|i| Vector2::new(0.1 * i as f64, 0.05)).collect();
+        assert!(five_point(&q, &r).is_empty());
+    }
 }

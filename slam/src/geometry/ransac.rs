@@ -11,7 +11,8 @@
 //! inlier count but also prefers tighter fits; partial sums allow an early bail-out as soon as a
 //! model's cost exceeds the best one. Minimal solvers may return several models (5-point,
 //! 7-point); degenerate samples (a solver returning nothing, or [`RansacProblem::is_degenerate`])
-//! are skipped. Every new best model is locally optimized (LO-RANSAC, Chum et al. 2003: a
+//! are skipped. All models of a sample are scored first; when the best of them is a new best
+//! model, it (only) is locally optimized (LO-RANSAC, Chum et al. 2003: a
 //! least-squares refit on up to 512 of its inliers, re-classified, up to 2 rounds), which makes the inlier ratio used by the
 //! stopping rule close to the true one. After sampling, the best model is refit by least squares on its inliers and the
 //! data re-classified, repeated while the cost decreases (at most twice).
@@ -240,35 +241,42 @@ pub fn ransac<P: RansacProblem>(
             continue;
         }
         iters += 1;
+        // Score every model of the sample (bail-out against the best so far, including the
+        // sample's own best), then locally optimize only the sample's best one.
+        let mut sample_best: Option<(P::Model, f64)> = None;
         for m in models {
-            if let Some(c) = problem.cost(&m, thresh_sq, best_cost) {
-                if c < best_cost {
-                    // Local optimization (LO-RANSAC): least-squares refit on a strided subset
-                    // of at most LO_MAX inliers; keep it when it lowers the cost.
-                    let (mut m, mut c) = (m, c);
-                    let (mut idx, mut ratio) = inlier_sample(problem, &m, thresh_sq);
-                    for _ in 0..LO_ROUNDS {
-                        if idx.len() <= 2 * s {
-                            break;
-                        }
-                        let step = idx.len().div_ceil(LO_MAX);
-                        let sub: Vec<usize> = idx.iter().step_by(step).copied().collect();
-                        let Some(lo) = problem.fit_refine(&sub) else {
-                            break;
-                        };
-                        match problem.cost(&lo, thresh_sq, c) {
-                            Some(c_lo) if c_lo < c => {
-                                (m, c) = (lo, c_lo);
-                                (idx, ratio) = inlier_sample(problem, &m, thresh_sq);
-                            }
-                            _ => break,
-                        }
-                    }
-                    best_cost = c;
-                    target = target.min(required_iterations(ratio, s, cfg.confidence, max_iters));
-                    best = Some((m, c));
+            let bound = sample_best.as_ref().map_or(best_cost, |b| b.1);
+            if let Some(c) = problem.cost(&m, thresh_sq, bound) {
+                if c < bound {
+                    sample_best = Some((m, c));
                 }
             }
+        }
+        if let Some((m, c)) = sample_best {
+            // Local optimization (LO-RANSAC): least-squares refit on a strided subset of at
+            // most LO_MAX inliers; keep it when it lowers the cost.
+            let (mut m, mut c) = (m, c);
+            let (mut idx, mut ratio) = inlier_sample(problem, &m, thresh_sq);
+            for _ in 0..LO_ROUNDS {
+                if idx.len() <= 2 * s {
+                    break;
+                }
+                let step = idx.len().div_ceil(LO_MAX);
+                let sub: Vec<usize> = idx.iter().step_by(step).copied().collect();
+                let Some(lo) = problem.fit_refine(&sub) else {
+                    break;
+                };
+                match problem.cost(&lo, thresh_sq, c) {
+                    Some(c_lo) if c_lo < c => {
+                        (m, c) = (lo, c_lo);
+                        (idx, ratio) = inlier_sample(problem, &m, thresh_sq);
+                    }
+                    _ => break,
+                }
+            }
+            best_cost = c;
+            target = target.min(required_iterations(ratio, s, cfg.confidence, max_iters));
+            best = Some((m, c));
         }
     }
     let Some((mut model, _)) = best else {
