@@ -6,9 +6,9 @@
 //! ([`constraints`]). They are solved by Nistér's hidden-variable method ([`nister`]): a 10×10
 //! elimination, a 3×3 polynomial matrix B(z) whose determinant is a degree-10 polynomial, its
 //! real roots by Sturm sequences ([`sturm`]) and (x, y) from the nullspace of B(z). When that
-//! polynomial degenerates (negligible leading coefficient, a root near infinity), the Gröbner
-//! basis / action-matrix method of Stewénius, Engels & Nistér 2006 ([`groebner`], eigenvalues of
-//! a 10×10 matrix) is used instead. [`five_point`] polishes every root by Gauss–Newton on the 10
+//! elimination is singular, the Gröbner basis / action-matrix method of Stewénius, Engels &
+//! Nistér 2006 ([`groebner`], eigenvalues of a 10×10 matrix, about twice slower) is used
+//! instead; it is also the reference the polynomial solver is tested against. [`five_point`] polishes every root by Gauss–Newton on the 10
 //! cubics; inside RANSAC the roots are used as found.
 //!
 //! RANSAC residual: the Sampson distance in normalized coordinates (threshold = pixels / focal);
@@ -175,6 +175,45 @@ mod tests {
         assert!(fallbacks <= 5 && count_differs <= 10);
         assert!(n50 < 1e-12 && n100 < 1e-6 && g100 < 1e-6);
         assert!(p50 < 1e-12 && p99 < 1e-6);
+    }
+
+    #[test]
+    fn nister_matches_groebner_on_random_samples() {
+        // Unrelated random matches (RANSAC's outlier samples): roots of any size, |z| ≫ 1 included.
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        let (mut pair, mut count_differs, mut fallbacks, mut total) = (vec![], 0, 0, 0);
+        for _ in 0..500 {
+            let rows: Vec<[f64; 9]> = (0..5)
+                .map(|_| {
+                    let v: [f64; 4] = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+                    epipolar_row(v[0], v[1], v[2], v[3])
+                })
+                .collect();
+            let basis = nullspace9(&rows, 4).unwrap();
+            let c = constraints::constraints(&basis);
+            let g = groebner::solve_groebner(&basis, &c, 0);
+            let Some(n) = nister::solve_nister(&basis, &c, 0) else {
+                fallbacks += 1;
+                continue;
+            };
+            total += g.len();
+            count_differs += (n.len() != g.len()) as usize;
+            pair.extend(
+                n.iter()
+                    .map(|m| g.iter().map(|q| dist(m, q)).fold(f64::INFINITY, f64::min)),
+            );
+        }
+        pair.sort_by(f64::total_cmp);
+        let q = |f: f64| pair[((pair.len() - 1) as f64 * f) as usize];
+        println!(
+            "random samples: {fallbacks} fallbacks, {:.2} real solutions, count differs in \
+             {count_differs}; Nistér to nearest Gröbner solution median {:.1e}, 99 % {:.1e}",
+            total as f64 / 500.0,
+            q(0.5),
+            q(0.99)
+        );
+        assert!(fallbacks == 0 && count_differs <= 10);
+        assert!(q(0.5) < 1e-12 && q(0.99) < 1e-6);
     }
 
     #[test]

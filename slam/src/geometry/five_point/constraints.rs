@@ -67,79 +67,81 @@ const fn build_lin_mul() -> [[u8; 4]; 20] {
     t
 }
 
-/// A linear polynomial a_x x + a_y y + a_z z + a_1 as a full polynomial.
-fn lin_poly(l: &[f64; 4]) -> Poly {
-    let mut p = [0.0; 20];
-    p[16..20].copy_from_slice(l);
-    p
+/// A linear polynomial [a_x, a_y, a_z, a_1].
+type Lin = [f64; 4];
+/// A polynomial of degree ≤ 2, coefficients over the last 10 monomials of [`EXP`].
+type Quad = [f64; 10];
+
+/// l · m.
+#[inline(always)]
+fn mul_ll(l: &Lin, m: &Lin) -> Quad {
+    [
+        l[0] * m[0],
+        l[0] * m[1] + l[1] * m[0],
+        l[0] * m[2] + l[2] * m[0],
+        l[1] * m[1],
+        l[1] * m[2] + l[2] * m[1],
+        l[2] * m[2],
+        l[0] * m[3] + l[3] * m[0],
+        l[1] * m[3] + l[3] * m[1],
+        l[2] * m[3] + l[3] * m[2],
+        l[3] * m[3],
+    ]
 }
 
-/// p · l for p of degree ≤ 2 and l linear.
-fn mul_lin(p: &Poly, l: &[f64; 4]) -> Poly {
-    let mut out = [0.0; 20];
-    for (i, &c) in p.iter().enumerate().skip(10) {
-        if c == 0.0 {
-            continue;
-        }
+/// out += s · q · l.
+#[inline(always)]
+fn add_ql(out: &mut Poly, q: &Quad, l: &Lin, s: f64) {
+    for (k, &qk) in q.iter().enumerate() {
+        let c = s * qk;
         for v in 0..4 {
-            out[LIN_MUL[i][v] as usize] += c * l[v];
+            out[LIN_MUL[10 + k][v] as usize] += c * l[v];
         }
     }
-    out
-}
-
-fn add(a: &Poly, b: &Poly, s: f64) -> Poly {
-    let mut o = *a;
-    for (x, y) in o.iter_mut().zip(b) {
-        *x += s * y;
-    }
-    o
 }
 
 /// The 10 cubic constraints for the nullspace basis `b` (E = x b₀ + y b₁ + z b₂ + b₃, each
-/// row-major): row 0 is det E, rows 1 + 3i + j the entries (i, j) of 2 E Eᵀ E − tr(E Eᵀ) E.
+/// row-major): row 0 is det E, rows 1 + 3i + j the entries (i, j) of 2 E Eᵀ E − tr(E Eᵀ) E,
+/// computed as Σₖ (2 (E Eᵀ)ᵢₖ − δᵢₖ tr(E Eᵀ)) Eₖⱼ.
 pub(super) fn constraints(b: &[[f64; 9]]) -> Constraints {
     // E[i][j] = x b0 + y b1 + z b2 + b3 (row-major index 3i + j).
-    let e: [[[f64; 4]; 3]; 3] =
+    let e: [[Lin; 3]; 3] =
         std::array::from_fn(|i| std::array::from_fn(|j| std::array::from_fn(|k| b[k][3 * i + j])));
-    let ep: [[Poly; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| lin_poly(&e[i][j])));
-    let mut eet = [[[0.0; 20]; 3]; 3];
+    let mut eet = [[[0.0; 10]; 3]; 3];
     for i in 0..3 {
-        for j in 0..3 {
-            for k in 0..3 {
-                eet[i][j] = add(&eet[i][j], &mul_lin(&ep[i][k], &e[j][k]), 1.0);
+        for j in i..3 {
+            let mut q = [0.0; 10];
+            for (eik, ejk) in e[i].iter().zip(&e[j]) {
+                let p = mul_ll(eik, ejk);
+                q.iter_mut().zip(&p).for_each(|(a, b)| *a += b);
             }
+            eet[i][j] = q;
+            eet[j][i] = q;
         }
     }
-    let tr = add(&add(&eet[0][0], &eet[1][1], 1.0), &eet[2][2], 1.0);
+    let tr: Quad = std::array::from_fn(|m| eet[0][0][m] + eet[1][1][m] + eet[2][2][m]);
+    let a: [[Quad; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|k| {
+            std::array::from_fn(|m| 2.0 * eet[i][k][m] - if i == k { tr[m] } else { 0.0 })
+        })
+    });
     let mut c = Constraints::zeros();
-    let minor = |a: usize, b: usize, cc: usize, d: usize| {
-        add(
-            &mul_lin(&ep[1][a], &e[2][b]),
-            &mul_lin(&ep[1][cc], &e[2][d]),
-            -1.0,
-        )
+    let mut det = [0.0; 20];
+    let minor = |j0: usize, j1: usize| -> Quad {
+        let (p, q) = (mul_ll(&e[1][j0], &e[2][j1]), mul_ll(&e[1][j1], &e[2][j0]));
+        std::array::from_fn(|m| p[m] - q[m])
     };
-    let det = add(
-        &add(
-            &mul_lin(&minor(1, 2, 2, 1), &e[0][0]),
-            &mul_lin(&minor(0, 2, 2, 0), &e[0][1]),
-            -1.0,
-        ),
-        &mul_lin(&minor(0, 1, 1, 0), &e[0][2]),
-        1.0,
-    );
+    add_ql(&mut det, &minor(1, 2), &e[0][0], 1.0);
+    add_ql(&mut det, &minor(0, 2), &e[0][1], -1.0);
+    add_ql(&mut det, &minor(0, 1), &e[0][2], 1.0);
     for (k, v) in det.iter().enumerate() {
         c[(0, k)] = *v;
     }
     for i in 0..3 {
         for j in 0..3 {
-            let mut p = mul_lin(&tr, &e[i][j]);
-            for v in p.iter_mut() {
-                *v = -*v;
-            }
+            let mut p = [0.0; 20];
             for k in 0..3 {
-                p = add(&p, &mul_lin(&eet[i][k], &e[k][j]), 2.0);
+                add_ql(&mut p, &a[i][k], &e[k][j], 1.0);
             }
             for (m, v) in p.iter().enumerate() {
                 c[(1 + 3 * i + j, m)] = *v;

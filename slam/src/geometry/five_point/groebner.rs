@@ -1,6 +1,6 @@
 //! The Gröbner-basis / action-matrix solution of the 10 cubic constraints (Stewénius, Engels &
 //! Nistér 2006): the reference solver, and the fallback of the polynomial solver
-//! ([`super::nister`]) when its hidden-variable polynomial degenerates.
+//! ([`super::nister`]) when its elimination is singular.
 //!
 //! Eliminating the 10 cubic monomials from the constraint matrix C (10×10 solve, G = C₃⁻¹ C₂)
 //! expresses them in the quotient-ring basis b = [x², xy, xz, y², yz, z², x, y, z, 1];

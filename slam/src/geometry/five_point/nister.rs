@@ -38,9 +38,8 @@ fn sub(a: &ZPoly, b: &ZPoly) -> ZPoly {
     std::array::from_fn(|i| a[i] - b[i])
 }
 
-/// All real solutions, or `None` when the elimination or the degree-10 polynomial is
-/// degenerate (the caller then uses the action-matrix solver); `polish_steps` Gauss–Newton
-/// steps refine each root.
+/// All real solutions, or `None` when the elimination is singular or not finite (the caller
+/// then uses the action-matrix solver); `polish_steps` Gauss–Newton steps refine each root.
 pub(super) fn solve_nister(
     b: &[[f64; 9]],
     c: &Constraints,

@@ -2,7 +2,8 @@
 //! distinct real roots in (a, b] is V(a) − V(b), V the number of sign changes of the sequence
 //! p₀ = p, p₁ = p′, pₖ₊₁ = −rem(pₖ₋₁, pₖ); bisection isolates each root in a bracket where p
 //! changes sign, and safeguarded Newton steps (bisection when a step leaves the bracket) refine
-//! it to machine precision.
+//! it to machine precision. Roots of any size are found on a bounded interval: those in [−1, 1]
+//! directly, the others as reciprocals of the roots in (−1, 1) of the reversed polynomial.
 
 /// Maximum degree handled.
 pub(super) const MAX_DEG: usize = 10;
@@ -26,7 +27,8 @@ fn eval(p: &[f64], t: f64) -> f64 {
 fn normalize(p: &mut [f64]) {
     let m = p.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
     if m > 0.0 {
-        p.iter_mut().for_each(|c| *c /= m);
+        let inv = 1.0 / m;
+        p.iter_mut().for_each(|c| *c *= inv);
     }
 }
 
@@ -51,8 +53,9 @@ impl Sturm {
             // r = rem(p_{k−2}, p_{k−1}) by long division.
             let mut r = s.p[k - 2];
             let d = s.p[k - 1];
+            let inv_lead = 1.0 / d[dd];
             for i in (dd..=dn).rev() {
-                let q = r[i] / d[dd];
+                let q = r[i] * inv_lead;
                 for j in 0..=dd {
                     r[i - dd + j] -= q * d[j];
                 }
@@ -67,8 +70,9 @@ impl Sturm {
             while deg > 0 && r[deg].abs() <= 1e-15 * scale {
                 deg -= 1;
             }
+            let neg_inv = -1.0 / scale;
             for (dst, &c) in s.p[k].iter_mut().zip(&r[..=deg]) {
-                *dst = -c / scale;
+                *dst = c * neg_inv;
             }
             s.deg[k] = deg;
             s.len += 1;
@@ -97,35 +101,57 @@ impl Sturm {
     }
 }
 
-/// The real roots of the polynomial with ascending coefficients `p` (degree `MAX_DEG`, leading
-/// coefficient not negligible), in increasing order; `None` when `p` is not finite or its
-/// leading coefficient is below 1e-10 of its largest one (a root near infinity: the caller
-/// falls back to another method).
+/// The real roots of the polynomial with ascending coefficients `p` (degree ≤ `MAX_DEG`), in no
+/// particular order: the roots in [−1, 1] of p(t), and t = 1/w for the roots w in (−1, 1) of the
+/// reversed polynomial wⁿ p(1/w). Both searches run on a bounded interval, whatever the size
+/// of the roots (solutions of the 5-point problem can have |t| ≫ 1). `None` when `p` is not
+/// finite.
 pub(super) fn real_roots(p: &Coeffs) -> Option<([f64; MAX_DEG], usize)> {
-    let n = MAX_DEG;
-    let big = p.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
-    if !(big.is_finite() && p[n].abs() > 1e-10 * big) {
+    if !p.iter().all(|c| c.is_finite()) {
         return None;
     }
-    let monic: Coeffs = p.map(|c| c / p[n]);
-    // Fujiwara's bound: every root has |t| ≤ 2 max(|a₉|, |a₈|^½, …, |a₁|^⅑, |a₀/2|^⅒) (monic).
-    let bound = (0..n)
-        .fold(0.0_f64, |m, i| {
-            let a = if i == 0 {
-                0.5 * monic[0].abs()
-            } else {
-                monic[i].abs()
-            };
-            m.max(a.powf(1.0 / (n - i) as f64))
-        })
-        .max(1e-12)
-        * 2.0
-        * (1.0 + 1e-12);
-    let s = Sturm::new(&monic, n);
     let mut out = ([0.0; MAX_DEG], 0);
+    let mut push = |t: f64| {
+        if out.1 < MAX_DEG && t.is_finite() {
+            out.0[out.1] = t;
+            out.1 += 1;
+        }
+    };
+    roots_in_unit_interval(p, &mut push);
+    let mut rev = *p;
+    rev.reverse();
+    roots_in_unit_interval(&rev, |w| {
+        if w.abs() < 1.0 && w != 0.0 {
+            push(1.0 / w)
+        }
+    });
+    Some(out)
+}
+
+/// Calls `found` with each root of `p` in [−1, 1]. Leading coefficients below 1e-13 of the
+/// largest one are dropped first: on [−1, 1] they change p by less than its rounding error,
+/// and they only carry roots far outside the interval.
+fn roots_in_unit_interval(p: &Coeffs, mut found: impl FnMut(f64)) {
+    let big = p.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+    if !(big > 0.0) {
+        return;
+    }
+    let mut n = MAX_DEG;
+    while n > 0 && p[n].abs() <= 1e-13 * big {
+        n -= 1;
+    }
+    if n == 0 {
+        return;
+    }
+    let mut q: Coeffs = [0.0; MAX_DEG + 1];
+    let inv = 1.0 / big;
+    for (qi, &pi) in q.iter_mut().zip(&p[..=n]) {
+        *qi = pi * inv;
+    }
+    let s = Sturm::new(&q, n);
     // Stack of brackets (lo, hi, V(lo), V(hi), depth), processed left to right.
     let mut stack = [(0.0, 0.0, 0, 0, 0); 64];
-    stack[0] = (-bound, bound, s.changes(-bound), s.changes(bound), 0);
+    stack[0] = (-1.0, 1.0, s.changes(-1.0), s.changes(1.0), 0);
     let mut top = 1;
     while top > 0 {
         top -= 1;
@@ -134,24 +160,19 @@ pub(super) fn real_roots(p: &Coeffs) -> Option<([f64; MAX_DEG], usize)> {
         if count == 0 {
             continue;
         }
-        let mid = 0.5 * (lo + hi);
-        let tiny = hi - lo <= 1e-14 * (1.0 + mid.abs());
-        if count == 1 || depth >= 60 || tiny || top + 2 > stack.len() {
-            if let Some(t) = refine(&monic, lo, hi) {
-                if out.1 < MAX_DEG {
-                    out.0[out.1] = t;
-                    out.1 += 1;
-                }
+        if count == 1 || depth >= 50 || top + 2 > stack.len() {
+            if let Some(t) = refine(&q, lo, hi) {
+                found(t);
             }
             continue;
         }
+        let mid = 0.5 * (lo + hi);
         let vmid = s.changes(mid);
         // Right half first so that the left one is processed first.
         stack[top] = (mid, hi, vmid, vhi, depth + 1);
         stack[top + 1] = (lo, mid, vlo, vmid, depth + 1);
         top += 2;
     }
-    Some(out)
 }
 
 /// p(t) and p′(t) by Horner's rule.
@@ -209,4 +230,63 @@ fn refine(p: &Coeffs, lo: f64, hi: f64) -> Option<f64> {
         }
     }
     Some(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn from_roots(roots: &[f64], quadratics: &[[f64; 3]]) -> Coeffs {
+        let mut c = vec![1.0];
+        let mul = |c: &mut Vec<f64>, f: &[f64]| {
+            let mut o = vec![0.0; c.len() + f.len() - 1];
+            for (i, a) in c.iter().enumerate() {
+                for (j, b) in f.iter().enumerate() {
+                    o[i + j] += a * b;
+                }
+            }
+            *c = o;
+        };
+        for &r in roots {
+            mul(&mut c, &[-r, 1.0]);
+        }
+        for q in quadratics {
+            mul(&mut c, q);
+        }
+        let mut out = [0.0; MAX_DEG + 1];
+        out[..c.len()].copy_from_slice(&c);
+        out
+    }
+
+    #[test]
+    fn roots_of_all_sizes_are_found_to_machine_precision() {
+        // 8 real roots from 1e-3 to 3e4 in magnitude and a complex pair (degree 10).
+        let real = [-3.0e4, -2.5, -0.3, 1e-3, 0.7, 1.5, 250.0, 800.0];
+        let p = from_roots(&real, &[[1.0, 0.0, 1.0]]);
+        let (r, n) = real_roots(&p).unwrap();
+        let mut got = r[..n].to_vec();
+        got.sort_by(f64::total_cmp);
+        assert_eq!(got.len(), real.len(), "{got:?}");
+        for (g, w) in got.iter().zip(&real) {
+            assert!((g - w).abs() <= 1e-11 * w.abs(), "{g} vs {w}");
+        }
+        // A single complex pair and a double root: no spurious real roots, no panic.
+        let p = from_roots(&[0.5, 0.5], &[[2.0, 1.0, 1.0]; 4]);
+        let (r, n) = real_roots(&p).unwrap();
+        assert!(
+            r[..n].iter().all(|t| (t - 0.5).abs() < 1e-6),
+            "{:?}",
+            &r[..n]
+        );
+        // Degenerate inputs.
+        assert_eq!(real_roots(&[0.0; MAX_DEG + 1]).unwrap().1, 0);
+        let mut t10 = [0.0; MAX_DEG + 1];
+        t10[MAX_DEG] = 1.0;
+        assert!(real_roots(&t10).unwrap().0[..]
+            .iter()
+            .all(|t| t.abs() < 1e-3));
+        let mut bad = t10;
+        bad[3] = f64::NAN;
+        assert!(real_roots(&bad).is_none());
+    }
 }
