@@ -17,6 +17,7 @@
 mod constraints;
 mod groebner;
 mod nister;
+mod refit;
 mod sturm;
 
 use nalgebra::{Matrix3, Vector2};
@@ -24,7 +25,7 @@ use nalgebra::{Matrix3, Vector2};
 use super::epipolar::{EpipolarProblem, EpipolarSolver};
 use super::essential::correct_essential;
 use super::fundamental::epipolar_row;
-use super::linalg::{mat3_from_row_major, nullspace9, smallest_eigvec};
+use super::linalg::{mat3_from_row_major, nullspace9};
 use super::ransac::{ransac, RansacConfig, RansacResult};
 use crate::error::SlamError;
 
@@ -86,7 +87,7 @@ impl EpipolarSolver for FivePoint {
         solve_rows(&rows, 0)
     }
     fn fit_refine(p: &EssentialProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
-        let e = mat3_from_row_major(&smallest_eigvec(p.normal_matrix(idx))?);
+        let e = mat3_from_row_major(&refit::smallest_eigvec_fast(&p.normal_matrix(idx))?);
         correct_essential(&(p.t2t * e * p.t1))
     }
 }
