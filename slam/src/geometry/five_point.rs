@@ -9,13 +9,11 @@
 //! elimination is singular, the Gröbner basis / action-matrix method of Stewénius, Engels &
 //! Nistér 2006 ([`groebner`], eigenvalues of a 10×10 matrix, about twice slower) is used
 //! instead; it is also the reference the polynomial solver is tested against. [`five_point`] polishes every root by Gauss–Newton on the 10
-//! cubics; inside RANSAC the roots are used as found, and solutions for which the five sample
-//! points are not in front of both cameras are discarded ([`cheirality`], Nistér 2004 §3.4).
+//! cubics; inside RANSAC the roots are used as found.
 //!
 //! RANSAC residual: the Sampson distance in normalized coordinates (threshold = pixels / focal);
 //! refit on inliers: normalized 8-point on the inliers followed by the singular-value correction.
 
-mod cheirality;
 mod constraints;
 mod groebner;
 mod nister;
@@ -78,20 +76,15 @@ impl EpipolarSolver for FivePoint {
         }
         Ok(())
     }
-    /// The solutions for the sample that pass its cheirality test ([`cheirality`]).
     fn fit_minimal(p: &EssentialProblem, s: &[usize]) -> Vec<Matrix3<f64>> {
-        let Ok(s) = <[usize; 5]>::try_from(s) else {
-            return Vec::new();
-        };
-        let pts = s.map(|i| p.m.get(i));
-        let rows = pts.map(|(a, b, c, d)| epipolar_row(a, b, c, d));
-        let (x1, x2) = (
-            pts.map(|(a, b, _, _)| [a, b]),
-            pts.map(|(_, _, c, d)| [c, d]),
-        );
-        let mut models = solve_rows(&rows, 0);
-        models.retain(|e| cheirality::sample_in_front(e, &x1, &x2));
-        models
+        let rows: Vec<[f64; 9]> = s
+            .iter()
+            .map(|&i| {
+                let (a, b, c, d) = p.m.get(i);
+                epipolar_row(a, b, c, d)
+            })
+            .collect();
+        solve_rows(&rows, 0)
     }
     fn fit_refine(p: &EssentialProblem, idx: &[usize]) -> Option<Matrix3<f64>> {
         let e = mat3_from_row_major(&refit::smallest_eigvec_fast(&p.normal_matrix(idx))?);
