@@ -1,5 +1,6 @@
-//! Eigenvalues (only) of a small dense real matrix, for the 5-point solver's 10×10 action
-//! matrix ([`super::five_point`]), where the eigenvector is recovered from the eigenvalue alone.
+//! Eigenvalues (only) of a small dense real matrix, for the 10×10 action matrix of the 5-point
+//! solver's Gröbner-basis path ([`mod@super::five_point`]: the fallback and reference of its
+//! polynomial solver), where the eigenvector is recovered from the eigenvalue alone.
 //!
 //! Two classic steps, both working on a stack array and never accumulating the orthogonal
 //! transformations (which is what a full Schur decomposition spends most of its time on):

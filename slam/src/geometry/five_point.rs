@@ -3,16 +3,18 @@
 //! Five matches in normalized coordinates give 5 rows of the epipolar system (Eq 4.89–4.91);
 //! its 4-D nullspace parametrizes E = x E₁ + y E₂ + z E₃ + E₄. The essential-matrix constraints
 //! det E = 0 and 2 E Eᵀ E − tr(E Eᵀ) E = 0 give 10 cubic equations in (x, y, z)
-//! ([`constraints`]). They are solved by Nistér's hidden-variable method ([`nister`]): a 10×10
+//! (`constraints`). They are solved by Nistér's hidden-variable method (`nister`): a 10×10
 //! elimination, a 3×3 polynomial matrix B(z) whose determinant is a degree-10 polynomial, its
-//! real roots by Sturm sequences ([`sturm`]) and (x, y) from the nullspace of B(z). When that
+//! real roots by Sturm sequences (`sturm`) and (x, y) from the nullspace of B(z). When that
 //! elimination is singular, the Gröbner basis / action-matrix method of Stewénius, Engels &
-//! Nistér 2006 ([`groebner`], eigenvalues of a 10×10 matrix, about twice slower) is used
-//! instead; it is also the reference the polynomial solver is tested against. [`five_point`] polishes every root by Gauss–Newton on the 10
-//! cubics; inside RANSAC the roots are used as found.
+//! Nistér 2006 (`groebner`, eigenvalues of a 10×10 matrix, about twice slower) is used
+//! instead; it is also the reference the polynomial solver is tested against. [`five_point()`]
+//! polishes every root by Gauss–Newton on the 10 cubics; inside RANSAC the roots are used as
+//! found.
 //!
 //! RANSAC residual: the Sampson distance in normalized coordinates (threshold = pixels / focal);
-//! refit on inliers: normalized 8-point on the inliers followed by the singular-value correction.
+//! refit on inliers (`refit`): normalized 8-point on the inliers (smallest eigenvector by
+//! inverse iteration) followed by the singular-value correction.
 
 mod constraints;
 mod groebner;
