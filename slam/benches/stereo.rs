@@ -86,6 +86,12 @@ fn main() {
         }
         return;
     }
+    // `STEREO_HASH=1` prints a hash of every output field of the diamond (and exhaustive)
+    // matcher per configuration: the bit-identity check of optimisations.
+    if std::env::var("STEREO_HASH").is_ok() {
+        print_hashes(l, r);
+        return;
+    }
     // Profiling aid: `STEREO_PROFILE=diamond|exhaustive` runs only that search (SAD, LR check).
     if let Ok(which) = std::env::var("STEREO_PROFILE") {
         let search = match which.as_str() {
@@ -153,6 +159,52 @@ fn main() {
         }
     }
     divan::main();
+}
+
+/// Hash of every output field of a disparity image (values and costs by their bits).
+fn digest(d: &slam::stereo::Disparity) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (d.width, d.height, d.evaluations, d.shifted).hash(&mut h);
+    d.valid.hash(&mut h);
+    d.dy.hash(&mut h);
+    for (v, c) in d.values.iter().zip(&d.cost) {
+        (v.to_bits(), c.to_bits()).hash(&mut h);
+    }
+    h.finish()
+}
+
+/// Prints [`digest`] of every search / cost / LR / sub-pixel configuration on the pair.
+fn print_hashes(l: &GrayImage, r: &GrayImage) {
+    let searches = [
+        Search::Exhaustive,
+        Search::Diamond { max_dy: 0 },
+        Search::Diamond { max_dy: 1 },
+    ];
+    for search in searches {
+        for cost in [Cost::Sad, Cost::Mad, Cost::Mse] {
+            for lr_check in [true, false] {
+                for subpixel in [true, false] {
+                    let c = BlockMatchConfig {
+                        cost,
+                        lr_check,
+                        subpixel,
+                        ..cfg(search)
+                    };
+                    match match_blocks(l, r, &c) {
+                        Ok(d) => println!(
+                            "{search:?} {cost:?} lr {lr_check} sub {subpixel}: {:016x} valid {} evals {} shifted {}",
+                            digest(&d),
+                            d.valid_count(),
+                            d.evaluations,
+                            d.shifted
+                        ),
+                        Err(e) => println!("{search:?} {cost:?}: {e}"),
+                    }
+                }
+            }
+        }
+    }
 }
 
 fn hash(i: i64, j: i64, seed: u64) -> f64 {

@@ -5,6 +5,7 @@
 use super::super::block_match::{BlockMatchConfig, Disparity, Geometry};
 use super::super::candidate::PixelCost;
 use super::super::checks::{accepted, refine, Minimum, Texture};
+use super::line::Probe;
 use super::rows::{Pass, Predictors, NONE};
 use super::table::Searcher;
 use super::Window;
@@ -85,10 +86,6 @@ pub(crate) fn match_diamond<const SQ: bool>(
                     left_row.push((x, *f, v));
                     true
                 });
-                // Right pixel xr at disparity d = left pixel xr + d at d: same table column.
-                let shared_at = |xr: usize, (d, _): (i32, i32)| {
-                    pixel((xr as i64 + d as i64) as usize, y, false)
-                };
                 rp.next_row();
                 let stamp = y as u32 + 1;
                 // `exact[xr]`: whether `rp.cur[xr]` is the right search's result, or only the
@@ -114,14 +111,17 @@ pub(crate) fn match_diamond<const SQ: bool>(
                                 rp.starts.push(p);
                             }
                         }
-                        match s.converges_on(win, &rp.starts, stamp, f.d, |p| shared_at(xr, p)) {
+                        // Right pixel xr at disparity d = left pixel xr + d at d: same table
+                        // column (the probe's).
+                        let probe = Probe::<SQ, true>::new(&pixel(xr, y, true));
+                        match s.converges_on(win, &rp.starts, stamp, f.d, &probe) {
                             Ok(()) => {
                                 rp.cur[xr] = (f.d, 0);
                                 last_r = rp.cur[xr];
                                 true
                             }
                             Err(start) => {
-                                let d_rl = s.resume(win, start, stamp, |p| shared_at(xr, p)).d;
+                                let d_rl = s.resume(win, start, stamp, &probe).d;
                                 rp.cur[xr] = (d_rl, 0);
                                 last_r = rp.cur[xr];
                                 exact[xr] = true;

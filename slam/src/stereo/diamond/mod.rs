@@ -65,6 +65,7 @@
 //! incremental costs), `rows` (one raster row with its predictors and the reseed), `matcher`
 //! (both references and the left–right check).
 
+mod line;
 mod matcher;
 mod rows;
 mod search;

@@ -8,6 +8,7 @@
 //! the row (two block columns, when that pays), else computed over the full S×S block.
 
 use super::super::candidate::PixelCost;
+use super::line::Probe;
 
 /// An exact candidate cost and the stamp (row + 1) of the row it belongs to; 0 = never.
 #[derive(Clone, Copy, Default)]
@@ -93,6 +94,39 @@ impl Searcher {
             pc.block(p.0, p.1)
         };
         self.table[i] = Entry { stamp, value };
+        value
+    }
+
+    /// Exact cost of candidate (d, 0) of the one-row search of `probe` (the rules of
+    /// [`Searcher::cost`], table column `probe.column(d)`); records it as visited.
+    #[inline(always)]
+    pub(super) fn get_line<const SQ: bool, const R: bool>(
+        &mut self,
+        probe: &Probe<SQ, R>,
+        d: i32,
+        stamp: u32,
+    ) -> u32 {
+        debug_assert_eq!(self.max_dy, 0);
+        let col = probe.column(d);
+        let i = (d - self.dmin) as usize * self.width + col;
+        let e = self.table[i];
+        let value = if e.stamp == stamp {
+            e.value
+        } else {
+            self.evaluations += 1;
+            let value = if e.stamp + 1 == stamp {
+                self.shifted += 1;
+                probe.down(e.value, d)
+            } else if probe.shift_pays() && col > 0 && self.table[i - 1].stamp == stamp {
+                self.shifted += 1;
+                probe.shift(self.table[i - 1].value, d)
+            } else {
+                probe.block(d)
+            };
+            self.table[i] = Entry { stamp, value };
+            value
+        };
+        self.visited.push(((d, 0), value));
         value
     }
 

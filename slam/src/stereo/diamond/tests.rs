@@ -2,6 +2,7 @@
 //! a background at 9, whole-pixel shifts): true disparities, agreement with the exhaustive
 //! search, and the left–right check's early exit against the full search.
 
+use super::line::Probe;
 use super::table::Searcher;
 use super::Window;
 use crate::image::GrayImage;
@@ -212,17 +213,57 @@ fn early_exit_matches_the_full_search() {
             let mut a = Searcher::new(W, nd, 0, 0);
             let mut b = Searcher::new(W, nd, 0, 0);
             let full = b.run(win, &[(d0, 0)], y as u32 + 1, at(x));
-            match a.converges_on(win, &[(d0, 0)], y as u32 + 1, d0, at(x)) {
+            let probe = Probe::<false, false>::new(&at(x)((0, 0)));
+            match a.converges_on(win, &[(d0, 0)], y as u32 + 1, d0, &probe) {
                 Ok(()) => {
                     exits += 1;
                     assert!((full.d - d0).abs() <= 1, "x {x} d0 {d0}: {}", full.d);
                 }
                 Err(start) => {
                     resumed += 1;
-                    assert_eq!(a.resume(win, start, y as u32 + 1, at(x)).d, full.d);
+                    assert_eq!(a.resume(win, start, y as u32 + 1, &probe).d, full.d);
                 }
             }
         }
     }
     assert!(exits > 100 && resumed > 100, "{exits} {resumed}");
+}
+
+/// SCRATCH (removed before commit): hashes of every output field per configuration.
+#[test]
+fn scratch_hashes() {
+    use std::hash::{Hash, Hasher};
+    let (l, r, _) = pair();
+    let (l2, r2) = (
+        GrayImage::from_fn(W, H, |x, y| texture(W, H, 5)[y * W + x]),
+        GrayImage::from_fn(W, H, |x, y| texture(W, H, 5)[y * W + (x + 3).min(W - 1)]),
+    );
+    for (name, l, r) in [("board", &l, &r), ("shift", &l2, &r2)] {
+        for max_dy in [0, 1] {
+            for cost in [Cost::Sad, Cost::Mad, Cost::Mse] {
+                for lr_check in [true, false] {
+                    for subpixel in [true, false] {
+                        let c = BlockMatchConfig {
+                            lr_check,
+                            ..cfg(cost, Search::Diamond { max_dy }, subpixel)
+                        };
+                        let d = match_blocks(l, r, &c).unwrap();
+                        let mut h = std::collections::hash_map::DefaultHasher::new();
+                        (d.evaluations, d.shifted).hash(&mut h);
+                        d.valid.hash(&mut h);
+                        d.dy.hash(&mut h);
+                        for (v, c) in d.values.iter().zip(&d.cost) {
+                            (v.to_bits(), c.to_bits()).hash(&mut h);
+                        }
+                        println!(
+                            "HASH {name} dy{max_dy} {cost:?} lr {lr_check} sub {subpixel}: {:016x} {} {}",
+                            h.finish(),
+                            d.evaluations,
+                            d.shifted
+                        );
+                    }
+                }
+            }
+        }
+    }
 }
