@@ -1,6 +1,6 @@
 //! The per-pixel checks and the sub-pixel step shared by both block-matching searches (thesis
 //! §4.3.3; see [`super::block_match`] for the full list):
-//! - texture: the block sum of `|L(x+1,y) − L(x−1,y)|` (an integral image) must reach
+//! - texture: the block sum of `|L(x+1,y) − L(x−1,y)|` (running sums) must reach
 //!   `min_texture · S²`;
 //! - range and uniqueness: the minimum d must not lie on the first or last disparity, and the best
 //!   cost C2 at least 2 disparities away must satisfy `C2 > (1 + uniqueness) · C1 +
@@ -11,45 +11,63 @@
 use super::block_match::BlockMatchConfig;
 use crate::image::GrayImage;
 
-/// Block sums of the horizontal gradient magnitude (integral image).
+/// Which blocks are textured enough: one bit per pixel (block centre), from running sums of
+/// the horizontal gradient magnitude (a column sum over the S rows moved down one row at a
+/// time, and a horizontal sum of S column sums moved along the row) — exact integer block
+/// sums, a bit set where the sum reaches the threshold. The bitset (w·h / 8 bytes) stays small
+/// enough to be cache- and allocator-friendly.
 pub(crate) struct Texture {
-    integral: Vec<u32>,
-    w1: usize,
-    threshold: u32,
+    bits: Vec<u64>,
+    w: usize,
 }
 
 impl Texture {
     pub(crate) fn new(img: &GrayImage, block: usize, min_texture: f32) -> Self {
         let (w, h) = (img.width(), img.height());
-        let w1 = w + 1;
-        let mut integral = vec![0u32; w1 * (h + 1)];
-        for y in 0..h {
+        let r = block / 2;
+        let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
+        let mut bits = vec![0u64; (w * h).div_ceil(64)];
+        // Gradient |L(x+1) − L(x−1)| of one image row, added to (sign +) or removed from the
+        // column sums.
+        let grad = |colsum: &mut [u32], y: usize, add: bool| {
             let row = img.row(y);
-            let mut acc = 0u32;
-            for x in 0..w {
-                if x > 0 && x + 1 < w {
-                    acc += row[x + 1].abs_diff(row[x - 1]) as u32;
+            for (c, win) in colsum[1..].iter_mut().zip(row.windows(3)) {
+                let g = win[2].abs_diff(win[0]) as u32;
+                *c = if add { *c + g } else { *c - g };
+            }
+        };
+        let mut colsum = vec![0u32; w];
+        if w >= block {
+            for y in 0..h {
+                grad(&mut colsum, y, true);
+                if y > 2 * r {
+                    grad(&mut colsum, y - 2 * r - 1, false);
                 }
-                integral[(y + 1) * w1 + x + 1] = integral[y * w1 + x + 1] + acc;
+                if y < 2 * r {
+                    continue;
+                }
+                let base = (y - r) * w;
+                let mut sum: u32 = colsum[..block].iter().sum();
+                for xc in r..w - r {
+                    if sum >= threshold {
+                        let i = base + xc;
+                        bits[i / 64] |= 1 << (i % 64);
+                    }
+                    if xc + r + 1 < w {
+                        sum = sum + colsum[xc + r + 1] - colsum[xc - r];
+                    }
+                }
             }
         }
-        let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
-        Texture {
-            integral,
-            w1,
-            threshold,
-        }
+        Texture { bits, w }
     }
 
-    /// Whether the block centred at (x, y), radius r, is textured enough.
+    /// Whether the block centred at (x, y), radius r (the radius it was built with), is
+    /// textured enough.
     #[inline]
-    pub fn ok(&self, x: usize, y: usize, r: usize) -> bool {
-        let (x0, y0, x1, y1) = (x - r, y - r, x + r + 1, y + r + 1);
-        let i = &self.integral;
-        let s = i[y1 * self.w1 + x1] + i[y0 * self.w1 + x0]
-            - i[y0 * self.w1 + x1]
-            - i[y1 * self.w1 + x0];
-        s >= self.threshold
+    pub fn ok(&self, x: usize, y: usize, _r: usize) -> bool {
+        let i = y * self.w + x;
+        self.bits[i / 64] >> (i % 64) & 1 != 0
     }
 }
 

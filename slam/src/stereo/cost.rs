@@ -118,6 +118,88 @@ unsafe fn row_sse2<const SQ: bool>(a: *const u8, b: *const u8, s: usize) -> u32 
     }
 }
 
+/// Two rows of at most 16 pixels of one image, loaded once (masked to the block width) to be
+/// compared with many rows of the other image: the one-row-down update of a block cost, row
+/// `add` entering and row `sub` leaving, as one SSE2 difference (x86-64); `None` elsewhere.
+#[derive(Clone, Copy)]
+pub(crate) struct FixedRows {
+    #[cfg(target_arch = "x86_64")]
+    rows: [std::arch::x86_64::__m128i; 3],
+}
+
+impl FixedRows {
+    /// The rows of `s` pixels at offsets `add` and `sub` of `img`; `None` when `s > 16`, when a
+    /// 16-byte load would leave `img`, or off x86-64.
+    #[inline]
+    pub fn new(img: &[u8], add: usize, sub: usize, s: usize) -> Option<Self> {
+        #[cfg(target_arch = "x86_64")]
+        if s <= 16
+            && add.checked_add(16).is_some_and(|e| e <= img.len())
+            && sub.checked_add(16).is_some_and(|e| e <= img.len())
+        {
+            use std::arch::x86_64::{__m128i, _mm_and_si128, _mm_loadu_si128};
+            // SAFETY: the three 16-byte loads are in bounds (checked above; MASKS[16 − s ..
+            // 32 − s] ⊂ MASKS for s ≤ 16).
+            return unsafe {
+                let mask = _mm_loadu_si128(MASKS.as_ptr().add(16 - s) as *const __m128i);
+                let a = _mm_loadu_si128(img.as_ptr().add(add) as *const __m128i);
+                let b = _mm_loadu_si128(img.as_ptr().add(sub) as *const __m128i);
+                Some(FixedRows {
+                    rows: [_mm_and_si128(a, mask), _mm_and_si128(b, mask), mask],
+                })
+            };
+        }
+        let _ = (img, add, sub, s);
+        None
+    }
+
+    /// `row_cost(add row, other[m_add..]) − row_cost(sub row, other[m_sub..])` (wrapping u32,
+    /// exact), or `None` when a 16-byte load would leave `other`.
+    #[inline(always)]
+    pub fn delta<const SQ: bool>(&self, other: &[u8], m_add: usize, m_sub: usize) -> Option<u32> {
+        #[cfg(target_arch = "x86_64")]
+        if m_add.max(m_sub) + 16 <= other.len() {
+            use std::arch::x86_64::{
+                __m128i, _mm_add_epi32, _mm_and_si128, _mm_cvtsi128_si32, _mm_loadu_si128,
+                _mm_madd_epi16, _mm_sad_epu8, _mm_setzero_si128, _mm_shuffle_epi32, _mm_sub_epi16,
+                _mm_sub_epi32, _mm_sub_epi64, _mm_unpackhi_epi8, _mm_unpacklo_epi8,
+            };
+            let [fa, fs, mask] = self.rows;
+            // SAFETY: both 16-byte loads were bounds-checked just above.
+            return Some(unsafe {
+                let ma = _mm_and_si128(
+                    _mm_loadu_si128(other.as_ptr().add(m_add) as *const __m128i),
+                    mask,
+                );
+                let ms = _mm_and_si128(
+                    _mm_loadu_si128(other.as_ptr().add(m_sub) as *const __m128i),
+                    mask,
+                );
+                if SQ {
+                    let z = _mm_setzero_si128();
+                    let ssd = |x: __m128i, y: __m128i| {
+                        let dl = _mm_sub_epi16(_mm_unpacklo_epi8(x, z), _mm_unpacklo_epi8(y, z));
+                        let dh = _mm_sub_epi16(_mm_unpackhi_epi8(x, z), _mm_unpackhi_epi8(y, z));
+                        _mm_add_epi32(_mm_madd_epi16(dl, dl), _mm_madd_epi16(dh, dh))
+                    };
+                    // Four i32 lanes of differences (wrapping); fold 2 + 2, then 1 + 1.
+                    let q = _mm_sub_epi32(ssd(fa, ma), ssd(fs, ms));
+                    let q = _mm_add_epi32(q, _mm_shuffle_epi32(q, 0b01_00_11_10));
+                    let q = _mm_add_epi32(q, _mm_shuffle_epi32(q, 0b00_00_00_01));
+                    _mm_cvtsi128_si32(q) as u32
+                } else {
+                    // Two 64-bit lanes of differences; add lane 1 to lane 0 (low 32 bits).
+                    let t = _mm_sub_epi64(_mm_sad_epu8(fa, ma), _mm_sad_epu8(fs, ms));
+                    let t = _mm_add_epi32(t, _mm_shuffle_epi32(t, 0b10_10_10_10));
+                    _mm_cvtsi128_si32(t) as u32
+                }
+            });
+        }
+        let _ = (other, m_add, m_sub);
+        None
+    }
+}
+
 /// A left block centred at `l` and a right block centred at `r` (column, row), both of radius
 /// `radius`, in two images `width` wide, row-major. Callers guarantee both blocks lie inside the
 /// images (and, for [`Blocks::cost_down`], the row above them too).

@@ -5,7 +5,7 @@
 
 use super::super::candidate::PixelCost;
 use super::super::checks::Minimum;
-use super::super::cost::{pixel_cost, row_cost};
+use super::super::cost::{pixel_cost, row_cost, FixedRows};
 use super::table::Searcher;
 use super::Window;
 
@@ -24,6 +24,8 @@ pub(super) struct Probe<'a, const SQ: bool, const R: bool> {
     /// Offset of the fixed block's top-left pixel; of the moving block's at d = 0.
     f_top: usize,
     m_top: isize,
+    /// The fixed block's entering and leaving rows of the one-row-down update, preloaded.
+    rows: Option<FixedRows>,
 }
 
 impl<'a, const SQ: bool, const R: bool> Probe<'a, SQ, R> {
@@ -33,7 +35,14 @@ impl<'a, const SQ: bool, const R: bool> Probe<'a, SQ, R> {
         debug_assert_eq!(pc.right_ref, R);
         let (fixed, moving) = if R { (pc.rd, pc.ld) } else { (pc.ld, pc.rd) };
         let top = (pc.y - pc.r) * pc.w + pc.x - pc.r;
+        let s = 2 * pc.r + 1;
+        // The row above the block (leaving) does not exist on the first row: no preload there
+        // (no cost of the row above to update either).
+        let rows = (top >= pc.w)
+            .then(|| FixedRows::new(fixed, top + (s - 1) * pc.w, top - pc.w, s))
+            .flatten();
         Probe {
+            rows,
             fixed,
             moving,
             w: pc.w,
@@ -83,6 +92,12 @@ impl<'a, const SQ: bool, const R: bool> Probe<'a, SQ, R> {
     pub(super) fn down(&self, prev: u32, d: i32) -> u32 {
         let (w, s) = (self.w, self.s);
         let m = self.moving_top(d);
+        if let Some(delta) = self
+            .rows
+            .and_then(|rows| rows.delta::<SQ>(self.moving, m + (s - 1) * w, m - w))
+        {
+            return prev.wrapping_add(delta);
+        }
         let add = row_cost::<SQ>(
             self.fixed,
             self.moving,
