@@ -27,36 +27,39 @@ impl Texture {
         let r = block / 2;
         let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
         let mut bits = vec![0u64; (w * h).div_ceil(64)];
-        // Gradient |L(x+1) − L(x−1)| of one image row, added to (sign +) or removed from the
-        // column sums.
-        let grad = |colsum: &mut [u32], y: usize, add: bool| {
+        // Gradient |L(x+1) − L(x−1)| at columns 1 ..= w − 2 of image row y.
+        let grad = |y: usize| {
             let row = img.row(y);
-            for (c, win) in colsum[1..].iter_mut().zip(row.windows(3)) {
-                let g = win[2].abs_diff(win[0]) as u32;
-                *c = if add { *c + g } else { *c - g };
-            }
+            row.windows(3).map(|v| v[2].abs_diff(v[0]) as u32)
         };
         let mut colsum = vec![0u32; w];
         if w >= block {
             for y in 0..h {
-                grad(&mut colsum, y, true);
+                // Column sums over rows y − 2r ..= y: row y enters, row y − 2r − 1 leaves.
                 if y > 2 * r {
-                    grad(&mut colsum, y - 2 * r - 1, false);
+                    for ((c, g), o) in colsum[1..].iter_mut().zip(grad(y)).zip(grad(y - block)) {
+                        *c = *c + g - o;
+                    }
+                } else {
+                    for (c, g) in colsum[1..].iter_mut().zip(grad(y)) {
+                        *c += g;
+                    }
                 }
                 if y < 2 * r {
                     continue;
                 }
-                let base = (y - r) * w;
+                // Horizontal sums of `block` column sums, centre xc = r ..< w − r.
+                let base = (y - r) * w + r;
                 let mut sum: u32 = colsum[..block].iter().sum();
-                for xc in r..w - r {
-                    if sum >= threshold {
-                        let i = base + xc;
-                        bits[i / 64] |= 1 << (i % 64);
-                    }
-                    if xc + r + 1 < w {
-                        sum = sum + colsum[xc + r + 1] - colsum[xc - r];
-                    }
+                let mut mark = |k: usize, sum: u32| {
+                    let i = base + k;
+                    bits[i / 64] |= ((sum >= threshold) as u64) << (i % 64);
+                };
+                for (k, (&a, &o)) in colsum[block..].iter().zip(&colsum[..w - block]).enumerate() {
+                    mark(k, sum);
+                    sum = sum + a - o;
                 }
+                mark(w - block, sum);
             }
         }
         Texture { bits, w }
