@@ -5,7 +5,8 @@
 //! `main` first prints, per configuration, the median single-thread CPU time of 15 frames
 //! (configurations of one table interleaved, so a varying machine load hits them alike), the
 //! valid fraction and the block costs computed per pixel; divan's wall-clock figures follow.
-//! `STEREO_PROFILE=diamond|exhaustive` times one search only; `STEREO_DUMP=dir` writes the pair
+//! `STEREO_PROFILE=diamond|exhaustive|band|mse` times one search only; `STEREO_HASH=1` prints a
+//! hash of every output field per configuration (the bit-identity check of optimisations); `STEREO_DUMP=dir` writes the pair
 //! as PGM (used to time OpenCV's StereoBM on the same images).
 //!
 //! Findings (2-core machine shared by several jobs, thread-CPU medians): exhaustive SAD with LR
@@ -92,14 +93,21 @@ fn main() {
         print_hashes(l, r);
         return;
     }
-    // Profiling aid: `STEREO_PROFILE=diamond|exhaustive` runs only that search (SAD, LR check).
+    // Profiling aid: `STEREO_PROFILE=diamond|exhaustive|band|mse` runs only that search (SAD
+    // unless `mse`, LR check; `band` is the diamond with max_dy = 1).
     if let Ok(which) = std::env::var("STEREO_PROFILE") {
-        let search = match which.as_str() {
-            "exhaustive" => Search::Exhaustive,
-            _ => Search::Diamond { max_dy: 0 },
+        let (search, cost) = match which.as_str() {
+            "exhaustive" => (Search::Exhaustive, Cost::Sad),
+            "band" => (Search::Diamond { max_dy: 1 }, Cost::Sad),
+            "mse" => (Search::Diamond { max_dy: 0 }, Cost::Mse),
+            _ => (Search::Diamond { max_dy: 0 }, Cost::Sad),
         };
-        let t: Vec<f64> = (0..40).map(|_| cpu_ms(&cfg(search))).collect();
-        println!("{search:?}: {:.1} ms CPU/frame", median(t));
+        let c = BlockMatchConfig {
+            cost,
+            ..cfg(search)
+        };
+        let t: Vec<f64> = (0..40).map(|_| cpu_ms(&c)).collect();
+        println!("{search:?} {cost:?}: {:.1} ms CPU/frame", median(t));
         return;
     }
     let tables: [(Cost, bool, &[Search]); 4] = [
