@@ -140,13 +140,13 @@ impl Searcher {
         probe: &Probe<SQ, R>,
     ) -> Minimum {
         self.visited.clear();
-        let start = self.best_start(win, starts, stamp, probe);
-        self.resume(win, start, stamp, probe)
+        let start = self.best_start::<SQ, R, true>(win, starts, stamp, probe);
+        self.resume::<SQ, R, true>(win, start, stamp, probe)
     }
 
     /// The cheapest start (first of equals) and its cost; the window centre with no start.
     #[inline(always)]
-    fn best_start<const SQ: bool, const R: bool>(
+    fn best_start<const SQ: bool, const R: bool, const T: bool>(
         &mut self,
         win: Window,
         starts: &[(i32, i32)],
@@ -156,13 +156,13 @@ impl Searcher {
         let mut c = (win.d_lo + win.d_hi) / 2;
         let mut vc = u32::MAX;
         for &(d, _) in starts {
-            let v = self.get_line(probe, d, stamp);
+            let v = self.get_line::<SQ, R, T>(probe, d, stamp);
             if v < vc {
                 (c, vc) = (d, v);
             }
         }
         if vc == u32::MAX {
-            vc = self.get_line(probe, c, stamp);
+            vc = self.get_line::<SQ, R, T>(probe, c, stamp);
         }
         (c, vc)
     }
@@ -170,6 +170,7 @@ impl Searcher {
     /// Whether the one-row search from `starts` keeps `d` as its centre after the first LDSP
     /// step: its result is then within ±1 of `d` whatever the SDSP finds. `Err` gives the centre
     /// to [`Searcher::resume`] from otherwise (the LDSP points already costed are in the table).
+    /// Visited candidates are not recorded (see `T` of [`Searcher::resume`]).
     pub(super) fn converges_on<const SQ: bool, const R: bool>(
         &mut self,
         win: Window,
@@ -178,13 +179,13 @@ impl Searcher {
         d: i32,
         probe: &Probe<SQ, R>,
     ) -> Result<(), (i32, u32)> {
-        self.visited.clear();
-        let (c, vc) = self.best_start(win, starts, stamp, probe);
+        let (c, vc) = self.best_start::<SQ, R, false>(win, starts, stamp, probe);
         if c != d {
             return Err((c, vc));
         }
         for p in [d + 2, d - 2] {
-            if p >= win.d_lo && p < win.d_hi && self.get_line(probe, p, stamp) < vc {
+            if p >= win.d_lo && p < win.d_hi && self.get_line::<SQ, R, false>(probe, p, stamp) < vc
+            {
                 return Err((c, vc));
             }
         }
@@ -192,7 +193,9 @@ impl Searcher {
     }
 
     /// The one-row search from the centre `(c, vc)` on: LDSP steps, SDSP, sides, second best.
-    pub(super) fn resume<const SQ: bool, const R: bool>(
+    /// `T = false` (the left–right check, which only needs `d`): the visited candidates are not
+    /// recorded and `second` is `u32::MAX` — the same costs are computed and tabled.
+    pub(super) fn resume<const SQ: bool, const R: bool, const T: bool>(
         &mut self,
         win: Window,
         (mut c, mut vc): (i32, u32),
@@ -203,13 +206,13 @@ impl Searcher {
         for _ in 0..(hi - lo + 8) {
             let mut best = (c, vc);
             if c + 2 < hi {
-                let v = self.get_line(probe, c + 2, stamp);
+                let v = self.get_line::<SQ, R, T>(probe, c + 2, stamp);
                 if v < best.1 {
                     best = (c + 2, v);
                 }
             }
             if c - 2 >= lo {
-                let v = self.get_line(probe, c - 2, stamp);
+                let v = self.get_line::<SQ, R, T>(probe, c - 2, stamp);
                 if v < best.1 {
                     best = (c - 2, v);
                 }
@@ -219,8 +222,8 @@ impl Searcher {
             }
             (c, vc) = best;
         }
-        let vp = (c + 1 < hi).then(|| self.get_line(probe, c + 1, stamp));
-        let vm = (c > lo).then(|| self.get_line(probe, c - 1, stamp));
+        let vp = (c + 1 < hi).then(|| self.get_line::<SQ, R, T>(probe, c + 1, stamp));
+        let vm = (c > lo).then(|| self.get_line::<SQ, R, T>(probe, c - 1, stamp));
         let mut best = (c, vc);
         if let Some(v) = vp.filter(|&v| v < best.1) {
             best = (c + 1, v);
@@ -233,10 +236,10 @@ impl Searcher {
             0 => (vm, vp),
             1 => (
                 Some(vc),
-                (d + 1 < hi).then(|| self.get_line(probe, d + 1, stamp)),
+                (d + 1 < hi).then(|| self.get_line::<SQ, R, T>(probe, d + 1, stamp)),
             ),
             _ => (
-                (d > lo).then(|| self.get_line(probe, d - 1, stamp)),
+                (d > lo).then(|| self.get_line::<SQ, R, T>(probe, d - 1, stamp)),
                 Some(vc),
             ),
         };
@@ -244,7 +247,7 @@ impl Searcher {
             d,
             dy: 0,
             cost,
-            second: self.second(d),
+            second: if T { self.second(d) } else { u32::MAX },
             cm,
             cp,
         }

@@ -121,7 +121,7 @@ pub(crate) fn match_diamond<const SQ: bool>(
                                 true
                             }
                             Err(start) => {
-                                let d_rl = s.resume(win, start, stamp, &probe).d;
+                                let d_rl = s.resume::<SQ, true, false>(win, start, stamp, &probe).d;
                                 rp.cur[xr] = (d_rl, 0);
                                 last_r = rp.cur[xr];
                                 exact[xr] = true;

@@ -98,9 +98,9 @@ impl Searcher {
     }
 
     /// Exact cost of candidate (d, 0) of the one-row search of `probe` (the rules of
-    /// [`Searcher::cost`], table column `probe.column(d)`); records it as visited.
+    /// [`Searcher::cost`], table column `probe.column(d)`); records it as visited when `T`.
     #[inline(always)]
-    pub(super) fn get_line<const SQ: bool, const R: bool>(
+    pub(super) fn get_line<const SQ: bool, const R: bool, const T: bool>(
         &mut self,
         probe: &Probe<SQ, R>,
         d: i32,
@@ -126,7 +126,9 @@ impl Searcher {
             self.table[i] = Entry { stamp, value };
             value
         };
-        self.visited.push(((d, 0), value));
+        if T {
+            self.visited.push(((d, 0), value));
+        }
         value
     }
 

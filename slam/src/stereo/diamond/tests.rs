@@ -221,7 +221,11 @@ fn early_exit_matches_the_full_search() {
                 }
                 Err(start) => {
                     resumed += 1;
-                    assert_eq!(a.resume(win, start, y as u32 + 1, &probe).d, full.d);
+                    assert_eq!(
+                        a.resume::<false, false, false>(win, start, y as u32 + 1, &probe)
+                            .d,
+                        full.d
+                    );
                 }
             }
         }
