@@ -27,22 +27,23 @@ impl Texture {
         let r = block / 2;
         let threshold = (min_texture.max(0.0) as f64 * (block * block) as f64).ceil() as u32;
         let mut bits = vec![0u64; (w * h).div_ceil(64)];
-        // Gradient |L(x+1) − L(x−1)| at columns 1 ..= w − 2 of image row y.
-        let grad = |y: usize| {
-            let row = img.row(y);
-            row.windows(3).map(|v| v[2].abs_diff(v[0]) as u32)
-        };
         let mut colsum = vec![0u32; w];
         if w >= block {
             for y in 0..h {
-                // Column sums over rows y − 2r ..= y: row y enters, row y − 2r − 1 leaves.
+                // Column sums over rows y − 2r ..= y of the gradient |L(x+1) − L(x−1)| at
+                // columns 1 ..= w − 2: row y enters, row y − 2r − 1 leaves.
+                let a = img.row(y);
+                let inner = &mut colsum[1..w - 1];
+                let enter = a[2..].iter().zip(&a[..w - 2]);
                 if y > 2 * r {
-                    for ((c, g), o) in colsum[1..].iter_mut().zip(grad(y)).zip(grad(y - block)) {
-                        *c = *c + g - o;
+                    let o = img.row(y - block);
+                    let leave = o[2..].iter().zip(&o[..w - 2]);
+                    for (c, ((&a2, &a0), (&o2, &o0))) in inner.iter_mut().zip(enter.zip(leave)) {
+                        *c = *c + a2.abs_diff(a0) as u32 - o2.abs_diff(o0) as u32;
                     }
                 } else {
-                    for (c, g) in colsum[1..].iter_mut().zip(grad(y)) {
-                        *c += g;
+                    for (c, (&a2, &a0)) in inner.iter_mut().zip(enter) {
+                        *c += a2.abs_diff(a0) as u32;
                     }
                 }
                 if y < 2 * r {
@@ -51,15 +52,25 @@ impl Texture {
                 // Horizontal sums of `block` column sums, centre xc = r ..< w − r.
                 let base = (y - r) * w + r;
                 let mut sum: u32 = colsum[..block].iter().sum();
-                let mut mark = |k: usize, sum: u32| {
-                    let i = base + k;
-                    bits[i / 64] |= ((sum >= threshold) as u64) << (i % 64);
+                // Bits base ..< base + w − 2r, one 64-bit word at a time (the first word may
+                // hold the previous row's last bits).
+                let (mut i, mut word) = (base, bits[base / 64]);
+                let mut mark = |sum: u32| {
+                    word |= ((sum >= threshold) as u64) << (i % 64);
+                    i += 1;
+                    if i % 64 == 0 {
+                        bits[i / 64 - 1] = word;
+                        word = 0;
+                    }
                 };
-                for (k, (&a, &o)) in colsum[block..].iter().zip(&colsum[..w - block]).enumerate() {
-                    mark(k, sum);
+                for (&a, &o) in colsum[block..].iter().zip(&colsum[..w - block]) {
+                    mark(sum);
                     sum = sum + a - o;
                 }
-                mark(w - block, sum);
+                mark(sum);
+                if i % 64 != 0 {
+                    bits[i / 64] = word;
+                }
             }
         }
         Texture { bits, w }
