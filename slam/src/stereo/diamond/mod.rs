@@ -61,9 +61,11 @@
 //! exhaustive search rejects the pixel. Use [`Search::Exhaustive`](super::Search::Exhaustive)
 //! when such texture is expected.
 //!
-//! Files: `search` (the LDSP/SDSP search of one pixel), `table` (the cost table and the
-//! incremental costs), `rows` (one raster row with its predictors and the reseed), `matcher`
-//! (both references and the left–right check).
+//! Files: `search` (the LDSP/SDSP search of one pixel), `line` (the same search for a one-row
+//! window, with the reference block fixed per pixel — its entering and leaving rows preloaded,
+//! so a two-row update is one SSE2 difference), `table` (the cost table and the incremental
+//! costs), `rows` (one raster row with its predictors and the reseed), `matcher` (both
+//! references and the left–right check).
 
 mod line;
 mod matcher;

@@ -76,18 +76,24 @@ where
             if win.d_lo >= win.d_hi {
                 continue;
             }
-            pr.starts.clear();
+            // The distinct predictors in the window (on the stack: the common case).
+            let (mut buf, mut n) = ([NONE; 3], 0);
             for p in [last, pr.prev[x], pr.prev[x + 1]] {
-                if p != NONE && win.contains(p) && !pr.starts.contains(&p) {
-                    pr.starts.push(p);
+                if p != NONE && win.contains(p) && !buf[..n].contains(&p) {
+                    buf[n] = p;
+                    n += 1;
                 }
             }
-            if pr.starts.is_empty() {
+            let starts: &[(i32, i32)] = if n == 0 {
                 // No predictor: one-pixel exhaustive seed along dy = 0.
+                pr.starts.clear();
                 pr.starts.extend((win.d_lo..win.d_hi).map(|d| (d, 0)));
-            }
-            let seeded = pr.starts.len() as i32 == win.d_hi - win.d_lo;
-            let mut f = s.run(win, &pr.starts, stamp, move |_| (self.at)(x, y));
+                &pr.starts
+            } else {
+                &buf[..n]
+            };
+            let seeded = starts.len() as i32 == win.d_hi - win.d_lo;
+            let mut f = s.run(win, starts, stamp, move |_| (self.at)(x, y));
             let mut ok = accept(x, &f);
             if !ok && !seeded {
                 // Rejected from the predictors (e.g. a new surface): search again from a coarse
