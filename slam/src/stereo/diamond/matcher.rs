@@ -105,16 +105,17 @@ pub(crate) fn match_diamond<const SQ: bool>(
                             continue;
                         }
                         let win = right_window(xr);
-                        rp.starts.clear();
+                        let (mut starts, mut n) = ([NONE; 4], 0);
                         for p in [(f.d, 0), rp.prev[xr], rp.prev[xr + 1], last_r] {
-                            if p != NONE && win.contains(p) && !rp.starts.contains(&p) {
-                                rp.starts.push(p);
+                            if p != NONE && win.contains(p) && !starts[..n].contains(&p) {
+                                starts[n] = p;
+                                n += 1;
                             }
                         }
                         // Right pixel xr at disparity d = left pixel xr + d at d: same table
                         // column (the probe's).
                         let probe = Probe::<SQ, true>::new(&pixel(xr, y, true));
-                        match s.converges_on(win, &rp.starts, stamp, f.d, &probe) {
+                        match s.converges_on(win, &starts[..n], stamp, f.d, &probe) {
                             Ok(()) => {
                                 rp.cur[xr] = (f.d, 0);
                                 last_r = rp.cur[xr];
