@@ -26,6 +26,7 @@ const SDSP: [(i32, i32); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
 impl Searcher {
     /// One diamond search in `win` from the cheapest of `starts`; `at(p)` gives the blocks of
     /// candidate p, `stamp` is the row's stamp.
+    #[inline(always)]
     pub(super) fn run<'a, const SQ: bool>(
         &mut self,
         win: Window,
