@@ -195,6 +195,7 @@ impl Searcher {
     /// The one-row search from the centre `(c, vc)` on: LDSP steps, SDSP, sides, second best.
     /// `T = false` (the left–right check, which only needs `d`): the visited candidates are not
     /// recorded and `second` is `u32::MAX` — the same costs are computed and tabled.
+    #[inline(always)]
     pub(super) fn resume<const SQ: bool, const R: bool, const T: bool>(
         &mut self,
         win: Window,
