@@ -9,14 +9,18 @@
 //! hash of every output field per configuration (the bit-identity check of optimisations); `STEREO_DUMP=dir` writes the pair
 //! as PGM (used to time OpenCV's StereoBM on the same images).
 //!
-//! Findings (2-core machine shared by several jobs, thread-CPU medians): exhaustive SAD with LR
-//! ≈ 57–62 ms, diamond ≈ 26–30 ms (≈ 2.1–2.3×) computing ≈ 4.5 block costs per pixel against
-//! 56 (≈ 12× fewer), 98 % of them as a two-row update of the pixel above's cost. The goal of
-//! 3× is *not* reached: the running-sum exhaustive search costs a few vectorised adds per
-//! (pixel, disparity), while each diamond step is data-dependent scalar control (pattern,
-//! table look-ups, uniqueness); per pixel the diamond's bookkeeping now costs more than its
-//! block costs. Anchor: OpenCV 5.1 `StereoBM` (64 disparities, block 9, one thread, no LR
-//! check) takes ≈ 13 ms on the same pair.
+//! Findings (2-core machine shared by several jobs, thread-CPU medians, before → after the
+//! diamond bookkeeping work, same binary build of each interleaved): exhaustive SAD with LR
+//! ≈ 64–65 ms (unchanged), diamond 29.4–29.9 → 21.9–22.1 ms, i.e. 2.15× → 2.97× (the 3× goal is
+//! reached within noise, not with margin); without LR 20.2 → 14.7 ms (2.07× → 2.90×); MAD as SAD;
+//! MSE 31 → 25.5 ms (2.09× → 2.55×); the band search (max_dy 1) went 79 → 91 ms (its 2D path was
+//! not specialised and lost inlining). The diamond computes ≈ 4.5 block costs per pixel against
+//! 56 (≈ 12× fewer), 98 % of them as a two-row update of the pixel above's cost; what remains is
+//! data-dependent scalar control (pattern steps, table look-ups, uniqueness and sub-pixel
+//! arithmetic). Outputs (every field, every configuration) are bit-identical before and after
+//! (`STEREO_HASH=1`). Exhaustive timings move by up to ±8 ms between builds from code layout
+//! alone, so compare within one build. Anchor: OpenCV 5.1 `StereoBM` (64 disparities, block 9,
+//! one thread, no LR check) takes ≈ 13 ms on the same pair.
 //!
 //! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
 //! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
