@@ -5,17 +5,22 @@
 //! `main` first prints, per configuration, the median single-thread CPU time of 15 frames
 //! (configurations of one table interleaved, so a varying machine load hits them alike), the
 //! valid fraction and the block costs computed per pixel; divan's wall-clock figures follow.
-//! `STEREO_PROFILE=diamond|exhaustive` times one search only; `STEREO_DUMP=dir` writes the pair
+//! `STEREO_PROFILE=diamond|exhaustive|band|mse` times one search only; `STEREO_HASH=1` prints a
+//! hash of every output field per configuration (the bit-identity check of optimisations); `STEREO_DUMP=dir` writes the pair
 //! as PGM (used to time OpenCV's StereoBM on the same images).
 //!
-//! Findings (2-core machine shared by several jobs, thread-CPU medians): exhaustive SAD with LR
-//! ≈ 57–62 ms, diamond ≈ 26–30 ms (≈ 2.1–2.3×) computing ≈ 4.5 block costs per pixel against
-//! 56 (≈ 12× fewer), 98 % of them as a two-row update of the pixel above's cost. The goal of
-//! 3× is *not* reached: the running-sum exhaustive search costs a few vectorised adds per
-//! (pixel, disparity), while each diamond step is data-dependent scalar control (pattern,
-//! table look-ups, uniqueness); per pixel the diamond's bookkeeping now costs more than its
-//! block costs. Anchor: OpenCV 5.1 `StereoBM` (64 disparities, block 9, one thread, no LR
-//! check) takes ≈ 13 ms on the same pair.
+//! Findings (2-core machine shared by several jobs, thread-CPU medians, before → after the
+//! diamond bookkeeping work, same binary build of each interleaved): exhaustive SAD with LR
+//! ≈ 64–65 ms (unchanged), diamond 29.4–29.9 → 21.9–22.1 ms, i.e. 2.15× → 2.97× (the 3× goal is
+//! reached within noise, not with margin); without LR 20.2 → 14.7 ms (2.07× → 2.90×); MAD as SAD;
+//! MSE 31 → 25.5 ms (2.09× → 2.55×); the band search (max_dy 1) went 79 → 91 ms (its 2D path was
+//! not specialised and lost inlining). The diamond computes ≈ 4.5 block costs per pixel against
+//! 56 (≈ 12× fewer), 98 % of them as a two-row update of the pixel above's cost; what remains is
+//! data-dependent scalar control (pattern steps, table look-ups, uniqueness and sub-pixel
+//! arithmetic). Outputs (every field, every configuration) are bit-identical before and after
+//! (`STEREO_HASH=1`). Exhaustive timings move by up to ±8 ms between builds from code layout
+//! alone, so compare within one build. Anchor: OpenCV 5.1 `StereoBM` (64 disparities, block 9,
+//! one thread, no LR check) takes ≈ 13 ms on the same pair.
 //!
 //! Scene: a textured board at 1.5 m in front of a textured wall at 3 m, rendered by ray casting
 //! for a rectified pair with f = 600 px, b = 0.1 m (disparities 40 and 20 px).
@@ -86,14 +91,27 @@ fn main() {
         }
         return;
     }
-    // Profiling aid: `STEREO_PROFILE=diamond|exhaustive` runs only that search (SAD, LR check).
+    // `STEREO_HASH=1` prints a hash of every output field of the diamond (and exhaustive)
+    // matcher per configuration: the bit-identity check of optimisations.
+    if std::env::var("STEREO_HASH").is_ok() {
+        print_hashes(l, r);
+        return;
+    }
+    // Profiling aid: `STEREO_PROFILE=diamond|exhaustive|band|mse` runs only that search (SAD
+    // unless `mse`, LR check; `band` is the diamond with max_dy = 1).
     if let Ok(which) = std::env::var("STEREO_PROFILE") {
-        let search = match which.as_str() {
-            "exhaustive" => Search::Exhaustive,
-            _ => Search::Diamond { max_dy: 0 },
+        let (search, cost) = match which.as_str() {
+            "exhaustive" => (Search::Exhaustive, Cost::Sad),
+            "band" => (Search::Diamond { max_dy: 1 }, Cost::Sad),
+            "mse" => (Search::Diamond { max_dy: 0 }, Cost::Mse),
+            _ => (Search::Diamond { max_dy: 0 }, Cost::Sad),
         };
-        let t: Vec<f64> = (0..40).map(|_| cpu_ms(&cfg(search))).collect();
-        println!("{search:?}: {:.1} ms CPU/frame", median(t));
+        let c = BlockMatchConfig {
+            cost,
+            ..cfg(search)
+        };
+        let t: Vec<f64> = (0..40).map(|_| cpu_ms(&c)).collect();
+        println!("{search:?} {cost:?}: {:.1} ms CPU/frame", median(t));
         return;
     }
     let tables: [(Cost, bool, &[Search]); 4] = [
@@ -153,6 +171,52 @@ fn main() {
         }
     }
     divan::main();
+}
+
+/// Hash of every output field of a disparity image (values and costs by their bits).
+fn digest(d: &slam::stereo::Disparity) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (d.width, d.height, d.evaluations, d.shifted).hash(&mut h);
+    d.valid.hash(&mut h);
+    d.dy.hash(&mut h);
+    for (v, c) in d.values.iter().zip(&d.cost) {
+        (v.to_bits(), c.to_bits()).hash(&mut h);
+    }
+    h.finish()
+}
+
+/// Prints [`digest`] of every search / cost / LR / sub-pixel configuration on the pair.
+fn print_hashes(l: &GrayImage, r: &GrayImage) {
+    let searches = [
+        Search::Exhaustive,
+        Search::Diamond { max_dy: 0 },
+        Search::Diamond { max_dy: 1 },
+    ];
+    for search in searches {
+        for cost in [Cost::Sad, Cost::Mad, Cost::Mse] {
+            for lr_check in [true, false] {
+                for subpixel in [true, false] {
+                    let c = BlockMatchConfig {
+                        cost,
+                        lr_check,
+                        subpixel,
+                        ..cfg(search)
+                    };
+                    match match_blocks(l, r, &c) {
+                        Ok(d) => println!(
+                            "{search:?} {cost:?} lr {lr_check} sub {subpixel}: {:016x} valid {} evals {} shifted {}",
+                            digest(&d),
+                            d.valid_count(),
+                            d.evaluations,
+                            d.shifted
+                        ),
+                        Err(e) => println!("{search:?} {cost:?}: {e}"),
+                    }
+                }
+            }
+        }
+    }
 }
 
 fn hash(i: i64, j: i64, seed: u64) -> f64 {

@@ -2,6 +2,7 @@
 //! a background at 9, whole-pixel shifts): true disparities, agreement with the exhaustive
 //! search, and the left–right check's early exit against the full search.
 
+use super::line::Probe;
 use super::table::Searcher;
 use super::Window;
 use crate::image::GrayImage;
@@ -212,14 +213,19 @@ fn early_exit_matches_the_full_search() {
             let mut a = Searcher::new(W, nd, 0, 0);
             let mut b = Searcher::new(W, nd, 0, 0);
             let full = b.run(win, &[(d0, 0)], y as u32 + 1, at(x));
-            match a.converges_on(win, &[(d0, 0)], y as u32 + 1, d0, at(x)) {
+            let probe = Probe::<false, false>::new(&at(x)((0, 0)));
+            match a.converges_on(win, &[(d0, 0)], y as u32 + 1, d0, &probe) {
                 Ok(()) => {
                     exits += 1;
                     assert!((full.d - d0).abs() <= 1, "x {x} d0 {d0}: {}", full.d);
                 }
                 Err(start) => {
                     resumed += 1;
-                    assert_eq!(a.resume(win, start, y as u32 + 1, at(x)).d, full.d);
+                    assert_eq!(
+                        a.resume::<false, false, false>(win, start, y as u32 + 1, &probe)
+                            .d,
+                        full.d
+                    );
                 }
             }
         }
