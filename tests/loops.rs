@@ -172,15 +172,7 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
 /// holds there (measured: median fused ATE 2.00 → 0.95 cm, 0.48×).
 #[test]
 fn thesis_square_with_noisier_encoders_halves_its_drift_by_closing_the_loop() {
-    let r = thesis_square_runs(Some(3.0));
-    assert!(
-        r.missed.is_empty(),
-        "revisit not closed on seeds {:?}",
-        r.missed
-    );
-    let (mb, ma) = (r.fused_before, r.fused_after);
-    assert!(ma <= 0.5 * mb, "after {ma} > 0.5 × before {mb}");
-    assert!(ma <= 0.015, "after {ma} m > 1.5 cm");
+    assert_issue_gate(&thesis_square_runs(Some(3.0)));
 }
 
 /// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm. Not met, and
@@ -193,7 +185,12 @@ fn thesis_square_with_noisier_encoders_halves_its_drift_by_closing_the_loop() {
 #[test]
 #[ignore = "loop-closure issue: not reachable here. One end revisit of a position random walk leaves ≥ 0.57× (graph_single_loop); true loops injected reach fused 0.84×, VO graph 0.61×; real loops fused 0.64 → 0.55 cm, VO graph 3.16 → 2.02 cm"]
 fn thesis_square_closes_its_loop() {
-    let r = thesis_square_runs(None);
+    assert_issue_gate(&thesis_square_runs(None));
+}
+
+/// The loop-closure issue's test-3 gate: the revisit closed on every seed, and the fused median
+/// ATE after closing at most half of what it was and at most 1.5 cm.
+fn assert_issue_gate(r: &SquareResult) {
     assert!(
         r.missed.is_empty(),
         "revisit not closed on seeds {:?}",

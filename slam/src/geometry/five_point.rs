@@ -138,6 +138,16 @@ mod tests {
         (a - b).norm().min((a + b).norm())
     }
 
+    /// Both minimal solvers on the same five rows: (Nistér, Gröbner), or `None` when Nistér's
+    /// elimination falls back.
+    #[allow(clippy::type_complexity)]
+    fn both(rows: &[[f64; 9]]) -> Option<(Vec<Matrix3<f64>>, Vec<Matrix3<f64>>)> {
+        let basis = nullspace9(rows, 4).unwrap();
+        let c = constraints::constraints(&basis);
+        let g = groebner::solve_groebner(&basis, &c, 0);
+        nister::solve_nister(&basis, &c, 0).map(|n| (n, g))
+    }
+
     #[test]
     fn nister_and_groebner_find_the_same_solutions() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -148,10 +158,7 @@ mod tests {
         };
         for _ in 0..500 {
             let (rows, e_true) = sample(&mut rng);
-            let basis = nullspace9(&rows, 4).unwrap();
-            let c = constraints::constraints(&basis);
-            let g = groebner::solve_groebner(&basis, &c, 0);
-            let Some(n) = nister::solve_nister(&basis, &c, 0) else {
+            let Some((n, g)) = both(&rows) else {
                 fallbacks += 1;
                 continue;
             };
@@ -192,10 +199,7 @@ mod tests {
                     epipolar_row(v[0], v[1], v[2], v[3])
                 })
                 .collect();
-            let basis = nullspace9(&rows, 4).unwrap();
-            let c = constraints::constraints(&basis);
-            let g = groebner::solve_groebner(&basis, &c, 0);
-            let Some(n) = nister::solve_nister(&basis, &c, 0) else {
+            let Some((n, g)) = both(&rows) else {
                 fallbacks += 1;
                 continue;
             };
