@@ -141,17 +141,7 @@ impl RayBatch {
             let b = run_end(&self.interval[..n], a);
             if iv != u32::MAX {
                 let k = iv as usize;
-                let mut run = Run {
-                    dx: &self.dx[a..b],
-                    dy: &self.dy[a..b],
-                    dz: &self.dz[a..b],
-                    t: &mut self.t[a..b],
-                    material: &mut self.material[a..b],
-                    u: &mut self.u[a..b],
-                    v: &mut self.v[a..b],
-                    cos: &mut self.cos[a..b],
-                    done: &mut self.done[a..b],
-                };
+                let mut run = self.run(a, b);
                 run.faces(
                     &g.faces[g.face_start[k] as usize..g.face_start[k + 1] as usize],
                     cz,
@@ -162,18 +152,28 @@ impl RayBatch {
         }
     }
 
+    /// Rays `a..b` as a [`Run`].
+    #[inline(always)]
+    fn run(&mut self, a: usize, b: usize) -> Run<'_> {
+        Run {
+            dx: &self.dx[a..b],
+            dy: &self.dy[a..b],
+            dz: &self.dz[a..b],
+            t: &mut self.t[a..b],
+            material: &mut self.material[a..b],
+            u: &mut self.u[a..b],
+            v: &mut self.v[a..b],
+            cos: &mut self.cos[a..b],
+            done: &mut self.done[a..b],
+        }
+    }
+
     /// Pass 4: the floor or ceiling wherever it is nearer than the wall hit.
     #[inline(always)]
     pub fn planes(&mut self, p: &FramePlanes) {
         let n = self.t.len();
-        let (t, m, u, v, c) = (
-            &mut self.t[..n],
-            &mut self.material[..n],
-            &mut self.u[..n],
-            &mut self.v[..n],
-            &mut self.cos[..n],
-        );
-        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
+        let mut run = self.run(0, n);
+        let ([dx, dy, dz], (t, m, u, v, c), _) = run.fields();
         for k in 0..n {
             let d2 = dz[k];
             let tf = -p.cz / d2;

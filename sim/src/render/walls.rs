@@ -32,20 +32,43 @@ pub(super) struct Run<'a> {
     pub done: &'a mut [u32],
 }
 
-impl Run<'_> {
+/// A run's fields re-sliced to one length, so that the loops compile without bounds checks:
+/// directions (x, y, z), then hits (t, material, u, v, cos), then `done`.
+pub(super) type Fields<'s> = (
+    [&'s [f32]; 3],
+    (
+        &'s mut [f32],
+        &'s mut [u32],
+        &'s mut [f32],
+        &'s mut [f32],
+        &'s mut [f32],
+    ),
+    &'s mut [u32],
+);
+
+impl<'a> Run<'a> {
+    /// The run's fields, all `self.t.len()` long.
+    #[inline(always)]
+    pub fn fields(&mut self) -> Fields<'_> {
+        let n = self.t.len();
+        (
+            [&self.dx[..n], &self.dy[..n], &self.dz[..n]],
+            (
+                &mut self.t[..n],
+                &mut self.material[..n],
+                &mut self.u[..n],
+                &mut self.v[..n],
+                &mut self.cos[..n],
+            ),
+            &mut self.done[..n],
+        )
+    }
+
     /// Tests `faces` (front to back) on every sample of the run; `cz` is the camera height.
     #[inline(always)]
     pub fn faces(&mut self, faces: &[FaceRel], cz: f32) {
         let n = self.t.len();
-        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
-        let (t, m, u, v, c) = (
-            &mut self.t[..n],
-            &mut self.material[..n],
-            &mut self.u[..n],
-            &mut self.v[..n],
-            &mut self.cos[..n],
-        );
-        let done = &mut self.done[..n];
+        let ([dx, dy, dz], (t, m, u, v, c), done) = self.fields();
         for (fi, f) in faces.iter().enumerate() {
             for k in 0..n {
                 let (x, y, z) = (dx[k], dy[k], dz[k]);
@@ -77,14 +100,7 @@ impl Run<'_> {
     #[inline(always)]
     pub fn rects(&mut self, rects: &[RectRel]) {
         let n = self.t.len();
-        let (dx, dy, dz) = (&self.dx[..n], &self.dy[..n], &self.dz[..n]);
-        let (t, m, u, v, c) = (
-            &mut self.t[..n],
-            &mut self.material[..n],
-            &mut self.u[..n],
-            &mut self.v[..n],
-            &mut self.cos[..n],
-        );
+        let ([dx, dy, dz], (t, m, u, v, c), _) = self.fields();
         for r in rects {
             for k in 0..n {
                 let (x, y, z) = (dx[k], dy[k], dz[k]);
