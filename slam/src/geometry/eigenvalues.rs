@@ -291,6 +291,29 @@ fn hqr<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[(f64, f64); N]> {
         .then_some(out)
 }
 
+/// Test fixture: the ascending coefficients (c[k] of λᵏ) of Π (λ − rᵢ) · Π qⱼ(λ), for the
+/// linear roots `roots` and the quadratic factors `quadratics` (ascending coefficients).
+#[cfg(test)]
+pub(crate) fn poly_from_factors(roots: &[f64], quadratics: &[[f64; 3]]) -> Vec<f64> {
+    let mut c = vec![1.0];
+    let mut mul = |f: &[f64]| {
+        let mut o = vec![0.0; c.len() + f.len() - 1];
+        for (i, a) in c.iter().enumerate() {
+            for (j, b) in f.iter().enumerate() {
+                o[i + j] += a * b;
+            }
+        }
+        c = o;
+    };
+    for &r in roots {
+        mul(&[-r, 1.0]);
+    }
+    for q in quadratics {
+        mul(q);
+    }
+    c
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -307,20 +330,7 @@ mod tests {
     fn companion_matrix_roots_are_exact() {
         // p(λ) = Π (λ − rᵢ) · (λ² + 1), roots known; companion matrix of its monic coefficients.
         let roots = [-3.5, -1.25, -0.5, 0.1, 0.75, 1.5, 2.0, 4.0];
-        let mut c = vec![1.0];
-        let mul = |c: &mut Vec<f64>, f: &[f64]| {
-            let mut o = vec![0.0; c.len() + f.len() - 1];
-            for (i, a) in c.iter().enumerate() {
-                for (j, b) in f.iter().enumerate() {
-                    o[i + j] += a * b;
-                }
-            }
-            *c = o;
-        };
-        for r in roots {
-            mul(&mut c, &[-r, 1.0]);
-        }
-        mul(&mut c, &[1.0, 0.0, 1.0]);
+        let c = poly_from_factors(&roots, &[[1.0, 0.0, 1.0]]);
         // c[k] = coefficient of λᵏ, c[10] = 1.
         let mut a = [[0.0; 10]; 10];
         for i in 1..10 {

@@ -237,22 +237,7 @@ mod tests {
     use super::*;
 
     fn from_roots(roots: &[f64], quadratics: &[[f64; 3]]) -> Coeffs {
-        let mut c = vec![1.0];
-        let mul = |c: &mut Vec<f64>, f: &[f64]| {
-            let mut o = vec![0.0; c.len() + f.len() - 1];
-            for (i, a) in c.iter().enumerate() {
-                for (j, b) in f.iter().enumerate() {
-                    o[i + j] += a * b;
-                }
-            }
-            *c = o;
-        };
-        for &r in roots {
-            mul(&mut c, &[-r, 1.0]);
-        }
-        for q in quadratics {
-            mul(&mut c, q);
-        }
+        let c = crate::geometry::eigenvalues::poly_from_factors(roots, quadratics);
         let mut out = [0.0; MAX_DEG + 1];
         out[..c.len()].copy_from_slice(&c);
         out
