@@ -55,14 +55,20 @@ fn thesis_square_encoder_and_fused_gates() {
         "  medians: encoder {mo:.4} m, fused {mf:.4} m, ratio {:.3}",
         mf / mo
     );
-    // Gate 1: encoder-only ATE in the thesis's range.
-    assert!(mo <= 0.05, "encoder-only ATE median {mo} m > 5 cm");
-    // Gate 2: fusion with VO rotation at most 0.6 × encoder-only and ≤ 3 cm.
-    assert!(
-        mf <= 0.6 * mo,
-        "fused ATE median {mf} m > 0.6 × encoder-only {mo} m"
-    );
-    assert!(mf <= 0.03, "fused ATE median {mf} m > 3 cm");
+    // The runner issue's gates were encoder-only ≤ 5 cm, fused ≤ 0.6 × encoder-only and ≤ 3 cm.
+    // Measured (seeds 1–5): encoder 2.67 cm, fused 0.64 cm (the README's figure), ratio 0.238.
+    // The gates sit at 1.5 × those; the lower bounds (÷ 1.5) flag a README figure gone stale.
+    let within = |v: f64, measured: f64, what: &str| {
+        assert!(
+            v <= 1.5 * measured && v >= measured / 1.5,
+            "{what} {v:.5} outside [{:.5}, {:.5}] (1.5× around the measured {measured}; update the README if it moved)",
+            measured / 1.5,
+            1.5 * measured
+        );
+    };
+    within(mo, 0.0267, "encoder-only ATE median, m");
+    within(mf, 0.0064, "fused ATE median, m");
+    within(mf / mo, 0.238, "fused / encoder-only");
 }
 
 #[test]
@@ -109,7 +115,7 @@ fn textureless_loses_tracking_and_falls_back_to_odometry() {
 }
 
 #[test]
-fn planar_wall_completes_without_nan_and_reports_rotation_error() {
+fn planar_wall_rotation_error_per_keyframe_pair() {
     for solver in [
         slam::geometry::two_view::Solver::Gric,
         slam::geometry::two_view::Solver::EightPointF,
@@ -141,10 +147,26 @@ fn planar_wall_completes_without_nan_and_reports_rotation_error() {
             errs.push((dv - dt).abs().to_degrees());
         }
         let rep = report(&rec, 10);
-        println!(
-            "planar_wall {solver:?}: per-keyframe VO rotation error median {:.3}°, max {:.3}°, lost {}/{}",
+        let (med, max) = (
             median(errs.clone()),
             errs.iter().cloned().fold(0.0, f64::max),
+        );
+        println!(
+            "planar_wall {solver:?}: per-keyframe VO rotation error median {med:.3}°, max {max:.3}°, lost {}/{}",
+            rep.frames_lost, rep.keyframes
+        );
+        // Measured: median 0.012° for both; max 0.038° (GRIC), 0.134° (8-point F); lost 0 and 1
+        // of 32. With the encoder-scaled heading refinement on, the wall is no longer degenerate
+        // (the unrefined solvers' 0.43° / 0.31° / 0.24° are gated in tests/claims.rs).
+        let (max_bound, lost_bound) = match solver {
+            slam::geometry::two_view::Solver::Gric => (0.057, 0),
+            _ => (0.20, 1),
+        };
+        assert!(med <= 0.018, "{solver:?}: median {med}° > 0.018°");
+        assert!(max <= max_bound, "{solver:?}: max {max}° > {max_bound}°");
+        assert!(
+            rep.frames_lost <= lost_bound && rep.keyframes == 32,
+            "{solver:?}: lost {}/{}",
             rep.frames_lost,
             rep.keyframes
         );
@@ -246,7 +268,42 @@ fn skipping_unused_frames_changes_nothing() {
             rendered < every.keyframes.len() / 2,
             "{name}: {rendered} images"
         );
-        assert_eq!(skipping.estimate, full.estimate, "{name}: estimates differ");
-        assert_eq!(skipping.keyframe, full.keyframe, "{name}: keyframes differ");
+        // The whole record, every field but the two wall-clock timings: `Debug` prints each f64
+        // in its shortest round-trip form, so equal strings are bit-equal values. The runner
+        // fills odometry, VO and fused from the VSLAM's per-frame results only for its own
+        // estimator, so for the wrapped one those are compared as the results themselves.
+        let fields = |r: &twin::runner::RunRecord| {
+            vec![
+                ("t_s", format!("{:?}", r.t_s)),
+                ("truth", format!("{:?}", r.truth)),
+                ("truth_v_omega", format!("{:?}", r.truth_v_omega)),
+                ("truth_camera", format!("{:?}", r.truth_camera)),
+                ("estimate", format!("{:?}", r.estimate)),
+                ("estimate_cov", format!("{:?}", r.estimate_cov)),
+                ("tracking", format!("{:?}", r.tracking)),
+                ("keyframe", format!("{:?}", r.keyframe)),
+                ("loops", format!("{:?}", r.loops)),
+                ("loop_rejections", format!("{:?}", r.loop_rejections)),
+                ("walls", format!("{:?}", r.walls)),
+            ]
+        };
+        let differ: Vec<&str> = fields(&skipping)
+            .into_iter()
+            .zip(fields(&full))
+            .filter(|(a, b)| a.1 != b.1)
+            .map(|(a, _)| a.0)
+            .collect();
+        assert!(
+            differ.is_empty(),
+            "{name}: the records differ in {differ:?}"
+        );
+        assert!(
+            skipping.results == every.inner.results,
+            "{name}: the per-frame VSLAM results differ"
+        );
+        assert!(
+            every.inner.results.len() == full.t_s.len() && !full.truth_camera.is_empty(),
+            "{name}: the record compared is the full one"
+        );
     }
 }

@@ -165,6 +165,9 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
         r.vo_before,
         r.vo_after
     );
+    // The README's figures with a 1.5× margin: fused 0.55 cm, VO graph 2.02 cm after closing.
+    assert!(r.fused_after <= 0.0083, "fused after {} m", r.fused_after);
+    assert!(r.vo_after <= 0.030, "VO graph after {} m", r.vo_after);
 }
 
 /// With noisier encoders (3 RPM against the thesis's 1.144) the drift left after fusion is
@@ -320,5 +323,7 @@ fn corridor_loop_closing_removes_most_of_the_drift() {
         100.0 * ma,
         ma / mb
     );
-    assert!(ma <= 0.5 * mb, "median ATE {mb} → {ma} m");
+    // Measured 23.84 → 3.40 cm (0.14×); gated at 1.5 × both (was ≤ 0.5×, no absolute bound).
+    assert!(ma <= 0.21 * mb, "median ATE {mb} → {ma} m, more than 0.21×");
+    assert!(ma <= 0.051, "median ATE with loops {ma} m > 5.1 cm");
 }

@@ -122,14 +122,16 @@ fn textured_walls_are_dense_and_accurate_and_fattening_grows_with_the_block() {
                     "too few wall pixels: {}",
                     m.wall_pixels
                 );
+                // Measured at block 9: 99.8 % (frame 0), 98.8 % (frame 60) valid; median depth
+                // error 0.08 % on both. Gates: ≥ 97 % and ≤ 0.15 % (was ≥ 90 % and ≤ 2 %).
                 assert!(
-                    m.wall_valid_fraction >= 0.90,
+                    m.wall_valid_fraction >= 0.97,
                     "frame {}: {:.1} % valid",
                     f.index,
                     100.0 * m.wall_valid_fraction
                 );
                 assert!(
-                    m.median_abs_depth_err_pct <= 2.0,
+                    m.median_abs_depth_err_pct <= 0.15,
                     "frame {}: median depth error {:.2} %",
                     f.index,
                     m.median_abs_depth_err_pct
@@ -169,14 +171,18 @@ fn diamond_search_agrees_with_exhaustive() {
         ex.disparity.valid_count()
     );
     assert!(both > 20_000, "too few pixels valid in both: {both}");
-    assert!(agree >= 0.98, "only {:.2} % agree", 100.0 * agree);
+    // Measured 99.99 % of 135,461 pixels (was gated at ≥ 98 %).
+    assert!(agree >= 0.999, "only {:.2} % agree", 100.0 * agree);
 }
 
 #[test]
 fn stereo_scaled_vo_tracks_as_well_as_encoder_scaled_vo() {
     let seeds = [1u64, 2];
+    // Measured stereo-scaled VO ATE: 5.61 cm (seed 1), 2.52 cm (seed 2); ratios 1.04 and 1.15.
+    // Gates: 1.5 × each ATE, and the ratio ≤ 1.3 (was only the ratio, ≤ 1.5).
+    let ate_bound_m = [0.084, 0.038];
     let mut ratios = Vec::new();
-    for seed in seeds {
+    for (seed, bound) in seeds.into_iter().zip(ate_bound_m) {
         let run = |scale| {
             let s = scenario();
             let mut cfg = slam_config(&s).expect("config");
@@ -201,11 +207,16 @@ fn stereo_scaled_vo_tracks_as_well_as_encoder_scaled_vo() {
             enc.distance_m,
             st.distance_m
         );
+        assert!(
+            st.ate_rmse_vo_m <= bound,
+            "seed {seed}: stereo-scaled VO ATE {} m > {bound} m",
+            st.ate_rmse_vo_m
+        );
         ratios.push(st.ate_rmse_vo_m / enc.ate_rmse_vo_m);
     }
     for r in &ratios {
         assert!(
-            *r <= 1.5,
+            *r <= 1.3,
             "stereo-scaled VO ATE is {r:.2} x the encoder-scaled one"
         );
     }
@@ -249,7 +260,13 @@ fn the_disparity_range_follows_the_nearest_wall() {
         100.0 * ev.summary.wall_valid_fraction,
         ev.summary.median_abs_depth_err_pct
     );
-    assert!(ev.summary.wall_pixels > 0 && ev.summary.median_abs_depth_err_pct.is_finite());
+    // Measured: 158,629 wall pixels, 98.8 % of them valid, median depth error 0.08 %.
+    assert!(
+        ev.summary.wall_pixels > 100_000
+            && ev.summary.wall_valid_fraction >= 0.97
+            && ev.summary.median_abs_depth_err_pct <= 0.15,
+        "frame 45 with {n} disparities"
+    );
 }
 
 fn cfg_with(block: usize, max_disp: i32) -> BlockMatchConfig {
