@@ -307,3 +307,28 @@ fn miscalibration_study_reproduces_and_matches_the_readme() {
         &text,
     );
 }
+
+/// The README's first command, `twin run` on the embedded default, prints what the README shows,
+/// line for line except the wall-clock timing line.
+#[test]
+fn the_readme_main_run_prints_what_the_readme_shows() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_twin"))
+        .arg("run")
+        .output()
+        .expect("twin runs");
+    assert!(out.status.success(), "twin run failed");
+    let printed = String::from_utf8(out.stdout).expect("utf-8");
+    let text = readme();
+    let start = text
+        .find("\nscenario thesis_square  seed 1")
+        .expect("the README shows the run's output");
+    let shown: Vec<&str> = text[start + 1..]
+        .lines()
+        .take_while(|l| !l.starts_with("```"))
+        .collect();
+    let untimed = |l: &str| !l.trim_start().starts_with("time per frame");
+    let shown: Vec<&str> = shown.into_iter().filter(|l| untimed(l)).collect();
+    let printed: Vec<&str> = printed.lines().filter(|l| untimed(l)).collect();
+    assert!(shown.len() >= 10, "{shown:?}");
+    assert_eq!(printed, shown, "the README's run output is stale");
+}
