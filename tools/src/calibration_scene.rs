@@ -122,7 +122,7 @@ impl CalibrationScene {
 
     /// The true camera.
     pub fn true_calibration(&self) -> Calibration {
-        crate::runner::calibration_of(&self.camera)
+        crate::bridge::calibration_of(&self.camera)
     }
 }
 

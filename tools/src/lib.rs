@@ -6,6 +6,7 @@
 // `!(x > 0.0)` is the NaN-rejecting comparison this crate means wherever it appears.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod bridge;
 pub mod calibration_io;
 pub mod calibration_scene;
 pub mod cmd;

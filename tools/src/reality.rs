@@ -16,8 +16,9 @@ use serde::Serialize;
 use sim::scenario::Scenario;
 use slam::vo::VslamConfig;
 
+use crate::bridge::{slam_config, thesis_config, true_calibration};
 use crate::runner::report::report;
-use crate::runner::{run_vslam_shared, slam_config, thesis_config, true_calibration, RunRecord};
+use crate::runner::{run_vslam_shared, RunRecord};
 
 /// The thesis's figures, metres: encoder corner RMSE, VO, after loop closure (§5.6).
 pub const THESIS_M: [f64; 3] = [0.031433, 0.103323, 0.048011];
@@ -55,7 +56,7 @@ pub struct RealityRow {
 
 /// The thesis pipeline with the robot design values (wheel radius, track, mount, encoder σ) of
 /// `base`, a configuration already filled in for a scenario (used by sweeps, whose axes may have
-/// changed those values; `twin run` uses [`crate::runner::thesis_config`]).
+/// changed those values; `twin run` uses [`crate::bridge::thesis_config`]).
 pub fn thesis_preset_for(base: &VslamConfig) -> VslamConfig {
     VslamConfig {
         wheel_radius_m: base.wheel_radius_m,

@@ -15,7 +15,7 @@
 //! pixel of object boundary.
 
 use anyhow::{anyhow, Context, Result};
-use nalgebra::{Isometry3, Point3, Rotation3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 use serde::Serialize;
 use sim::camera_model::CameraModel;
 use sim::render::{RenderedFrame, Renderer};
@@ -25,9 +25,9 @@ use slam::stereo::{
     disparity_to_depth, match_blocks, rectify_rig, BlockMatchConfig, DepthImage, Disparity,
     RectifiedRig,
 };
-use slam::{Calibration, GrayImage};
+use slam::GrayImage;
 
-use crate::runner::calibration_of;
+pub use crate::bridge::{rig_calibration, vo_stereo_scale, RigCalibration};
 use crate::twin::Twin;
 
 /// Minimum world height of a ground-truth point to count as a wall (not the floor), metres.
@@ -36,37 +36,6 @@ const WALL_MIN_Z_M: f64 = 0.02;
 const EDGE_JUMP: f32 = 0.05;
 /// Distance from a discontinuity within which a pixel counts as "near an edge", pixels.
 const EDGE_BAND_PX: usize = 8;
-
-/// What the SLAM knows of a scenario's rig: both calibrations and `X_r = R X_l + t` (metres).
-#[derive(Debug, Clone)]
-pub struct RigCalibration {
-    /// Left camera calibration.
-    pub left: Calibration,
-    /// Right camera calibration.
-    pub right: Calibration,
-    /// Rotation of the rig, right from left.
-    pub r: Rotation3<f64>,
-    /// Translation of the rig, right from left, metres.
-    pub t: Vector3<f64>,
-}
-
-/// The rig of a scenario as the SLAM would know it (true calibrations, true rig pose); errors when
-/// the scenario has no `camera.stereo` section.
-pub fn rig_calibration(s: &Scenario) -> Result<RigCalibration> {
-    let rig = StereoRig::of(&s.camera).ok_or_else(|| {
-        anyhow!(
-            "{}: the scenario has no camera.stereo rig (add `stereo: Some((baseline_m: …))`)",
-            s.origin
-        )
-    })?;
-    let (r, t) = rig.rig_r_t();
-    Ok(RigCalibration {
-        left: calibration_of(&s.camera),
-        right: calibration_of(&rig.right),
-        r: Rotation3::from_matrix_unchecked(r),
-        t,
-    })
-}
 
 /// Rectifies a scenario's rig (Eq 4.108–4.116).
 pub fn rectify_scenario(s: &Scenario) -> Result<RectifiedRig> {
@@ -519,16 +488,4 @@ pub fn integer_agreement(a: &Disparity, b: &Disparity) -> (usize, f64) {
             same as f64 / both as f64
         },
     )
-}
-
-/// The VO's stereo rig for a scenario (true calibrations and rig pose, default parameters).
-pub fn vo_stereo_scale(s: &Scenario) -> Result<slam::vo::stereo_scale::StereoScale> {
-    let c = rig_calibration(s)?;
-    Ok(slam::vo::stereo_scale::StereoScale::new(
-        &c.left,
-        &c.right,
-        &c.r,
-        &c.t,
-        slam::vo::stereo_scale::StereoScaleConfig::default(),
-    )?)
 }

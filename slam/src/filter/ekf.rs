@@ -8,7 +8,7 @@
 //! For angular measurements pass a residual function that wraps the difference.
 //! Jacobians can be checked with [`super::numdiff::numerical_jacobian`].
 
-use super::kf::{check_cov, kalman_update, UpdateReport};
+use super::update::{check_cov, kalman_update, UpdateReport};
 use crate::error::SlamError;
 use nalgebra::{SMatrix, SVector};
 

@@ -6,17 +6,17 @@
 //! supplied by an [`EpipolarSolver`], and [`EpipolarProblem`] implements [`RansacProblem`] once
 //! for both.
 //!
-//! The residual is the Sampson distance of [`super::fundamental::sampson_sq`] (pixels for F,
+//! The residual is the Sampson distance of [`super::sampson::sampson_sq`] (pixels for F,
 //! normalized units for E).
 
 use std::marker::PhantomData;
 
 use nalgebra::{Matrix3, Vector2};
 
-use super::fundamental::{epipolar_row, sampson_sq};
 use super::linalg::Matrix9;
 use super::normalize::{hartley, Normalization};
 use super::ransac::RansacProblem;
+use super::sampson::{epipolar_row, sampson_sq};
 use crate::error::SlamError;
 
 /// The model-specific part of an epipolar RANSAC problem (minimal and least-squares fits).

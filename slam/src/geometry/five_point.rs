@@ -26,9 +26,9 @@ use nalgebra::{Matrix3, Vector2};
 
 use super::epipolar::{EpipolarProblem, EpipolarSolver};
 use super::essential::correct_essential;
-use super::fundamental::epipolar_row;
 use super::linalg::{mat3_from_row_major, nullspace9};
 use super::ransac::{ransac, RansacConfig, RansacResult};
+use super::sampson::epipolar_row;
 use crate::error::SlamError;
 
 /// All essential matrices (unit Frobenius norm) consistent with 5 normalized matches.

@@ -12,7 +12,7 @@
 //!   plane nᵀX1 = d.
 //!
 //! Modules: [`ransac`] (generic driver, Eq 3.43–3.46), [`normalize`] (Hartley),
-//! [`fundamental`] (8-point F), [`epipolar`] (the RANSAC problem shared by F and E), [`essential`] (E from F, correction, decomposition,
+//! [`sampson`] (the epipolar constraint row and the Sampson distance), [`fundamental`] (8-point F), [`epipolar`] (the RANSAC problem shared by F and E), [`essential`] (E from F, correction, decomposition,
 //! cheirality), [`five_point`] (Nistér/Stewénius), [`homography`] (DLT, decomposition), [`homography_refine`] (transfer-error LM),
 //! [`gric`] (model selection, pure rotation), [`refine`] (Sampson LM), [`triangulate`], and [`two_view`] (the pipeline).
 
@@ -31,6 +31,7 @@ mod linalg;
 pub mod normalize;
 pub mod ransac;
 pub mod refine;
+pub mod sampson;
 pub mod triangulate;
 pub mod two_view;
 
@@ -38,7 +39,7 @@ pub use essential::{
     correct_essential, decompose_essential, essential_from_fundamental, recover_pose, RelativePose,
 };
 pub use five_point::{five_point, ransac_essential};
-pub use fundamental::{eight_point, enforce_rank2, ransac_fundamental, sampson_sq};
+pub use fundamental::{eight_point, enforce_rank2, ransac_fundamental};
 pub use gric::{gric, gric_fundamental, gric_homography};
 pub use homography::{
     decompose_homography, dlt_homography, pose_from_homography, ransac_homography,
@@ -48,5 +49,6 @@ pub use homography_refine::refine_homography;
 pub use linalg::skew;
 pub use ransac::{ransac, RansacConfig, RansacProblem, RansacResult};
 pub use refine::{refine_relative_pose, refine_relative_pose_robust};
+pub use sampson::sampson_sq;
 pub use triangulate::{triangulate_dlt, triangulate_normalized};
 pub use two_view::{estimate_two_view, ModelKind, Solver, TwoViewConfig, TwoViewResult};

@@ -72,7 +72,7 @@ fn cost(
 ) -> f64 {
     let e = skew(t) * r;
     idx.iter()
-        .map(|&i| super::fundamental::sampson_sq(&e, &x1[i], &x2[i]))
+        .map(|&i| super::sampson::sampson_sq(&e, &x1[i], &x2[i]))
         .map(|v| if v.is_finite() { rho(v, c2) } else { 0.0 })
         .sum()
 }

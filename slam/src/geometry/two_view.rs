@@ -22,13 +22,14 @@ use super::essential::{
     correct_essential, count_in_front, essential_from_fundamental, recover_pose,
 };
 use super::five_point::EssentialProblem;
-use super::fundamental::{sampson_sq, FundamentalProblem};
+use super::fundamental::FundamentalProblem;
 use super::gric::{gric_fundamental, gric_homography, median_parallax_deg, rotation_fit};
 use super::homography::{pose_from_homography, transfer_error_sq, HomographyProblem};
 use super::homography_refine::refine_homography;
 use super::linalg::skew;
 use super::ransac::{ransac, RansacConfig};
 use super::refine::refine_relative_pose_robust;
+use super::sampson::sampson_sq;
 use super::triangulate::depths;
 use crate::camera::Calibration;
 use crate::error::SlamError;

@@ -8,7 +8,7 @@
 //! - sub-pixel: the parabola through the costs at d − 1, d, d + 1 has its vertex at
 //!   `d* = d + (C₋ − C₊) / (2 (C₋ − 2C + C₊))`, clamped to ±0.5.
 
-use super::block_match::BlockMatchConfig;
+use super::disparity::BlockMatchConfig;
 use crate::image::GrayImage;
 
 /// Which blocks are textured enough: one bit per pixel (block centre), from running sums of

@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::block_match::Disparity;
+use super::disparity::Disparity;
 use crate::error::SlamError;
 
 /// A depth image (metres along the optical axis); invalid pixels flagged, value 0 there.

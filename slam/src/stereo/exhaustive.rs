@@ -8,9 +8,9 @@
 //! the right pixel xr's cost at disparity d is the left cost of pixel xr + d, already in the row's
 //! cost table. The checks and sub-pixel refinement are those of [`super::block_match`].
 
-use super::block_match::{BlockMatchConfig, Disparity, Geometry};
 use super::checks::{refine, second_best, Minimum, Texture};
 use super::cost::pixel_cost;
+use super::disparity::{BlockMatchConfig, Disparity, Geometry};
 use crate::image::GrayImage;
 
 /// Moves the running column sums one row down: adds the per-pixel costs of the new image row

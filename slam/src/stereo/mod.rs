@@ -14,7 +14,7 @@
 //!
 //! Modules: [`triangulate`] (Eq 4.64–4.71), [`rectify`] (Eq 4.108–4.116), [`remap`]
 //! (rectification look-up tables and bilinear resampling), [`essential`] (rectification of an
-//! uncalibrated rig from `E = [t]× R`), [`block_match`], [`cost`], [`exhaustive`] and [`diamond`]
+//! uncalibrated rig from `E = [t]× R`), [`disparity`] (the configuration and the disparity map), [`block_match`], [`cost`], [`exhaustive`] and [`diamond`]
 //! (Eq 4.117–4.119, incremental box sums, diamond search of Zhu and Ma; the per-pixel checks and
 //! the sub-pixel step in `checks`), [`depth`] (Z = f b / d, point clouds).
 
@@ -24,15 +24,17 @@ pub(crate) mod checks;
 pub mod cost;
 pub mod depth;
 pub mod diamond;
+pub mod disparity;
 pub mod essential;
 pub mod exhaustive;
 pub mod rectify;
 pub mod remap;
 pub mod triangulate;
 
-pub use block_match::{match_blocks, BlockMatchConfig, Disparity, Search};
+pub use block_match::match_blocks;
 pub use cost::Cost;
 pub use depth::{disparity_to_depth, point_cloud, DepthImage};
+pub use disparity::{BlockMatchConfig, Disparity, Search};
 pub use essential::{decompose_essential, rectify_from_essential};
 pub use rectify::{rectify_rig, RectifiedRig, StereoSide};
 pub use remap::{remap_bilinear, RemapTable};

@@ -13,13 +13,12 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 
+use crate::bridge::{slam_config, true_calibration};
 use crate::runner::estimator::OdometryEstimator;
 use crate::runner::report::{
     check_gates, gates_table, report, table, truth_in_start_frame, RunReport,
 };
-use crate::runner::{
-    run_thesis, run_vslam, run_with, slam_config, true_calibration, RunOptions, RunRecord,
-};
+use crate::runner::{run_thesis, run_vslam, run_with, RunOptions, RunRecord};
 
 /// Which estimator to put under test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

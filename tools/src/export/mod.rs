@@ -206,7 +206,7 @@ pub fn export_with(
             stage.dir().join(format!("{f:?}").to_lowercase())
         }
     };
-    let cal = crate::runner::true_calibration(&scenario);
+    let cal = crate::bridge::true_calibration(&scenario);
     let mut writers: Vec<Box<dyn FormatWriter>> = Vec::new();
     for &f in formats {
         let d = dir_of(f);

@@ -4,6 +4,9 @@
 pub mod estimator;
 pub mod report;
 
+// Re-exported from their old home until every caller names `crate::bridge`.
+pub use crate::bridge::{calibration_of, slam_config, thesis_config, true_calibration};
+
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
@@ -77,66 +80,6 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
-/// The calibration a perfectly calibrated robot would use: the scenario's true camera.
-pub fn true_calibration(s: &Scenario) -> Calibration {
-    calibration_of(&s.camera)
-}
-
-/// The simulated camera's intrinsics and distortion as a SLAM calibration (the one place where
-/// the simulator's camera description crosses into the SLAM's camera model).
-pub fn calibration_of(c: &sim::camera::CameraSpec) -> Calibration {
-    Calibration {
-        width: c.width as usize,
-        height: c.height as usize,
-        fx: c.fx,
-        fy: c.fy,
-        cx: c.cx,
-        cy: c.cy,
-        dist: [c.k1, c.k2, c.p1, c.p2, c.k3],
-    }
-}
-
-/// The SLAM configuration a scenario asks for: its `slam` section over the defaults (or over the
-/// preset it names), with the robot's design values (wheel radius, track, camera mount, encoder σ)
-/// filled in.
-pub fn slam_config(s: &Scenario) -> Result<VslamConfig> {
-    slam_config_with(s, None)
-}
-
-/// The configuration of `twin run --estimator thesis`: the scenario's `slam` section over the
-/// thesis preset ([`VslamConfig::thesis`]) unless it names another, design values filled in as
-/// for [`slam_config`].
-pub fn thesis_config(s: &Scenario) -> Result<VslamConfig> {
-    slam_config_with(s, Some(crate::scenario::SlamPreset::Thesis))
-}
-
-fn slam_config_with(
-    s: &Scenario,
-    preset: Option<crate::scenario::SlamPreset>,
-) -> Result<VslamConfig> {
-    let mut cfg = crate::scenario::slam_section_with(s, preset)?;
-    if !crate::scenario::slam_section_sets(s, "mount") {
-        let m = &s.camera.mount;
-        cfg.mount = slam::vo::extrinsics::CameraMount {
-            x_m: m.x_m,
-            y_m: m.y_m,
-            z_m: m.z_m,
-            yaw_deg: m.yaw_deg,
-            pitch_deg: m.pitch_deg,
-        };
-    }
-    if !crate::scenario::slam_section_sets(s, "wheel_radius_m") {
-        cfg.wheel_radius_m = s.robot.wheel_diameter_m / 2.0;
-    }
-    if !crate::scenario::slam_section_sets(s, "track_m") {
-        cfg.track_m = s.robot.track_m;
-    }
-    if !crate::scenario::slam_section_sets(s, "encoder_sigma_rpm") {
-        cfg.encoder_sigma_rpm = s.noise.encoder_sigma_rpm;
-    }
-    Ok(cfg)
-}
-
 /// Runs a scenario with the project's VSLAM. A scenario whose `slam` section names the thesis
 /// preset (and no `opts.slam`) runs as [`run_thesis`].
 pub fn run_vslam(mut scenario: Scenario, opts: &RunOptions) -> Result<RunRecord> {
@@ -204,7 +147,7 @@ pub fn run_vslam_shared(
         };
         let mut est = VslamEstimator::new(cfg.clone(), *cal, v)?;
         if cfg.scale == slam::vo::stereo_scale::ScaleSource::Stereo {
-            est = est.with_stereo(crate::stereo::vo_stereo_scale(&scenario)?);
+            est = est.with_stereo(crate::bridge::vo_stereo_scale(&scenario)?);
         }
         ests.push(est);
     }
@@ -347,12 +290,7 @@ fn drive(
     let mut last_image = None;
     let mut last_view = None;
     let to_wheels = |tick: &sim::sim::FrameTick, wheels: &mut Vec<WheelReading>| {
-        wheels.clear();
-        wheels.extend(
-            tick.encoders
-                .iter()
-                .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm)),
-        );
+        crate::bridge::wheel_readings(tick, wheels)
     };
     loop {
         let t0 = Instant::now();

@@ -6,7 +6,7 @@ use sim::scenario::Scenario;
 use slam::vo::VslamConfig;
 use slam::Calibration;
 
-use crate::runner::{slam_config, true_calibration};
+use crate::bridge::{slam_config, true_calibration};
 
 /// Which estimate a run reports as final.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

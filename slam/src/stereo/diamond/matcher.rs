@@ -2,10 +2,10 @@
 //! searches, and the right-reference searches that check them, either sharing one cost table
 //! row by row (`max_dy = 0`) or as a full right pass first (`max_dy = 1`).
 
-use super::super::block_match::{BlockMatchConfig, Disparity, Geometry};
 use super::super::candidate::PixelCost;
 use super::super::checks::{accepted, refine, Minimum, Texture};
-use super::line::Probe;
+use super::super::disparity::{BlockMatchConfig, Disparity, Geometry};
+use super::probe::Probe;
 use super::rows::{Pass, Predictors, NONE};
 use super::table::Searcher;
 use super::Window;

@@ -69,6 +69,7 @@
 
 mod line;
 mod matcher;
+mod probe;
 mod rows;
 mod search;
 mod table;

@@ -5,7 +5,7 @@
 
 use super::super::candidate::PixelCost;
 use super::super::checks::Minimum;
-use super::line::Probe;
+use super::probe::Probe;
 use super::table::Searcher;
 use super::Window;
 

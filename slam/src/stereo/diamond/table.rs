@@ -8,7 +8,7 @@
 //! the row (two block columns, when that pays), else computed over the full S×S block.
 
 use super::super::candidate::PixelCost;
-use super::line::Probe;
+use super::probe::Probe;
 
 /// An exact candidate cost and the stamp (row + 1) of the row it belongs to; 0 = never.
 #[derive(Clone, Copy, Default)]

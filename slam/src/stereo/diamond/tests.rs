@@ -2,12 +2,12 @@
 //! a background at 9, whole-pixel shifts): true disparities, agreement with the exhaustive
 //! search, and the left–right check's early exit against the full search.
 
-use super::line::Probe;
+use super::probe::Probe;
 use super::table::Searcher;
 use super::Window;
 use crate::image::GrayImage;
-use crate::stereo::block_match::BlockMatchConfig;
 use crate::stereo::candidate::PixelCost;
+use crate::stereo::disparity::BlockMatchConfig;
 use crate::stereo::{match_blocks, Cost, Search};
 use rand::{RngExt, SeedableRng};
 
