@@ -405,3 +405,7 @@ pub fn table(r: &RunReport) -> String {
     }
     s
 }
+
+#[cfg(test)]
+#[path = "report_tests.rs"]
+mod tests;
