@@ -1,4 +1,4 @@
-//! `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N] [--no-share]`,
+//! `twin sweep SPEC.ron --out DIR [--jobs N] [--shard I/N|auto] [--no-share]`,
 //! `twin sweep merge --spec SPEC DIR... --out DIR` and `twin sweep chart --spec SPEC DIR`.
 
 use std::path::PathBuf;
@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use crate::sweep::{merge, redraw_charts, run_sweep_with, SweepOptions, SweepSpec};
+use crate::sweep::{merge, redraw_charts, run_sweep_with, Shard, SweepOptions, SweepSpec};
 
 /// Arguments of `twin sweep`.
 #[derive(Args, Debug)]
@@ -23,8 +23,10 @@ pub struct SweepArgs {
     /// Parallel runs (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Run only shard I of N (runs with index mod N = I), e.g. `--shard 0/4`.
-    #[arg(long)]
+    /// Run only shard I of N (runs with index mod N = I), e.g. `--shard 0/4`; `auto` reads I and
+    /// N from a Slurm job array (SLURM_ARRAY_TASK_ID, _COUNT, _MIN), a Kubernetes Indexed Job
+    /// (JOB_COMPLETION_INDEX with TWIN_SHARD_COUNT) or TWIN_SHARD_INDEX / TWIN_SHARD_COUNT.
+    #[arg(long, value_name = "I/N|auto")]
     pub shard: Option<String>,
     /// Most robot time the scenario may simulate, seconds (default one hour): a longer motion
     /// script is refused up front, and a run still going at the limit stops with an error.
@@ -61,21 +63,6 @@ pub enum SweepCommand {
     },
 }
 
-/// Parses `I/N`.
-pub fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let (i, n) = s
-        .split_once('/')
-        .with_context(|| format!("--shard {s}: expected I/N"))?;
-    Ok((
-        i.trim()
-            .parse()
-            .with_context(|| format!("--shard {s}: bad I"))?,
-        n.trim()
-            .parse()
-            .with_context(|| format!("--shard {s}: bad N"))?,
-    ))
-}
-
 /// Runs `twin sweep`.
 pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge { spec, dirs, out }) = &args.command {
@@ -102,9 +89,12 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     let path = args.spec.as_ref().context("twin sweep needs a SPEC.ron")?;
     let spec = SweepSpec::load(path)?;
     let shard = match &args.shard {
-        Some(s) => parse_shard(s)?,
-        None => (0, 1),
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
     };
+    if shard.source != crate::sweep::shard::ShardSource::Whole {
+        eprintln!("sweep {}: {shard}", spec.name);
+    }
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism()
             .map(|n| n.get())
@@ -116,7 +106,7 @@ pub fn run(args: &SweepArgs) -> Result<()> {
         &args.out,
         &SweepOptions {
             jobs,
-            shard,
+            shard: shard.pair(),
             progress: true,
             share_simulation: !args.no_share,
             max_sim_seconds: args.max_sim_seconds,
