@@ -92,3 +92,49 @@ fn thesis_square_with_the_estimated_calibration_stays_within_10_percent() {
         "estimated calibration ATE {me} vs true {mt}"
     );
 }
+
+/// `twin calibrate --views-out`'s `views.json` describes its images: the board corners moved by
+/// each view's true pose and projected with the true camera land on the corners the twin's own
+/// detector finds in the noise-free renders (nearest-corner RMS; real_clients.sh check 14 does
+/// the same with OpenCV).
+#[test]
+fn views_truth_projects_onto_the_detected_corners() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/calibration.ron");
+    let mut scene = CalibrationScene::load(Some(&path)).expect("scene");
+    scene.camera.pixel_noise_sigma = 0.0;
+    scene.views.truncate(3);
+    let images = render_views(&scene).expect("render");
+    let (views, rejected) = detect_all(&images, &scene.pattern());
+    assert!(rejected.is_empty(), "rejected views: {rejected:?}");
+    let cal = scene.true_calibration();
+    let corners = scene.board_corners();
+    assert_eq!(corners.len(), 9 * 6);
+    for (k, (v, found)) in scene.views.iter().zip(&views).enumerate() {
+        let c_t_b = CalibrationScene::board_in_camera(v);
+        let proj: Vec<_> = corners
+            .iter()
+            .map(|p| cal.project((c_t_b * p).coords).expect("in front"))
+            .collect();
+        let sq: f64 = found
+            .iter()
+            .map(|f| {
+                proj.iter()
+                    .map(|p| (f - p).norm_squared())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .sum();
+        let rms = (sq / found.len() as f64).sqrt();
+        println!("view {k}: detected vs projected truth RMS {rms:.4} px");
+        assert_eq!(found.len(), proj.len());
+        assert!(rms < 0.1, "view {k}: RMS {rms} px (measured 0.041–0.052)");
+    }
+    let json = scene.views_truth_json();
+    assert_eq!(json["views"].as_array().map(Vec::len), Some(3));
+    assert_eq!(json["views"][2]["file"], "view02.png");
+    assert_eq!(json["fx"], cal.fx);
+    assert_eq!(json["t_cam_board_m"], serde_json::Value::Null);
+    assert_eq!(
+        json["views"][0]["t_cam_board_m"][2].as_f64(),
+        Some(scene.views[0].distance_m)
+    );
+}

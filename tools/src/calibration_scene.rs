@@ -124,6 +124,77 @@ impl CalibrationScene {
     pub fn true_calibration(&self) -> Calibration {
         crate::runner::calibration_of(&self.camera)
     }
+
+    /// The board frame of a view in the camera's optical frame (c_T_b, maps board points to
+    /// camera points): origin at the board centre, x along the columns (right), y along the
+    /// rows (down), z away from the camera.
+    pub fn board_in_camera(view: &BoardView) -> Isometry3<f64> {
+        let r_cb = Rotation3::from_axis_angle(&Vector3::x_axis(), view.tilt_deg.0.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), view.tilt_deg.1.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::z_axis(), view.tilt_deg.2.to_radians());
+        Isometry3::from_parts(
+            Translation3::new(view.offset_m.0, view.offset_m.1, view.distance_m),
+            UnitQuaternion::from_rotation_matrix(&r_cb),
+        )
+    }
+
+    /// The inner corners in the board frame, row by row (row 0 at the top, −y), z = 0: the
+    /// squares are centred on the board, so corner (i, j) is at ((i − (cols−1)/2)·s,
+    /// (j − (rows−1)/2)·s).
+    pub fn board_corners(&self) -> Vec<nalgebra::Point3<f64>> {
+        let b = &self.board;
+        let (hx, hy) = ((b.cols - 1) as f64 / 2.0, (b.rows - 1) as f64 / 2.0);
+        (0..b.rows)
+            .flat_map(|j| {
+                (0..b.cols).map(move |i| {
+                    nalgebra::Point3::new(
+                        (i as f64 - hx) * b.square_m,
+                        (j as f64 - hy) * b.square_m,
+                        0.0,
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// The truth of the rendered views as JSON: the camera (K, distortion k1 k2 p1 p2 k3), the
+    /// board corners in the board frame, and per view the file name `view{k:02}.png` and c_T_b
+    /// (rotation matrix, translation in metres), so a client can `projectPoints` the corners.
+    pub fn views_truth_json(&self) -> serde_json::Value {
+        let c = self.true_calibration();
+        let corners: Vec<[f64; 3]> = self
+            .board_corners()
+            .iter()
+            .map(|p| [p.x, p.y, p.z])
+            .collect();
+        let views: Vec<serde_json::Value> = self
+            .views
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let t = Self::board_in_camera(v);
+                let r = t.rotation.to_rotation_matrix();
+                let rows: Vec<[f64; 3]> =
+                    (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+                let tr = t.translation.vector;
+                serde_json::json!({
+                    "file": format!("view{k:02}.png"),
+                    "R_cam_board": rows,
+                    "t_cam_board_m": [tr.x, tr.y, tr.z],
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "scene": self.name,
+            "width": self.camera.width, "height": self.camera.height,
+            "fx": c.fx, "fy": c.fy, "cx": c.cx, "cy": c.cy, "dist": c.dist,
+            "pixel_noise_sigma": self.camera.pixel_noise_sigma,
+            "supersample": self.camera.supersample,
+            "cols": self.board.cols, "rows": self.board.rows, "square_m": self.board.square_m,
+            "corners_board_m": corners,
+            "views": views,
+        })
+    }
 }
 
 /// Renders every view: the camera sits 1 m above the world origin looking along world x (optical frame
@@ -143,9 +214,8 @@ pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>
     let mut out = Vec::new();
     for (k, v) in scene.views.iter().enumerate() {
         // Board frame in the camera: x right, y down, normal towards the camera (−z).
-        let r_cb = Rotation3::from_axis_angle(&Vector3::x_axis(), v.tilt_deg.0.to_radians())
-            * Rotation3::from_axis_angle(&Vector3::y_axis(), v.tilt_deg.1.to_radians())
-            * Rotation3::from_axis_angle(&Vector3::z_axis(), v.tilt_deg.2.to_radians());
+        let c_t_b = CalibrationScene::board_in_camera(v);
+        let r_cb = c_t_b.rotation.to_rotation_matrix();
         // Quad frame: local x along the board columns, local y up (texture v down), normal local z.
         // In the camera: local x = board x, local y = −board y, local z = −board z (towards camera).
         let r_cq = r_cb
@@ -153,8 +223,7 @@ pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>
                 1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0,
             ));
         let r_wq = r_wc * r_cq;
-        let centre_c = Vector3::new(v.offset_m.0, v.offset_m.1, v.distance_m);
-        let centre_w = w_t_c * nalgebra::Point3::from(centre_c);
+        let centre_w = w_t_c * nalgebra::Point3::from(c_t_b.translation.vector);
         let (roll, pitch, yaw) = r_wq.euler_angles();
         let world = WorldSpec {
             walls: Vec::new(),

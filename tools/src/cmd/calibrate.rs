@@ -38,7 +38,8 @@ pub struct CalibrateArgs {
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,
-    /// Also write the (rendered or loaded) views as PNGs into this directory.
+    /// Also write the (rendered or loaded) views as PNGs into this directory; for a scenario
+    /// also `views.json`, the truth of each view (camera, board corners, board pose).
     #[arg(long)]
     pub views_out: Option<PathBuf>,
 }
@@ -99,7 +100,7 @@ fn read_dir_images(dir: &Path) -> Result<Vec<(String, GrayImage)>> {
 
 /// Runs `twin calibrate`.
 pub fn run(args: &CalibrateArgs) -> Result<()> {
-    let (images, truth, mut pattern) = match &args.images {
+    let (images, truth, mut pattern, truth_json) = match &args.images {
         Some(dir) => (
             read_dir_images(dir)?,
             None,
@@ -108,11 +109,18 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
                 rows: 6,
                 square_m: 0.025,
             },
+            None,
         ),
         None => {
             let scene = CalibrationScene::load(args.scenario.as_deref())?;
             let imgs = render_views(&scene)?;
-            (imgs, Some(scene.true_calibration()), scene.pattern())
+            let truth_json = scene.views_truth_json();
+            (
+                imgs,
+                Some(scene.true_calibration()),
+                scene.pattern(),
+                Some(truth_json),
+            )
         }
     };
     if let Some(p) = &args.pattern {
@@ -136,6 +144,11 @@ pub fn run(args: &CalibrateArgs) -> Result<()> {
                 img.height() as u32,
                 img.data(),
             )?;
+        }
+        if let Some(j) = &truth_json {
+            let path = dir.join("views.json");
+            std::fs::write(&path, serde_json::to_string_pretty(j)?)
+                .with_context(|| format!("writing {}", path.display()))?;
         }
     }
     let (w, h) = images
