@@ -2,6 +2,7 @@
 # A twin sweep as a Slurm job array: one array task per shard, then one merge job.
 #
 #   N=8 SPEC=scenarios/sweeps/encoder_noise.ron
+#   mkdir -p out/sweep   # Slurm opens the --output log before the script runs
 #   jid=$(sbatch --parsable --array=0-$((N-1)) tools/cluster/slurm.sbatch "$SPEC")
 #   sbatch --dependency=afterok:$jid --wrap \
 #       "target/release/twin sweep merge --spec $SPEC out/sweep/shard-* --out out/sweep/merged"
