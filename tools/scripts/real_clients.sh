@@ -6,9 +6,10 @@
 #   tools/scripts/real_clients.sh            # from the repository root
 #
 # Environment: TWIN_VENV (default /tmp/twin-venv; created with evo, opencv-python-headless, mcap
-# and mcap-ros2-support if missing), TWIN (default target/release/twin; built if missing), TWIN_CHECK_DIR (work directory,
-# default a fresh mktemp directory). Needs network access the first time (pip). Not run in CI,
-# because CI does not install evo.
+# and mcap-ros2-support if missing), TWIN (default target/release/twin; built if missing),
+# TWIN_CHECK_DIR (work directory, default a fresh mktemp directory). Needs network access the
+# first time (pip); if the packages cannot be installed it fails, it never skips. `.ci/run` runs
+# it after the README's test command, with a fresh venv.
 #
 # Checks (any failure exits non-zero):
 #  1. evo_ape (no alignment) on `twin run --out`'s groundtruth.txt / estimate.txt — both the body
@@ -36,6 +37,19 @@
 #     TUM groundtruth_body.txt (1e-9).
 # 10. `twin eval` reads the same estimate as TUM, KITTI (with times.txt) and EuRoC CSV to the
 #     same ATE (1e-9 m).
+# 11–13 (real_clients_mcap.py): the images of the Foxglove RawImage and the ROS 2 Image equal the
+#     TUM PNGs pixel for pixel; the Foxglove CompressedImage of a JPEG scenario (the first metre,
+#     jpeg_quality 80) decodes with OpenCV to that export's PNG within what OpenCV's own re-encode
+#     of the PNG at that quality costs (+0.25 gray RMS); /tf world → base_link → camera composed,
+#     in both profiles, equals the TUM camera truth to 1e-9; every per-frame topic of both exports
+#     and of run.mcap has one message per frame at the TUM / run groundtruth.txt stamps (to the
+#     µs of their 6 decimals), header stamps = log times, frames = run.json's.
+# 14. (real_clients_chessboard.py) the renderer's fidelity: cv2.projectPoints of the calibration
+#     scene's board corners with the true poses against cv2.findChessboardCorners + cornerSubPix
+#     (11×11) in `twin calibrate --views-out` renders with the pixel noise off, ≤ 0.05 px RMS
+#     (the issue's bound) after a σ 0.8 px Gaussian prefilter (0.034 px). Unfiltered it measures
+#     0.062 px, printed beside the gate as over the bound: cornerSubPix's own error on pixel-sharp
+#     edges (an exact render from OpenCV's own model measures 0.063 px); see that file.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -44,10 +58,15 @@ TWIN=${TWIN:-$ROOT/target/release/twin}
 WORK=${TWIN_CHECK_DIR:-$(mktemp -d /tmp/twin-real-clients.XXXXXX)}
 mkdir -p "$WORK"
 
+PKGS=(evo opencv-python-headless mcap mcap-ros2-support)
 if [[ ! -x "$VENV/bin/evo_ape" ]] || ! "$VENV/bin/python" -c 'import cv2, mcap, mcap_ros2' 2>/dev/null; then
-    echo "== creating $VENV with evo, opencv-python-headless, mcap and mcap-ros2-support"
-    python3 -m venv "$VENV"
-    "$VENV/bin/pip" install --quiet evo opencv-python-headless mcap mcap-ros2-support
+    echo "== creating $VENV with ${PKGS[*]}"
+    python3 -m venv "$VENV" || { echo "real_clients.sh: python3 -m venv $VENV failed" >&2; exit 1; }
+    "$VENV/bin/pip" install --quiet "${PKGS[@]}" || {
+        echo "real_clients.sh: FAILED to install ${PKGS[*]} from the package registry (no network?);" \
+            "the real-client checks need them and are not skipped" >&2
+        exit 1
+    }
 fi
 PY="$VENV/bin/python"
 if [[ ! -x "$TWIN" ]]; then
@@ -77,6 +96,24 @@ rm -rf "$WORK/export"
 "$TWIN" export "$SCEN" --format tum,euroc,kitti,mcap --out "$WORK/export"
 rm -rf "$WORK/export-ros2"
 "$TWIN" export "$SCEN" --format mcap --profile ros2 --out "$WORK/export-ros2"
+# The first metre of the same scenario with the sensor's MJPEG round trip on (check 11's
+# CompressedImage).
+JPEG_Q=80
+"$VENV/bin/python" - "$SCEN" "$WORK/scenario_jpeg.ron" "$JPEG_Q" <<'PYEOF'
+import re, sys
+text = open(sys.argv[1]).read()
+text, n1 = re.subn(r"(camera: \(width: 640,)", rf"\1 sensor: (jpeg_quality: Some({sys.argv[3]})),", text)
+text, n2 = re.subn(r"motion: \[.*?\n    \],", "motion: [Straight(metres: 1.0, rpm: 20.0)],", text, flags=re.S)
+assert n1 == 1 and n2 == 1, (n1, n2)
+open(sys.argv[2], "w").write(text)
+PYEOF
+rm -rf "$WORK/export-jpeg"
+"$TWIN" export "$WORK/scenario_jpeg.ron" --format tum,mcap --out "$WORK/export-jpeg"
+echo "== twin calibrate (pixel noise off)"
+sed -e 's/pixel_noise_sigma: [0-9.]*/pixel_noise_sigma: 0.0/' "$ROOT/scenarios/calibration.ron" >"$WORK/calibration.ron"
+grep -q 'pixel_noise_sigma: 0.0' "$WORK/calibration.ron" || { echo "could not turn the calibration noise off" >&2; exit 1; }
+rm -rf "$WORK/calib-views"
+"$TWIN" calibrate "$WORK/calibration.ron" --views-out "$WORK/calib-views" --out "$WORK/calib-views/calib.yaml"
 echo "== twin run"
 rm -rf "$WORK/run"
 "$TWIN" run "$SCEN" --out "$WORK/run" --json >"$WORK/run.json"
@@ -327,5 +364,9 @@ check("10 twin eval reads TUM, KITTI and EuRoC alike", max(a) - min(a) <= 1e-9,
 if fail:
     print(f"{len(fail)} check(s) failed")
     sys.exit(1)
-print("all real-client checks passed")
 PYEOF
+
+# 11–14: MCAP images, transforms, counts and stamps; the chessboard corners through OpenCV.
+"$PY" "$ROOT/tools/scripts/real_clients_mcap.py" "$WORK" "$JPEG_Q"
+"$PY" "$ROOT/tools/scripts/real_clients_chessboard.py" "$WORK/calib-views"
+echo "all real-client checks passed"
