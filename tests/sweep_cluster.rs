@@ -1,7 +1,7 @@
 //! Issue #19 item 3: a sweep run as three shards in three `twin sweep` processes — one as a Slurm
 //! array task, one as a Kubernetes Indexed Job pod, one as a GitHub Actions matrix job, each
 //! through `--shard auto` and only the environment — then `twin sweep merge`d, equals the
-//! unsharded run byte for byte. And `--shard auto` outside any of them fails naming the
+//! unsharded run byte for byte; a merge lacking a shard names the missing runs. And `--shard auto` outside any of them fails naming the
 //! variables, exit code 2 (an error, not a failed gate), no panic.
 
 use std::path::{Path, PathBuf};
@@ -156,7 +156,27 @@ fn three_shard_processes_merged_equal_the_single_run() {
     let m = [
         "sweep", "merge", "--spec", &spec, &s0, &s1, &s2, "--out", &merged,
     ];
-    ok(spawn(&m, &[]), "merge");
+    let log = ok(spawn(&m, &[]), "merge");
+    assert!(!log.contains("warning"), "{log}");
+    // A merge without shard 2 says which runs it lacks; a directory that is no shard fails.
+    let partial = path("partial");
+    let m = [
+        "sweep", "merge", "--spec", &spec, &s0, &s1, "--out", &partial,
+    ];
+    let log = ok(spawn(&m, &[]), "partial merge");
+    assert!(
+        log.contains("warning: 2 of the 8 runs of cluster are in no shard directory")
+            && log.contains(": 2, 5"),
+        "{log}"
+    );
+    let nowhere = path("nowhere");
+    let m = [
+        "sweep", "merge", "--spec", &spec, &s0, &nowhere, "--out", &partial,
+    ];
+    let out = finish(spawn(&m, &[]), "merge of a missing directory");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("nowhere/runs.csv: no such file"), "{err}");
     for f in [
         "runs.csv",
         "summary.csv",

@@ -68,12 +68,24 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     if let Some(SweepCommand::Merge { spec, dirs, out }) = &args.command {
         let spec = SweepSpec::load(spec)?;
         let dirs: Vec<&std::path::Path> = dirs.iter().map(PathBuf::as_path).collect();
-        merge(&spec, &dirs, out)?;
+        let missing = merge(&spec, &dirs, out)?;
         eprintln!(
             "merged {} shard directories into {}",
             dirs.len(),
             out.display()
         );
+        if !missing.is_empty() {
+            let list: Vec<String> = missing.iter().take(20).map(usize::to_string).collect();
+            eprintln!(
+                "warning: {} of the {} runs of {} are in no shard directory (failed or unfinished \
+                 shards?): {}{}",
+                missing.len(),
+                spec.run_count()?,
+                spec.name,
+                list.join(", "),
+                if missing.len() > 20 { ", …" } else { "" }
+            );
+        }
         return Ok(());
     }
     if let Some(SweepCommand::Chart { spec, dir }) = &args.command {

@@ -303,16 +303,32 @@ pub fn run_sweep_with(spec: &SweepSpec, out: &Path, opts: &SweepOptions) -> Resu
     super::summary::write_summary_and_charts(spec, out, &rows)
 }
 
-/// Joins shard directories into `out` (which may be one of them).
-pub fn merge(spec: &SweepSpec, dirs: &[&Path], out: &Path) -> Result<()> {
+/// Joins shard directories into `out` (which may be one of them); returns the indices of the
+/// spec's runs that none of them holds (a shard that failed, or is still running). A directory
+/// without `runs.csv` is an error: every shard writes one, even with no runs to do.
+pub fn merge(spec: &SweepSpec, dirs: &[&Path], out: &Path) -> Result<Vec<usize>> {
     let header = header(spec);
     let mut rows = BTreeMap::new();
     for d in dirs {
-        rows.extend(read_rows(&d.join("runs.csv"), &header)?);
+        let path = d.join("runs.csv");
+        if !path.is_file() {
+            bail!(
+                "{}: no such file (not a shard directory of sweep {}?)",
+                path.display(),
+                spec.name
+            );
+        }
+        rows.extend(read_rows(&path, &header)?);
     }
     fs::create_dir_all(out)?;
     write_sorted(&out.join("runs.csv"), &header, &rows)?;
-    super::summary::write_summary_and_charts(spec, out, &rows)
+    super::summary::write_summary_and_charts(spec, out, &rows)?;
+    Ok(spec
+        .runs()?
+        .iter()
+        .map(|k| k.index)
+        .filter(|i| !rows.contains_key(i))
+        .collect())
 }
 
 /// Redraws the charts of a sweep directory from its `runs.csv` (which, like `summary.csv`, is
