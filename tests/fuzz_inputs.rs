@@ -321,7 +321,8 @@ fn sweep_shards_merged_are_the_whole_sweep() {
                 .collect();
             let refs: Vec<&Path> = shard_dirs.iter().map(|p| p.as_path()).collect();
             let out = dir.join("merged");
-            twin::sweep::merge(&spec, &refs, &out).expect("merge");
+            let missing = twin::sweep::merge(&spec, &refs, &out).expect("merge");
+            assert!(missing.is_empty(), "every run is in a shard: {missing:?}");
             let merged = std::fs::read_to_string(out.join("runs.csv")).expect("merged");
             assert_eq!(merged, whole);
             let _ = std::fs::remove_dir_all(&dir);
