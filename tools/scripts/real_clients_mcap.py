@@ -65,7 +65,7 @@ def pose_err(m, tum_row):  # max |component| difference to a TUM row, quaternion
     t = m[:3, 3]
     q = Rotation.from_matrix(m[:3, :3]).as_quat()
     want = np.array(tum_row[1:8], float)
-    return min(max(np.abs(np.r_[t, s * q] - want).max(), 0.0) for s in (1.0, -1.0))
+    return min(float(np.abs(np.r_[t, s * q] - want).max()) for s in (1.0, -1.0))
 
 
 run_json = json.loads((work / "run.json").read_text())
@@ -78,7 +78,10 @@ fox, ros, jpg = mcap_file(work / "export"), mcap_file(work / "export-ros2"), mca
 
 # 11. Images: RawImage / sensor_msgs Image equal the PNGs; the CompressedImage JPEG decodes
 # (OpenCV's libjpeg) to the JPEG export's PNG within what re-encoding that PNG costs OpenCV.
-png = lambda d, name: cv2.imread(str(d / name), cv2.IMREAD_UNCHANGED)
+def png(d, name):
+    return cv2.imread(str(d / name), cv2.IMREAD_UNCHANGED)
+
+
 raw_bad, k = [], 0
 for topic, _, v in json_msgs(fox):
     if topic == "/camera/image":
@@ -147,9 +150,13 @@ check("12 /tf world→base_link→camera = TUM groundtruth.txt (camera in world)
 # 13. Counts and timestamps: every per-frame topic of both exports has one message per frame at
 # the frame's TUM stamp (log time = header stamp); run.mcap's at the run's groundtruth.txt stamps.
 bad = []
+
+
 def stamp_ns(v):
     st = v.get("timestamp") if isinstance(v, dict) else None
     return None if st is None else st["sec"] * 1_000_000_000 + st["nsec"]
+
+
 per = collections.defaultdict(list)
 for topic, t, v in json_msgs(fox):
     if topic not in ("/world", "/wheels"):
