@@ -58,7 +58,7 @@ TWIN=${TWIN:-$ROOT/target/release/twin}
 WORK=${TWIN_CHECK_DIR:-$(mktemp -d /tmp/twin-real-clients.XXXXXX)}
 mkdir -p "$WORK"
 
-PKGS=(evo opencv-python-headless mcap mcap-ros2-support)
+PKGS=(evo==1.38.1 opencv-python-headless==5.1.0.95 mcap==1.6.0 mcap-ros2-support==0.6.0)
 if [[ ! -x "$VENV/bin/evo_ape" ]] || ! "$VENV/bin/python" -c 'import cv2, mcap, mcap_ros2' 2>/dev/null; then
     echo "== creating $VENV with ${PKGS[*]}"
     python3 -m venv "$VENV" || { echo "real_clients.sh: python3 -m venv $VENV failed" >&2; exit 1; }
