@@ -213,10 +213,11 @@ fn noisy_windows_meet_tolerance_and_covariance_is_consistent() {
         nees += (e.transpose() * fit.cov.try_inverse().expect("cov") * e)[0];
     }
     let mean = nees / trials as f64;
-    println!("mean NEES {mean}");
+    let (lo, hi) = crate::filter::mean_nees_bounds(3, trials, 0.95).expect("band");
+    println!("mean NEES {mean:.3}, 95 % band [{lo:.3}, {hi:.3}]");
     assert!(
-        mean > 1.5 && mean < 5.0,
-        "mean NEES {mean} (3 if consistent)"
+        mean > lo && mean < hi,
+        "mean NEES {mean} outside [{lo}, {hi}]"
     );
 }
 

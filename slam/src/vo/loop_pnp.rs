@@ -8,7 +8,19 @@
 //! (from the two-view rotation) `X_j` is affine in (dx, dy), so one point gives two linear
 //! equations: a 1-point RANSAC. The winner is refined by Gauss–Newton on all three parameters
 //! (analytic Jacobian, checked against finite differences), inliers re-selected, refined again.
-//! The covariance is σ²(JᵀJ)⁻¹ with σ the inliers' RMS residual (floored).
+//!
+//! Covariance. Each point's residual has covariance `σ²I + g gᵀ σ_d²` (keypoint noise plus the
+//! landmark's depth noise mapped into camera j, `g = ∂r/∂d`), whose inverse W weights the
+//! Gauss–Newton; to first order the motion's covariance is `H⁻¹ = (Σ JᵀWJ)⁻¹`, scaled up by the
+//! variance factor χ²/(2n − 3) when the residuals are larger than modelled. That first order is
+//! not enough for the landmarks this verifies: J, W and r are all evaluated at the *noisy*
+//! landmark, so the score `Σ JᵀWr` has a nonzero mean of second order in the depth noise,
+//! `b = ½ Σ_k σ_d,k² ∂²(J_kᵀW_k r_k)/∂d_k²` (an errors-in-variables bias). It is the same sign for
+//! every point, so it adds up over n points while the random part grows as √n: with 120
+//! landmarks at 5 % depth noise the bias `β = H⁻¹ b` is about 2σ, and `H⁻¹` alone gives a mean
+//! NEES of 6.9 where 3 is consistent. The reported covariance is the mean squared error
+//! `H⁻¹ + ββᵀ` (β from central differences along each ray); `depth_noise_is_in_the_covariance`
+//! checks its NEES against the χ² band.
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2, Vector3};
 
@@ -186,10 +198,53 @@ fn gauss_newton(
     Some((u, h, cost))
 }
 
+/// The expected score `E[Σ_k J_kᵀ W_k r_k]` at the estimate that the landmarks' depth noise
+/// causes (second order, `½ Σ_k σ_d,k² ∂²s_k/∂d²`, by central differences along each ray);
+/// `H⁻¹` of it is the estimate's errors-in-variables bias (see the module docs).
+fn depth_bias_score(
+    model: &Model,
+    u: &Vector3<f64>,
+    pts: &[PnpPoint],
+    set: &[usize],
+    sigma: f64,
+) -> Option<Vector3<f64>> {
+    let mut b = Vector3::zeros();
+    for &k in set {
+        let pt = &pts[k];
+        if !(pt.sigma_depth_m > 0.0) {
+            continue;
+        }
+        let b_k = second_difference_along_ray(pt, 1e-3, |q| {
+            model
+                .weighted(u, q, sigma)
+                .map(|(r, j, w)| j.transpose() * w * r)
+        })?;
+        b += b_k * (0.5 * pt.sigma_depth_m * pt.sigma_depth_m);
+    }
+    Some(b)
+}
+
+/// Central second difference of `f` with respect to the landmark's distance along its ray, step
+/// `rel_step` of the distance.
+fn second_difference_along_ray(
+    pt: &PnpPoint,
+    rel_step: f64,
+    f: impl Fn(&PnpPoint) -> Option<Vector3<f64>>,
+) -> Option<Vector3<f64>> {
+    let d = pt.p_c.norm();
+    let h = rel_step * d;
+    let at = |dl: f64| {
+        let mut q = *pt;
+        q.p_c = pt.p_c * ((d + dl) / d);
+        f(&q)
+    };
+    Some((at(h)? + at(-h)? - at(0.0)? * 2.0) / (h * h))
+}
+
 /// Planar PnP with a 1-point RANSAC at heading `theta0` (see module docs). `sigma` is the
 /// keypoint σ (normalized units) and `chi2` the inlier bound on the Mahalanobis residual
-/// (2 DOF; 9.21 is 99 %). The covariance is (JᵀWJ)⁻¹ scaled up by the variance factor when the
-/// residuals are larger than modelled. Returns `None` with fewer than 3 correspondences or when
+/// (2 DOF; 9.21 is 99 %). The covariance is (JᵀWJ)⁻¹, scaled up by the variance factor when
+/// the residuals are larger than modelled, plus ββᵀ for the depth-noise bias β (module docs). Returns `None` with fewer than 3 correspondences or when
 /// no hypothesis has 3 inliers.
 pub fn planar_pnp(
     mount: &CameraMount,
@@ -228,7 +283,9 @@ pub fn planar_pnp(
     }
     let (u, h, cost) = gauss_newton(&model, u, pts, &set, sigma)?;
     let variance_factor = (cost / (2 * set.len() - 3) as f64).max(1.0);
-    let cov = h.try_inverse()? * variance_factor;
+    let h_inv = h.try_inverse()?;
+    let beta = h_inv * depth_bias_score(&model, &u, pts, &set, sigma)?;
+    let cov = h_inv * variance_factor + beta * beta.transpose();
     let set = inliers(&model, &u, pts, sigma, chi2);
     let rms = (cost / set.len().max(1) as f64).sqrt() * sigma;
     (u.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite())).then_some(PlanarPnp {
@@ -298,6 +355,43 @@ mod tests {
         assert!(worst < 1e-8, "Jacobian vs finite differences: {worst}");
     }
 
+    /// The depth-bias curvature: exact on a cubic in the distance, and on the real score the
+    /// step 10⁻³ d agrees with 4× smaller and 4× larger steps (truncation and rounding both
+    /// small).
+    #[test]
+    fn depth_curvature_is_step_independent() {
+        let pt = PnpPoint {
+            p_c: Vector3::new(0.3, -0.1, 1.7),
+            sigma_depth_m: 0.08,
+            obs: Vector2::new(0.05, 0.02),
+        };
+        let d0 = pt.p_c.norm();
+        let cubic = |q: &PnpPoint| {
+            let d = q.p_c.norm();
+            Some(Vector3::new(d * d, d * d * d, 1.0))
+        };
+        let c = second_difference_along_ray(&pt, 1e-3, cubic).expect("finite");
+        assert!(
+            (c - Vector3::new(2.0, 6.0 * d0, 0.0)).norm() < 1e-5,
+            "{c:?}"
+        );
+        let model = Model::new(&CameraMount::default());
+        let u = Vector3::new(0.1, -0.05, 0.2);
+        let score = |q: &PnpPoint| {
+            model
+                .weighted(&u, q, 0.5 / 816.0)
+                .map(|(r, j, w)| j.transpose() * w * r)
+        };
+        let s = second_difference_along_ray(&pt, 1e-3, score).expect("finite");
+        for step in [2.5e-4, 4e-3] {
+            let t = second_difference_along_ray(&pt, step, score).expect("finite");
+            assert!(
+                (t - s).norm() < 1e-3 * s.norm(),
+                "step {step}: {t:?} vs {s:?}"
+            );
+        }
+    }
+
     #[test]
     fn exact_data_recovers_motion() {
         let u = Vector3::new(0.04, -0.03, 0.35);
@@ -343,8 +437,9 @@ mod tests {
 
     /// Landmarks with 5 % depth noise (the triangulation's), declared as such: the pose error
     /// measured against the reported covariance over 40 trials. A consistent covariance gives a
-    /// mean NEES of 3; this first-order model measures 6.6, i.e. it is overconfident by about
-    /// 1.5× in σ. The bound pins that down so a regression in either direction shows.
+    /// mean NEES inside the two-sided 95 % χ² band for 40 × 3 DOF ([2.29, 3.80]). The
+    /// first-order `H⁻¹` alone measured 6.6 here (6.9 over 400 trials); with the depth-noise bias
+    /// term ββᵀ it measures 3.24.
     #[test]
     fn depth_noise_is_in_the_covariance() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
@@ -380,9 +475,11 @@ mod tests {
             nees += (e.transpose() * r.cov.try_inverse().expect("cov") * e)[0];
         }
         let mean = nees / trials as f64;
+        let (lo, hi) = crate::filter::mean_nees_bounds(3, trials, 0.95).expect("band");
+        println!("mean NEES {mean:.3}, 95 % band [{lo:.3}, {hi:.3}]");
         assert!(
-            mean > 2.0 && mean < 8.0,
-            "mean NEES {mean} (3 if consistent, 6.6 measured)"
+            mean > lo && mean < hi,
+            "mean NEES {mean} outside [{lo}, {hi}]"
         );
     }
 }
