@@ -7,7 +7,6 @@ use std::path::Path;
 
 use slam::vo::frontend::LostReason;
 use slam::vo::loops::GraphOdometry;
-use slam::vo::system::between;
 use slam::vo::Status;
 use twin::metrics::views_overlap;
 use twin::runner::report::{ate_rmse, corner_frames, truth_in_start_frame};
@@ -55,12 +54,15 @@ struct SquareResult {
     vo_after: f64,
     /// Seeds whose return to the start was not closed on the fused graph.
     missed: Vec<u64>,
+    /// Loops of the VO graph off by more than 5 cm or 2°: (seed, translation m, rotation °).
+    vo_false: Vec<(u64, f64, f64)>,
 }
 
 fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
     let (mut before, mut after) = (Vec::new(), Vec::new());
     let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());
     let mut missed = Vec::new();
+    let mut vo_false = Vec::new();
     for seed in 1..=5u64 {
         let mut s = scenario("thesis_square.ron");
         s.seed = seed;
@@ -82,7 +84,12 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
                 "seed {seed} {name} graph: candidates refused {:?}",
                 rec.loop_rejections
             );
-            check_loops(seed, rec);
+            let loops = check_loops(seed, rec);
+            if name == "fused" {
+                assert_all_true(&format!("seed {seed} fused graph"), &loops);
+            } else {
+                vo_false.extend(loops.iter().filter(|l| !l.0).map(|&(_, t, r)| (seed, t, r)));
+            }
         }
         let rec = &recs[1];
         let cam = |f: u64| rec.truth_camera[f as usize];
@@ -134,7 +141,12 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
         vo_before: median(vo_before),
         vo_after: median(vo_after),
         missed,
+        vo_false,
     };
+    println!(
+        "VO-graph loops false by the metric (seed, m, °): {:?}",
+        r.vo_false
+    );
     println!(
         "median ATE: fused {:.4} → {:.4} m; VO {:.4} → {:.4} m",
         r.fused_before, r.fused_after, r.vo_before, r.vo_after
@@ -148,6 +160,13 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
 #[test]
 fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
     let r = thesis_square_runs(None);
+    // Every fused-graph loop is true within 5 cm / 2° (asserted per loop in the runs). The VO
+    // graph's measurement of the same revisit is worse: on seed 2 both of its loops are off
+    // (0→553 by 5.16 cm / 1.21°, 0→554 by 7.68 cm / 2.30°) where the fused graph measures the
+    // same pair within 1.01 cm / 0.31°. Not a frame-convention error (the corridor's 26 loops
+    // and the fused graph's agree to millimetres by the same truth): the VO graph's partner
+    // priors, and so its landmarks, come from the VO path. Pinned so it cannot grow.
+    assert_vo_false_loops(&r, 2, 0.08, 2.4);
     assert!(
         r.missed.is_empty(),
         "revisit not closed on seeds {:?}",
@@ -172,7 +191,10 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
 /// holds there (measured: median fused ATE 2.00 → 0.95 cm, 0.48×).
 #[test]
 fn thesis_square_with_noisier_encoders_halves_its_drift_by_closing_the_loop() {
-    assert_issue_gate(&thesis_square_runs(Some(3.0)));
+    let r = thesis_square_runs(Some(3.0));
+    // Measured: one VO-graph loop false, seed 3's 0→546 by 9.42 cm / 3.00°.
+    assert_vo_false_loops(&r, 1, 0.10, 3.2);
+    assert_issue_gate(&r);
 }
 
 /// Test 3 of the loop-closure issue, as specified: ATE halved and at most 1.5 cm. Not met, and
@@ -188,6 +210,22 @@ fn thesis_square_closes_its_loop() {
     assert_issue_gate(&thesis_square_runs(None));
 }
 
+/// The VO graph's loops that fail 5 cm / 2°: at most `count`, none worse than the given errors.
+fn assert_vo_false_loops(r: &SquareResult, count: usize, max_m: f64, max_deg: f64) {
+    assert!(
+        r.vo_false.len() <= count,
+        "VO graph: {} loops false by the metric, {count} measured: {:?}",
+        r.vo_false.len(),
+        r.vo_false
+    );
+    for &(seed, t, a) in &r.vo_false {
+        assert!(
+            t <= max_m && a <= max_deg,
+            "VO graph seed {seed}: loop off by {t} m / {a}°"
+        );
+    }
+}
+
 /// The loop-closure issue's test-3 gate: the revisit closed on every seed, and the fused median
 /// ATE after closing at most half of what it was and at most 1.5 cm.
 fn assert_issue_gate(r: &SquareResult) {
@@ -201,26 +239,40 @@ fn assert_issue_gate(r: &SquareResult) {
     assert!(ma <= 0.015, "after {ma} m > 1.5 cm");
 }
 
-/// Every closed loop joins keyframes that truly view the same place; its measurement is
-/// printed beside the true relative motion.
-fn check_loops(seed: u64, rec: &RunRecord) {
-    let cam = |f: u64| rec.truth_camera[f as usize];
-    for l in &rec.loops {
-        let truth = between(
-            &rec.truth[l.match_frame as usize],
-            &rec.truth[l.query_frame as usize],
-        );
+/// Every closed loop judged by its metric error: its measured relative pose against the true
+/// relative body pose of the same two frames (true within 5 cm and 2°, `twin::metrics::revisit`).
+/// Every loop must join overlapping views; returns the loops as (true, translation m, rotation °).
+fn check_loops(seed: u64, rec: &RunRecord) -> Vec<(bool, f64, f64)> {
+    let rep = twin::runner::report::report(rec, 10);
+    for e in &rep.loop_errors {
         println!(
-            "  loop {}→{}: measured {:?}, true {:?}",
-            l.match_frame,
-            l.query_frame,
-            l.motion.as_slice(),
-            truth.as_slice()
+            "  loop {}→{}: error {:.2} cm, {:.3}°{}",
+            e.match_frame,
+            e.query_frame,
+            100.0 * e.translation_m,
+            e.rotation_deg,
+            if e.is_true() {
+                ""
+            } else {
+                "  FALSE (> 5 cm / 2°)"
+            }
         );
         assert!(
-            views_overlap(&cam(l.match_frame), &cam(l.query_frame), 1.0, 30.0),
-            "seed {seed}: false loop {l:?}"
+            e.revisit,
+            "seed {seed}: loop between different places {e:?}"
         );
+    }
+    assert_eq!(rep.loops_true + rep.loops_false, rec.loops.len());
+    rep.loop_errors
+        .iter()
+        .map(|e| (e.is_true(), e.translation_m, e.rotation_deg))
+        .collect()
+}
+
+/// Asserts every loop true by the metric error.
+fn assert_all_true(what: &str, loops: &[(bool, f64, f64)]) {
+    for &(ok, t, r) in loops {
+        assert!(ok, "{what}: false loop, {:.2} cm / {r:.3}°", 100.0 * t);
     }
 }
 
@@ -244,9 +296,19 @@ fn corridor_loop_detection_precision_and_recall() {
         .collect();
     let cam = |f: usize| rec.truth_camera[f];
     let exclude = 10usize;
-    // Precision: every verified loop joins keyframes that truly view the same place (the
-    // harness's verdict, also in `twin run`'s report).
+    // Precision: every verified loop is true by its metric error (5 cm / 2°, the harness's
+    // verdict, also in `twin run`'s report), asserted loop by loop.
+    let errors = check_loops(rec.seed, rec);
+    assert_all_true("corridor_loop", &errors);
     let correct = twin::runner::report::report(rec, 10).loops_true;
+    let worst = errors
+        .iter()
+        .fold((0.0f64, 0.0f64), |a, e| (a.0.max(e.1), a.1.max(e.2)));
+    println!(
+        "corridor_loop: loop errors max {:.2} cm, {:.3}°",
+        100.0 * worst.0,
+        worst.1
+    );
     // Recall: keyframes with a true revisit (close and aligned, not recent) that closed a loop.
     let revisits: Vec<usize> = (0..kf.len())
         .filter(|&j| {
@@ -281,6 +343,18 @@ fn corridor_loop_detection_precision_and_recall() {
         "the corridor loop must revisit places"
     );
     assert_eq!(precision, 1.0, "a wrong loop was accepted");
+    // Measured on seed 1 (the scenario's): 26 loops, errors at most 0.74 cm and 0.029°.
+    assert!(
+        (24..=28).contains(&rec.loops.len()),
+        "{} loops (26 measured)",
+        rec.loops.len()
+    );
+    assert!(
+        worst.0 < 0.015 && worst.1 < 0.1,
+        "loop errors up to {:.2} cm, {:.3}° (0.74 cm, 0.029° measured)",
+        100.0 * worst.0,
+        worst.1
+    );
     assert!(recall >= 0.8, "recall {recall}");
 }
 

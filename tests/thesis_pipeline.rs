@@ -54,6 +54,15 @@ fn runs() -> &'static Vec<(u64, RunRecord, RunReport, RunReport)> {
     })
 }
 
+const TRUE_M: f64 = twin::metrics::revisit::TRUE_LOOP_TRANSLATION_M;
+const TRUE_DEG: f64 = twin::metrics::revisit::TRUE_LOOP_ROTATION_DEG;
+
+/// Seeds whose loops are not all true by the metric error: (seed, false loops, bound on the
+/// largest translation error m, on the largest rotation error °), bounds 1.2× the measured.
+/// Measured: seed 3's one loop (the thesis pipeline on thesis_real, VO graph) is off by 14.94 cm /
+/// 2.37°: a revisit, measured too poorly to count as true.
+const THESIS_FALSE_LOOPS: &[(u64, usize, f64, f64)] = &[(3, 1, 0.18, 2.85)];
+
 /// Each of the thesis's three numbers within 1.5× of what was measured (either way: a baseline
 /// that gets much better has changed too), every closed loop a true revisit, and the
 /// loop-closed path not worse than the VO path where a loop closed.
@@ -86,7 +95,29 @@ fn the_thesis_numbers_on_the_square_stay_near_the_measured_ones() {
             );
         }
         assert!(r.loop_closure);
-        assert_eq!(r.loops_false, 0, "seed {seed}");
+        // Every loop joins views of the same place; by the metric error (5 cm / 2°) the
+        // thesis pipeline's loops are not all true (see THESIS_FALSE_LOOPS).
+        println!(
+            "seed {seed}: loops {} true, {} false, {} revisits, errors max {:.2} cm / {:.3}°",
+            r.loops_true,
+            r.loops_false,
+            r.loops_revisit,
+            100.0 * r.loop_translation_error_max_m,
+            r.loop_rotation_error_max_deg
+        );
+        assert_eq!(r.loops_revisit, r.loops_closed, "seed {seed}");
+        let (false_loops, max_m, max_deg) = THESIS_FALSE_LOOPS
+            .iter()
+            .find(|f| f.0 == s)
+            .map(|f| (f.1, f.2, f.3))
+            .unwrap_or((0, TRUE_M, TRUE_DEG));
+        assert_eq!(r.loops_false, false_loops, "seed {seed}");
+        assert!(
+            r.loop_translation_error_max_m <= max_m && r.loop_rotation_error_max_deg <= max_deg,
+            "seed {seed}: loop errors {} m / {}°",
+            r.loop_translation_error_max_m,
+            r.loop_rotation_error_max_deg
+        );
         assert_eq!(r.loops_closed, loops, "seed {seed}");
         if r.loops_closed > 0 {
             assert!(

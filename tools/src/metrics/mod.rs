@@ -21,7 +21,7 @@ pub use align::{align_points, AlignmentTransform};
 pub use associate::associate;
 pub use ate::{ate, AteResult};
 pub use corner::{corner_rmse, drift_per_metre, Corner, CornerResult, DriftResult};
-pub use revisit::{judge_loops, views_overlap, LoopVerdict};
+pub use revisit::{judge_loops, views_overlap, LoopError, LoopVerdict};
 pub use rpe::{rpe, RpeResult};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};

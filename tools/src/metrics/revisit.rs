@@ -4,13 +4,26 @@
 //! Two views overlap when their optical centres are within a distance and their optical axes
 //! (camera z, forward) within an angle. Poses are camera-to-world (`w_T_c`), optical frame
 //! x right, y down, z forward.
+//!
+//! A closed loop is *true* by its metric error: its measured relative pose (body motion from the
+//! earlier keyframe to the current one, in the earlier body's frame) within
+//! [`TRUE_LOOP_TRANSLATION_M`] and [`TRUE_LOOP_ROTATION_DEG`] of the true relative body pose,
+//! `between(truth_i, truth_j)` from the ground-truth body poses of the same two frames. A loop
+//! whose views merely overlap (within [`REVISIT_DISTANCE_M`] / [`REVISIT_ANGLE_DEG`]) is a
+//! *revisit*: the place was right, the measurement may not be.
 
 use nalgebra::{Isometry3, Vector3};
+use serde::Serialize;
 
-/// A closed loop is *true* when its two views are within this distance, metres…
-pub const TRUE_LOOP_DISTANCE_M: f64 = 1.0;
-/// …and this angle between optical axes, degrees.
-pub const TRUE_LOOP_ANGLE_DEG: f64 = 30.0;
+/// Two views are a *revisit* when their centres are within this distance, metres…
+pub const REVISIT_DISTANCE_M: f64 = 1.0;
+/// …and their optical axes within this angle, degrees.
+pub const REVISIT_ANGLE_DEG: f64 = 30.0;
+/// A closed loop is *true* when its measured relative pose is within this translation of the
+/// true relative pose, metres…
+pub const TRUE_LOOP_TRANSLATION_M: f64 = 0.05;
+/// …and within this rotation, degrees.
+pub const TRUE_LOOP_ROTATION_DEG: f64 = 2.0;
 
 /// Whether views `a` and `b` (camera-to-world) have centres within `max_distance_m` and optical
 /// axes within `max_angle_deg`.
@@ -26,29 +39,87 @@ pub fn views_overlap(
         && za.dot(&zb).clamp(-1.0, 1.0).acos().to_degrees() <= max_angle_deg
 }
 
-/// How many loops were closed and how many of them join views of the same place.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// SE(2) relative pose `a⁻¹ b` of (x, y, θ) poses (the convention of the loop measurement).
+fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+    let (s, c) = a.z.sin_cos();
+    let d = b.xy() - a.xy();
+    let dth = b.z - a.z;
+    Vector3::new(
+        c * d.x + s * d.y,
+        -s * d.x + c * d.y,
+        dth.sin().atan2(dth.cos()),
+    )
+}
+
+/// One closed loop measured against ground truth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LoopError {
+    /// Frame of the earlier keyframe.
+    pub match_frame: usize,
+    /// Frame of the current keyframe.
+    pub query_frame: usize,
+    /// Translation error of the measured relative pose, metres (the position part of
+    /// `true⁻¹ measured`).
+    pub translation_m: f64,
+    /// Its rotation error, degrees (absolute).
+    pub rotation_deg: f64,
+    /// Whether the two views overlap ([`REVISIT_DISTANCE_M`] / [`REVISIT_ANGLE_DEG`]).
+    pub revisit: bool,
+}
+
+impl LoopError {
+    /// True by the metric error (within [`TRUE_LOOP_TRANSLATION_M`] and
+    /// [`TRUE_LOOP_ROTATION_DEG`]).
+    pub fn is_true(&self) -> bool {
+        self.translation_m <= TRUE_LOOP_TRANSLATION_M && self.rotation_deg <= TRUE_LOOP_ROTATION_DEG
+    }
+}
+
+/// The loops a run closed, judged against ground truth.
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct LoopVerdict {
     /// Loops closed.
     pub closed: usize,
-    /// Of those, true by [`TRUE_LOOP_DISTANCE_M`] / [`TRUE_LOOP_ANGLE_DEG`].
+    /// Of those, true by their metric error ([`LoopError::is_true`]).
     pub true_loops: usize,
+    /// Of those, joining overlapping views (true or not).
+    pub revisits: usize,
+    /// Every loop's error, in the order given.
+    pub errors: Vec<LoopError>,
 }
 
-/// Judges loops given as (earlier frame, later frame) against the per-frame camera poses; a
-/// frame outside `cameras` makes its loop false.
+/// Judges loops given as (earlier frame, later frame, measured body motion from the earlier to
+/// the later) against the per-frame true body poses (x, y, θ) and camera poses. A frame outside
+/// `truth` or `cameras` makes its loop false with infinite errors.
 pub fn judge_loops(
-    loops: impl IntoIterator<Item = (usize, usize)>,
+    loops: impl IntoIterator<Item = (usize, usize, Vector3<f64>)>,
+    truth: &[Vector3<f64>],
     cameras: &[Isometry3<f64>],
 ) -> LoopVerdict {
     let mut v = LoopVerdict::default();
-    for (i, j) in loops {
+    for (i, j, measured) in loops {
         v.closed += 1;
-        if let (Some(a), Some(b)) = (cameras.get(i), cameras.get(j)) {
-            if views_overlap(a, b, TRUE_LOOP_DISTANCE_M, TRUE_LOOP_ANGLE_DEG) {
-                v.true_loops += 1;
+        let (translation_m, rotation_deg) = match (truth.get(i), truth.get(j)) {
+            (Some(a), Some(b)) => {
+                let e = between(&between(a, b), &measured);
+                (e.xy().norm(), e.z.abs().to_degrees())
             }
-        }
+            _ => (f64::INFINITY, f64::INFINITY),
+        };
+        let revisit = match (cameras.get(i), cameras.get(j)) {
+            (Some(a), Some(b)) => views_overlap(a, b, REVISIT_DISTANCE_M, REVISIT_ANGLE_DEG),
+            _ => false,
+        };
+        let e = LoopError {
+            match_frame: i,
+            query_frame: j,
+            translation_m,
+            rotation_deg,
+            revisit,
+        };
+        v.true_loops += usize::from(e.is_true());
+        v.revisits += usize::from(revisit);
+        v.errors.push(e);
     }
     v
 }
@@ -80,15 +151,35 @@ mod tests {
     }
 
     #[test]
-    fn loops_are_counted_true_or_false() {
+    fn loops_are_true_by_their_metric_error() {
         let cams = vec![cam(0.0, 0.0, 0.0), cam(5.0, 0.0, 0.0), cam(0.2, 0.1, 10.0)];
-        let v = judge_loops([(0, 2), (0, 1), (1, 7)], &cams);
-        assert_eq!(
-            v,
-            LoopVerdict {
-                closed: 3,
-                true_loops: 1
-            }
+        let truth = vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(5.0, 0.0, 0.0),
+            Vector3::new(0.2, 0.1, 10f64.to_radians()),
+        ];
+        let exact = Vector3::new(0.2, 0.1, 10f64.to_radians());
+        let v = judge_loops(
+            [
+                (0, 2, exact),
+                // 4.9 cm and 1.9° off: true; 5.1 cm or 2.1° off: a revisit, not true.
+                (0, 2, exact + Vector3::new(0.049, 0.0, 1.9f64.to_radians())),
+                (0, 2, exact + Vector3::new(0.0, 0.051, 0.0)),
+                (0, 2, exact + Vector3::new(0.0, 0.0, 2.1f64.to_radians())),
+                // The right motion between views of different places is still exact.
+                (0, 1, Vector3::new(5.0, 0.0, 0.0)),
+                (1, 7, exact),
+            ],
+            &truth,
+            &cams,
         );
+        assert_eq!((v.closed, v.true_loops, v.revisits), (6, 3, 4));
+        let t: Vec<bool> = v.errors.iter().map(LoopError::is_true).collect();
+        assert_eq!(t, [true, true, false, false, true, false]);
+        assert!(v.errors[0].translation_m < 1e-15 && v.errors[0].rotation_deg < 1e-12);
+        // The translation error is measured in the true relative frame (its norm as offset).
+        assert!((v.errors[1].translation_m - 0.049).abs() < 1e-12);
+        assert!((v.errors[3].rotation_deg - 2.1).abs() < 1e-9);
+        assert!(v.errors[5].translation_m.is_infinite() && !v.errors[5].revisit);
     }
 }

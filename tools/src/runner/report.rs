@@ -54,11 +54,25 @@ pub struct RunReport {
     pub loop_closure: bool,
     /// Loops closed.
     pub loops_closed: usize,
-    /// Of those, true revisits by ground truth (views within 1 m and 30°, [`crate::metrics::revisit`]).
+    /// Of those, true by their metric error: the measured relative pose within 5 cm and 2° of
+    /// the true one ([`crate::metrics::revisit`]).
     pub loops_true: usize,
-    /// Loops closed between views of different places (`loops_closed − loops_true`; gate it
-    /// with `Max(0)`).
+    /// Loops whose measured relative pose is off by more than 5 cm or 2° (`loops_closed −
+    /// loops_true`; gate it with `Max(0)`).
     pub loops_false: usize,
+    /// Loops joining overlapping views (centres within 1 m, optical axes within 30°), however
+    /// well measured.
+    pub loops_revisit: usize,
+    /// Largest translation error of a closed loop's relative pose, metres (0 without loops).
+    pub loop_translation_error_max_m: f64,
+    /// Median of those translation errors, metres (0 without loops).
+    pub loop_translation_error_median_m: f64,
+    /// Largest rotation error of a closed loop's relative pose, degrees (0 without loops).
+    pub loop_rotation_error_max_deg: f64,
+    /// Median of those rotation errors, degrees (0 without loops).
+    pub loop_rotation_error_median_deg: f64,
+    /// Every closed loop's frames and errors, in the order closed.
+    pub loop_errors: Vec<crate::metrics::LoopError>,
     /// Loop candidates refused by two-view RANSAC.
     pub loops_refused_epipolar: usize,
     /// Refused by PnP or the window refinement.
@@ -219,9 +233,21 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
     let verdict = crate::metrics::judge_loops(
         rec.loops
             .iter()
-            .map(|l| (l.match_frame as usize, l.query_frame as usize)),
+            .map(|l| (l.match_frame as usize, l.query_frame as usize, l.motion)),
+        &rec.truth,
         &rec.truth_camera,
     );
+    let max_median = |f: fn(&crate::metrics::LoopError) -> f64| -> (f64, f64) {
+        let mut v: Vec<f64> = verdict.errors.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        match v.len() {
+            0 => (0.0, 0.0),
+            n if n % 2 == 1 => (v[n - 1], v[n / 2]),
+            n => (v[n - 1], 0.5 * (v[n / 2 - 1] + v[n / 2])),
+        }
+    };
+    let (trans_max, trans_median) = max_median(|e| e.translation_m);
+    let (rot_max, rot_median) = max_median(|e| e.rotation_deg);
     let mut rep = RunReport {
         scenario: rec.scenario.clone(),
         seed: rec.seed,
@@ -248,6 +274,12 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
         loops_closed: verdict.closed,
         loops_true: verdict.true_loops,
         loops_false: verdict.closed - verdict.true_loops,
+        loops_revisit: verdict.revisits,
+        loop_translation_error_max_m: trans_max,
+        loop_translation_error_median_m: trans_median,
+        loop_rotation_error_max_deg: rot_max,
+        loop_rotation_error_median_deg: rot_median,
+        loop_errors: verdict.errors.clone(),
         loops_refused_epipolar: rec.loop_rejections.epipolar,
         loops_refused_pnp: rec.loop_rejections.pnp,
         loops_refused_not_revisit: rec.loop_rejections.not_revisit,
@@ -386,9 +418,14 @@ pub fn table(r: &RunReport) -> String {
     s += &format!("  keyframes lost        {:8}\n", r.frames_lost);
     if r.loop_closure {
         s += &format!(
-            "  loops closed          {:8}  ({} true by ground truth)\n  loop candidates refused  {} epipolar, {} PnP, {} not a revisit, {} inconsistent\n",
+            "  loops closed          {:8}  ({} true within 5 cm / 2°, {} revisits; errors max {:.2} cm / {:.3}°, median {:.2} cm / {:.3}°)\n  loop candidates refused  {} epipolar, {} PnP, {} not a revisit, {} inconsistent\n",
             r.loops_closed,
             r.loops_true,
+            r.loops_revisit,
+            100.0 * r.loop_translation_error_max_m,
+            r.loop_rotation_error_max_deg,
+            100.0 * r.loop_translation_error_median_m,
+            r.loop_rotation_error_median_deg,
             r.loops_refused_epipolar,
             r.loops_refused_pnp,
             r.loops_refused_not_revisit,
