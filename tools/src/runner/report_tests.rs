@@ -41,8 +41,8 @@ fn truth_in_start_frame_is_relative_to_the_first_pose() {
 
 #[test]
 fn ate_is_the_rms_of_the_position_errors() {
-    let truth = [Vector3::zeros(), Vector3::new(1.0, 0.0, 0.0)];
-    let est = [Vector3::new(3.0, 4.0, 9.0), Vector3::new(1.0, 0.0, -2.0)];
+    let truth = [Vector3::new(0.5, 1.0, 0.0), Vector3::new(1.0, -2.0, 0.0)];
+    let est = [Vector3::new(3.5, 5.0, 9.0), Vector3::new(1.0, -2.0, -2.0)];
     // Errors 5 and 0 m (heading ignored): √(25 / 2).
     assert!((ate_rmse(&est, &truth) - (12.5f64).sqrt()).abs() < 1e-12);
     assert_eq!(ate_rmse(&[], &[]), 0.0);
