@@ -244,3 +244,21 @@ fn the_table_prints_every_figure() {
     looped.loops_closed = 3;
     assert!(table(&looped).contains("loops closed                 3"));
 }
+
+#[test]
+fn distance_is_the_path_length_in_the_plane_and_corners_need_a_pose() {
+    // A diagonal path: every step is (0.3, 0.4) in the start frame, 0.5 m long.
+    let n = 8;
+    let mut rec = straight(n);
+    rec.truth = (0..n)
+        .map(|i| Vector3::new(0.3 * i as f64, 0.4 * i as f64, 0.0))
+        .collect();
+    rec.estimate = rec.truth.clone();
+    rec.truth_v_omega[6] = (0.0, 1.0);
+    // An odometry that stops at frame 6 has no pose at the corner: the corner is skipped.
+    rec.odometry.truncate(6);
+    let r = report(&rec, 1);
+    assert!((r.distance_m - 3.5).abs() < 1e-12, "{}", r.distance_m);
+    assert_eq!(r.corners, 1);
+    assert_eq!((r.corner_rmse_m, r.corner_rmse_odometry_m), (0.0, 0.0));
+}
