@@ -19,10 +19,16 @@ fn straight(n: usize) -> RunRecord {
             .map(|i| Vector3::new(1.0, 2.0 + 0.1 * i as f64, FRAC_PI_2))
             .collect(),
         truth_v_omega: vec![(1.0, 0.0); n],
-        estimate: (0..n).map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0)).collect(),
+        estimate: (0..n)
+            .map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0))
+            .collect(),
         estimate_cov: vec![nalgebra::Matrix3::zeros(); n],
-        odometry: (0..n).map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0)).collect(),
-        vo: (0..n).map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0)).collect(),
+        odometry: (0..n)
+            .map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0))
+            .collect(),
+        vo: (0..n)
+            .map(|i| Vector3::new(0.1 * i as f64, 0.0, 0.0))
+            .collect(),
         tracking: vec![true; n],
         keyframe: vec![false; n],
         ..Default::default()
@@ -34,7 +40,10 @@ fn truth_in_start_frame_is_relative_to_the_first_pose() {
     let rec = straight(4);
     let t = truth_in_start_frame(&rec.truth);
     for (i, p) in t.iter().enumerate() {
-        assert!((p - Vector3::new(0.1 * i as f64, 0.0, 0.0)).norm() < 1e-12, "{i}: {p}");
+        assert!(
+            (p - Vector3::new(0.1 * i as f64, 0.0, 0.0)).norm() < 1e-12,
+            "{i}: {p}"
+        );
     }
     assert!(truth_in_start_frame(&[]).is_empty());
 }
@@ -58,7 +67,10 @@ fn ate_is_the_rms_of_the_position_errors() {
         .map(|p| Vector3::new(-p.y + 5.0, p.x - 3.0, p.z + FRAC_PI_2))
         .collect();
     assert!(ate_se2_aligned(&t_s, &moved, &truth) < 1e-9);
-    let scaled: Vec<_> = truth.iter().map(|p| Vector3::new(2.0 * p.x, 2.0 * p.y, p.z)).collect();
+    let scaled: Vec<_> = truth
+        .iter()
+        .map(|p| Vector3::new(2.0 * p.x, 2.0 * p.y, p.z))
+        .collect();
     assert!(ate_se2_aligned(&t_s, &scaled, &truth) > 0.1);
     assert!(ate_se2_aligned(&t_s[..1], &moved[..1], &truth[..1]).is_nan());
 }
@@ -130,7 +142,11 @@ fn a_heading_step_is_a_rotational_rpe() {
     // After the step the estimate faces δ off its unchanged positions, so each later 0.1 m step
     // reads 0.1 · 2 sin(δ/2) off in its own frame: pairs 3 → 4 and 4 → 5 of the 5.
     let want = (2.0f64 / 5.0).sqrt() * 0.2 * (step / 2.0).sin();
-    assert!((r.rpe_trans_rmse_m - want).abs() < 1e-12, "{}", r.rpe_trans_rmse_m);
+    assert!(
+        (r.rpe_trans_rmse_m - want).abs() < 1e-12,
+        "{}",
+        r.rpe_trans_rmse_m
+    );
     // Frames 0..n: a path that does not move has no drift (not a division by zero).
     let still = report(&straight(1), 1);
     assert_eq!((still.distance_m, still.drift_per_m), (0.0, 0.0));
@@ -166,7 +182,10 @@ fn corners_are_turns_in_place_after_driving_on_the_thresholds() {
     assert!(corner_frames(&[drive, (-0.01, 1.0)]).is_empty());
     assert!(corner_frames(&[drive, (0.0, 0.05)]).is_empty());
     assert_eq!(corner_frames(&[(0.021, 0.199), (0.0099, 0.051)]), vec![1]);
-    assert_eq!(corner_frames(&[(-0.021, -0.199), (-0.0099, -0.051)]), vec![1]);
+    assert_eq!(
+        corner_frames(&[(-0.021, -0.199), (-0.0099, -0.051)]),
+        vec![1]
+    );
 }
 
 fn gates(text: &str) -> BTreeMap<String, sim::scenario::GateBound> {
@@ -195,7 +214,10 @@ fn gates_pass_on_their_bounds_and_fail_beyond_them() {
     let v = check_gates_json(&report, &gates("{\"n\": Max(1.0), \"zz\": Max(1.0)}"));
     assert!(!v[0].pass && v[0].value.is_nan());
     assert_eq!(v[0].reason.as_deref(), Some("no frames"));
-    assert_eq!(v[1].reason.as_deref(), Some("no metric named zz in the report"));
+    assert_eq!(
+        v[1].reason.as_deref(),
+        Some("no metric named zz in the report")
+    );
     assert!(check_gates_json(&report, &gates("{\"a\": Max(1.0)}"))[0]
         .reason
         .is_none());
@@ -208,14 +230,22 @@ fn gates_on_a_run_report_and_their_table() {
     assert!(metric(&r, "ate_rmse_m").is_some_and(|v| v < 1e-12));
     assert_eq!(metric(&r, "distance_m"), Some(r.distance_m));
     assert_eq!(metric(&r, "nothing"), None);
-    let v = check_gates(&r, &gates("{\"frames\": Max(5.0), \"keyframes\": Min(1.0)}"));
+    let v = check_gates(
+        &r,
+        &gates("{\"frames\": Max(5.0), \"keyframes\": Min(1.0)}"),
+    );
     assert_eq!(
-        v.iter().map(|g| (g.metric.as_str(), g.pass)).collect::<Vec<_>>(),
+        v.iter()
+            .map(|g| (g.metric.as_str(), g.pass))
+            .collect::<Vec<_>>(),
         [("frames", true), ("keyframes", false)]
     );
     let t = gates_table(&v);
     assert!(t.starts_with("gates:\n"));
-    assert!(t.contains("frames") && t.contains("pass") && t.contains("FAIL"), "{t}");
+    assert!(
+        t.contains("frames") && t.contains("pass") && t.contains("FAIL"),
+        "{t}"
+    );
     assert!(gates_table(&[]).contains("(the scenario defines no gates)"));
     assert!(!gates_table(&v[..1]).contains("no gates"));
 }
@@ -261,4 +291,61 @@ fn distance_is_the_path_length_in_the_plane_and_corners_need_a_pose() {
     assert!((r.distance_m - 3.5).abs() < 1e-12, "{}", r.distance_m);
     assert_eq!(r.corners, 1);
     assert_eq!((r.corner_rmse_m, r.corner_rmse_odometry_m), (0.0, 0.0));
+    assert_eq!(r.drift_per_m, 0.0);
+    // A turn flagged one frame past the truth's end is no corner either.
+    let mut rec = straight(7);
+    rec.truth_v_omega.push((0.0, 1.0));
+    rec.estimate.push(Vector3::zeros());
+    let r = report(&rec, 1);
+    assert_eq!((r.corners, r.corner_rmse_m), (1, 0.0));
+}
+
+/// A loop from frame i to j measured as the true motion plus (dx, dθ).
+fn loop_event(i: u64, j: u64, dx: f64, dtheta_deg: f64) -> slam::vo::loops::LoopEvent {
+    slam::vo::loops::LoopEvent {
+        query_kf: 0,
+        match_kf: 0,
+        query_frame: j,
+        match_frame: i,
+        motion: Vector3::new(0.1 * (j - i) as f64 + dx, 0.0, dtheta_deg.to_radians()),
+        score: 0.0,
+        inliers: 0,
+        consistency_chi2: 0.0,
+        chi2: (0.0, 0.0),
+    }
+}
+
+#[test]
+fn loop_errors_by_metric_with_their_max_and_median() {
+    let mut rec = straight(10);
+    rec.loop_closure = true;
+    rec.loops = vec![
+        loop_event(0, 9, 0.01, 1.0),
+        loop_event(1, 8, 0.04, 3.0),
+        loop_event(2, 7, 0.02, 2.5),
+    ];
+    let r = report(&rec, 1);
+    // True within 5 cm and 2°: only the first (the third is 2.5° off).
+    assert_eq!((r.loops_closed, r.loops_true, r.loops_false), (3, 1, 2));
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    assert!(close(r.loop_translation_error_max_m, 0.04));
+    assert!(close(r.loop_translation_error_median_m, 0.02));
+    assert!(close(r.loop_rotation_error_max_deg, 3.0));
+    assert!(close(r.loop_rotation_error_median_deg, 2.5));
+    // An even count: the median is the mean of the middle two.
+    rec.loops.push(loop_event(3, 6, 0.03, 0.5));
+    let r = report(&rec, 1);
+    assert!(close(r.loop_translation_error_median_m, 0.025));
+    assert!(close(r.loop_rotation_error_median_deg, 1.75));
+    assert!(close(r.loop_translation_error_max_m, 0.04));
+    // None: zeros, not NaN.
+    rec.loops.clear();
+    let r = report(&rec, 1);
+    assert_eq!(
+        (
+            r.loop_translation_error_max_m,
+            r.loop_translation_error_median_m
+        ),
+        (0.0, 0.0)
+    );
 }
