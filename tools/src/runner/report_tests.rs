@@ -77,7 +77,7 @@ fn ate_is_the_rms_of_the_position_errors() {
 
 #[test]
 fn every_field_of_a_report_has_its_closed_form() {
-    let n = 11;
+    let n = 21;
     let mut rec = straight(n);
     // Lateral errors e_i = 0.01 i in the estimate, 0.02 at every frame in the odometry, 0.03 in
     // the VO.
@@ -91,12 +91,12 @@ fn every_field_of_a_report_has_its_closed_form() {
     rec.keyframe = (0..n).map(|i| i % 2 == 0).collect();
     rec.tracking[4] = false; // a lost keyframe
     rec.tracking[5] = false; // lost, but not a keyframe
-    rec.sim_seconds = 0.022;
-    rec.slam_seconds = 0.033;
+    rec.sim_seconds = 0.042;
+    rec.slam_seconds = 0.063;
     let r = report(&rec, 2);
     assert_eq!((r.scenario.as_str(), r.seed, r.frames), ("unit", 7, n));
-    assert_eq!((r.keyframes, r.frames_lost), (6, 1));
-    assert!((r.distance_m - 1.0).abs() < 1e-12);
+    assert_eq!((r.keyframes, r.frames_lost), (11, 1));
+    assert!((r.distance_m - 2.0).abs() < 1e-12);
     let sum_sq: f64 = (0..n).map(|i| (0.01 * i as f64).powi(2)).sum();
     assert!((r.ate_rmse_m - (sum_sq / n as f64).sqrt()).abs() < 1e-12);
     assert!((r.ate_rmse_odometry_m - 0.02).abs() < 1e-12);
@@ -108,11 +108,11 @@ fn every_field_of_a_report_has_its_closed_form() {
     assert_eq!(r.corners, 1);
     assert!((r.corner_rmse_m - 0.06).abs() < 1e-12);
     assert!((r.corner_rmse_odometry_m - 0.02).abs() < 1e-12);
-    // Final error 0.1 m over a 1 m path.
+    // Final error 0.2 m over a 2 m path.
     assert!((r.drift_per_m - 0.1).abs() < 1e-12);
     assert!((r.sim_ms_per_frame - 2.0).abs() < 1e-12);
     assert!((r.slam_ms_per_frame - 3.0).abs() < 1e-12);
-    assert!((r.slam_ms_per_keyframe - 5.5).abs() < 1e-12);
+    assert!((r.slam_ms_per_keyframe - 63.0 / 11.0).abs() < 1e-12);
     assert!(r.null_reasons.is_empty(), "{:?}", r.null_reasons);
     assert!(!r.loop_closure && r.loops_closed == 0 && r.loops_false == 0);
     // A lateral error that grows linearly is a pure rotation-free shear: SE(2) alignment leaves
