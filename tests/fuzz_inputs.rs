@@ -60,7 +60,7 @@ fn scenario_target(text: String) {
         ACCEPTED[0].fetch_add(1, Ordering::Relaxed);
         let (t, _) = s.nominal_duration_s();
         assert!(t <= s.limits.max_sim_seconds, "validated a {t} s script");
-        if let Ok(mut sim) = sim::sim::Simulation::new(&s) {
+        if let Ok(mut sim) = sim::simulation::Simulation::new(&s) {
             while sim.time_s() < 2.0 && sim.advance_frame().is_some() {}
         }
     }

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use sim::scenario::Scenario;
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 fn main() {
     divan::main();

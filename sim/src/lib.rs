@@ -23,7 +23,7 @@ pub mod rng;
 pub mod robot;
 pub mod scenario;
 pub mod sensor;
-pub mod sim;
+pub mod simulation;
 pub mod stereo_rig;
 pub mod texture;
 pub mod timing;

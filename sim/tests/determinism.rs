@@ -9,7 +9,7 @@ use rand::Rng;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::Renderer;
 use sim::scenario::Scenario;
-use sim::sim::{FrameTick, Simulation};
+use sim::simulation::{FrameTick, Simulation};
 
 fn run(sc: &Scenario) -> Vec<FrameTick> {
     let mut sim = Simulation::new(sc).expect("sim");

@@ -4,7 +4,7 @@
 mod common;
 
 use sim::robot::encoder::Encoder;
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 fn mean_sigma(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;

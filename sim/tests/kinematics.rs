@@ -4,7 +4,7 @@
 mod common;
 
 use sim::robot::kinematics::{arc_update, Pose2};
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 const TRACK: f64 = 0.2;
 

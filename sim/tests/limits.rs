@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use sim::scenario::limits::*;
 use sim::scenario::{Limits, Scenario};
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 /// Runs `f` on a thread and fails the test if it takes more than 10 s (a hang).
 fn within_10_s<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {

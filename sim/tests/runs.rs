@@ -5,7 +5,7 @@
 mod common;
 
 use sim::scenario::Scenario;
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 #[test]
 fn every_scenario_runs_collision_free_with_synchronized_frames() {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use sim::sim::Simulation;
+use sim::simulation::Simulation;
 
 #[test]
 fn robot_stops_at_wall_while_wheels_slip() {

@@ -128,7 +128,7 @@ pub fn vo_stereo_scale(s: &Scenario) -> Result<slam::vo::stereo_scale::StereoSca
 
 /// One frame's encoder windows as the SLAM reads them (cleared and refilled, so the runner keeps
 /// one buffer): window length in seconds, left and right wheel speed in RPM.
-pub fn wheel_readings(tick: &sim::sim::FrameTick, wheels: &mut Vec<WheelReading>) {
+pub fn wheel_readings(tick: &sim::simulation::FrameTick, wheels: &mut Vec<WheelReading>) {
     wheels.clear();
     wheels.extend(
         tick.encoders

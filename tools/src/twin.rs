@@ -6,7 +6,7 @@ use nalgebra::Isometry3;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
 use sim::scenario::Scenario;
-use sim::sim::{FrameTick, Simulation};
+use sim::simulation::{FrameTick, Simulation};
 use sim::webcam::{CapturedFrame, Webcam};
 
 /// One camera frame of the twin: the physics tick (truth + encoder windows), the camera pose and,

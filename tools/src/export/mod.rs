@@ -34,7 +34,7 @@ pub struct ExportFrame {
     /// Body velocity, m/s, and turn rate, rad/s.
     pub v_omega: (f64, f64),
     /// Encoder windows completed since the previous frame.
-    pub encoders: Vec<sim::sim::EncoderReading>,
+    pub encoders: Vec<sim::simulation::EncoderReading>,
 }
 
 /// Output formats.

@@ -289,7 +289,7 @@ fn drive(
     let mut estimates: Vec<(Estimate, f64)> = Vec::with_capacity(n);
     let mut last_image = None;
     let mut last_view = None;
-    let to_wheels = |tick: &sim::sim::FrameTick, wheels: &mut Vec<WheelReading>| {
+    let to_wheels = |tick: &sim::simulation::FrameTick, wheels: &mut Vec<WheelReading>| {
         crate::bridge::wheel_readings(tick, wheels)
     };
     loop {
