@@ -12,7 +12,7 @@ fn sim_and_slam_camera_models_agree() {
     )
     .expect("scenario");
     let truth = CameraModel::from_spec(&s.camera).expect("camera");
-    let cal = twin::runner::true_calibration(&s);
+    let cal = twin::bridge::true_calibration(&s);
     let mut worst: f64 = 0.0;
     for i in -10..=10 {
         for j in -8..=8 {

@@ -8,7 +8,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use slam::vo::{between, fusion::wrap, Frame, Vslam, VslamConfig, WheelReading};
 use twin::runner::{slam_config, true_calibration};
-use twin::twin::Twin;
+use twin::source::Twin;
 
 /// Two-sided 95 % bounds of χ²(k)/k by the Wilson–Hilferty approximation (accurate to < 1 % here).
 fn chi2_mean_bounds(k: f64) -> (f64, f64) {

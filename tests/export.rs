@@ -34,7 +34,7 @@ fn exports_read_back_exactly() {
     .expect("export");
     // Reference: the same scenario simulated again (deterministic).
     let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
-    let mut twin = twin::twin::Twin::new(s, true).expect("twin");
+    let mut twin = twin::source::Twin::new(s, true).expect("twin");
     let mut frames = Vec::new();
     while let Some(f) = twin.next_frame().expect("frame") {
         frames.push(f);
@@ -114,7 +114,7 @@ fn exports_read_back_exactly() {
     let cal =
         twin::calibration_io::read_calibration(&out.join("tum/calibration.yaml")).expect("yaml");
     let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
-    assert_eq!(cal, twin::runner::true_calibration(&s));
+    assert_eq!(cal, twin::bridge::true_calibration(&s));
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -220,7 +220,7 @@ fn mcap_exports_read_back_through_the_mcap_reader() {
     use twin::export::mcap::{read_topics, ros2, Profile};
     let scen = tiny_scenario();
     let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
-    let mut twin = twin::twin::Twin::new(s, true).expect("twin");
+    let mut twin = twin::source::Twin::new(s, true).expect("twin");
     let mut frames = Vec::new();
     while let Some(f) = twin.next_frame().expect("frame") {
         frames.push(f);

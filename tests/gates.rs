@@ -3,8 +3,9 @@
 
 use std::path::Path;
 
+use twin::bridge::slam_config;
 use twin::runner::report::{report, truth_in_start_frame, RunReport};
-use twin::runner::{run_vslam, slam_config, RunOptions};
+use twin::runner::{run_vslam, RunOptions};
 
 fn scenario(name: &str) -> sim::scenario::Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -243,10 +244,10 @@ fn skipping_unused_frames_changes_nothing() {
         let s = scenario(name);
         let cfg = slam_config(&s).expect("config");
         let skipping = run_vslam(s.clone(), &RunOptions::default()).expect("run");
-        let cal = twin::runner::true_calibration(&s);
+        let cal = twin::bridge::true_calibration(&s);
         let mut inner = VslamEstimator::new(cfg.clone(), cal, None).expect("vslam");
         if cfg.scale == slam::vo::stereo_scale::ScaleSource::Stereo {
-            inner = inner.with_stereo(twin::stereo::vo_stereo_scale(&s).expect("rig"));
+            inner = inner.with_stereo(twin::bridge::vo_stereo_scale(&s).expect("rig"));
         }
         let mut every = EveryFrame {
             inner,

@@ -9,10 +9,11 @@
 
 use std::path::{Path, PathBuf};
 
+use twin::bridge::{slam_config, true_calibration};
 use twin::cmd::run::write_tum;
 use twin::runner::estimator::OdometryEstimator;
 use twin::runner::report::{report, truth_in_start_frame};
-use twin::runner::{run_vslam, run_with, slam_config, true_calibration, RunOptions, RunRecord};
+use twin::runner::{run_vslam, run_with, RunOptions, RunRecord};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

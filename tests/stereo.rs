@@ -12,8 +12,9 @@ use sim::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use slam::stereo::{BlockMatchConfig, Search, StereoSide};
 use slam::vo::stereo_scale::ScaleSource;
+use twin::bridge::slam_config;
 use twin::runner::report::report;
-use twin::runner::{run_vslam, slam_config, RunOptions};
+use twin::runner::{run_vslam, RunOptions};
 use twin::stereo::{evaluate, integer_agreement, project_world, rectify_scenario, render_frames};
 
 fn scenario() -> Scenario {

@@ -179,8 +179,8 @@ fn shared_simulation_equals_separate_runs() {
     assert!(timing.lines().all(|l| l.ends_with(",6")), "{timing}");
     // Records: shared against one-at-a-time, exactly.
     let base = sim::scenario::Scenario::from_path(&dir.join("short.ron")).expect("scenario");
-    let cal = twin::runner::true_calibration(&base);
-    let cfg = twin::runner::slam_config(&base).expect("cfg");
+    let cal = twin::bridge::true_calibration(&base);
+    let cfg = twin::bridge::slam_config(&base).expect("cfg");
     let mut closed = cfg.clone();
     closed.loop_closure.enabled = true;
     let mut odo = cfg.clone();
@@ -223,7 +223,7 @@ fn shared_simulation_equals_separate_runs() {
 }
 
 fn closed_cfg(s: &sim::scenario::Scenario) -> slam::vo::VslamConfig {
-    let mut c = twin::runner::slam_config(s).expect("cfg");
+    let mut c = twin::bridge::slam_config(s).expect("cfg");
     c.loop_closure.enabled = true;
     c
 }

@@ -9,9 +9,10 @@ use std::sync::OnceLock;
 use nalgebra::{Matrix3, Vector3};
 use slam::graph::{EdgeKind, Method, RobustKernel};
 use slam::vo::system::{between, compose_with_jacobians};
+use twin::bridge::{thesis_config, true_calibration};
 use twin::runner::estimator::{OdometryEstimator, VslamEstimator};
 use twin::runner::report::{ate_rmse, report, truth_in_start_frame, RunReport};
-use twin::runner::{run_thesis, run_with, thesis_config, true_calibration, RunOptions, RunRecord};
+use twin::runner::{run_thesis, run_with, RunOptions, RunRecord};
 
 fn square(seed: u64) -> sim::scenario::Scenario {
     let mut s = sim::scenario::Scenario::from_path(
@@ -45,7 +46,7 @@ fn runs() -> &'static Vec<(u64, RunRecord, RunReport, RunReport)> {
                 let rec = run_thesis(square(seed), &RunOptions::default()).expect("thesis run");
                 let rep = report(&rec, 10);
                 let s = square(seed);
-                let cfg = twin::runner::slam_config(&s).expect("config");
+                let cfg = twin::bridge::slam_config(&s).expect("config");
                 let mut odo = OdometryEstimator::new(cfg, true_calibration(&s)).expect("odometry");
                 let odo_rep = report(&run_with(s, &mut odo, false).expect("odometry run"), 10);
                 (seed, rec, rep, odo_rep)

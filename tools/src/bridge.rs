@@ -11,17 +11,20 @@
 //!   track, camera mount (body frame x forward, y left, z up) and encoder σ that the scenario's
 //!   `slam` section does not set;
 //! - the encoders: [`wheel_readings`] turns one frame's encoder windows into `slam` readings
-//!   (window length, left and right wheel speed in RPM, as the robot's software reads them).
+//!   (window length, left and right wheel speed in RPM, as the robot's software reads them);
+//! - the images: [`gray`] turns a rendered frame's gray plane into the `slam` image type (the
+//!   depth plane is ground truth and stays behind).
 //!
 //! Ground truth never crosses here: the SLAM is given images, encoder readings, timestamps and a
 //! calibration.
 
 use anyhow::{anyhow, Result};
 use nalgebra::{Rotation3, Vector3};
+use sim::render::RenderedFrame;
 use sim::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use slam::vo::{VslamConfig, WheelReading};
-use slam::Calibration;
+use slam::{Calibration, GrayImage};
 
 /// The calibration a perfectly calibrated robot would use: the scenario's true camera.
 pub fn true_calibration(s: &Scenario) -> Calibration {
@@ -135,4 +138,14 @@ pub fn wheel_readings(tick: &sim::simulation::FrameTick, wheels: &mut Vec<WheelR
             .iter()
             .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm)),
     );
+}
+
+/// A rendered frame's gray plane as the image the SLAM is given (8-bit, row-major, the same
+/// bytes); errors for an empty frame. The one conversion from `sim`'s image to `slam`'s.
+pub fn gray(frame: &RenderedFrame) -> Result<GrayImage> {
+    Ok(GrayImage::new(
+        frame.width as usize,
+        frame.height as usize,
+        frame.gray.clone(),
+    )?)
 }

@@ -246,10 +246,7 @@ pub fn render_views(scene: &CalibrationScene) -> Result<Vec<(String, GrayImage)>
         let renderer = Renderer::new(&world, &scene.camera, &scene.base_dir, scene.seed)
             .with_context(|| format!("renderer for view {k}"))?;
         let frame = renderer.render(&w_t_c, k as u64);
-        out.push((
-            format!("view {k}"),
-            GrayImage::new(frame.width as usize, frame.height as usize, frame.gray)?,
-        ));
+        out.push((format!("view {k}"), crate::bridge::gray(&frame)?));
     }
     Ok(out)
 }

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use slam::place::{vocabulary::VocabConfig, Vocabulary};
 use slam::Descriptor;
 
-use crate::twin::Twin;
+use crate::source::Twin;
 
 /// The shipped default vocabulary (thesis layout: k = 10, L = 2).
 pub const DEFAULT_VOCABULARY: &[u8] = include_bytes!("../../scenarios/vocab/default.voc");
@@ -26,7 +26,6 @@ pub fn scenario_descriptors(
     features: &slam::features::FeatureConfig,
 ) -> Result<Vec<Vec<Descriptor>>> {
     let s = sim::scenario::Scenario::from_path(path)?;
-    let (w, h) = (s.camera.width as usize, s.camera.height as usize);
     let mut twin = Twin::new(s, true)?;
     let mut out = Vec::new();
     while let Some(f) = twin.next_frame()? {
@@ -34,7 +33,7 @@ pub fn scenario_descriptors(
             continue;
         }
         let Some(img) = f.image else { continue };
-        let img = slam::GrayImage::new(w, h, img.gray)?;
+        let img = crate::bridge::gray(&img)?;
         let (_, d) = slam::features::detect_and_describe(&img, features)?;
         if !d.is_empty() {
             out.push(d);

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 
 use crate::progress;
-use crate::twin::Twin;
+use crate::source::Twin;
 
 /// Arguments of `twin sim`.
 #[derive(Args, Debug)]

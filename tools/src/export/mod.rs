@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use nalgebra::Isometry3;
 
-use crate::twin::Twin;
+use crate::source::Twin;
 
 /// One exported frame, in memory until written.
 pub struct ExportFrame {

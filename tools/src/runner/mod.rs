@@ -4,20 +4,22 @@
 pub mod estimator;
 pub mod report;
 
-// Re-exported from their old home until every caller names `crate::bridge`.
-pub use crate::bridge::{calibration_of, slam_config, thesis_config, true_calibration};
+// Re-exported from their old home only for tests/loops.rs and tests/consistency.rs, which still
+// name `twin::runner::{slam_config, true_calibration}` (another branch edits them; #18). Every
+// other caller names `crate::bridge`; drop this line once those two do.
+pub use crate::bridge::{slam_config, true_calibration};
 
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim::scenario::Scenario;
-use sim::stereo_rig::StereoRig;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
 use slam::{Calibration, GrayImage};
 
+use crate::bridge::thesis_config;
 use crate::progress;
-use crate::twin::Twin;
+use crate::source::Twin;
 use estimator::{Estimate, Estimator, VslamEstimator};
 
 /// Everything recorded during one run.
@@ -268,18 +270,10 @@ fn drive(
         ..Default::default()
     };
     let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
-    let (w, h) = (
-        scenario.camera.width as usize,
-        scenario.camera.height as usize,
-    );
-    let right_renderer = match (wants_right, StereoRig::of(&scenario.camera)) {
-        (true, Some(rig)) => {
-            let r = rig.renderer(&scenario.world, &scenario.base_dir, scenario.seed)?;
-            Some((rig, r))
-        }
-        _ => None,
-    };
     let mut twin = Twin::new(scenario, true)?;
+    if wants_right {
+        twin = twin.with_right_camera()?;
+    }
     let bar = if show_progress {
         Some(progress::spinner("running"))
     } else {
@@ -303,19 +297,9 @@ fn drive(
         };
         base.sim_seconds += t0.elapsed().as_secs_f64();
         to_wheels(&f.tick, &mut wheels);
-        let image = match f.image {
-            Some(img) => Some(GrayImage::new(w, h, img.gray)?),
-            None => None,
-        };
+        let image = f.image.as_ref().map(crate::bridge::gray).transpose()?;
         // The right image of a stereo rig, rendered with the left one.
-        let right = match (&right_renderer, &image) {
-            (Some((rig, r)), Some(_)) => Some(GrayImage::new(
-                w,
-                h,
-                r.render(&rig.right_pose(&f.w_t_c), f.tick.index).gray,
-            )?),
-            _ => None,
-        };
+        let right = f.right.as_ref().map(crate::bridge::gray).transpose()?;
         let frame = Frame {
             t_s: f.tick.t_s,
             image: image.as_ref(),
@@ -352,7 +336,7 @@ fn drive(
     }
     if let (None, Some((w_t_c, index))) = (&last_image, last_view) {
         if let Some(img) = twin.render(&w_t_c, index) {
-            last_image = Some(GrayImage::new(w, h, img.gray)?);
+            last_image = Some(crate::bridge::gray(&img)?);
         }
     }
     for rec in recs.iter_mut() {

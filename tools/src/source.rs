@@ -1,5 +1,8 @@
-//! The simulation side of the loop: physics, encoders and rendering advanced one camera frame at
-//! a time. Everything here is ground truth or what the robot's sensors produce from it.
+//! The frame source: the simulation side of the loop, physics, encoders and rendering advanced
+//! one camera frame at a time. Every command that simulates (`run`, `export`, `vocab`, `stereo`,
+//! `render`, `sim`) takes its frames from [`Twin`], so they all see the same frames: the same
+//! ticks, camera poses, images (left and, with [`Twin::with_right_camera`], right) and capture
+//! timing. Everything here is ground truth or what the robot's sensors produce from it.
 
 use anyhow::{Context, Result};
 use nalgebra::Isometry3;
@@ -7,6 +10,7 @@ use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
 use sim::scenario::Scenario;
 use sim::simulation::{FrameTick, Simulation};
+use sim::stereo_rig::StereoRig;
 use sim::webcam::{CapturedFrame, Webcam};
 
 /// One camera frame of the twin: the physics tick (truth + encoder windows), the camera pose and,
@@ -18,6 +22,9 @@ pub struct TwinFrame {
     pub w_t_c: Isometry3<f64>,
     /// The rendered image and depth, if rendering is enabled.
     pub image: Option<RenderedFrame>,
+    /// The right camera's image and depth, rendered with `image` when the source has a right
+    /// camera ([`Twin::with_right_camera`]): the rig's right pose from `w_t_c`, same frame index.
+    pub right: Option<RenderedFrame>,
     /// With the time-resolved webcam ([`Webcam`]): when the frame was triggered, exposed and
     /// delivered, and the camera poses at its first row and mid-exposure. `tick.t_s` is then the
     /// delivery time the SLAM sees, and `w_t_c` the mid-exposure pose.
@@ -31,6 +38,7 @@ pub struct Twin {
     sim: Simulation,
     renderer: Option<Renderer>,
     webcam: Option<Webcam>,
+    right: Option<(StereoRig, Renderer)>,
 }
 
 impl Twin {
@@ -44,6 +52,7 @@ impl Twin {
                 sim,
                 renderer: None,
                 webcam: Some(webcam),
+                right: None,
             });
         }
         let renderer = if render {
@@ -64,7 +73,34 @@ impl Twin {
             sim,
             renderer,
             webcam: None,
+            right: None,
         })
+    }
+
+    /// Adds the right camera of the scenario's stereo rig (independent noise seed): every frame
+    /// with a left image then has its right image. No change when the scenario has no rig.
+    pub fn with_right_camera(mut self) -> Result<Self> {
+        if let Some(rig) = StereoRig::of(&self.scenario.camera) {
+            let s = &self.scenario;
+            let r = rig
+                .renderer(&s.world, &s.base_dir, s.seed)
+                .context("building the right camera's renderer")?;
+            self.right = Some((rig, r));
+        }
+        Ok(self)
+    }
+
+    /// The right image of the frame at `w_t_c`, when there is a left one and a right camera.
+    fn right_image(
+        &self,
+        left: &Option<RenderedFrame>,
+        w_t_c: &Isometry3<f64>,
+        index: u64,
+    ) -> Option<RenderedFrame> {
+        match (&self.right, left) {
+            (Some((rig, r)), Some(_)) => Some(r.render(&rig.right_pose(w_t_c), index)),
+            _ => None,
+        }
     }
 
     /// Advances to the next camera frame; `None` when the motion script is finished, an error
@@ -103,10 +139,14 @@ impl Twin {
             };
             let wants = render(&tick);
             let captured = cam.capture(self.sim.history(), index, timing, exposure_s, wants);
+            let w_t_c = captured.truth.w_t_c_mid;
+            let image = captured.image.clone();
+            let right = self.right_image(&image, &w_t_c, tick.index);
             return Ok(Some(TwinFrame {
                 tick,
-                w_t_c: captured.truth.w_t_c_mid,
-                image: captured.image.clone(),
+                w_t_c,
+                image,
+                right,
                 capture: Some(captured),
             }));
         }
@@ -123,10 +163,12 @@ impl Twin {
             Some(r) if render(&tick) => Some(r.render(&w_t_c, tick.index)),
             _ => None,
         };
+        let right = self.right_image(&image, &w_t_c, tick.index);
         Ok(Some(TwinFrame {
             tick,
             w_t_c,
             image,
+            right,
             capture: None,
         }))
     }

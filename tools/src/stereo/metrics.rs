@@ -1,217 +1,18 @@
-//! The stereo harness (thesis §1.1 Figure 2, §4.3.1, §4.3.3): a scenario's stereo rig rendered by
-//! the twin, rectified from the rig's known R, t and both calibrations (what a calibrated robot
-//! knows — Eq 4.108–4.116), block matched (Eq 4.117–4.119), converted to depth (Eq 4.71,
-//! `Z = f b / d`) and compared with ground truth.
-//!
-//! Frames: everything is evaluated in the *left rectified* frame (x right, y down, z forward,
-//! `X_rect = r1_rect · X_left`). The renderer's ground-truth depth is z along the raw left optical
-//! axis; a rectified pixel with ray `r = k_new⁻¹ (u, v, 1)` sees the raw pixel of the remap table
-//! at raw depth `z`, hence rectified depth `z / (r1_rectᵀ r)_z`.
-//!
-//! Metrics ([`StereoSummary`]): valid fractions, the median absolute relative depth error, the
-//! error against true depth in bins, and two edge measures: the fraction of valid disparities
-//! wrong by more than 1 px within a few pixels of a depth discontinuity, and the foreground
-//! fattening width — valid disparities on pixels that see nothing (background above the walls) per
-//! pixel of object boundary.
+//! The stereo metrics ([`StereoSummary`]): one frame rectified, block matched (Eq 4.117–4.119),
+//! converted to depth (Eq 4.71, `Z = f b / d`) and compared with the rectified ground truth.
 
-use anyhow::{anyhow, Context, Result};
-use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use anyhow::Result;
 use serde::Serialize;
-use sim::camera_model::CameraModel;
-use sim::render::{RenderedFrame, Renderer};
-use sim::scenario::Scenario;
-use sim::stereo_rig::StereoRig;
 use slam::stereo::{
-    disparity_to_depth, match_blocks, rectify_rig, BlockMatchConfig, DepthImage, Disparity,
-    RectifiedRig,
+    disparity_to_depth, match_blocks, BlockMatchConfig, DepthImage, Disparity, RectifiedRig,
 };
 use slam::GrayImage;
 
-pub use crate::bridge::{rig_calibration, vo_stereo_scale, RigCalibration};
-use crate::twin::Twin;
+use super::rig::StereoFrame;
+use super::truth::{rectified_truth, RectifiedTruth, EDGE_JUMP};
 
-/// Minimum world height of a ground-truth point to count as a wall (not the floor), metres.
-const WALL_MIN_Z_M: f64 = 0.02;
-/// Relative depth jump between 4-neighbours that marks a discontinuity.
-const EDGE_JUMP: f32 = 0.05;
 /// Distance from a discontinuity within which a pixel counts as "near an edge", pixels.
 const EDGE_BAND_PX: usize = 8;
-
-/// Rectifies a scenario's rig (Eq 4.108–4.116).
-pub fn rectify_scenario(s: &Scenario) -> Result<RectifiedRig> {
-    let c = rig_calibration(s)?;
-    rectify_rig(&c.left, &c.right, &c.r, &c.t).context("rectifying the rig")
-}
-
-/// One rendered stereo frame with its ground truth.
-#[derive(Debug, Clone)]
-pub struct StereoFrame {
-    /// Frame index.
-    pub index: u64,
-    /// Pose of the left optical frame in the world (truth).
-    pub w_t_cl: Isometry3<f64>,
-    /// Left image and depth.
-    pub left: RenderedFrame,
-    /// Right image and depth.
-    pub right: RenderedFrame,
-}
-
-/// The two renderers of a rig.
-pub struct StereoRenderer {
-    /// The rig.
-    pub rig: StereoRig,
-    /// Left camera renderer (the scenario's camera, its usual noise seed).
-    pub left: Renderer,
-    /// Right camera renderer (independent noise seed).
-    pub right: Renderer,
-}
-
-impl StereoRenderer {
-    /// Builds both renderers of a scenario with a rig.
-    pub fn new(s: &Scenario) -> Result<Self> {
-        let rig = StereoRig::of(&s.camera)
-            .ok_or_else(|| anyhow!("{}: the scenario has no camera.stereo rig", s.origin))?;
-        let left =
-            Renderer::new(&s.world, &s.camera, &s.base_dir, s.seed).context("left renderer")?;
-        let right = rig
-            .renderer(&s.world, &s.base_dir, s.seed)
-            .context("right renderer")?;
-        Ok(StereoRenderer { rig, left, right })
-    }
-
-    /// Renders the pair seen from left camera pose `w_t_cl`.
-    pub fn render(&self, w_t_cl: &Isometry3<f64>, index: u64) -> StereoFrame {
-        let (left, right) =
-            sim::stereo_rig::render_pair(&self.rig, &self.left, &self.right, w_t_cl, index);
-        StereoFrame {
-            index,
-            w_t_cl: *w_t_cl,
-            left,
-            right,
-        }
-    }
-}
-
-/// Simulates the scenario (physics only) and renders the stereo pairs of the requested frames
-/// (sorted, unique); errors for a frame past the end of the motion.
-pub fn render_frames(s: &Scenario, frames: &[u64]) -> Result<Vec<StereoFrame>> {
-    let renderer = StereoRenderer::new(s)?;
-    let mut wanted: Vec<u64> = frames.to_vec();
-    wanted.sort_unstable();
-    wanted.dedup();
-    let mut twin = Twin::new(s.clone(), false)?;
-    let mut out = Vec::new();
-    for &n in &wanted {
-        let f = loop {
-            let f = twin
-                .next_frame()?
-                .ok_or_else(|| anyhow!("frame {n} is past the end of the scenario"))?;
-            if f.tick.index == n {
-                break f;
-            }
-        };
-        out.push(renderer.render(&f.w_t_c, n));
-    }
-    Ok(out)
-}
-
-/// Pixel of world point `p_w` in a simulated camera at pose `w_t_c` (distortion applied).
-pub fn project_world(
-    cam: &sim::camera::CameraSpec,
-    w_t_c: &Isometry3<f64>,
-    p_w: &Point3<f64>,
-) -> Option<Vector2<f64>> {
-    let model = CameraModel::from_spec(cam).ok()?;
-    model.project(&(w_t_c.inverse() * p_w).coords)
-}
-
-/// Ground truth resampled into the left rectified frame.
-#[derive(Debug, Clone)]
-pub struct RectifiedTruth {
-    /// Rectified depth per pixel, metres (0 = no ground truth).
-    pub depth_m: Vec<f32>,
-    /// Whether the pixel sees a wall (world height above the floor) rather than the floor.
-    pub wall: Vec<bool>,
-}
-
-fn sample_depth(frame: &RenderedFrame, x: f32, y: f32) -> f32 {
-    let (w, h) = (frame.width as usize, frame.height as usize);
-    let (xn, yn) = (x.round(), y.round());
-    if xn < 0.0 || yn < 0.0 || xn as usize >= w || yn as usize >= h {
-        return 0.0;
-    }
-    let nearest = frame.depth_m[yn as usize * w + xn as usize];
-    let (x0, y0) = (x.floor(), y.floor());
-    if x0 < 0.0 || y0 < 0.0 || x0 as usize + 1 >= w || y0 as usize + 1 >= h {
-        return nearest;
-    }
-    let (i, j) = (x0 as usize, y0 as usize);
-    let q = [
-        frame.depth_m[j * w + i],
-        frame.depth_m[j * w + i + 1],
-        frame.depth_m[(j + 1) * w + i],
-        frame.depth_m[(j + 1) * w + i + 1],
-    ];
-    let (lo, hi) = q
-        .iter()
-        .fold((f32::MAX, 0f32), |(a, b), &v| (a.min(v), b.max(v)));
-    if lo <= 0.0 || hi > lo * (1.0 + EDGE_JUMP) {
-        return nearest; // a discontinuity: do not blend two surfaces
-    }
-    let (fx, fy) = (x - x0, y - y0);
-    (q[0] * (1.0 - fx) + q[1] * fx) * (1.0 - fy) + (q[2] * (1.0 - fx) + q[3] * fx) * fy
-}
-
-/// Warps the left ground-truth depth into the rectified left frame (see the module docs).
-pub fn rectified_truth(rect: &RectifiedRig, frame: &StereoFrame) -> RectifiedTruth {
-    let (w, h) = (rect.width, rect.height);
-    let (f, cx, cy) = (rect.k_new[(0, 0)], rect.k_new[(0, 2)], rect.k_new[(1, 2)]);
-    let fy = rect.k_new[(1, 1)];
-    let back = rect.r1_rect.inverse();
-    let mut depth_m = vec![0f32; w * h];
-    let mut wall = vec![false; w * h];
-    for v in 0..h {
-        for u in 0..w {
-            let i = v * w + u;
-            if !rect.map_left.valid[i] {
-                continue;
-            }
-            let [x, y] = rect.map_left.src[i];
-            let z_raw = sample_depth(&frame.left, x, y);
-            if z_raw <= 0.0 {
-                continue;
-            }
-            let ray_rect = Vector3::new((u as f64 - cx) / f, (v as f64 - cy) / fy, 1.0);
-            let ray_raw = back * ray_rect;
-            let p_raw = ray_raw * (z_raw as f64 / ray_raw.z);
-            depth_m[i] = (z_raw as f64 / ray_raw.z) as f32;
-            let p_w = frame.w_t_cl * Point3::from(p_raw);
-            wall[i] = p_w.z > WALL_MIN_Z_M;
-        }
-    }
-    RectifiedTruth { depth_m, wall }
-}
-
-/// The disparity range a frame needs: `ceil(f·b / Z_near) + 1` disparities for the nearest wall
-/// depth `Z_near` (the 1st percentile of the true wall depths, so that a few stray pixels do not
-/// decide), with that depth; `None` when the frame sees no wall.
-pub fn disparities_needed(rect: &RectifiedRig, truth: &RectifiedTruth) -> Option<(i32, f64)> {
-    let mut z: Vec<f32> = truth
-        .depth_m
-        .iter()
-        .zip(&truth.wall)
-        .filter(|(d, w)| **w && **d > 0.0)
-        .map(|(d, _)| *d)
-        .collect();
-    if z.is_empty() {
-        return None;
-    }
-    let k = z.len() / 100;
-    let (_, near, _) = z.select_nth_unstable_by(k, f32::total_cmp);
-    let near = f64::from(*near);
-    let d = (rect.focal_px() * rect.baseline_m / near).ceil() + 1.0;
-    Some((d.min(f64::from(i32::MAX)) as i32, near))
-}
 
 /// One bin of the error-against-depth curve.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -279,14 +80,6 @@ pub struct StereoEvaluation {
     pub summary: StereoSummary,
 }
 
-fn to_gray(f: &RenderedFrame) -> Result<GrayImage> {
-    Ok(GrayImage::new(
-        f.width as usize,
-        f.height as usize,
-        f.gray.clone(),
-    )?)
-}
-
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -301,8 +94,10 @@ pub fn evaluate(
     frame: &StereoFrame,
     cfg: &BlockMatchConfig,
 ) -> Result<StereoEvaluation> {
-    let (rect_left, rect_right) =
-        rect.rectify_images(&to_gray(&frame.left)?, &to_gray(&frame.right)?)?;
+    let (rect_left, rect_right) = rect.rectify_images(
+        &crate::bridge::gray(&frame.left)?,
+        &crate::bridge::gray(&frame.right)?,
+    )?;
     let disparity = match_blocks(&rect_left, &rect_right, cfg)?;
     let f = rect.focal_px();
     let b = rect.baseline_m;
