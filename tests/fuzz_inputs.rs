@@ -205,15 +205,15 @@ fn png_target(bytes: Vec<u8>) {
     let a = sim::image_io::read_png_luma(&p);
     let b = twin::imageio::read_gray(&p);
     let c = sim::image_io::png_dimensions(&p, sim::texture::MAX_TEXTURE_SIDE as u32);
-    if let Ok(img) = &a {
-        assert_eq!(img.data.len(), img.width as usize * img.height as usize);
-        assert!(u64::from(img.width) * u64::from(img.height) <= sim::image_io::MAX_PNG_PIXELS);
+    if let Ok((w, h, data)) = &a {
+        assert_eq!(data.len(), *w as usize * *h as usize);
+        assert!(u64::from(*w) * u64::from(*h) <= sim::image_io::MAX_PNG_PIXELS);
     }
     if let Ok(img) = &b {
         assert_eq!(img.data().len(), img.width() * img.height());
     }
-    if let (Ok((w, h)), Ok(img)) = (&c, &a) {
-        assert_eq!((*w, *h), (img.width, img.height));
+    if let (Ok(size), Ok((w, h, _))) = (&c, &a) {
+        assert_eq!(*size, (*w, *h));
     }
     let _ = std::fs::remove_file(&p);
 }

@@ -121,15 +121,7 @@ fn temp_dir(name: &str) -> PathBuf {
 fn png_textures_load_rgb_as_luminance() {
     let dir = temp_dir("png");
     // A 2×1 RGB PNG: pure red and pure green.
-    {
-        let f = std::io::BufWriter::new(std::fs::File::create(dir.join("rg.png")).unwrap());
-        let mut enc = png::Encoder::new(f, 2, 1);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header().unwrap();
-        w.write_image_data(&[255, 0, 0, 0, 255, 0]).unwrap();
-        w.finish().unwrap();
-    }
+    sim::image_io::write_rgb_png(&dir.join("rg.png"), 2, 1, &[255, 0, 0, 0, 255, 0]).unwrap();
     let spec = TextureSpec::Png {
         path: "rg.png".into(),
         texel_m: 0.5,

@@ -1,43 +1,18 @@
-//! Image files for the harness: read any 8/16-bit gray or RGB(A) PNG as a `slam::GrayImage`,
-//! write RGB overlays.
+//! Image files for the harness: any PNG `sim::image_io` reads, as a `slam::GrayImage`, and the
+//! harness's one RGB image type ([`Rgb`]: overlays and plots), written by `sim::image_io`.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use slam::GrayImage;
 
-/// Reads a PNG and converts it to 8-bit gray (ITU-R BT.601 luma for colour images).
+/// Reads a PNG as 8-bit gray (luminance of colour images, see `sim::image_io::read_png_luma`);
+/// errors name the file, and a header claiming a size beyond the limits is refused before
+/// anything is decoded.
 pub fn read_gray(path: &Path) -> Result<GrayImage> {
-    let mut reader = sim::image_io::read_header(
-        path,
-        png::Transformations::EXPAND | png::Transformations::STRIP_16,
-    )
-    .with_context(|| format!("reading PNG header of {}", path.display()))?;
-    let size = reader.output_buffer_size().context("PNG too large")?;
-    let mut buf = vec![0u8; size];
-    let info = reader
-        .next_frame(&mut buf)
-        .with_context(|| format!("decoding {}", path.display()))?;
-    let (w, h) = (info.width as usize, info.height as usize);
-    let buf = &buf[..info.buffer_size()];
-    let channels = match info.color_type {
-        png::ColorType::Grayscale => 1,
-        png::ColorType::GrayscaleAlpha => 2,
-        png::ColorType::Rgb => 3,
-        png::ColorType::Rgba => 4,
-        png::ColorType::Indexed => bail!("{}: indexed PNG not expanded", path.display()),
-    };
-    let mut data = Vec::with_capacity(w * h);
-    for px in buf.chunks_exact(channels) {
-        let g = match channels {
-            1 | 2 => px[0],
-            _ => (0.299 * px[0] as f64 + 0.587 * px[1] as f64 + 0.114 * px[2] as f64).round() as u8,
-        };
-        data.push(g);
-    }
-    Ok(GrayImage::new(w, h, data)?)
+    let (w, h, data) = sim::image_io::read_png_luma(path)
+        .with_context(|| format!("reading PNG {}", path.display()))?;
+    Ok(GrayImage::new(w as usize, h as usize, data)?)
 }
 
 /// An RGB canvas for overlays.
@@ -127,13 +102,7 @@ impl Rgb {
 
     /// Writes the canvas as an RGB PNG.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
-        let mut enc =
-            png::Encoder::new(BufWriter::new(file), self.width as u32, self.height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut w = enc.write_header()?;
-        w.write_image_data(&self.data)?;
-        Ok(())
+        sim::image_io::write_rgb_png(path, self.width as u32, self.height as u32, &self.data)
+            .with_context(|| format!("writing {}", path.display()))
     }
 }

@@ -117,15 +117,15 @@ impl Material {
             TextureSpec::Png { path, texel_m } => {
                 positive("texel_m", *texel_m)?;
                 let full = base_dir.join(path);
-                let img =
+                let (width, height, data) =
                     crate::image_io::read_png_luma(&full).map_err(|source| TextureError::Png {
                         path: full.display().to_string(),
                         source,
                     })?;
                 Ok(Material::Raster(MipTexture::new(Texture {
-                    width: img.width as usize,
-                    height: img.height as usize,
-                    data: img.data,
+                    width: width as usize,
+                    height: height as usize,
+                    data,
                     texel_m: (*texel_m, *texel_m),
                     wrap: Wrap::Repeat,
                 })))

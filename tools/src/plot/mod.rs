@@ -1,4 +1,4 @@
-//! Pictures, drawn with `plotters` on its bitmap backend (PNG, encoded by the `png` crate) and
+//! Pictures, drawn with `plotters` on its bitmap backend (PNG, written by `sim::image_io`) and
 //! its SVG backend: the top-down view of a run beside its error curves ([`topdown()`]), and the
 //! sweep charts (`crate::sweep::chart`). Text is set in DejaVu Sans, embedded in the binary
 //! (`tools/assets/`), so no system font or font library is needed. Every picture is laid out

@@ -754,11 +754,8 @@ mod tests {
         std::fs::create_dir_all(&dir).expect("dir");
         let path = dir.join("trajectory.png");
         topdown(&path, &record()).expect("write");
-        let dec = png::Decoder::new(std::io::BufReader::new(
-            std::fs::File::open(&path).expect("open"),
-        ));
-        let reader = dec.read_info().expect("png");
-        assert_eq!((reader.info().width, reader.info().height), SIZE);
+        let size = sim::image_io::png_dimensions(&path, sim::image_io::MAX_PNG_SIDE).expect("png");
+        assert_eq!(size, SIZE);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
