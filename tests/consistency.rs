@@ -13,9 +13,10 @@ use std::path::Path;
 use nalgebra::Vector3;
 use slam::filter::mean_nees_bounds;
 use slam::vo::{between, fusion::wrap, Frame, Vslam, VslamConfig, WheelReading};
+use twin::bridge::{slam_config, true_calibration};
 use twin::runner::report::truth_in_start_frame;
-use twin::runner::{run_vslam_shared, slam_config, true_calibration};
-use twin::twin::Twin;
+use twin::runner::run_vslam_shared;
+use twin::source::Twin;
 
 #[test]
 fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {

@@ -24,7 +24,7 @@ fn scenario(name: &str) -> sim::scenario::Scenario {
 
 /// Loop closure is off by default; these tests are about it.
 fn with_loops(s: &sim::scenario::Scenario, seed: Option<u64>) -> RunOptions {
-    let mut cfg = twin::runner::slam_config(s).expect("config");
+    let mut cfg = twin::bridge::slam_config(s).expect("config");
     cfg.loop_closure.enabled = true;
     RunOptions {
         seed,
@@ -70,8 +70,8 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
             // World and filter alike (`slam_config` takes the filter's σ from the scenario).
             s.noise.encoder_sigma_rpm = sigma;
         }
-        let cal = twin::runner::true_calibration(&s);
-        let base = twin::runner::slam_config(&s).expect("config");
+        let cal = twin::bridge::true_calibration(&s);
+        let base = twin::bridge::slam_config(&s).expect("config");
         let mut fused = base.clone();
         fused.loop_closure.enabled = true;
         let mut vo = fused.clone();
@@ -282,7 +282,7 @@ fn assert_all_true(what: &str, loops: &[(bool, f64, f64)]) {
 #[test]
 fn corridor_loop_detection_precision_and_recall() {
     let s = scenario("corridor_loop.ron");
-    let cal = twin::runner::true_calibration(&s);
+    let cal = twin::bridge::true_calibration(&s);
     let loops = with_loops(&s, None).slam.expect("config");
     let recs = run_vslam_shared(s, &[(cal, loops)], false).expect("run");
     let rec: &RunRecord = &recs[0];
@@ -372,8 +372,8 @@ fn corridor_loop_closing_removes_most_of_the_drift() {
     for seed in 1..=5u64 {
         let mut s = scenario("corridor_loop.ron");
         s.seed = seed;
-        let cal = twin::runner::true_calibration(&s);
-        let base = twin::runner::slam_config(&s).expect("config");
+        let cal = twin::bridge::true_calibration(&s);
+        let base = twin::bridge::slam_config(&s).expect("config");
         let loops = with_loops(&s, None).slam.expect("config");
         let recs = run_vslam_shared(s, &[(cal, base), (cal, loops)], false).expect("run");
         let truth = truth_in_start_frame(&recs[0].truth);

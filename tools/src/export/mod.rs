@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use nalgebra::Isometry3;
 
-use crate::twin::Twin;
+use crate::source::Twin;
 
 /// One exported frame, in memory until written.
 pub struct ExportFrame {
@@ -34,7 +34,7 @@ pub struct ExportFrame {
     /// Body velocity, m/s, and turn rate, rad/s.
     pub v_omega: (f64, f64),
     /// Encoder windows completed since the previous frame.
-    pub encoders: Vec<sim::sim::EncoderReading>,
+    pub encoders: Vec<sim::simulation::EncoderReading>,
 }
 
 /// Output formats.
