@@ -338,6 +338,13 @@ fn loop_errors_by_metric_with_their_max_and_median() {
     assert!(close(r.loop_translation_error_median_m, 0.025));
     assert!(close(r.loop_rotation_error_median_deg, 1.75));
     assert!(close(r.loop_translation_error_max_m, 0.04));
+    // Five (odd) and two (even) loops, where n / 2 and n % 2 differ.
+    rec.loops.push(loop_event(4, 5, 0.005, 0.1));
+    let r = report(&rec, 1);
+    assert!(close(r.loop_translation_error_median_m, 0.02));
+    rec.loops.truncate(2);
+    let r = report(&rec, 1);
+    assert!(close(r.loop_translation_error_median_m, 0.025));
     // None: zeros, not NaN.
     rec.loops.clear();
     let r = report(&rec, 1);
