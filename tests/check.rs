@@ -4,8 +4,9 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+#[path = "cli_common/mod.rs"]
+mod cli_common;
+use std::time::Duration;
 
 use sim::scenario::{GateBound, Scenario};
 use twin::runner::report::{check_gates, report};
@@ -36,26 +37,9 @@ fn write_scenario(name: &str, text: &str) -> PathBuf {
 
 /// Runs the binary with a 120 s watchdog; returns (exit code, stdout).
 fn twin(args: &[&str]) -> (i32, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn twin");
-    let t0 = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            let out = child.wait_with_output().expect("output");
-            let stdout = String::from_utf8_lossy(&out.stdout).to_string();
-            eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-            return (status.code().unwrap_or(-1), stdout);
-        }
-        if t0.elapsed() > Duration::from_secs(120) {
-            let _ = child.kill();
-            panic!("twin {args:?} still running after 120 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let (code, out, err) = cli_common::run_twin(args, Duration::from_secs(120));
+    eprintln!("{err}");
+    (code, out)
 }
 
 #[test]

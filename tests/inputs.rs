@@ -4,7 +4,8 @@
 //! classes are also checked one by one at library level in `sim/tests/limits.rs`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+#[path = "cli_common/mod.rs"]
+mod cli_common;
 use std::time::{Duration, Instant};
 
 fn root() -> &'static Path {
@@ -17,28 +18,7 @@ fn corpus(p: &str) -> PathBuf {
 
 /// Runs `twin args` with a 60 s watchdog; returns (exit code, stdout, stderr).
 fn twin(args: &[&str]) -> (i32, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn twin");
-    let t0 = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            let out = child.wait_with_output().expect("output");
-            return (
-                out.status.code().unwrap_or(-1),
-                String::from_utf8_lossy(&out.stdout).to_string(),
-                String::from_utf8_lossy(&out.stderr).to_string(),
-            );
-        }
-        if t0.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("twin {args:?} still running after 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    cli_common::run_twin(args, Duration::from_secs(60))
 }
 
 /// Exit status 2 (an error, not an abort or a panic) with `needles` in the message.
