@@ -29,6 +29,7 @@ pub mod edge;
 #[allow(clippy::module_inception)]
 pub mod graph;
 pub mod io;
+pub mod marginals;
 pub mod options;
 pub mod robust;
 pub mod se2;
@@ -37,6 +38,7 @@ pub mod solver;
 pub use checks::dense_normal_equations;
 pub use edge::{Edge, EdgeKind};
 pub use graph::{EdgeCounts, PoseGraph};
+pub use marginals::MAX_MARGINAL_POSES;
 pub use io::{parse_graph, read_graph_file, write_g2o, write_toro, Format, ParsedGraph};
 pub use options::{Method, SolveReport, SolverOptions};
 pub use robust::RobustKernel;

@@ -73,18 +73,18 @@ struct EdgeSlots {
 pub struct Solver {
     n_poses: usize,
     pairs: Vec<(usize, usize)>,
-    dim: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
+    pub(super) dim: usize,
+    pub(super) col_ptr: Vec<usize>,
+    pub(super) row_idx: Vec<usize>,
     /// Positions of (a, b), a ≤ b, of each diagonal block (row-major, lower entries unused).
     diag_pos: Vec<[usize; 9]>,
     /// Position of each scalar diagonal entry.
     diag_entries: Vec<usize>,
     slots: Vec<EdgeSlots>,
-    symbolic: Option<SymbolicCholesky<usize>>,
-    h: Vec<f64>,
+    pub(super) symbolic: Option<SymbolicCholesky<usize>>,
+    pub(super) h: Vec<f64>,
     h_damped: Vec<f64>,
-    l_values: Vec<f64>,
+    pub(super) l_values: Vec<f64>,
     b: Vec<f64>,
     dx: Vec<f64>,
     mem: MemBuffer,
@@ -408,7 +408,7 @@ impl Solver {
         Ok(report)
     }
 
-    fn check_topology(&self, graph: &PoseGraph) -> Result<(), GraphError> {
+    pub(super) fn check_topology(&self, graph: &PoseGraph) -> Result<(), GraphError> {
         let same = graph.poses.len() == self.n_poses
             && graph.edges.len() == self.pairs.len()
             && graph
@@ -426,7 +426,7 @@ impl Solver {
     }
 
     /// Fills `h` (upper triangle) and `b` at the current poses with IRLS weights.
-    fn assemble(&mut self, graph: &PoseGraph, kernel: RobustKernel, mask: &[bool]) {
+    pub(super) fn assemble(&mut self, graph: &PoseGraph, kernel: RobustKernel, mask: &[bool]) {
         self.h.iter_mut().for_each(|v| *v = 0.0);
         self.b.iter_mut().for_each(|v| *v = 0.0);
         for ((edge, slot), &robust) in graph.edges.iter().zip(&self.slots).zip(mask) {
