@@ -57,6 +57,17 @@ impl Edge {
         }
     }
 
+    /// The information of this edge's error (Eq 5.2) from the information `omega_i` of its
+    /// measurement expressed as `(x, y, θ)` in frame i — what compounding (Eq 5.6) and PnP give.
+    /// The error's translation is `R_ijᵀ` times the translation error in frame i, so
+    /// `Ω_e = Rᵀ Ω_i R` with `R = diag(R_ij, 1)`: the two differ whenever the edge turns.
+    pub fn information_from_frame_i(measurement: &Se2, omega_i: &Matrix3<f64>) -> Matrix3<f64> {
+        let (c, s) = measurement.cos_sin();
+        let r = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let o = r.transpose() * omega_i * r;
+        (o + o.transpose()) * 0.5
+    }
+
     /// The error `e_ij` of Eq 5.2 for poses `pi` (node i) and `pj` (node j).
     #[inline]
     pub fn error(&self, pi: &Se2, pj: &Se2) -> Vector3<f64> {
@@ -162,6 +173,29 @@ mod tests {
             }
         }
         assert!(worst < 1e-7, "worst Jacobian deviation {worst:e}");
+    }
+
+    #[test]
+    fn information_from_frame_i_weighs_the_error_as_frame_i_weighs_the_translation() {
+        // Node j moved by δ (in frame i) from where a turning measurement z puts it: the error's
+        // translation is R_zᵀ δ, so eᵀ Ω_e e must equal δᵀ Ω_i δ for every δ.
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let omega_i = Matrix3::new(4e4, 1e4, 2e3, 1e4, 9e4, -3e3, 2e3, -3e3, 5e5);
+        let mut worst = 0.0f64;
+        for _ in 0..100 {
+            let pi = random_pose(&mut rng);
+            let z = Se2::new(0.3, -0.1, rng.random_range(-3.1..3.1));
+            let d = Vector3::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.05..0.05),
+            );
+            let pj = pi.compose(&Se2::new(z.x + d.x, z.y + d.y, z.theta + d.z));
+            let edge = Edge::new(0, 1, z, Edge::information_from_frame_i(&z, &omega_i));
+            let want = (d.transpose() * omega_i * d)[0];
+            worst = worst.max((edge.chi2(&pi, &pj) - want).abs() / want);
+        }
+        assert!(worst < 1e-9, "{worst}");
     }
 
     #[test]
