@@ -16,8 +16,9 @@
 //!    prior): the measurement and its marginal covariance;
 //! 4. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
 //! 5. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
-//!    predicts, with the covariance compounded along the odometry chain from i to j plus the
-//!    PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
+//!    predicts, with the covariance of that prediction (compounded along the odometry chain
+//!    from i to j before the first loop, the solved graph's marginal after it,
+//!    [`crate::graph::marginals`]) plus the PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
 //!
 //! The loop edge's information ([`LoopInformation::Estimated`]) is the inverse of the window
@@ -41,7 +42,7 @@ use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
 use super::system::{between, compose_with_jacobians, invert_with_jacobian};
 use crate::camera::Calibration;
-use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Se2};
+use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Se2, Solver};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 
 /// A verified loop.
@@ -162,6 +163,23 @@ impl LoopCloser {
         cov
     }
 
+    /// Covariance of the graph's predicted motion from node i to node j (i < j), the one the
+    /// consistency gate weighs the loop's error with: until the first loop the graph is the
+    /// odometry chain, whose marginal is [`Self::chain_covariance`]; after it, the marginal of
+    /// the solved graph ([`Solver::relative_covariance`]), which the loops already closed make
+    /// smaller. Compounding the raw chain instead would, many laps after the last loop, admit a
+    /// look-alike place metres away.
+    fn predicted_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
+        if self.loops.is_empty() {
+            return self.chain_covariance(i, j);
+        }
+        let poses: Vec<Se2> = self.nodes.iter().map(se2).collect();
+        let g = PoseGraph::new(poses, self.edges.clone());
+        Solver::new(&g)
+            .and_then(|mut s| s.relative_covariance(&g, &self.cfg.solver_options(), i, j))
+            .unwrap_or_else(|_| self.chain_covariance(i, j))
+    }
+
     /// Covariance of the odometry-chain motion from node i to node q (either order): for q < i,
     /// the chain covariance from q to i mapped through the SE(2) inverse.
     fn relative_covariance(&self, i: usize, q: usize) -> Matrix3<f64> {
@@ -201,7 +219,7 @@ impl LoopCloser {
                 id - 1,
                 id,
                 se2(&z),
-                (info + info.transpose()) * 0.5,
+                Edge::information_from_frame_i(&se2(&z), &info),
             ));
             self.steps.push((z, cov));
         }
@@ -222,7 +240,12 @@ impl LoopCloser {
             let Some(info) = self.cfg.information.information(&cov_z) else {
                 continue;
             };
-            let mut e = Edge::new(c.match_id, id, se2(&z), info);
+            let mut e = Edge::new(
+                c.match_id,
+                id,
+                se2(&z),
+                Edge::information_from_frame_i(&se2(&z), &info),
+            );
             e.kind = EdgeKind::Loop;
             self.edges.push(e);
             let chi2 = self.solve();

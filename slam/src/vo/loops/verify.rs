@@ -163,16 +163,19 @@ impl LoopCloser {
             fit.covariance_with_model_error(cfg.model_error_px / cal.fx),
         );
         let dist = z.xy().norm();
-        if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
+        let s = cfg.sigma_scale_rel * dist;
+        let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
+        if dist > cfg.max_distance_m
+            || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg
+            || !revisit_is_certain(&cov_z, cfg.max_distance_m, cfg.max_angle_deg)
+        {
             self.rejections.not_revisit += 1;
             return None;
         }
-        let s = cfg.sigma_scale_rel * dist;
-        let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
         let pred = between(&self.nodes[i], &self.nodes[j]);
         let mut e = z - pred;
         e.z = wrap(e.z);
-        let s_tot = self.chain_covariance(i, j) + cov_z;
+        let s_tot = self.predicted_covariance(i, j) + cov_z;
         let d2 = s_tot
             .try_inverse()
             .map(|si| (e.transpose() * si * e)[0])
@@ -183,4 +186,18 @@ impl LoopCloser {
         }
         Some((z, cov_z, p.inliers, d2))
     }
+}
+
+/// A measured loop can only show a revisit when its own uncertainty is inside the revisit gate:
+/// the 3σ extent of its position (the largest eigenvalue of the translation block) within
+/// `max_distance_m`, and 3σ of its heading within `max_angle_deg`. A loop that the window
+/// refinement can place only to ±1 m (a periodic texture seen along one wall, a near-degenerate
+/// landmark layout) is no evidence of having been there, whatever its distance to the graph's
+/// prediction.
+fn revisit_is_certain(cov: &Matrix3<f64>, max_distance_m: f64, max_angle_deg: f64) -> bool {
+    let (a, b, d) = (cov[(0, 0)], 0.5 * (cov[(0, 1)] + cov[(1, 0)]), cov[(1, 1)]);
+    let lambda_max = 0.5 * (a + d) + (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let r = max_distance_m / 3.0;
+    let t = (max_angle_deg / 3.0).to_radians();
+    lambda_max <= r * r && cov[(2, 2)] <= t * t
 }
