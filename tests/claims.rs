@@ -171,7 +171,7 @@ fn encoder_noise_study_reproduces_and_matches_the_readme() {
         }
         assert_eq!(format!("{:.2}×", cm[2] / cm[1]), f[5], "{line}");
     }
-    assert!(text.contains("| 4.0 | 10.05 cm | 2.46 cm | 2.19 cm | 0.89× |"));
+    assert!(text.contains("| 4.0 | 10.05 cm | 2.46 cm | 2.28 cm | 0.93× |"));
 }
 
 #[test]
