@@ -10,6 +10,7 @@
 
 pub mod euroc;
 pub mod kitti;
+pub mod map;
 pub mod mcap;
 pub mod tum;
 

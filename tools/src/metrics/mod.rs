@@ -4,7 +4,7 @@
 //! ([`associate`]), rigid / similarity alignment ([`align`]: SE(2), SE(3) Umeyama, Sim(3)),
 //! absolute trajectory error ([`ate`]), relative pose error ([`rpe`]), the thesis corner RMSE
 //! (Eq 5.3) and drift per metre travelled ([`corner`]), and the ground truth of loop closures
-//! ([`revisit`]). Every result records the alignment used
+//! ([`revisit`]), and the map's landmarks against the true surfaces ([`map`]). Every result records the alignment used
 //! ([`Alignment`]).
 //!
 //! Frames: world x forward, y left, z up. Poses are body-to-world (`w_T_b`): position of the body
@@ -14,6 +14,7 @@ pub mod align;
 pub mod associate;
 pub mod ate;
 pub mod corner;
+pub mod map;
 pub mod revisit;
 pub mod rpe;
 

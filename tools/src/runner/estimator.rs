@@ -44,6 +44,11 @@ pub trait Estimator {
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
         None
     }
+    /// The estimator's map (landmarks in the map frame) at the end of the run; empty when it
+    /// keeps none.
+    fn map(&self) -> Vec<slam::vo::loops::MapPoint> {
+        Vec::new()
+    }
 }
 
 /// The project's VSLAM, also exposing its odometry and VO estimates per frame.
@@ -124,6 +129,13 @@ impl Estimator for VslamEstimator {
             tracking: !matches!(r.status, Status::Lost(_)),
             keyframe: r.keyframe,
         }
+    }
+
+    fn map(&self) -> Vec<slam::vo::loops::MapPoint> {
+        self.inner
+            .loop_closer()
+            .map(|l| l.map(&self.inner.config().mount))
+            .unwrap_or_default()
     }
 
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {

@@ -58,6 +58,11 @@ pub struct RunRecord {
     pub fused: Vec<Vector3<f64>>,
     /// Wall and box outline segments in the world, for plots.
     pub walls: Vec<((f64, f64), (f64, f64))>,
+    /// The true surfaces of the world, for measuring the map.
+    pub surfaces: crate::metrics::map::Surfaces,
+    /// The estimator's map at the end of the run (map frame = the start pose); empty when it
+    /// keeps none.
+    pub map: Vec<slam::vo::loops::MapPoint>,
     /// Wall-clock time in the simulation (physics + rendering), seconds.
     pub sim_seconds: f64,
     /// Wall-clock time in the estimator, seconds.
@@ -188,6 +193,7 @@ pub fn run_with(
 /// Takes the estimator's revised trajectory, and fills the odometry / VO fields of estimators
 /// that have none with the estimate.
 fn finish(rec: &mut RunRecord, est: &mut dyn Estimator) {
+    rec.map = est.map();
     if let Some(traj) = est.final_trajectory() {
         if traj.len() == rec.estimate.len() {
             rec.estimate = traj;
@@ -262,6 +268,7 @@ fn drive(
         scenario: scenario.name.clone(),
         seed: scenario.seed,
         walls: crate::scenario::outline_segments(&scenario),
+        surfaces: crate::metrics::map::Surfaces::from_world(&scenario.world),
         ..Default::default()
     };
     let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
@@ -342,6 +349,7 @@ fn drive(
         rec.truth_v_omega = base.truth_v_omega.clone();
         rec.truth_camera = base.truth_camera.clone();
         rec.walls = base.walls.clone();
+        rec.surfaces = base.surfaces.clone();
         rec.sim_seconds = base.sim_seconds;
     }
     Ok((recs, last_image))

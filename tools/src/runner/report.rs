@@ -87,6 +87,10 @@ pub struct RunReport {
     pub slam_ms_per_frame: f64,
     /// Estimator wall time per keyframe, ms.
     pub slam_ms_per_keyframe: f64,
+    /// The map's landmarks against the true surfaces (present when the estimator keeps a map:
+    /// loop closure on).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub map: Option<crate::metrics::map::MapStats>,
     /// How estimate and truth were aligned.
     pub alignment: String,
     /// Why a metric is `null` in the JSON (not a finite number): metric name → reason. Absent
@@ -287,6 +291,7 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
         sim_ms_per_frame: rec.sim_seconds * 1e3 / frames,
         slam_ms_per_frame: rec.slam_seconds * 1e3 / frames,
         slam_ms_per_keyframe: rec.slam_seconds * 1e3 / keyframes.max(1) as f64,
+        map: map_stats(rec),
         alignment:
             "start pose (estimate map frame = true start pose); se2_aligned = best rigid SE(2) fit"
                 .into(),
@@ -294,6 +299,34 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
     };
     rep.null_reasons = null_reasons(&rep, &se2);
     rep
+}
+
+/// Tolerance of the map's "within" fraction, metres (#10: 2 cm).
+pub const MAP_TOLERANCE_M: f64 = 0.02;
+
+/// The map's landmarks placed in the world with the true start pose (the map frame is the
+/// start pose, as for the trajectories) and measured against the true surfaces.
+pub fn map_world_distances(rec: &RunRecord) -> Vec<f64> {
+    let Some(t0) = rec.truth.first() else {
+        return Vec::new();
+    };
+    let (s, c) = t0.z.sin_cos();
+    rec.map
+        .iter()
+        .map(|m| {
+            let p = Vector3::new(
+                t0.x + c * m.p_m.x - s * m.p_m.y,
+                t0.y + s * m.p_m.x + c * m.p_m.y,
+                m.p_m.z,
+            );
+            rec.surfaces.distance_m(&p)
+        })
+        .collect()
+}
+
+fn map_stats(rec: &RunRecord) -> Option<crate::metrics::map::MapStats> {
+    let sigma: Vec<f64> = rec.map.iter().map(|m| m.sigma_depth_m).collect();
+    crate::metrics::map::map_stats(&map_world_distances(rec), &sigma, MAP_TOLERANCE_M)
 }
 
 /// The value of a named metric, for gates and sweeps.
@@ -430,6 +463,16 @@ pub fn table(r: &RunReport) -> String {
             r.loops_refused_pnp,
             r.loops_refused_not_revisit,
             r.loops_refused_inconsistent
+        );
+    }
+    if let Some(m) = &r.map {
+        s += &format!(
+            "  map                   {:8} landmarks, RMS {:.2} cm to the true surfaces, {:.1} % within {:.0} cm, {:.1} % within 2σ\n",
+            m.points,
+            100.0 * m.rms_m,
+            100.0 * m.within,
+            100.0 * m.tolerance_m,
+            100.0 * m.within_2sigma
         );
     }
     s += &format!(

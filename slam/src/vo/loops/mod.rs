@@ -31,9 +31,11 @@
 //! kernel (`cauchy_width: 0`).
 
 mod config;
+mod map;
 mod verify;
 
 pub use config::{GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance};
+pub use map::MapPoint;
 
 use nalgebra::{Matrix3, Vector3};
 
