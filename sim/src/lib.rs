@@ -24,6 +24,8 @@ pub mod history;
 pub mod image_io;
 /// The motion script and the robot-side controller that executes it (§5.6 runs).
 pub mod motion;
+/// Navigation to goals on a believed pose: known map, planner, controllers, per-goal truth.
+pub mod nav;
 /// The Rapier 2D world: walls, boxes and the chassis body.
 pub mod physics;
 /// The renderer: gray frames and depth through the distorted camera.

@@ -4,12 +4,16 @@
 //! positive degrees = counter-clockwise/left) and `Arc` end when the robot's OWN encoder tick
 //! counts reach the target computed from the nominal wheel diameter and track, as a real
 //! controller would; `Waypoints` turns toward each point then drives to it using the robot's
-//! dead-reckoned pose from ticks (Eq 2.30), never ground truth. `Repeat` expands a block.
+//! dead-reckoned pose from ticks (Eq 2.30), never ground truth. `Navigate` plans around the
+//! known obstacles to each goal and steers on the pose its `on` names ([`crate::nav`]).
+//! `Repeat` expands a block.
 //! The thesis square is `Repeat(times: 4, steps: [Straight(metres: 1.0, rpm: 20), Turn(degrees:
 //! 90, rpm: 20)])`.
 
 use serde::{Deserialize, Serialize};
 
+use crate::nav::follow::{propagate, KnownMap, NavEvent, NavSpec, Navigator};
+use crate::nav::{Controller, PoseSource};
 use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
 use crate::world::P2;
 
@@ -56,6 +60,28 @@ pub enum MotionStep {
         /// Wheel speed, RPM (> 0).
         rpm: f64,
     },
+    /// Plan a collision-free path on the known map to each goal in turn and follow it, steering
+    /// on the pose `on` names; see [`crate::nav`].
+    Navigate {
+        /// Goals, world metres (at most [`crate::nav::MAX_GOALS`]).
+        goals: Vec<P2>,
+        /// A goal is a success when the true position is within this of it when the robot
+        /// believes it has arrived, metres (> 0).
+        tolerance_m: f64,
+        /// Wheel speed, RPM (> 0).
+        rpm: f64,
+        /// The pose the controller steers on.
+        on: PoseSource,
+        /// Path follower (default: turn-then-drive, as the thesis).
+        #[serde(default)]
+        controller: Controller,
+        /// Clearance the planner keeps beyond the footprint radius, metres (≥ 0; default 0.08).
+        #[serde(default = "default_margin_m")]
+        margin_m: f64,
+        /// Planning grid cell, metres (default 0.02).
+        #[serde(default = "default_cell_m")]
+        cell_m: f64,
+    },
     /// Stand still.
     Wait {
         /// Duration, seconds.
@@ -68,6 +94,14 @@ pub enum MotionStep {
         /// The block.
         steps: Vec<MotionStep>,
     },
+}
+
+fn default_margin_m() -> f64 {
+    0.08
+}
+
+fn default_cell_m() -> f64 {
+    0.02
 }
 
 /// Nominal robot geometry the controller believes in (it does not know the true wheel radii).
@@ -143,12 +177,23 @@ enum Active {
         left_rpm: f64,
         right_rpm: f64,
     },
+    Navigate(Box<Navigator>),
 }
 
 /// Heading-feedback gain of waypoint legs: commanded yaw rate = gain · bearing error, 1/s.
 const LEG_HEADING_GAIN: f64 = 1.5;
 /// Steering update period of waypoint legs, seconds (the controller rate).
-const LEG_STEER_PERIOD_S: f64 = 0.1;
+pub(crate) const LEG_STEER_PERIOD_S: f64 = 0.1;
+
+/// Wheel set points of a leg with heading feedback: commanded yaw rate ω = gain·err (err clamped
+/// to ±0.5 rad), as a wheel offset ω·l/2 of at most half the speed, in RPM of the nominal wheel.
+pub(crate) fn heading_feedback_rpms(rpm: f64, err: f64, geom: &Geometry) -> (f64, f64) {
+    let err = err.clamp(-0.5, 0.5);
+    let v = rpm / 60.0 * std::f64::consts::PI * geom.wheel_diameter_m;
+    let dv = (LEG_HEADING_GAIN * err * 0.5 * geom.track_m).clamp(-0.5 * v, 0.5 * v);
+    let d_rpm = dv / (std::f64::consts::PI * geom.wheel_diameter_m) * 60.0;
+    (rpm - d_rpm, rpm + d_rpm)
+}
 
 /// Executes a script from encoder ticks and time; yields wheel set points.
 #[derive(Debug, Clone)]
@@ -160,6 +205,13 @@ pub struct MotionRunner {
     odom: Pose2,
     last_ticks: (i64, i64),
     done: bool,
+    /// The known map for `Navigate` steps.
+    map: KnownMap,
+    /// The true pose, set by the simulation before each command while navigating.
+    truth: Pose2,
+    /// The last SLAM pose and the odometry when it was given.
+    slam: Option<(Pose2, Pose2)>,
+    nav_events: Vec<NavEvent>,
 }
 
 impl MotionRunner {
@@ -173,6 +225,59 @@ impl MotionRunner {
             odom: start,
             last_ticks: (0, 0),
             done: false,
+            map: KnownMap {
+                obstacles: Default::default(),
+                footprint_m: 0.0,
+            },
+            truth: start,
+            slam: None,
+            nav_events: Vec::new(),
+        }
+    }
+
+    /// The map `Navigate` steps plan on (default: no obstacles, a point robot).
+    pub fn with_map(mut self, map: KnownMap) -> Self {
+        self.map = map;
+        self
+    }
+
+    /// True when the script has a `Navigate` step.
+    pub fn navigates(&self) -> bool {
+        self.steps
+            .iter()
+            .any(|s| matches!(s, MotionStep::Navigate { .. }))
+    }
+
+    /// True when some `Navigate` step steers on `source`.
+    pub fn navigates_on(&self, source: PoseSource) -> bool {
+        self.steps
+            .iter()
+            .any(|s| matches!(s, MotionStep::Navigate { on, .. } if *on == source))
+    }
+
+    /// Sets the true pose a `Navigate` step on `Truth` steers on (call before [`Self::command`]).
+    pub fn observe_truth(&mut self, truth: Pose2) {
+        self.truth = truth;
+    }
+
+    /// A SLAM estimate of the pose now (world frame), given the cumulative ticks now: `Navigate`
+    /// steps on `Slam` steer on it, moved on by the odometry until the next one.
+    pub fn set_slam_pose(&mut self, pose: Pose2, ticks: (i64, i64)) {
+        self.integrate(ticks);
+        self.slam = Some((pose, self.odom));
+    }
+
+    /// Events of `Navigate` steps since the last call.
+    pub fn take_nav_events(&mut self) -> Vec<NavEvent> {
+        std::mem::take(&mut self.nav_events)
+    }
+
+    /// The pose a `Navigate` step steers on.
+    fn believed(&self, on: PoseSource) -> Pose2 {
+        match (on, self.slam) {
+            (PoseSource::Truth, _) => self.truth,
+            (PoseSource::Slam, Some((slam, then))) => propagate(slam, then, self.odom),
+            (PoseSource::Odometry, _) | (PoseSource::Slam, None) => self.odom,
         }
     }
 
@@ -275,6 +380,23 @@ impl MotionRunner {
                     end_s: t_s,
                 }),
             },
+            MotionStep::Navigate {
+                goals,
+                tolerance_m,
+                rpm,
+                on,
+                controller,
+                margin_m,
+                cell_m,
+            } => Active::Navigate(Box::new(Navigator::new(NavSpec {
+                goals: goals.clone(),
+                tolerance_m: *tolerance_m,
+                rpm: *rpm,
+                on: *on,
+                controller: *controller,
+                margin_m: *margin_m,
+                cell_m: *cell_m,
+            }))),
             // Flattened away in `new`; an empty block does nothing.
             MotionStep::Repeat { .. } => Active::Timed {
                 left_rpm: 0.0,
@@ -300,13 +422,8 @@ impl MotionRunner {
             }
             *next_steer_s = t_s + LEG_STEER_PERIOD_S;
             let (dx, dy) = (target.0 - self.odom.x_m, target.1 - self.odom.y_m);
-            let err = wrap_angle(dy.atan2(dx) - self.odom.theta_rad).clamp(-0.5, 0.5);
-            // ω = gain·err → wheel offset ω·l/2, in RPM of the nominal wheel.
-            let v = *rpm / 60.0 * std::f64::consts::PI * self.geom.wheel_diameter_m;
-            let dv = (LEG_HEADING_GAIN * err * 0.5 * self.geom.track_m).clamp(-0.5 * v, 0.5 * v);
-            let d_rpm = dv / (std::f64::consts::PI * self.geom.wheel_diameter_m) * 60.0;
-            *left_rpm = *rpm - d_rpm;
-            *right_rpm = *rpm + d_rpm;
+            let err = wrap_angle(dy.atan2(dx) - self.odom.theta_rad);
+            (*left_rpm, *right_rpm) = heading_feedback_rpms(*rpm, err, &self.geom);
         }
     }
 
@@ -356,8 +473,7 @@ impl MotionRunner {
                 start,
                 ..
             } => wl * (now.0 - start.0) as f64 + wr * (now.1 - start.1) as f64 >= *target,
-            Active::Waypoint { .. } => false,
-            Active::Leg { .. } => false,
+            Active::Waypoint { .. } | Active::Leg { .. } | Active::Navigate(_) => false,
         }
     }
 
@@ -379,12 +495,12 @@ impl MotionRunner {
                 right_rpm,
                 ..
             } => (*left_rpm, *right_rpm),
+            Active::Navigate(_) => (0.0, 0.0),
         }
     }
 
-    /// Wheel set points (left, right) in RPM for time `t_s` given the robot's cumulative encoder
-    /// ticks; (0, 0) once the script is done.
-    pub fn command(&mut self, t_s: f64, ticks: (i64, i64)) -> (f64, f64) {
+    /// Dead reckoning up to the cumulative `ticks` (Eq 2.30, nominal geometry).
+    fn integrate(&mut self, ticks: (i64, i64)) {
         let (dl, dr) = (ticks.0 - self.last_ticks.0, ticks.1 - self.last_ticks.1);
         if dl != 0 || dr != 0 {
             self.odom = arc_update(
@@ -395,6 +511,12 @@ impl MotionRunner {
             );
             self.last_ticks = ticks;
         }
+    }
+
+    /// Wheel set points (left, right) in RPM for time `t_s` given the robot's cumulative encoder
+    /// ticks; (0, 0) once the script is done.
+    pub fn command(&mut self, t_s: f64, ticks: (i64, i64)) -> (f64, f64) {
+        self.integrate(ticks);
         loop {
             if self.done {
                 return (0.0, 0.0);
@@ -412,6 +534,15 @@ impl MotionRunner {
                 }
             };
             match active {
+                Active::Navigate(mut nav) => {
+                    let pose = self.believed(nav.on());
+                    if let Some(cmd) =
+                        nav.command(t_s, pose, &self.geom, &self.map, &mut self.nav_events)
+                    {
+                        self.active = Some(Active::Navigate(nav));
+                        return cmd;
+                    }
+                }
                 Active::Waypoint {
                     points,
                     rpm,

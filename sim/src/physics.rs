@@ -62,6 +62,8 @@ pub struct Physics {
     chassis_collider: ColliderHandle,
     mass_kg: f64,
     inertia_kgm2: f64,
+    touching: bool,
+    contacts_begun: u64,
 }
 
 fn v2(x: f64, y: f64) -> Vector {
@@ -127,6 +129,8 @@ impl Physics {
             chassis_collider: ch,
             mass_kg,
             inertia_kgm2,
+            touching: false,
+            contacts_begun: 0,
         })
     }
 
@@ -169,9 +173,21 @@ impl Physics {
         b.apply_torque_impulse(angular as f32, true);
     }
 
-    /// Advances the world by one fixed step (contacts with walls and boxes are resolved here).
+    /// Advances the world by one fixed step (contacts with walls and boxes are resolved here),
+    /// and counts a collision when the chassis touches a wall or box after a step in which it
+    /// touched none.
     pub fn step(&mut self) {
         self.world.step();
+        let touching = self.in_contact();
+        if touching && !self.touching {
+            self.contacts_begun += 1;
+        }
+        self.touching = touching;
+    }
+
+    /// Collisions so far: steps at which a chassis contact began (see [`Self::step`]).
+    pub fn contacts_begun(&self) -> u64 {
+        self.contacts_begun
     }
 
     /// True when the chassis currently touches a wall or a box.

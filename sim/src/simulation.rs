@@ -9,6 +9,10 @@
 
 use crate::history::{PoseHistory, PoseSample};
 use crate::motion::{Geometry, MotionRunner};
+use crate::nav::follow::KnownMap;
+use crate::nav::map::ObstacleMap;
+use crate::nav::track::NavTrack;
+use crate::nav::{GoalRecord, PoseSource};
 use crate::physics::{ChassisParams, Physics, PhysicsError};
 use crate::robot::dynamics::SlipModel;
 use crate::robot::encoder::Encoder;
@@ -98,6 +102,8 @@ pub struct Simulation {
     /// [`crate::scenario::Limits::max_sim_seconds`] of the scenario.
     max_time_s: f64,
     time_limit_hit: bool,
+    /// Per-goal truth of `Navigate` steps (`None` without them: nothing else changes).
+    nav: Option<NavTrack>,
 }
 
 impl Simulation {
@@ -144,6 +150,12 @@ impl Simulation {
             track_m: r.track_m,
             ticks_per_rev: f64::from(r.ticks_per_rev),
         };
+        let known = KnownMap {
+            obstacles: ObstacleMap::of(&sc.world),
+            footprint_m: r.footprint_radius_m,
+        };
+        let runner = MotionRunner::new(&sc.motion, geom, start).with_map(known.clone());
+        let nav = runner.navigates().then(|| NavTrack::new(known));
         let sigma = sc.noise.encoder_sigma_rpm;
         let nominal = 0.5 * r.wheel_diameter_m;
         Ok(Simulation {
@@ -177,7 +189,7 @@ impl Simulation {
             ],
             // E_b (UMBmark): the effective track differs from the nominal one the robot assumes.
             track_m: r.track_m * sc.noise.track_scale,
-            runner: MotionRunner::new(&sc.motion, geom, start),
+            runner,
             window_start_step: 0,
             windows_closed: 0,
             pending: Vec::new(),
@@ -188,6 +200,7 @@ impl Simulation {
             history: PoseHistory::new(sc.camera.history_horizon_s()),
             max_time_s: sc.limits.max_sim_seconds,
             time_limit_hit: false,
+            nav,
         }
         .with_first_sample())
     }
@@ -319,10 +332,51 @@ impl Simulation {
         matches!(&self.body, Body::Dynamic { physics, .. } if physics.in_contact())
     }
 
+    /// Chassis collisions so far (contacts with walls or boxes that began; 0 in `Kinematic`
+    /// mode, which has no contacts).
+    pub fn collisions(&self) -> u64 {
+        match &self.body {
+            Body::Dynamic { physics, .. } => physics.contacts_begun(),
+            Body::Kinematic { .. } => 0,
+        }
+    }
+
+    /// True when a `Navigate` step of the script steers on the SLAM estimate, so that the
+    /// harness should hand it over with [`Self::set_believed_pose`].
+    pub fn navigates_on_slam(&self) -> bool {
+        self.runner.navigates_on(PoseSource::Slam)
+    }
+
+    /// The pose (world frame) some estimator believes the robot is at now. `Navigate` steps on
+    /// `Slam` steer on the last such pose moved on by the robot's own odometry increments since;
+    /// without one, on the odometry. Ignored by every other step.
+    pub fn set_believed_pose(&mut self, pose: Pose2) {
+        let ticks = self.encoder_ticks();
+        self.runner.set_slam_pose(pose, ticks);
+    }
+
+    /// What happened at each goal of the `Navigate` steps so far.
+    pub fn goal_records(&self) -> &[GoalRecord] {
+        self.nav.as_ref().map_or(&[], |n| n.records())
+    }
+
     /// One fixed physics step.
     pub fn step(&mut self) {
         let t = self.time_s();
+        let truth_before = self.nav.is_some().then(|| self.pose());
+        if let Some(p) = truth_before {
+            self.runner.observe_truth(p);
+        }
         let cmd = self.runner.command(t, self.encoder_ticks());
+        if let Some(p) = truth_before {
+            let (step, contacts) = (self.runner.step_index(), self.collisions());
+            let events = self.runner.take_nav_events();
+            if let Some(nav) = &mut self.nav {
+                for ev in events {
+                    nav.event(ev, step, t, p, contacts);
+                }
+            }
+        }
         self.pids[0].set_target(cmd.0);
         self.pids[1].set_target(cmd.1);
         let mut dist = [0.0; 2];
@@ -353,6 +407,12 @@ impl Simulation {
         }
         self.steps += 1;
         self.record_sample();
+        if self.nav.is_some() {
+            let (p, c) = (self.pose(), self.collisions());
+            if let Some(nav) = &mut self.nav {
+                nav.step(p, c);
+            }
+        }
         let window_end = (self.windows_closed + 1) as f64 * ENCODER_WINDOW_S;
         if self.time_s() >= window_end - TIME_EPS_S {
             self.close_window();

@@ -174,6 +174,15 @@ fn step_duration_s(s: &MotionStep, d: f64, track: f64, pos: &mut P2) -> f64 {
             }
             t
         }
+        MotionStep::Navigate { goals, rpm, .. } => {
+            let v = speed_mps(*rpm, d);
+            let mut t = 0.0;
+            for p in goals {
+                t += (p.0 - pos.0).hypot(p.1 - pos.1) / v;
+                *pos = *p;
+            }
+            t
+        }
         MotionStep::Repeat { times, steps } => {
             let mut once = 0.0;
             for st in steps {

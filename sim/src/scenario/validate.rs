@@ -678,6 +678,96 @@ impl Scenario {
         Ok(())
     }
 
+    /// A `Navigate` step: bounded goal count, goals inside the world's extent and clear of its
+    /// inflated obstacles, positive tolerance, look-ahead and cell, a grid of bounded size.
+    #[allow(clippy::too_many_arguments)]
+    fn validate_navigate(
+        &self,
+        cx: &Ctx,
+        f: &str,
+        goals: &[P2],
+        tolerance_m: f64,
+        controller: &crate::nav::Controller,
+        margin_m: f64,
+        cell_m: f64,
+    ) -> Result<(), ScenarioError> {
+        use crate::nav::follow::{plan_bounds, KnownMap, NavSpec};
+        use crate::nav::map::{ObstacleMap, MAX_GRID_CELLS};
+        use crate::nav::{Controller, PoseSource, MAX_GOALS};
+        if goals.is_empty() {
+            return Err(cx.err(format!("{f}.goals"), "no goals"));
+        }
+        if goals.len() > MAX_GOALS {
+            return Err(cx.err(
+                format!("{f}.goals"),
+                format!("{} goals (> {MAX_GOALS})", goals.len()),
+            ));
+        }
+        cx.positive(&format!("{f}.tolerance_m"), tolerance_m)?;
+        cx.at_most(&format!("{f}.tolerance_m"), tolerance_m, MAX_SIZE_M, "m")?;
+        if let Controller::PurePursuit { lookahead_m } = controller {
+            cx.size(&format!("{f}.controller.lookahead_m"), *lookahead_m)?;
+        }
+        cx.non_negative(&format!("{f}.margin_m"), margin_m)?;
+        cx.at_most(&format!("{f}.margin_m"), margin_m, MAX_SIZE_M, "m")?;
+        cx.range(&format!("{f}.cell_m"), cell_m, 0.001, 1.0, "m")?;
+        let obstacles = ObstacleMap::of(&self.world);
+        let extent = obstacles.bounds();
+        let inflate = self.robot.footprint_radius_m + margin_m;
+        for (k, &g) in goals.iter().enumerate() {
+            let gf = format!("{f}.goals[{k}]");
+            cx.point(&gf, g)?;
+            if let Some(((lx, ly), (hx, hy))) = extent {
+                if !(lx..=hx).contains(&g.0) || !(ly..=hy).contains(&g.1) {
+                    return Err(cx.err(
+                        gf,
+                        format!(
+                            "({}, {}) is outside the world (walls and boxes span x {lx}..{hx},                              y {ly}..{hy})",
+                            g.0, g.1
+                        ),
+                    ));
+                }
+            }
+            let d = obstacles.distance(g);
+            if d <= inflate {
+                return Err(cx.err(
+                    gf,
+                    format!(
+                        "({}, {}) is {d:.3} m from a wall or box, within the footprint radius +                          margin_m = {inflate} m: the robot cannot stand there",
+                        g.0, g.1
+                    ),
+                ));
+            }
+        }
+        let spec = NavSpec {
+            goals: goals.to_vec(),
+            tolerance_m,
+            rpm: 1.0,
+            on: PoseSource::Odometry,
+            controller: *controller,
+            margin_m,
+            cell_m,
+        };
+        let map = KnownMap {
+            obstacles,
+            footprint_m: self.robot.footprint_radius_m,
+        };
+        let start = (self.robot.start.x_m, self.robot.start.y_m);
+        let ((lx, ly), (hx, hy)) = plan_bounds(&map, &spec, start);
+        let cells = ((hx - lx) / cell_m).ceil() * ((hy - ly) / cell_m).ceil();
+        if !(cells <= MAX_GRID_CELLS as f64) {
+            return Err(cx.err(
+                format!("{f}.cell_m"),
+                format!(
+                    "the planning grid over {:.1} m × {:.1} m would have {cells:.3e} cells                      (> {MAX_GRID_CELLS}); use larger cells",
+                    hx - lx,
+                    hy - ly
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn validate_step(&self, cx: &Ctx, f: &str, s: &MotionStep) -> Result<(), ScenarioError> {
         let max = self.robot.max_rpm;
         match s {
@@ -730,6 +820,18 @@ impl Scenario {
                 for (k, p) in points.iter().enumerate() {
                     cx.point(&format!("{f}.points[{k}]"), *p)?;
                 }
+                self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
+            }
+            MotionStep::Navigate {
+                goals,
+                tolerance_m,
+                rpm,
+                controller,
+                margin_m,
+                cell_m,
+                ..
+            } => {
+                self.validate_navigate(cx, f, goals, *tolerance_m, controller, *margin_m, *cell_m)?;
                 self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
             }
             MotionStep::Wait { seconds } => cx.non_negative(&format!("{f}.seconds"), *seconds),

@@ -1,0 +1,350 @@
+//! The `Navigate` step's executor: plan to each goal from the believed pose, then follow the
+//! plan with the chosen [`Controller`], steering on the believed pose only.
+//!
+//! Turn-then-drive (thesis Eq 2.24, 2.30), as the `Waypoints` step: turn in place (v_L = −v_R)
+//! until the bearing error e = wrap(atan2(Δy, Δx) − θ) to the next vertex is within 0.5° or
+//! changes sign, then drive with the heading feedback ω = 1.5·e (updated at 10 Hz) until the
+//! believed position passes the vertex along the leg direction. Pure pursuit: after the same
+//! first turn, κ = 2·y_L / (x_L² + y_L²) toward the point L ahead along the path (x_L, y_L in
+//! the body frame), ω = v·κ, each wheel v ∓ ω·l/2 clamped to [0, 2v]. A goal is arrived when the
+//! believed position passes the goal along the last leg. Frames: world x forward, y left.
+
+use crate::motion::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
+use crate::robot::kinematics::{wrap_angle, Pose2};
+use crate::world::P2;
+
+use super::map::{Grid, ObstacleMap};
+use super::planner::{plan, polyline_length};
+use super::{Controller, GoalFailure, PoseSource};
+
+/// In-place turns end within this bearing error, radians (0.5°, as `Waypoints`).
+const TURN_TOL_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// The parameters of one `Navigate` step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NavSpec {
+    /// Goals in order, world metres.
+    pub goals: Vec<P2>,
+    /// Success radius of a goal, metres.
+    pub tolerance_m: f64,
+    /// Wheel speed, RPM.
+    pub rpm: f64,
+    /// The pose the controller steers on.
+    pub on: PoseSource,
+    /// Path follower.
+    pub controller: Controller,
+    /// Clearance kept beyond the footprint when planning, metres.
+    pub margin_m: f64,
+    /// Planning grid cell, metres.
+    pub cell_m: f64,
+}
+
+/// The map a navigating robot knows: obstacles and the robot's footprint radius.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KnownMap {
+    /// Walls and boxes.
+    pub obstacles: ObstacleMap,
+    /// Footprint radius, metres.
+    pub footprint_m: f64,
+}
+
+/// The planning area: the obstacles' bounding box joined with the start and the goals, grown by
+/// the inflation radius and two cells.
+pub fn plan_bounds(map: &KnownMap, spec: &NavSpec, start: P2) -> (P2, P2) {
+    let pad = map.footprint_m + spec.margin_m + 2.0 * spec.cell_m;
+    let first = (start, start);
+    let ((lx, ly), (hx, hy)) = spec
+        .goals
+        .iter()
+        .chain(
+            map.obstacles
+                .bounds()
+                .as_ref()
+                .map(|b| [b.0, b.1])
+                .iter()
+                .flatten(),
+        )
+        .fold(first, |(lo, hi), p| {
+            (
+                (lo.0.min(p.0), lo.1.min(p.1)),
+                (hi.0.max(p.0), hi.1.max(p.1)),
+            )
+        });
+    ((lx - pad, ly - pad), (hx + pad, hy + pad))
+}
+
+/// Time allowed for one goal, seconds: 30 s plus four times the nominal time of the plan (its
+/// length and a half turn per vertex at the step's speed).
+pub fn goal_time_limit_s(path_len_m: f64, vertices: usize, speed_mps: f64, track_m: f64) -> f64 {
+    let turns = vertices as f64 * std::f64::consts::FRAC_PI_2 * track_m;
+    30.0 + 4.0 * (path_len_m + turns) / speed_mps
+}
+
+/// What the executor tells the simulation.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NavEvent {
+    /// The robot set off for goal `index` on `planned` (empty when no path was found).
+    Started {
+        /// Goal index within the step.
+        index: usize,
+        /// The goal, world metres.
+        goal: P2,
+        /// The step's tolerance, metres.
+        tolerance_m: f64,
+        /// The step's pose source.
+        on: PoseSource,
+        /// The planned path, world metres.
+        planned: Vec<P2>,
+    },
+    /// The robot believes it has arrived (`None`) or gave up (`Some`).
+    Ended {
+        /// Goal index within the step.
+        index: usize,
+        /// Why it gave up, if it did.
+        failure: Option<GoalFailure>,
+        /// The believed pose at that instant.
+        believed: Pose2,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Phase {
+    /// Plan to the current goal at the next command.
+    Plan,
+    /// In-place turn toward `path[vertex]`, in direction `sign`.
+    Turn { sign: f64 },
+    /// Straight leg (turn-then-drive) or pursuit (pure pursuit) toward `path[vertex]`.
+    Drive,
+}
+
+/// The executor of one `Navigate` step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Navigator {
+    spec: NavSpec,
+    goal: usize,
+    phase: Phase,
+    grid: Option<Grid>,
+    path: Vec<P2>,
+    vertex: usize,
+    deadline_s: f64,
+    next_steer_s: f64,
+    cmd: (f64, f64),
+}
+
+impl Navigator {
+    /// An executor for `spec`.
+    pub fn new(spec: NavSpec) -> Self {
+        Navigator {
+            spec,
+            goal: 0,
+            phase: Phase::Plan,
+            grid: None,
+            path: Vec::new(),
+            vertex: 0,
+            deadline_s: f64::INFINITY,
+            next_steer_s: f64::NEG_INFINITY,
+            cmd: (0.0, 0.0),
+        }
+    }
+
+    /// The pose source of the step.
+    pub fn on(&self) -> PoseSource {
+        self.spec.on
+    }
+
+    fn speed_mps(&self, geom: &Geometry) -> f64 {
+        self.spec.rpm / 60.0 * std::f64::consts::PI * geom.wheel_diameter_m
+    }
+
+    /// Wheel set points (left, right) in RPM at `t_s` for the believed pose `pose`, or `None`
+    /// when every goal has been handled. Events go to `events`.
+    pub fn command(
+        &mut self,
+        t_s: f64,
+        pose: Pose2,
+        geom: &Geometry,
+        map: &KnownMap,
+        events: &mut Vec<NavEvent>,
+    ) -> Option<(f64, f64)> {
+        loop {
+            if self.goal >= self.spec.goals.len() {
+                return None;
+            }
+            match self.phase {
+                Phase::Plan => self.start_goal(t_s, pose, geom, map, events),
+                _ if t_s > self.deadline_s => {
+                    self.end_goal(Some(GoalFailure::Timeout), pose, events);
+                }
+                Phase::Turn { sign } => {
+                    let e = self.bearing_error(pose);
+                    if e.abs() <= TURN_TOL_RAD || e * sign < 0.0 {
+                        self.phase = Phase::Drive;
+                        self.next_steer_s = f64::NEG_INFINITY;
+                        continue;
+                    }
+                    return Some((-sign * self.spec.rpm, sign * self.spec.rpm));
+                }
+                Phase::Drive => {
+                    if self.passed(pose) {
+                        self.vertex += 1;
+                        if self.vertex >= self.path.len() {
+                            self.end_goal(None, pose, events);
+                            continue;
+                        }
+                        if self.spec.controller == Controller::TurnThenDrive {
+                            self.begin_turn(pose);
+                            continue;
+                        }
+                    }
+                    if t_s >= self.next_steer_s - 1e-9 {
+                        self.next_steer_s = t_s + LEG_STEER_PERIOD_S;
+                        self.cmd = match self.spec.controller {
+                            Controller::TurnThenDrive => {
+                                heading_feedback_rpms(self.spec.rpm, self.bearing_error(pose), geom)
+                            }
+                            Controller::PurePursuit { lookahead_m } => {
+                                self.pursuit(pose, lookahead_m, geom)
+                            }
+                        };
+                    }
+                    return Some(self.cmd);
+                }
+            }
+        }
+    }
+
+    fn start_goal(
+        &mut self,
+        t_s: f64,
+        pose: Pose2,
+        geom: &Geometry,
+        map: &KnownMap,
+        events: &mut Vec<NavEvent>,
+    ) {
+        let from = (pose.x_m, pose.y_m);
+        let to = self.spec.goals[self.goal];
+        if self.grid.is_none() {
+            let bounds = plan_bounds(map, &self.spec, from);
+            let inflate = map.footprint_m + self.spec.margin_m;
+            self.grid = Grid::build(&map.obstacles, bounds, self.spec.cell_m, inflate).ok();
+        }
+        let Some(path) = self.grid.as_ref().and_then(|g| plan(g, from, to).ok()) else {
+            events.push(self.started(Vec::new()));
+            self.end_goal(Some(GoalFailure::NoPath), pose, events);
+            return;
+        };
+        self.deadline_s = t_s
+            + goal_time_limit_s(
+                path.length_m,
+                path.points.len(),
+                self.speed_mps(geom),
+                geom.track_m,
+            );
+        events.push(self.started(path.points.clone()));
+        self.path = path.points;
+        self.vertex = 1;
+        if self.path.len() < 2 || polyline_length(&self.path) < 1e-3 {
+            self.end_goal(None, pose, events);
+            return;
+        }
+        self.begin_turn(pose);
+    }
+
+    fn started(&self, planned: Vec<P2>) -> NavEvent {
+        NavEvent::Started {
+            index: self.goal,
+            goal: self.spec.goals[self.goal],
+            tolerance_m: self.spec.tolerance_m,
+            on: self.spec.on,
+            planned,
+        }
+    }
+
+    fn begin_turn(&mut self, pose: Pose2) {
+        let e = self.bearing_error(pose);
+        self.phase = if e.abs() <= TURN_TOL_RAD {
+            self.next_steer_s = f64::NEG_INFINITY;
+            Phase::Drive
+        } else {
+            Phase::Turn { sign: e.signum() }
+        };
+    }
+
+    fn end_goal(&mut self, failure: Option<GoalFailure>, pose: Pose2, events: &mut Vec<NavEvent>) {
+        events.push(NavEvent::Ended {
+            index: self.goal,
+            failure,
+            believed: pose,
+        });
+        self.goal += 1;
+        self.phase = Phase::Plan;
+        self.deadline_s = f64::INFINITY;
+    }
+
+    /// Bearing error to the current vertex, radians.
+    fn bearing_error(&self, pose: Pose2) -> f64 {
+        let p = self.path[self.vertex.min(self.path.len() - 1)];
+        wrap_angle((p.1 - pose.y_m).atan2(p.0 - pose.x_m) - pose.theta_rad)
+    }
+
+    /// True when the believed position has passed the current vertex along its leg.
+    fn passed(&self, pose: Pose2) -> bool {
+        let (a, b) = (self.path[self.vertex - 1], self.path[self.vertex]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        (b.0 - pose.x_m) * dx + (b.1 - pose.y_m) * dy <= 0.0
+    }
+
+    /// Pure pursuit set points toward the path point `lookahead_m` beyond the believed
+    /// position's projection on the current leg.
+    fn pursuit(&self, pose: Pose2, lookahead_m: f64, geom: &Geometry) -> (f64, f64) {
+        let (a, b) = (self.path[self.vertex - 1], self.path[self.vertex]);
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = dx.hypot(dy).max(1e-12);
+        let s = (((pose.x_m - a.0) * dx + (pose.y_m - a.1) * dy) / len).clamp(0.0, len);
+        let target = point_along(&self.path[self.vertex - 1..], s + lookahead_m);
+        let (sn, cs) = pose.theta_rad.sin_cos();
+        let (rx, ry) = (target.0 - pose.x_m, target.1 - pose.y_m);
+        let (xl, yl) = (cs * rx + sn * ry, -sn * rx + cs * ry);
+        let d2 = (xl * xl + yl * yl).max(1e-12);
+        let v = self.speed_mps(geom);
+        let omega = v * 2.0 * yl / d2;
+        let dv = (0.5 * omega * geom.track_m).clamp(-v, v);
+        let d_rpm = dv / (std::f64::consts::PI * geom.wheel_diameter_m) * 60.0;
+        (self.spec.rpm - d_rpm, self.spec.rpm + d_rpm)
+    }
+}
+
+/// The point at arc length `s` along a polyline (its end beyond it).
+fn point_along(pts: &[P2], mut s: f64) -> P2 {
+    for w in pts.windows(2) {
+        let l = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+        if s <= l && l > 0.0 {
+            let t = s / l;
+            return (
+                w[0].0 + t * (w[1].0 - w[0].0),
+                w[0].1 + t * (w[1].1 - w[0].1),
+            );
+        }
+        s -= l;
+    }
+    pts.last().copied().unwrap_or_default()
+}
+
+/// The believed pose between two SLAM estimates: the last estimate `slam` (taken when the
+/// odometry read `odom_then`) moved by the odometry increment since, expressed in its body frame:
+/// slam ⊕ (odom_then⁻¹ ⊕ odom_now).
+pub fn propagate(slam: Pose2, odom_then: Pose2, odom_now: Pose2) -> Pose2 {
+    let (s0, c0) = odom_then.theta_rad.sin_cos();
+    let (dx, dy) = (odom_now.x_m - odom_then.x_m, odom_now.y_m - odom_then.y_m);
+    let (lx, ly) = (c0 * dx + s0 * dy, -s0 * dx + c0 * dy);
+    let (s1, c1) = slam.theta_rad.sin_cos();
+    Pose2 {
+        x_m: slam.x_m + c1 * lx - s1 * ly,
+        y_m: slam.y_m + s1 * lx + c1 * ly,
+        theta_rad: slam.theta_rad + (odom_now.theta_rad - odom_then.theta_rad),
+    }
+}
+
+#[cfg(test)]
+#[path = "follow_tests.rs"]
+mod tests;
