@@ -149,3 +149,19 @@ pub fn gray(frame: &RenderedFrame) -> Result<GrayImage> {
         frame.gray.clone(),
     )?)
 }
+
+/// An estimator's pose (x, y, θ in its map frame, which starts at the robot's start pose) as a
+/// world-frame pose for the robot's controller: start ⊕ estimate, with the start pose the
+/// scenario gives the robot (what the robot itself is told, not measured truth).
+pub fn believed_pose_in_world(
+    start: &sim::scenario::StartPose,
+    est: &nalgebra::Vector3<f64>,
+) -> sim::robot::kinematics::Pose2 {
+    let th0 = start.theta_deg.to_radians();
+    let (s, c) = th0.sin_cos();
+    sim::robot::kinematics::Pose2 {
+        x_m: start.x_m + c * est.x - s * est.y,
+        y_m: start.y_m + s * est.x + c * est.y,
+        theta_rad: th0 + est.z,
+    }
+}

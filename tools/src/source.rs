@@ -182,6 +182,22 @@ impl Twin {
         self.renderer.as_ref().map(|r| r.render(w_t_c, index))
     }
 
+    /// True when a `Navigate` step steers on the SLAM estimate ([`Self::set_believed_pose`]).
+    pub fn navigates_on_slam(&self) -> bool {
+        self.sim.navigates_on_slam()
+    }
+
+    /// Hands the estimator's pose (world frame) to the robot's controller: the one way a SLAM
+    /// estimate flows back into the simulation.
+    pub fn set_believed_pose(&mut self, pose: sim::robot::kinematics::Pose2) {
+        self.sim.set_believed_pose(pose);
+    }
+
+    /// What happened at each navigation goal so far (ground truth).
+    pub fn goal_records(&self) -> &[sim::nav::GoalRecord] {
+        self.sim.goal_records()
+    }
+
     /// The simulated time so far, seconds.
     pub fn time_s(&self) -> f64 {
         self.sim.time_s()

@@ -27,6 +27,8 @@ const WALL: RGBColor = RGBColor(150, 150, 150);
 const ELLIPSE: RGBColor = RGBColor(110, 160, 250);
 const LOOP: RGBColor = RGBColor(140, 60, 190);
 const GRID: RGBColor = RGBColor(228, 228, 228);
+const GOAL: RGBColor = RGBColor(0, 150, 150);
+const PLAN: RGBColor = RGBColor(120, 200, 200);
 
 /// Picture size, pixels.
 pub const SIZE: (u32, u32) = (1600, 900);
@@ -122,6 +124,11 @@ struct Topdown {
     ellipses: Vec<Vec<(f64, f64)>>,
     keyframes: Vec<(f64, f64)>,
     loops: Vec<(f64, f64)>,
+    /// Navigation goals, the true positions when the robot believed it had arrived, and the
+    /// planned paths (start frame, cm).
+    goals: Vec<(f64, f64)>,
+    arrivals: Vec<(f64, f64)>,
+    plans: Vec<Vec<(f64, f64)>>,
     legend: Vec<(String, Sample)>,
     layout: TopdownLayout,
     view: (Range<f64>, Range<f64>),
@@ -297,6 +304,26 @@ impl Topdown {
             (x0, x1, y0, y1) = (-50.0, 50.0, -50.0, 50.0);
         }
 
+        let in_start = |(x, y): (f64, f64)| match rec.truth.first() {
+            Some(t0) => cm(&between(t0, &Vector3::new(x, y, 0.0))),
+            None => (100.0 * x, 100.0 * y),
+        };
+        let goals: Vec<(f64, f64)> = rec.navigation.iter().map(|g| in_start(g.goal)).collect();
+        let arrivals: Vec<(f64, f64)> = rec
+            .navigation
+            .iter()
+            .filter(|g| g.arrived)
+            .map(|g| in_start((g.truth.x_m, g.truth.y_m)))
+            .collect();
+        let plans: Vec<Vec<(f64, f64)>> = rec
+            .navigation
+            .iter()
+            .map(|g| g.planned.iter().map(|&p| in_start(p)).collect())
+            .collect();
+        for &(x, y) in goals.iter().chain(plans.iter().flatten()) {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+
         let walls_world: Vec<[(f64, f64); 2]> = match rec.truth.first() {
             Some(t0) => rec
                 .walls
@@ -323,6 +350,11 @@ impl Topdown {
             legend.push((String::new(), Sample::Dots(FINAL)));
             legend.len() - 1
         });
+        if !goals.is_empty() {
+            legend.push(("Planned paths".into(), Sample::Line(PLAN, 2)));
+            legend.push((format!("Goals ({})", goals.len()), Sample::Ring(GOAL)));
+            legend.push(("True position on arrival".into(), Sample::Dots(GOAL)));
+        }
         if rec.loop_closure || !loops.is_empty() {
             legend.push((
                 format!("Loop closures ({})", loops.len()),
@@ -399,6 +431,9 @@ impl Topdown {
             ellipses,
             keyframes,
             loops,
+            goals,
+            arrivals,
+            plans,
             legend,
             layout,
             view,
@@ -456,6 +491,9 @@ impl Topdown {
         for e in &self.ellipses {
             chart.draw_series(std::iter::once(PathElement::new(e.clone(), ELLIPSE)))?;
         }
+        for p in &self.plans {
+            chart.draw_series(LineSeries::new(p.iter().copied(), PLAN.stroke_width(2)))?;
+        }
         chart.draw_series(LineSeries::new(
             self.truth.iter().copied(),
             TRUTH.stroke_width(2),
@@ -475,6 +513,16 @@ impl Topdown {
             self.loops
                 .iter()
                 .map(|&p| Circle::new(p, 6, LOOP.stroke_width(2))),
+        )?;
+        chart.draw_series(
+            self.goals
+                .iter()
+                .map(|&p| Circle::new(p, 8, GOAL.stroke_width(2))),
+        )?;
+        chart.draw_series(
+            self.arrivals
+                .iter()
+                .map(|&p| Circle::new(p, 3, GOAL.filled())),
         )?;
         Ok(())
     }

@@ -2,6 +2,7 @@
 //! ground truth and estimates, and computes the metrics of `twin run`.
 
 pub mod estimator;
+pub mod nav_report;
 pub mod report;
 
 use std::time::Instant;
@@ -58,6 +59,8 @@ pub struct RunRecord {
     pub fused: Vec<Vector3<f64>>,
     /// Wall and box outline segments in the world, for plots.
     pub walls: Vec<((f64, f64), (f64, f64))>,
+    /// What happened at each goal of the scenario's `Navigate` steps (empty without them).
+    pub navigation: Vec<sim::nav::GoalRecord>,
     /// Wall-clock time in the simulation (physics + rendering), seconds.
     pub sim_seconds: f64,
     /// Wall-clock time in the estimator, seconds.
@@ -265,7 +268,9 @@ fn drive(
         ..Default::default()
     };
     let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
+    let start = scenario.robot.start;
     let mut twin = Twin::new(scenario, true)?;
+    let feed_back = twin.navigates_on_slam();
     if wants_right {
         twin = twin.with_right_camera()?;
     }
@@ -302,6 +307,10 @@ fn drive(
             right: right.as_ref(),
         };
         sink.process(&frame, &mut estimates);
+        // Navigation on the SLAM estimate: the (first) estimator's pose steers the robot.
+        if let (true, Some((e, _))) = (feed_back, estimates.first()) {
+            twin.set_believed_pose(crate::bridge::believed_pose_in_world(&start, &e.pose));
+        }
         last_image = image;
         last_view = Some((f.w_t_c, f.tick.index));
         if estimates.len() != n {
@@ -334,7 +343,9 @@ fn drive(
             last_image = Some(crate::bridge::gray(&img)?);
         }
     }
+    base.navigation = twin.goal_records().to_vec();
     for rec in recs.iter_mut() {
+        rec.navigation = base.navigation.clone();
         rec.scenario = base.scenario.clone();
         rec.seed = base.seed;
         rec.t_s = base.t_s.clone();

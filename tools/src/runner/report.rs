@@ -93,6 +93,9 @@ pub struct RunReport {
     /// when every metric is a number.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub null_reasons: BTreeMap<String, String>,
+    /// Navigation goals and their summary (`nav_…` fields), only for runs with `Navigate` steps.
+    #[serde(flatten)]
+    pub navigation: Option<super::nav_report::NavReport>,
 }
 
 /// Ground truth expressed in the frame of its first pose.
@@ -291,6 +294,7 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
             "start pose (estimate map frame = true start pose); se2_aligned = best rigid SE(2) fit"
                 .into(),
         null_reasons: BTreeMap::new(),
+        navigation: super::nav_report::nav_report(rec),
     };
     rep.null_reasons = null_reasons(&rep, &se2);
     rep
@@ -437,6 +441,9 @@ pub fn table(r: &RunReport) -> String {
         r.sim_ms_per_frame, r.slam_ms_per_frame, r.slam_ms_per_keyframe
     );
     s += "  alignment: estimate map frame = true start pose (thesis convention)\n";
+    if let Some(n) = &r.navigation {
+        s += &super::nav_report::nav_table(n);
+    }
     for (k, why) in &r.null_reasons {
         s += &format!("  {k} is not a number: {why}\n");
     }
