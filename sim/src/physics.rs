@@ -12,6 +12,10 @@ use rapier2d::prelude::{
 
 use crate::world::WorldSpec;
 
+/// A collision is counted when a contact point of the chassis is closer than this (Rapier's
+/// solver also keeps speculative contacts of bodies still apart, which are not collisions).
+const TOUCH_DIST_M: f32 = 1e-3;
+
 /// Friction between the chassis and walls/boxes (the chassis slides along walls).
 const WALL_FRICTION: f32 = 0.2;
 
@@ -174,11 +178,18 @@ impl Physics {
     }
 
     /// Advances the world by one fixed step (contacts with walls and boxes are resolved here),
-    /// and counts a collision when the chassis touches a wall or box after a step in which it
-    /// touched none.
+    /// and counts a collision when the chassis touches a wall or box (a contact point within
+    /// 1 mm) after a step in which it touched none.
     pub fn step(&mut self) {
         self.world.step();
-        let touching = self.in_contact();
+        let touching = self
+            .world
+            .contact_pairs_with(self.chassis_collider)
+            .any(|p| {
+                p.manifolds()
+                    .iter()
+                    .any(|m| m.points.iter().any(|c| c.dist <= TOUCH_DIST_M))
+            });
         if touching && !self.touching {
             self.contacts_begun += 1;
         }

@@ -1,0 +1,226 @@
+//! Navigation gates (the "Navigation on the SLAM estimate" issue): `scenarios/navigate_square.ron`
+//! on the fused estimator's pose and, beside it, on the robot's own encoder dead reckoning;
+//! `scenarios/navigate_boxes.ron` on the truth and on the SLAM. Every number is the TRUE
+//! position at the instant the robot believed it had arrived, against the goal; medians over
+//! seeds 1–5. `cargo test --release --test navigation -- --nocapture` prints the distributions.
+
+use std::path::Path;
+
+use sim::scenario::Scenario;
+use sim::simulation::Simulation;
+use twin::runner::nav_report::NavReport;
+use twin::runner::report::report;
+use twin::runner::{run_vslam, RunOptions};
+
+const SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
+
+fn text(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
+    std::fs::read_to_string(p).expect("scenario text")
+}
+
+fn scenario(name: &str, on: &str) -> Scenario {
+    let t = text(name).replace("on: Slam", &format!("on: {on}"));
+    Scenario::from_str(&t, name, Path::new("scenarios")).expect("scenario parses")
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn nav_runs(name: &str, on: &str) -> Vec<NavReport> {
+    SEEDS
+        .iter()
+        .map(|&seed| {
+            let opts = RunOptions {
+                seed: Some(seed),
+                ..Default::default()
+            };
+            let rec = run_vslam(scenario(name, on), &opts).expect("run completes");
+            report(&rec, 10).navigation.expect("a navigation report")
+        })
+        .collect()
+}
+
+fn show(what: &str, reps: &[NavReport]) {
+    let col = |f: fn(&NavReport) -> f64| reps.iter().map(f).collect::<Vec<f64>>();
+    println!("{what} over seeds {SEEDS:?}");
+    println!(
+        "  goal error max cm: {:.2?}",
+        col(|r| 100.0 * r.nav_goal_error_max_m)
+    );
+    println!(
+        "  goal error median cm: {:.2?}",
+        col(|r| 100.0 * r.nav_goal_error_median_m)
+    );
+    println!("  goals missed: {:?}", col(|r| r.nav_goals_missed as f64));
+    println!(
+        "  goals within tolerance: {:?}",
+        col(|r| r.nav_goals_success as f64)
+    );
+    println!("  collisions: {:?}", col(|r| r.nav_collisions as f64));
+    println!(
+        "  min clearance cm: {:.2?}",
+        col(|r| 100.0 * r.nav_min_clearance_m)
+    );
+    println!("  path / planned: {:.3?}", col(|r| r.nav_path_ratio));
+}
+
+/// `v` within 1.5× of the measured value either way (a stale README figure fails too).
+fn near(v: f64, measured: f64, what: &str) {
+    assert!(
+        v <= 1.5 * measured && v >= measured / 1.5,
+        "{what} {v:.5} outside [{:.5}, {:.5}] (1.5× around the measured {measured})",
+        measured / 1.5,
+        1.5 * measured
+    );
+}
+
+fn every_goal_reached_without_collision(reps: &[NavReport], what: &str) {
+    for r in reps {
+        assert_eq!(r.nav_goals_missed, 0, "{what}: a goal was not reached");
+        assert_eq!(r.nav_collisions, 0, "{what}: collisions");
+    }
+}
+
+#[test]
+fn navigate_square_on_slam_and_on_odometry() {
+    let slam = nav_runs("navigate_square.ron", "Slam");
+    show("navigate_square on Slam", &slam);
+    let odo = nav_runs("navigate_square.ron", "Odometry");
+    show("navigate_square on Odometry", &odo);
+    every_goal_reached_without_collision(&slam, "Slam");
+    every_goal_reached_without_collision(&odo, "Odometry");
+    assert!(slam.iter().chain(&odo).all(|r| r.nav_goals_total == 8));
+    // The issue's gate: median over seeds of each run's largest goal error ≤ 2 cm.
+    // Measured (seeds 1–5): max 0.82, 2.44, 3.44, 1.14, 1.64 cm → median 1.64 cm.
+    let m = median(slam.iter().map(|r| r.nav_goal_error_max_m).collect());
+    assert!(m <= 0.02, "median largest goal error {m} m > 2 cm");
+    near(m, 0.0164, "Slam: median largest goal error, m");
+    // Encoder dead reckoning of exact tick counts with the nominal geometry equal to the true
+    // one (no E_d, E_b in this scenario): measured median of the largest error 0.05 cm, far
+    // better than the SLAM, whose encoder model sees noisy RPM windows (σ 1.144 RPM).
+    let mo = median(odo.iter().map(|r| r.nav_goal_error_max_m).collect());
+    near(mo, 0.0005, "Odometry: median largest goal error, m");
+    // Turn-then-drive drives the plan nearly exactly: path 1.1–1.4 % longer than planned.
+    for r in slam.iter().chain(&odo) {
+        assert!(
+            (1.0..1.03).contains(&r.nav_path_ratio),
+            "{}",
+            r.nav_path_ratio
+        );
+    }
+}
+
+#[test]
+fn navigate_boxes_on_truth_and_on_slam() {
+    let truth = nav_runs("navigate_boxes.ron", "Truth");
+    show("navigate_boxes on Truth", &truth);
+    let slam = nav_runs("navigate_boxes.ron", "Slam");
+    show("navigate_boxes on Slam", &slam);
+    every_goal_reached_without_collision(&truth, "Truth");
+    every_goal_reached_without_collision(&slam, "Slam");
+    // On the truth the planner's 8 cm margin is kept to within a cell: measured clearance
+    // 8.50–8.83 cm (gate ≥ 5 cm), goal errors ≤ 0.22 cm.
+    for r in &truth {
+        assert!(r.nav_min_clearance_m >= 0.05, "{}", r.nav_min_clearance_m);
+        assert!(r.nav_min_clearance_m >= 0.08 - 0.02 * std::f64::consts::SQRT_2);
+        assert!(r.nav_goal_error_max_m < 0.005, "{}", r.nav_goal_error_max_m);
+    }
+    // On the SLAM the clearance gate (≥ 5 cm) is NOT met: the fused estimate in this world is
+    // off by 2–9 cm (ATE), and the robot keeps its margin around where it believes it is.
+    // Measured clearance 4.57, 5.64, 4.27, 1.66, 6.34 cm → median 4.57 cm (0.43 cm short);
+    // largest goal errors 7.58, 5.20, 7.93, 13.47, 3.54 cm → median 7.58 cm.
+    let c = median(slam.iter().map(|r| r.nav_min_clearance_m).collect());
+    near(c, 0.0457, "Slam: median least clearance, m");
+    let e = median(slam.iter().map(|r| r.nav_goal_error_max_m).collect());
+    near(e, 0.0758, "Slam: median largest goal error, m");
+}
+
+#[test]
+fn navigation_on_slam_is_deterministic() {
+    let run = || {
+        let opts = RunOptions {
+            seed: Some(3),
+            ..Default::default()
+        };
+        let rec = run_vslam(scenario("navigate_square.ron", "Slam"), &opts).expect("run");
+        (
+            rec.estimate.clone(),
+            rec.truth.clone(),
+            rec.navigation.clone(),
+        )
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn a_drive_into_the_wall_is_one_collision_and_the_square_none() {
+    let t = text("thesis_square.ron");
+    let into_wall =
+        twin::scenario::replace_motion(&t, "[Straight(metres: 2.5, rpm: 30.0)]").expect("motion");
+    let count = |src: &str| {
+        let sc = Scenario::from_str(src, "t", Path::new("scenarios")).expect("scenario");
+        let mut sim = Simulation::new(&sc).expect("sim");
+        while sim.advance_frame().is_some() {}
+        sim.collisions()
+    };
+    // The wall is 1.8 m ahead: the chassis (radius 0.12 m) meets it at 1.68 m and stays
+    // against it; one contact that begins once.
+    assert_eq!(count(&into_wall), 1);
+    assert_eq!(count(&t), 0);
+}
+
+#[test]
+fn bad_navigate_steps_are_errors_naming_the_field() {
+    let t = text("thesis_square.ron");
+    let cases = [
+        ("goals: []", "motion[0].goals"),
+        ("goals: [(9.0, 0.0)]", "motion[0].goals[0]"),
+        ("goals: [(1.75, 0.0)]", "motion[0].goals[0]"),
+        (
+            "goals: [(0.5, 0.0)], tolerance_m: 0.0",
+            "motion[0].tolerance_m",
+        ),
+        ("goals: [(0.5, 0.0)], rpm: -1.0", "motion[0].rpm"),
+        ("goals: [(0.5, 0.0)], cell_m: 0.0", "motion[0].cell_m"),
+        ("goals: [(0.5, 0.0)], margin_m: -0.1", "motion[0].margin_m"),
+        (
+            "goals: [(0.5, 0.0)], controller: PurePursuit(lookahead_m: 0.0)",
+            "motion[0].controller.lookahead_m",
+        ),
+    ];
+    for (fields, field) in cases {
+        // Later duplicates of tolerance_m / rpm are not allowed by RON, so defaults come last.
+        let mut f = fields.to_string();
+        for (k, v) in [("tolerance_m", "0.02"), ("rpm", "20.0")] {
+            if !f.contains(k) {
+                f += &format!(", {k}: {v}");
+            }
+        }
+        let m = format!("[Navigate({f}, on: Odometry)]");
+        let src = twin::scenario::replace_motion(&t, &m).expect("motion");
+        let e = Scenario::from_str(&src, "t", Path::new("scenarios"))
+            .expect_err(fields)
+            .to_string();
+        assert!(e.contains(field), "{fields}: {e}");
+    }
+    let many: Vec<String> = (0..1001).map(|_| "(0.5, 0.0)".to_string()).collect();
+    let m = format!(
+        "[Navigate(goals: [{}], tolerance_m: 0.02, rpm: 20.0, on: Truth)]",
+        many.join(", ")
+    );
+    let src = twin::scenario::replace_motion(&t, &m).expect("motion");
+    let e = Scenario::from_str(&src, "t", Path::new("scenarios"))
+        .expect_err("too many")
+        .to_string();
+    assert!(e.contains("motion[0].goals") && e.contains("1001"), "{e}");
+}
