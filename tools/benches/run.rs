@@ -1,6 +1,7 @@
 //! End-to-end benchmark of the runner issue: the whole thesis_square run (physics, rendering and
 //! SLAM, online), plus the SLAM alone per keyframe. Goal: whole run < 2 s; SLAM ≤ 10 ms per
-//! processed 640×480 frame.
+//! processed 640×480 frame. Beside it, navigate_square (the same square by `Navigate` on the
+//! fused estimate fed back each frame): goal ≤ 1.1× the open-loop run per frame.
 
 use std::path::Path;
 
@@ -11,7 +12,13 @@ fn main() {
 }
 
 fn scenario() -> sim::scenario::Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
+    named("thesis_square.ron")
+}
+
+fn named(name: &str) -> sim::scenario::Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name);
     sim::scenario::Scenario::from_path(&path).expect("scenario")
 }
 
@@ -29,4 +36,20 @@ fn thesis_square_whole_run(bencher: divan::Bencher) {
         );
         rec
     });
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn navigate_square_whole_run(bencher: divan::Bencher) {
+    bencher
+        .with_inputs(|| named("navigate_square.ron"))
+        .bench_values(|s| {
+            let rec = run_vslam(s, &RunOptions::default()).expect("run");
+            let frames = rec.t_s.len().max(1) as f64;
+            eprintln!(
+                "navigate frames {frames}: sim {:.3} ms/frame, slam {:.3} ms/frame",
+                rec.sim_seconds * 1e3 / frames,
+                rec.slam_seconds * 1e3 / frames
+            );
+            rec
+        });
 }
