@@ -13,7 +13,9 @@ fn main() {
 }
 
 fn load(name: &str) -> Scenario {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(name);
     match Scenario::from_path(&p) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),

@@ -208,7 +208,7 @@ impl Grid {
         let fi = ((p.0 - self.x0) / self.cell_m).floor();
         let fj = ((p.1 - self.y0) / self.cell_m).floor();
         let inside = |f: f64, n: usize| f >= 0.0 && f < n as f64;
-        (inside(fi, self.nx) && inside(fj, self.ny)).then(|| (fi as usize, fj as usize))
+        (inside(fi, self.nx) && inside(fj, self.ny)).then_some((fi as usize, fj as usize))
     }
 
     /// True when cell (i, j) exists and is not blocked.
