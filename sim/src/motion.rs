@@ -13,6 +13,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::nav::follow::{propagate, KnownMap, NavEvent, NavSpec, Navigator};
+pub use crate::nav::steer::Geometry;
+use crate::nav::steer::{heading_feedback_rpms, LEG_STEER_PERIOD_S};
 use crate::nav::{Controller, PoseSource};
 use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
 use crate::world::P2;
@@ -104,28 +106,6 @@ fn default_cell_m() -> f64 {
     0.02
 }
 
-/// Nominal robot geometry the controller believes in (it does not know the true wheel radii).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Geometry {
-    /// Nominal wheel diameter, metres.
-    pub wheel_diameter_m: f64,
-    /// Track, metres.
-    pub track_m: f64,
-    /// Encoder ticks per wheel turn.
-    pub ticks_per_rev: f64,
-}
-
-impl Geometry {
-    /// Ticks for a wheel ground distance, per the nominal geometry.
-    pub fn ticks_for(&self, metres: f64) -> f64 {
-        metres / (std::f64::consts::PI * self.wheel_diameter_m) * self.ticks_per_rev
-    }
-    /// Wheel ground distance of a tick count, per the nominal geometry.
-    pub fn metres_for(&self, ticks: f64) -> f64 {
-        ticks / self.ticks_per_rev * std::f64::consts::PI * self.wheel_diameter_m
-    }
-}
-
 /// Flattens `Repeat` blocks into a plain list.
 pub fn flatten(steps: &[MotionStep]) -> Vec<MotionStep> {
     let mut out = Vec::new();
@@ -178,21 +158,6 @@ enum Active {
         right_rpm: f64,
     },
     Navigate(Box<Navigator>),
-}
-
-/// Heading-feedback gain of waypoint legs: commanded yaw rate = gain · bearing error, 1/s.
-const LEG_HEADING_GAIN: f64 = 1.5;
-/// Steering update period of waypoint legs, seconds (the controller rate).
-pub(crate) const LEG_STEER_PERIOD_S: f64 = 0.1;
-
-/// Wheel set points of a leg with heading feedback: commanded yaw rate ω = gain·err (err clamped
-/// to ±0.5 rad), as a wheel offset ω·l/2 of at most half the speed, in RPM of the nominal wheel.
-pub(crate) fn heading_feedback_rpms(rpm: f64, err: f64, geom: &Geometry) -> (f64, f64) {
-    let err = err.clamp(-0.5, 0.5);
-    let v = rpm / 60.0 * std::f64::consts::PI * geom.wheel_diameter_m;
-    let dv = (LEG_HEADING_GAIN * err * 0.5 * geom.track_m).clamp(-0.5 * v, 0.5 * v);
-    let d_rpm = dv / (std::f64::consts::PI * geom.wheel_diameter_m) * 60.0;
-    (rpm - d_rpm, rpm + d_rpm)
 }
 
 /// Executes a script from encoder ticks and time; yields wheel set points.

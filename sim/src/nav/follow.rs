@@ -9,7 +9,7 @@
 //! the body frame), ω = v·κ, each wheel v ∓ ω·l/2 clamped to [0, 2v]. A goal is arrived when the
 //! believed position passes the goal along the last leg. Frames: world x forward, y left.
 
-use crate::motion::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
+use super::steer::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
 use crate::robot::kinematics::{wrap_angle, Pose2};
 use crate::world::P2;
 

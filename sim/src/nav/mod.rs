@@ -12,6 +12,7 @@
 pub mod follow;
 pub mod map;
 pub mod planner;
+pub mod steer;
 pub mod track;
 
 use serde::{Deserialize, Serialize};

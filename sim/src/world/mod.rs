@@ -1,5 +1,6 @@
 //! The static world: its serializable description ([`spec`]) and its prepared, render-ready form.
 
+pub mod distance;
 pub mod scene;
 pub mod spec;
 pub mod visibility;
