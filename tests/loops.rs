@@ -56,6 +56,41 @@ struct SquareResult {
     missed: Vec<u64>,
     /// Loops of the VO graph off by more than 5 cm or 2°: (seed, translation m, rotation °).
     vo_false: Vec<(u64, f64, f64)>,
+    /// The fused graph's map per seed.
+    maps: Vec<(twin::metrics::map::MapStats, usize)>,
+}
+
+/// The map's gates (#10 item 6): enough landmarks, RMS distance to the true surfaces and the
+/// fraction within 2 cm near what was measured, and honest depth σ: the Gaussian's 95.4 % of the
+/// points within 2σ of a surface (the distance to the surface is at most the error along the
+/// ray), within the 95 % binomial band of that fraction for the number of keyframes — the
+/// independent samples, since the points of one keyframe share its pose error.
+fn assert_map(
+    what: &str,
+    m: &twin::metrics::map::MapStats,
+    keyframes: usize,
+    min_points: usize,
+    max_rms_m: f64,
+    min_within: f64,
+) {
+    let p = 0.954f64;
+    let lo = p - 1.96 * (p * (1.0 - p) / keyframes.max(1) as f64).sqrt();
+    println!(
+        "{what}: map {} landmarks, RMS {:.2} cm, median {:.2} cm, {:.1} % within 2 cm, {:.1} % within 2σ",
+        m.points,
+        100.0 * m.rms_m,
+        100.0 * m.median_m,
+        100.0 * m.within,
+        100.0 * m.within_2sigma
+    );
+    assert!(m.points >= min_points, "{what}: {} map points", m.points);
+    assert!(m.rms_m <= max_rms_m, "{what}: map RMS {} m", m.rms_m);
+    assert!(m.within >= min_within, "{what}: {} within 2 cm", m.within);
+    assert!(
+        m.within_2sigma >= lo,
+        "{what}: {} within 2σ, below {lo} for {keyframes} keyframes",
+        m.within_2sigma
+    );
 }
 
 fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
@@ -63,6 +98,7 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
     let (mut vo_before, mut vo_after) = (Vec::new(), Vec::new());
     let mut missed = Vec::new();
     let mut vo_false = Vec::new();
+    let mut maps = Vec::new();
     for seed in 1..=5u64 {
         let mut s = scenario("thesis_square.ron");
         s.seed = seed;
@@ -92,6 +128,8 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
             }
         }
         let rec = &recs[1];
+        let rep = twin::runner::report::report(rec, 10);
+        maps.push((rep.map.expect("the fused graph keeps a map"), rep.keyframes));
         let cam = |f: u64| rec.truth_camera[f as usize];
         let n = rec.truth_camera.len() as u64;
         // One of the loops is the return to the start: a keyframe of the final 10 s matched
@@ -142,6 +180,7 @@ fn thesis_square_runs(encoder_sigma_rpm: Option<f64>) -> SquareResult {
         vo_after: median(vo_after),
         missed,
         vo_false,
+        maps,
     };
     println!(
         "VO-graph loops false by the metric (seed, m, °): {:?}",
@@ -187,6 +226,20 @@ fn thesis_square_revisit_is_closed_and_improves_the_estimate() {
     // The README's figures with a 1.5× margin: fused 0.55 cm, VO graph 2.02 cm after closing.
     assert!(r.fused_after <= 0.0083, "fused after {} m", r.fused_after);
     assert!(r.vo_after <= 0.030, "VO graph after {} m", r.vo_after);
+    // The map, per seed. Measured on seeds 1–5: 17,238–18,581 landmarks, RMS 9.1–11.0 cm
+    // (median 3.0 cm: far points triangulated over short baselines have σ of decimetres),
+    // 35.9–40.1 % within 2 cm; bounds at 0.8× the fewest points and within-2-cm fraction and
+    // 1.25× the largest RMS.
+    for (seed, (m, kf)) in (1..).zip(&r.maps) {
+        assert_map(
+            &format!("thesis_square seed {seed}"),
+            m,
+            *kf,
+            13_790,
+            0.138,
+            0.287,
+        );
+    }
 }
 
 /// With noisier encoders (3 RPM against the thesis's 1.144) the drift left after fusion is
@@ -359,6 +412,12 @@ fn corridor_loop_detection_precision_and_recall() {
         worst.1
     );
     assert!(recall >= 0.8, "recall {recall}");
+    // The map. Measured: 20,983 landmarks, RMS 18.1 cm, 26.0 % within 2 cm, 97.0 % within 2σ
+    // (the corridor's walls are seen from farther than the square's boards); bounds at 0.8× and
+    // 1.25× of those.
+    let rep = twin::runner::report::report(rec, 10);
+    let map = rep.map.expect("map");
+    assert_map("corridor_loop", &map, rep.keyframes, 16_786, 0.226, 0.208);
 }
 
 /// Closing the corridor loop removes most of its drift. Without loops the fused estimate of
