@@ -170,7 +170,7 @@ pub fn write_tum(path: &Path, t_s: &[f64], poses: &[Vector3<f64>]) -> Result<()>
     Ok(())
 }
 
-/// Writes the TUM files, the JSON report, the plot, the map (`map.csv`, `map.ply`) when the
+/// Writes the TUM files, the JSON report, the plot, the map (`map.csv`, `map.ply`, `map.png`) when the
 /// estimator keeps one, and `run.mcap`
 /// ([`crate::export::mcap::run`]).
 pub fn write_outputs(dir: &Path, rec: &RunRecord, rep: &RunReport) -> Result<()> {
@@ -182,7 +182,9 @@ pub fn write_outputs(dir: &Path, rec: &RunRecord, rep: &RunReport) -> Result<()>
     write_tum(&dir.join("estimate.txt"), &rec.t_s, &rec.estimate)?;
     fs::write(dir.join("report.json"), serde_json::to_string_pretty(rep)?)?;
     crate::plot::topdown(&dir.join("trajectory.png"), rec)?;
-    crate::export::map::write_map(dir, rec)?;
+    if crate::export::map::write_map(dir, rec)? {
+        crate::plot::map::map_png(&dir.join("map.png"), rec)?;
+    }
     crate::export::mcap::run::write_run_mcap(&dir.join("run.mcap"), rec)?;
     Ok(())
 }

@@ -19,7 +19,10 @@ pub fn write_map(dir: &Path, rec: &RunRecord) -> Result<bool> {
         return Ok(false);
     }
     let dist = crate::runner::report::map_world_distances(rec);
-    ensure!(dist.len() == rec.map.len(), "map distances do not match the map");
+    ensure!(
+        dist.len() == rec.map.len(),
+        "map distances do not match the map"
+    );
     let csv_path = dir.join("map.csv");
     let mut w = csv::Writer::from_path(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;
@@ -62,4 +65,33 @@ pub fn write_map(dir: &Path, rec: &RunRecord) -> Result<bool> {
     }
     f.flush()?;
     Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_and_ply_hold_every_point_with_its_distance() {
+        let rec = crate::plot::map::tests::record();
+        let dir = std::env::temp_dir().join(format!("twin_map_export_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        assert!(write_map(&dir, &rec).unwrap());
+        let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows.len(), 4);
+        assert_eq!(rows[2], "0.950000,0.300000,0.300000,0,0.010000,0.050000");
+        let ply = std::fs::read_to_string(dir.join("map.ply")).unwrap();
+        assert!(ply.contains("element vertex 3\n"));
+        assert_eq!(
+            ply.lines().last(),
+            Some("0.500000 -0.200000 0.300000 0 0.010000 0.300000")
+        );
+        let empty = RunRecord::default();
+        let dir2 = dir.join("none");
+        std::fs::create_dir_all(&dir2).unwrap();
+        assert!(!write_map(&dir2, &empty).unwrap());
+        assert!(!dir2.join("map.csv").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -6,6 +6,7 @@
 //! layout (a legend never covering the data) can be tested without reading pixels.
 
 pub mod labels;
+pub mod map;
 pub mod topdown;
 
 pub use labels::number;
