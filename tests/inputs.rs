@@ -134,6 +134,11 @@ fn sweep_specs_are_bounded_before_anything_is_expanded() {
         ],
         &["axis robot.start.theta_deg", "-1e300"],
     );
+    // A metric that runs.csv does not hold would chart and summarize nothing, silently.
+    refused(
+        &["sweep", s(&corpus("sweep/sw_metric_unknown.ron")), "--out", o],
+        &["`metrics`: \"loops_closed\" is not a per-run metric"],
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

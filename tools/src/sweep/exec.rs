@@ -23,23 +23,7 @@ use super::spec::{cell, RunKey, SweepSpec};
 use crate::runner::report::{report, RunReport};
 use crate::runner::run_vslam_shared;
 
-/// Metrics written per run (deterministic ones only).
-pub const METRICS: [&str; 14] = [
-    "frames",
-    "keyframes",
-    "distance_m",
-    "ate_rmse_m",
-    "ate_rmse_odometry_m",
-    "ate_rmse_vo_m",
-    "ate_rmse_se2_aligned_m",
-    "rpe_trans_rmse_m",
-    "rpe_rot_rmse_deg",
-    "corner_rmse_m",
-    "corner_rmse_odometry_m",
-    "drift_per_m",
-    "frames_lost",
-    "vo_rot_err_deg",
-];
+pub use super::spec::METRICS;
 
 /// The CSV header of `runs.csv`.
 pub fn header(spec: &SweepSpec) -> String {

@@ -21,6 +21,24 @@ use anyhow::{bail, Context, Result};
 use serde::Deserialize;
 use serde_json::Value;
 
+/// Metrics written per run (deterministic ones only); a spec's `metrics` must be among them.
+pub const METRICS: [&str; 14] = [
+    "frames",
+    "keyframes",
+    "distance_m",
+    "ate_rmse_m",
+    "ate_rmse_odometry_m",
+    "ate_rmse_vo_m",
+    "ate_rmse_se2_aligned_m",
+    "rpe_trans_rmse_m",
+    "rpe_rot_rmse_deg",
+    "corner_rmse_m",
+    "corner_rmse_odometry_m",
+    "drift_per_m",
+    "frames_lost",
+    "vo_rot_err_deg",
+];
+
 /// Most values one axis may expand to. A sweep's runs take minutes each (a few per minute on
 /// two cores, README), so 10 000 values on one axis is already weeks of runs; a `Range` asking for
 /// more is a typo, and expanding it would allocate its values up front.
@@ -195,6 +213,13 @@ impl SweepSpec {
         }
         if spec.metrics.is_empty() {
             spec.metrics.push("ate_rmse_m".into());
+        }
+        if let Some(m) = spec.metrics.iter().find(|m| !METRICS.contains(&m.as_str())) {
+            bail!(
+                "{}: `metrics`: {m:?} is not a per-run metric; the metrics are {}",
+                path.display(),
+                METRICS.join(", ")
+            );
         }
         spec.run_count()
             .with_context(|| format!("{}", path.display()))?;
