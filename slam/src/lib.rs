@@ -34,6 +34,9 @@ pub mod image;
 pub mod odometry;
 /// Place recognition and loop-closure candidates (§3.5, §5.4).
 pub mod place;
+/// SE(2) poses, their composition, inverse, relative error and Jacobians (Eq 2.2, 5.2, 5.4–5.5,
+/// 5.8–5.9), and angle wrapping: the one implementation.
+pub mod se2;
 /// Stereo vision: rectification, block matching, depth (§1.1 Figure 2, §4.3.1, §4.3.3).
 pub mod stereo;
 /// Encoder-scaled monocular visual odometry fused with dead reckoning, and the VSLAM (§5.5–5.6).

@@ -12,7 +12,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::se2::{normalize_angle, Se2};
+use crate::se2::{normalize_angle, Se2};
 
 /// What an edge came from, for reporting (the solver treats both alike, except that robust
 /// kernels may be restricted to loop edges).

@@ -6,8 +6,8 @@
 use nalgebra::Matrix3;
 
 use super::edge::{Edge, EdgeKind};
-use super::se2::Se2;
 use super::GraphError;
+use crate::se2::Se2;
 
 /// A 2D pose graph.
 #[derive(Debug, Clone, PartialEq, Default)]

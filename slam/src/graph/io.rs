@@ -21,8 +21,8 @@ use nalgebra::Matrix3;
 
 use super::edge::Edge;
 use super::graph::{check_information, PoseGraph};
-use super::se2::Se2;
 use super::GraphError;
+use crate::se2::Se2;
 
 /// Which text dialect to accept.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -31,16 +31,15 @@ pub mod graph;
 pub mod io;
 pub mod options;
 pub mod robust;
-pub mod se2;
 pub mod solver;
 
+pub use crate::se2::{normalize_angle, Se2};
 pub use checks::dense_normal_equations;
 pub use edge::{Edge, EdgeKind};
 pub use graph::{EdgeCounts, PoseGraph};
 pub use io::{parse_graph, read_graph_file, write_g2o, write_toro, Format, ParsedGraph};
 pub use options::{Method, SolveReport, SolverOptions};
 pub use robust::RobustKernel;
-pub use se2::{normalize_angle, Se2};
 pub use solver::{optimize, Solver};
 
 /// Errors of the pose-graph module.

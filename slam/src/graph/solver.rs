@@ -43,8 +43,8 @@ use super::graph::PoseGraph;
 use super::options::check_options;
 pub use super::options::{Method, SolveReport, SolverOptions};
 use super::robust::RobustKernel;
-use super::se2::Se2;
 use super::GraphError;
+use crate::se2::Se2;
 
 /// Problems with at least this many unknowns use the supernodal Cholesky kernel.
 const SUPERNODAL_MIN_DIM: usize = 3000;

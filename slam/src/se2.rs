@@ -1,4 +1,4 @@
-//! SE(2) rigid-body poses `(x, y, θ)` — the nodes of the 2D pose graph (§5.6).
+//! SE(2) rigid-body poses `(x, y, θ)` — the nodes of the 2D pose graph (§5.6), the poses of the VO.
 //!
 //! A pose `w_T_b` maps body-frame points to the world frame: `p_w = R(θ) p_b + t`, with world x
 //! forward, y left, z up and θ measured counter-clockwise about z (radians). Composition `a ⊕ b`
