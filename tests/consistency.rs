@@ -12,7 +12,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 use slam::filter::mean_nees_bounds;
-use slam::vo::{between, fusion::wrap, Frame, Vslam, VslamConfig, WheelReading};
+use slam::se2::{between, wrap_angle};
+use slam::vo::{Frame, Vslam, VslamConfig, WheelReading};
 use twin::bridge::{slam_config, true_calibration};
 use twin::runner::report::truth_in_start_frame;
 use twin::runner::run_vslam_shared;
@@ -55,7 +56,7 @@ fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {
             });
             let truth = between(&t0, &t);
             let mut e = r.odometry - truth;
-            e.z = wrap(e.z);
+            e.z = wrap_angle(e.z);
             let nees = |e: &Vector3<f64>| {
                 r.odometry_cov
                     .try_inverse()
@@ -143,7 +144,7 @@ fn fused_ekf_nees_is_inside_the_95_percent_chi2_bounds() {
         }
         for (k, &(_, i)) in at.iter().enumerate() {
             let mut e = rec.estimate[i] - truth[i];
-            e.z = wrap(e.z);
+            e.z = wrap_angle(e.z);
             let info = rec.estimate_cov[i]
                 .try_inverse()
                 .expect("covariance invertible");

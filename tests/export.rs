@@ -66,7 +66,7 @@ fn exports_read_back_exactly() {
         assert!((b.translation.vector.y - tr.y_m).abs() < 1e-8);
         assert!(b.translation.vector.z.abs() < 1e-12);
         let yaw = b.rotation.euler_angles().2;
-        assert!(slam::vo::fusion::wrap(yaw - tr.theta_rad).abs() < 1e-8);
+        assert!(slam::se2::wrap_angle(yaw - tr.theta_rad).abs() < 1e-8);
         let composed = b * b_t_c;
         assert!((composed.translation.vector - c.translation.vector).norm() < 1e-8);
         assert!(composed.rotation.angle_to(&c.rotation) < 1e-8);
@@ -100,7 +100,7 @@ fn exports_read_back_exactly() {
         assert_eq!(*t, twin::export::ns(f.tick.t_s));
         assert!((v[0] - f.tick.truth.x_m).abs() < 1e-8 && (v[1] - f.tick.truth.y_m).abs() < 1e-8);
         let yaw = 2.0 * v[6].atan2(v[3]);
-        assert!(slam::vo::fusion::wrap(yaw - f.tick.truth.theta_rad).abs() < 1e-8);
+        assert!(slam::se2::wrap_angle(yaw - f.tick.truth.theta_rad).abs() < 1e-8);
     }
     // KITTI: relative camera poses exactly (shortest round-trip formatting).
     let kp = kitti::read_poses(&out.join("kitti/poses.txt")).expect("kitti");

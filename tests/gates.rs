@@ -143,8 +143,8 @@ fn planar_wall_rotation_error_per_keyframe_pair() {
             .collect();
         let mut errs = Vec::new();
         for w in kf.windows(2) {
-            let dt = slam::vo::fusion::wrap(truth[w[1]].z - truth[w[0]].z);
-            let dv = slam::vo::fusion::wrap(rec.vo[w[1]].z - rec.vo[w[0]].z);
+            let dt = slam::se2::wrap_angle(truth[w[1]].z - truth[w[0]].z);
+            let dv = slam::se2::wrap_angle(rec.vo[w[1]].z - rec.vo[w[0]].z);
             errs.push((dv - dt).abs().to_degrees());
         }
         let rep = report(&rec, 10);

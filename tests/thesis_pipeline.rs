@@ -8,7 +8,7 @@ use std::sync::OnceLock;
 
 use nalgebra::{Matrix3, Vector3};
 use slam::graph::{EdgeKind, Method, RobustKernel};
-use slam::vo::system::{between, compose_with_jacobians};
+use slam::se2::{between, compose_with_jacobians};
 use twin::bridge::{thesis_config, true_calibration};
 use twin::runner::estimator::{OdometryEstimator, VslamEstimator};
 use twin::runner::report::{ate_rmse, report, truth_in_start_frame, RunReport};

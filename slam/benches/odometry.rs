@@ -2,7 +2,8 @@
 //! keyframe clone reset).
 
 use nalgebra::{Matrix3, Vector3};
-use slam::odometry::{DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::odometry::{DeadReckoning, DiffDriveModel, RobotGeometry, WheelReading};
+use slam::se2::Se2;
 use slam::vo::fusion::HeadingFusion;
 
 fn main() {
@@ -20,7 +21,7 @@ fn fusion() -> (HeadingFusion, DiffDriveModel) {
 
 #[divan::bench]
 fn dead_reckoning_update(b: divan::Bencher) {
-    let mut dr = DeadReckoning::new(RobotGeometry::default(), 1.144, Pose2::default()).unwrap();
+    let mut dr = DeadReckoning::new(RobotGeometry::default(), 1.144, Se2::default()).unwrap();
     let r = WheelReading::new(0.1, 19.5, 20.5);
     b.bench_local(|| dr.update(divan::black_box(&r)).unwrap());
 }

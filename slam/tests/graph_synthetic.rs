@@ -111,7 +111,7 @@ fn worst_pose_difference(a: &[Se2], b: &[Se2]) -> f64 {
             (a.x - b.x)
                 .abs()
                 .max((a.y - b.y).abs())
-                .max(slam::graph::normalize_angle(a.theta - b.theta).abs())
+                .max(slam::se2::wrap_angle(a.theta - b.theta).abs())
         })
         .fold(0.0, f64::max)
 }
@@ -286,7 +286,7 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
         worst = worst
             .max((p1.x - p0.x - dx[base]).abs())
             .max((p1.y - p0.y - dx[base + 1]).abs())
-            .max(slam::graph::normalize_angle(p1.theta - p0.theta - dx[base + 2]).abs());
+            .max(slam::se2::wrap_angle(p1.theta - p0.theta - dx[base + 2]).abs());
     }
     println!("sparse vs dense GN step: {worst:.2e}");
     assert!(worst < 1e-9, "sparse step differs from dense by {worst:e}");

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use slam::filter::{mean_nees_bounds, numerical_jacobian, ExtendedKalmanFilter, KalmanFilter};
-use slam::odometry::wrap_angle;
+use slam::se2::wrap_angle;
 
 /// Discrete white-noise-acceleration (constant-velocity) model with period `t` (s) and
 /// acceleration noise `sa`: transition F, noise gain g, Q = g gᵀ σ_a², position measurement H.

@@ -8,14 +8,18 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use slam::filter::numerical_jacobian;
-use slam::odometry::{
-    wrap_angle, DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading,
-};
+use slam::odometry::{DeadReckoning, DiffDriveModel, RobotGeometry, WheelReading};
+use slam::se2::{wrap_angle, Se2};
 use slam::vo::fusion::HeadingFusion;
 use slam::SlamError;
 use std::f64::consts::FRAC_PI_2;
 
 const SIGMA_RPM: f64 = 1.144;
+
+/// The pose of a state vector, heading wrapped.
+fn pose(v: &Vector3<f64>) -> Se2 {
+    Se2::new(v.x, v.y, v.z)
+}
 const SIGMA_VO: f64 = 0.005;
 const DT: f64 = 0.1;
 /// Shortest keyframe-to-current baseline for a direction update (m).
@@ -80,9 +84,9 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
     let noisy = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let vo = Normal::new(0.0, SIGMA_VO).unwrap();
-    let mut dr = DeadReckoning::new(g, SIGMA_RPM, Pose2::default()).unwrap();
+    let mut dr = DeadReckoning::new(g, SIGMA_RPM, Se2::default()).unwrap();
     let mut fu = filter(gate_probability);
-    let mut truth = Pose2::default().to_vector();
+    let mut truth = Vector3::zeros();
     let mut truth_kf = truth;
     let (mut injected, mut rej_out, mut rej_in) = (0, 0, 0);
     for (i, rd) in truth_r.iter().enumerate() {
@@ -121,9 +125,9 @@ fn run(seed: u64, gate_probability: Option<f64>, use_direction: bool) -> RunStat
             truth_kf = truth;
         }
     }
-    let t = Pose2::from_vector(&truth);
+    let t = pose(&truth);
     let ed = dr.pose().error_to(&t);
-    let ef = Pose2::from_vector(&fu.pose()).error_to(&t);
+    let ef = pose(&fu.pose()).error_to(&t);
     RunStats {
         dr_heading_sq: ed[2] * ed[2],
         fu_heading_sq: ef[2] * ef[2],
@@ -242,7 +246,7 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
     let noisy = DiffDriveModel::new(g, SIGMA_RPM).unwrap();
     let r = SIGMA_VO * SIGMA_VO;
     let mut fu = filter(Some(0.99));
-    let mut truth = Pose2::default().to_vector();
+    let mut truth = Vector3::zeros();
     let mut kf = truth;
     for (i, rd) in square(&g, 1).iter().enumerate() {
         truth = DiffDriveModel::apply(&truth, &m.increment(rd));
@@ -254,7 +258,7 @@ fn exact_measurements_keep_the_truth_and_bad_input_errors() {
             kf = truth;
         }
     }
-    let e = Pose2::from_vector(&fu.pose()).error_to(&Pose2::from_vector(&truth));
+    let e = pose(&fu.pose()).error_to(&pose(&truth));
     assert!(e.abs().max() < 1e-12, "{e}");
     assert!((fu.gate_chi2() - 6.634896601).abs() < 1e-6);
     // Bad input: flagged or a typed error, the state unchanged.
@@ -298,7 +302,7 @@ fn naive_absolute_heading_update_is_overconfident_cloning_is_not() {
         let mut fu = filter(None);
         let mut naive =
             ExtendedKalmanFilter::<3>::new(nalgebra::Vector3::zeros(), Matrix3::zeros()).unwrap();
-        let mut truth = Pose2::default().to_vector();
+        let mut truth = Vector3::zeros();
         let mut truth_kf = truth;
         let mut naive_kf_theta = 0.0;
         for (i, rd) in truth_r.iter().enumerate() {

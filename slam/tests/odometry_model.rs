@@ -4,7 +4,8 @@
 use nalgebra::{Matrix3, Vector2, Vector3};
 use slam::filter::numerical_jacobian;
 use slam::odometry::model::{cosc, cosc_deriv, sinc, sinc_deriv, BodyIncrement, SMALL_ANGLE};
-use slam::odometry::{DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::odometry::{DeadReckoning, DiffDriveModel, RobotGeometry, WheelReading};
+use slam::se2::Se2;
 use std::f64::consts::PI;
 
 fn model() -> DiffDriveModel {
@@ -172,7 +173,7 @@ fn covariance_propagation_formula_and_straight_line_closed_form() {
     // Σ_j (Δs · j)²·σ_Δθ² + (Δs/2)²... checked against explicit J P Jᵀ + J_i Q J_iᵀ sums.
     let g = RobotGeometry::default();
     let sigma = 1.144;
-    let mut dr = DeadReckoning::new(g, sigma, Pose2::default()).unwrap();
+    let mut dr = DeadReckoning::new(g, sigma, Se2::default()).unwrap();
     let n = 100;
     let rd = WheelReading::new(0.1, 20.0, 20.0);
     for _ in 0..n {
@@ -199,19 +200,16 @@ fn covariance_propagation_formula_and_straight_line_closed_form() {
 
 #[test]
 fn bad_input_is_rejected_without_changing_state() {
-    let mut dr = DeadReckoning::new(RobotGeometry::default(), 1.0, Pose2::default()).unwrap();
+    let mut dr = DeadReckoning::new(RobotGeometry::default(), 1.0, Se2::default()).unwrap();
     dr.update(&WheelReading::new(0.1, 20.0, 20.0)).unwrap();
     let before = dr.clone();
     assert!(dr.update(&WheelReading::new(0.1, f64::NAN, 1.0)).is_err());
     assert!(dr.update(&WheelReading::new(-0.1, 1.0, 1.0)).is_err());
     assert_eq!(dr, before);
-    assert!(DeadReckoning::new(RobotGeometry::default(), -1.0, Pose2::default()).is_err());
+    assert!(DeadReckoning::new(RobotGeometry::default(), -1.0, Se2::default()).is_err());
     let bad_cov = Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0);
-    assert!(DeadReckoning::with_covariance(
-        RobotGeometry::default(),
-        1.0,
-        Pose2::default(),
-        bad_cov
-    )
-    .is_err());
+    assert!(
+        DeadReckoning::with_covariance(RobotGeometry::default(), 1.0, Se2::default(), bad_cov)
+            .is_err()
+    );
 }

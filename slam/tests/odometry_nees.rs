@@ -4,11 +4,13 @@
 //! two-sided 95 % bounds `χ²_{3N}(0.025)/N … χ²_{3N}(0.975)/N` (exact χ² quantiles from
 //! `slam::filter::chi2`, cross-checked against Wilson–Hilferty).
 
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use slam::filter::{chi2_quantile_wilson_hilferty, mean_nees_bounds};
-use slam::odometry::{DeadReckoning, DiffDriveModel, Pose2, RobotGeometry, WheelReading};
+use slam::odometry::{DeadReckoning, DiffDriveModel, RobotGeometry, WheelReading};
+use slam::se2::Se2;
 use std::f64::consts::FRAC_PI_2;
 
 const SIGMA_RPM: f64 = 1.144;
@@ -45,13 +47,13 @@ fn thesis_square(g: &RobotGeometry) -> (Vec<WheelReading>, Vec<usize>) {
 }
 
 /// Average NEES at each mark over `RUNS` runs, with the filter assuming `assumed_sigma`.
-fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Pose2) {
+fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Se2) {
     let g = RobotGeometry::default();
     let (truth_r, marks) = thesis_square(&g);
     // Ground truth: the exact arc update of the true readings (exact for constant speeds).
     let m = DiffDriveModel::new(g, 0.0).unwrap();
     let mut truth = Vec::with_capacity(truth_r.len() + 1);
-    let mut s = Pose2::default().to_vector();
+    let mut s = Vector3::zeros();
     truth.push(s);
     for rd in &truth_r {
         s = DiffDriveModel::apply(&s, &m.increment(rd));
@@ -61,7 +63,7 @@ fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Pose2) {
     let noise = Normal::new(0.0, SIGMA_RPM).unwrap();
     let mut sums = vec![0.0; marks.len()];
     for _ in 0..RUNS {
-        let mut dr = DeadReckoning::new(g, assumed_sigma, Pose2::default()).unwrap();
+        let mut dr = DeadReckoning::new(g, assumed_sigma, Se2::default()).unwrap();
         let mut mi = 0;
         for (i, rd) in truth_r.iter().enumerate() {
             let meas = WheelReading::new(
@@ -71,14 +73,15 @@ fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Pose2) {
             );
             let (pose, cov) = dr.update(&meas).unwrap();
             if mi < marks.len() && i + 1 == marks[mi] {
-                let e = pose.error_to(&Pose2::from_vector(&truth[i + 1]));
+                let e = pose.error_to(&Se2::new(truth[i + 1].x, truth[i + 1].y, truth[i + 1].z));
                 let chol = cov.cholesky().expect("covariance positive definite");
                 sums[mi] += e.dot(&chol.solve(&e));
                 mi += 1;
             }
         }
     }
-    let end = Pose2::from_vector(truth.last().unwrap());
+    let end = truth.last().unwrap();
+    let end = Se2::new(end.x, end.y, end.z);
     (sums.iter().map(|s| s / RUNS as f64).collect(), marks, end)
 }
 
@@ -86,7 +89,7 @@ fn monte_carlo(assumed_sigma: f64, seed: u64) -> (Vec<f64>, Vec<usize>, Pose2) {
 fn dead_reckoning_nees_within_95_percent_chi2_bounds() {
     let (nees, marks, end) = monte_carlo(SIGMA_RPM, 20261213);
     // The square closes on itself (exact ground truth).
-    assert!(end.x_m.abs() < 1e-9 && end.y_m.abs() < 1e-9 && end.theta_rad.abs() < 1e-9);
+    assert!(end.x.abs() < 1e-9 && end.y.abs() < 1e-9 && end.theta.abs() < 1e-9);
     let (lo, hi) = mean_nees_bounds(3, RUNS, 0.95).unwrap();
     let wh_lo = chi2_quantile_wilson_hilferty(0.025, 3 * RUNS).unwrap() / RUNS as f64;
     let wh_hi = chi2_quantile_wilson_hilferty(0.975, 3 * RUNS).unwrap() / RUNS as f64;

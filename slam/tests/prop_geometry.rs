@@ -16,8 +16,7 @@ use proptest::prelude::*;
 use slam::geometry::{
     ransac_essential, ransac_fundamental, ransac_homography, recover_pose, sampson_sq, RansacConfig,
 };
-use slam::graph::{normalize_angle, Se2};
-use slam::vo::se2::{compose_with_jacobians, invert_with_jacobian};
+use slam::se2::{compose_with_jacobians, invert_with_jacobian, wrap_angle, Se2};
 
 fn pose() -> impl Strategy<Value = (f64, f64, f64)> {
     (-50.0f64..50.0, -50.0f64..50.0, -3.2f64..3.2)
@@ -26,7 +25,7 @@ fn pose() -> impl Strategy<Value = (f64, f64, f64)> {
 fn close(a: &Se2, b: &Se2, tol: f64) -> bool {
     (a.x - b.x).abs() <= tol
         && (a.y - b.y).abs() <= tol
-        && normalize_angle(a.theta - b.theta).abs() <= tol
+        && wrap_angle(a.theta - b.theta).abs() <= tol
 }
 
 #[test]
@@ -68,7 +67,7 @@ fn numeric_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, x: &Vector3<f64>)
         d[k] = h;
         let (p, m) = (f(&(x + d)), f(&(x - d)));
         let mut col = (p - m) / (2.0 * h);
-        col.z = normalize_angle(p.z - m.z) / (2.0 * h);
+        col.z = wrap_angle(p.z - m.z) / (2.0 * h);
         j.set_column(k, &col);
     }
     j

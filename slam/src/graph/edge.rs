@@ -1,9 +1,10 @@
-//! Pose-graph edges: the error function of Eq 5.2 and its analytic Jacobians (Eq 5.8–5.9).
+//! Pose-graph edges: the error function of Eq 5.2 and its analytic Jacobians (Eq 5.8–5.9), both
+//! computed by [`crate::se2`].
 //!
 //! An edge i → j carries a measurement `z_ij = (t_ij, θ_ij)` of pose j seen from pose i and its
 //! 3×3 information matrix Ω (inverse covariance, x–y–θ order). The error is
 //!
-//! `e_ij = [ R_ijᵀ (R_iᵀ (t_j − t_i) − t_ij) ;  normalize(θ_j − θ_i − θ_ij) ]`   (Eq 5.2)
+//! `e_ij = [ R_ijᵀ (R_iᵀ (t_j − t_i) − t_ij) ;  wrap(θ_j − θ_i − θ_ij) ]`   (Eq 5.2)
 //!
 //! and, with the state parametrized additively as `(x, y, θ)` per pose,
 //!
@@ -12,7 +13,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::se2::{normalize_angle, Se2};
+use crate::se2::{relative_error, relative_error_with_jacobians, Se2};
 
 /// What an edge came from, for reporting (the solver treats both alike, except that robust
 /// kernels may be restricted to loop edges).
@@ -60,19 +61,7 @@ impl Edge {
     /// The error `e_ij` of Eq 5.2 for poses `pi` (node i) and `pj` (node j).
     #[inline]
     pub fn error(&self, pi: &Se2, pj: &Se2) -> Vector3<f64> {
-        let z = &self.measurement;
-        // R_iᵀ (t_j − t_i) − t_ij
-        let (ci, si) = pi.cos_sin();
-        let dx = pj.x - pi.x;
-        let dy = pj.y - pi.y;
-        let lx = ci * dx + si * dy - z.x;
-        let ly = -si * dx + ci * dy - z.y;
-        let (cz, sz) = z.cos_sin();
-        Vector3::new(
-            cz * lx + sz * ly,
-            -sz * lx + cz * ly,
-            normalize_angle(pj.theta - pi.theta - z.theta),
-        )
+        relative_error(&self.measurement, pi, pj)
     }
 
     /// The squared Mahalanobis error `eᵀ Ω e` of this edge.
@@ -85,28 +74,7 @@ impl Edge {
     /// The error and the Jacobians `(e, A_ij, B_ij)` of Eq 5.2, 5.8 and 5.9.
     #[inline]
     pub fn linearize(&self, pi: &Se2, pj: &Se2) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
-        let z = &self.measurement;
-        let (ci, si) = pi.cos_sin();
-        let (cz, sz) = z.cos_sin();
-        let dx = pj.x - pi.x;
-        let dy = pj.y - pi.y;
-        let lx = ci * dx + si * dy - z.x;
-        let ly = -si * dx + ci * dy - z.y;
-        let e = Vector3::new(
-            cz * lx + sz * ly,
-            -sz * lx + cz * ly,
-            normalize_angle(pj.theta - pi.theta - z.theta),
-        );
-        // M = R_ijᵀ R_iᵀ = R(θ_i + θ_ij)ᵀ.
-        let (cm, sm) = ((pi.theta + z.theta).cos(), (pi.theta + z.theta).sin());
-        // ∂R_iᵀ/∂θ_i (t_j − t_i) = [−s c; −c −s] d, then rotated by R_ijᵀ.
-        let gx = -si * dx + ci * dy;
-        let gy = -ci * dx - si * dy;
-        let dtx = cz * gx + sz * gy;
-        let dty = -sz * gx + cz * gy;
-        let a = Matrix3::new(-cm, -sm, dtx, sm, -cm, dty, 0.0, 0.0, -1.0);
-        let b = Matrix3::new(cm, sm, 0.0, -sm, cm, 0.0, 0.0, 0.0, 1.0);
-        (e, a, b)
+        relative_error_with_jacobians(&self.measurement, pi, pj)
     }
 }
 

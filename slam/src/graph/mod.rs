@@ -33,7 +33,8 @@ pub mod options;
 pub mod robust;
 pub mod solver;
 
-pub use crate::se2::{normalize_angle, Se2};
+/// The graph's node type, re-exported so that graph users need one import path.
+pub use crate::se2::Se2;
 pub use checks::dense_normal_equations;
 pub use edge::{Edge, EdgeKind};
 pub use graph::{EdgeCounts, PoseGraph};

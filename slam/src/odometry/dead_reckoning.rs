@@ -6,8 +6,8 @@
 
 use super::encoder::{RobotGeometry, WheelReading};
 use super::model::DiffDriveModel;
-use super::pose::Pose2;
 use crate::error::SlamError;
+use crate::se2::Se2;
 use nalgebra::{Matrix3, Vector3};
 
 /// Dead-reckoning integrator: pose, covariance and path length.
@@ -22,7 +22,7 @@ pub struct DeadReckoning {
 
 impl DeadReckoning {
     /// Starts at `initial` with zero covariance (the initial pose defines the map frame).
-    pub fn new(geometry: RobotGeometry, sigma_rpm: f64, initial: Pose2) -> Result<Self, SlamError> {
+    pub fn new(geometry: RobotGeometry, sigma_rpm: f64, initial: Se2) -> Result<Self, SlamError> {
         Self::with_covariance(geometry, sigma_rpm, initial, Matrix3::zeros())
     }
 
@@ -30,7 +30,7 @@ impl DeadReckoning {
     pub fn with_covariance(
         geometry: RobotGeometry,
         sigma_rpm: f64,
-        initial: Pose2,
+        initial: Se2,
         initial_cov: Matrix3<f64>,
     ) -> Result<Self, SlamError> {
         let model = DiffDriveModel::new(geometry, sigma_rpm)?;
@@ -56,7 +56,7 @@ impl DeadReckoning {
         }
         Ok(Self {
             model,
-            state: initial.to_vector(),
+            state: initial.into(),
             cov: initial_cov,
             path_length_m: 0.0,
             elapsed_s: 0.0,
@@ -65,7 +65,7 @@ impl DeadReckoning {
 
     /// Integrates one reading; returns the new pose and its covariance. On error the state is
     /// unchanged.
-    pub fn update(&mut self, reading: &WheelReading) -> Result<(Pose2, Matrix3<f64>), SlamError> {
+    pub fn update(&mut self, reading: &WheelReading) -> Result<(Se2, Matrix3<f64>), SlamError> {
         let (x, p) = self.model.propagate(&self.state, &self.cov, reading)?;
         self.state = x;
         self.cov = p;
@@ -75,8 +75,8 @@ impl DeadReckoning {
     }
 
     /// Current pose.
-    pub fn pose(&self) -> Pose2 {
-        Pose2::from_vector(&self.state)
+    pub fn pose(&self) -> Se2 {
+        Se2::new(self.state.x, self.state.y, self.state.z)
     }
 
     /// Current pose covariance over `(x, y, θ)` (m², m·rad, rad²).

@@ -5,16 +5,14 @@
 //! ([`model`], [`dead_reckoning`]) and covariance ellipses for plotting ([`ellipse`]).
 //!
 //! Frames: world x forward, y left, z up; the robot body frame has x forward, y left, and the
-//! heading θ is measured counter-clockwise from world x. Poses are SE(2) `(x_m, y_m, theta_rad)`.
+//! heading θ is measured counter-clockwise from world x. Poses are SE(2) ([`crate::se2::Se2`], metres and radians).
 
 pub mod dead_reckoning;
 pub mod ellipse;
 pub mod encoder;
 pub mod model;
-pub mod pose;
 
 pub use dead_reckoning::DeadReckoning;
 pub use ellipse::{covariance_ellipse, Ellipse, CHI2_2DOF_95};
 pub use encoder::{rpm_to_rad_s, RobotGeometry, WheelReading};
 pub use model::{BodyIncrement, DiffDriveModel};
-pub use pose::{wrap_angle, Pose2};

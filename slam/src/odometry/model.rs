@@ -28,6 +28,7 @@
 
 use super::encoder::{RobotGeometry, WheelReading};
 use crate::error::SlamError;
+use crate::se2;
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, Vector3};
 
 /// Below this |a| the Taylor series (through a⁸) are used for sinc, cosc and their
@@ -101,6 +102,11 @@ impl BodyIncrement {
         }
     }
 
+    /// The increment as the body-frame pose vector `u = (v_x, v_y, Δθ)`.
+    pub fn as_vector(&self) -> Vector3<f64> {
+        Vector3::new(self.dx_m, self.dy_m, self.dtheta_rad)
+    }
+
     /// `∂(v_x, v_y, Δθ)/∂(Δs, Δθ)`.
     pub fn jacobian_arc(&self) -> Matrix3x2<f64> {
         let a = self.dtheta_rad;
@@ -164,36 +170,19 @@ impl DiffDriveModel {
         g * g.transpose() * (self.sigma_rpm * self.sigma_rpm)
     }
 
-    /// Applies a body increment to a state `(x, y, θ)` (Eq 2.2 in the start frame).
+    /// Applies a body increment to a state `(x, y, θ)` (Eq 2.2 in the start frame): `state ⊕ u`.
     pub fn apply(state: &Vector3<f64>, inc: &BodyIncrement) -> Vector3<f64> {
-        let (s, c) = state[2].sin_cos();
-        Vector3::new(
-            state[0] + inc.dx_m * c - inc.dy_m * s,
-            state[1] + inc.dx_m * s + inc.dy_m * c,
-            super::pose::wrap_angle(state[2] + inc.dtheta_rad),
-        )
+        se2::compose(state, &inc.as_vector())
     }
 
     /// `J_s = ∂f/∂(x, y, θ)` (Eq 5.4).
     pub fn jacobian_state(state: &Vector3<f64>, inc: &BodyIncrement) -> Matrix3<f64> {
-        let (s, c) = state[2].sin_cos();
-        Matrix3::new(
-            1.0,
-            0.0,
-            -inc.dx_m * s - inc.dy_m * c,
-            0.0,
-            1.0,
-            inc.dx_m * c - inc.dy_m * s,
-            0.0,
-            0.0,
-            1.0,
-        )
+        se2::jacobian_compose_pose(state, &inc.as_vector())
     }
 
     /// `J_i = ∂f/∂(v_x, v_y, Δθ)` = Rot(θ) (Eq 5.5).
     pub fn jacobian_input(state: &Vector3<f64>) -> Matrix3<f64> {
-        let (s, c) = state[2].sin_cos();
-        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        se2::jacobian_compose_increment(state)
     }
 
     /// `∂f/∂(rpm_l, rpm_r)` = `J_i G`.

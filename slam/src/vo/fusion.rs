@@ -27,17 +27,14 @@
 //! directly or as a probability, [`HeadingFusion::with_gate_probability`]) are rejected and leave
 //! the state unchanged; updates use the Joseph form.
 
-use super::system::compose_with_jacobians;
 use crate::error::SlamError;
 use crate::filter::chi2_quantile;
 use crate::odometry::{DiffDriveModel, WheelReading};
+use crate::se2::{compose_with_jacobians, wrap_angle};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type M6 = SMatrix<f64, 6, 6>;
 type V6 = SVector<f64, 6>;
-
-/// Wraps an angle to (−π, π] (the one implementation, [`crate::odometry::wrap_angle`]).
-pub use crate::odometry::wrap_angle as wrap;
 
 /// The clone-augmented EKF.
 #[derive(Debug, Clone)]
@@ -131,7 +128,7 @@ impl HeadingFusion {
     ) -> Result<(), SlamError> {
         reading.validate()?;
         let inc = model.increment(reading);
-        let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+        let u = inc.as_vector();
         self.predict(u, &model.body_noise(reading));
         Ok(())
     }
@@ -139,7 +136,7 @@ impl HeadingFusion {
     /// Visual update with the measured heading change since the last keyframe (variance `r`).
     pub fn update_heading_change(&mut self, dtheta_rad: f64, r: f64) -> UpdateOutcome {
         let (predicted, h) = Self::heading_change_model(&self.x);
-        self.scalar_update(wrap(dtheta_rad - predicted), &h, r)
+        self.scalar_update(wrap_angle(dtheta_rad - predicted), &h, r)
     }
 
     /// Visual update with the translation direction since the last keyframe: `bearing_rad` is the
@@ -171,7 +168,7 @@ impl HeadingFusion {
         let (predicted, h) = Self::direction_model(&self.x).ok_or(SlamError::Degenerate(
             "zero baseline for a direction update",
         ))?;
-        Ok(self.scalar_update(wrap(bearing_rad - predicted), &h, r))
+        Ok(self.scalar_update(wrap_angle(bearing_rad - predicted), &h, r))
     }
 
     /// The heading-change measurement at a state `[p; p_k]`: the prediction `θ − θ_k` (unwrapped;
@@ -211,7 +208,7 @@ impl HeadingFusion {
         }
         let k = ph / s;
         self.x += k * innovation;
-        self.x[2] = wrap(self.x[2]);
+        self.x[2] = wrap_angle(self.x[2]);
         // Joseph form keeps P symmetric positive semi-definite.
         let ikh = M6::identity() - k * h.transpose();
         self.p = ikh * self.p * ikh.transpose() + k * k.transpose() * r;

@@ -10,8 +10,7 @@ pub mod loop_ba;
 pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
-pub mod se2;
 pub mod stereo_scale;
 pub mod system;
 
-pub use system::{between, compose, Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};
+pub use system::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

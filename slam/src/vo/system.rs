@@ -25,15 +25,15 @@ use nalgebra::{Matrix3, Vector3};
 pub use super::config::VslamConfig;
 pub use super::frame::{Frame, FrameResult, Status};
 use super::frontend::KeyframeFeatures;
-use super::fusion::{wrap, HeadingFusion};
+use super::fusion::HeadingFusion;
 use super::loops::{LoopCloser, LoopEvent, Rejections};
-pub use super::se2::{between, compose, compose_with_jacobians, invert_with_jacobian};
 use super::stereo_scale::{ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::image::GrayImage;
 pub use crate::odometry::WheelReading;
 use crate::odometry::{DiffDriveModel, RobotGeometry};
+use crate::se2::{between, compose, wrap_angle};
 
 /// The VSLAM system.
 pub struct Vslam {
@@ -259,7 +259,7 @@ impl Vslam {
             })
             .map(|w| {
                 let inc = self.model.increment(w);
-                let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+                let u = inc.as_vector();
                 (u, self.model.body_noise(w))
             })
     }
@@ -268,7 +268,7 @@ impl Vslam {
     /// `stride`-th frame, or once the odometry heading has turned `max_keyframe_rotation_deg`
     /// since the last keyframe attempt.
     fn keyframe_due(&self, odometry_heading: f64) -> bool {
-        let turned = wrap(odometry_heading - self.attempt_heading)
+        let turned = wrap_angle(odometry_heading - self.attempt_heading)
             .abs()
             .to_degrees();
         self.frame_index.is_multiple_of(self.cfg.stride as u64)

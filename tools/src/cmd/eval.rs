@@ -104,7 +104,7 @@ fn plot(path: &std::path::Path, name: &str, a: &Aligned) -> Result<()> {
     let t0 = truth.first().copied().unwrap_or_default();
     let est = planar(&a.estimate)?
         .iter()
-        .map(|e| slam::vo::between(&t0, e))
+        .map(|e| slam::se2::between(&t0, e))
         .collect();
     let rec = crate::runner::RunRecord {
         scenario: name.to_uppercase(),

@@ -135,7 +135,7 @@ pub fn print_keyframes(rec: &RunRecord) {
     );
     for (i, r) in rec.results.iter().enumerate().filter(|(_, r)| r.keyframe) {
         let e = r.pose - truth[i];
-        let dth = slam::vo::fusion::wrap(e.z).to_degrees();
+        let dth = slam::se2::wrap_angle(e.z).to_degrees();
         let loop_note = r
             .loop_closed
             .map(|l| format!(" LOOP {}→{}", l.match_kf, l.query_kf))

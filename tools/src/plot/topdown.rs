@@ -16,7 +16,7 @@ use plotters::prelude::*;
 use super::{font, number, text, HPos, Panel, Picture, Rect, Ticked, VPos};
 use crate::runner::report::{ate_rmse, truth_in_start_frame};
 use crate::runner::RunRecord;
-use slam::vo::between;
+use slam::se2::between;
 
 const TRUTH: RGBColor = RGBColor(20, 20, 20);
 const ODOM: RGBColor = RGBColor(31, 100, 220);

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::RunRecord;
-use slam::vo::between;
+use slam::se2::between;
 
 /// The metrics of one run (the `twin run --json` object).
 #[derive(Debug, Clone, Serialize, PartialEq)]

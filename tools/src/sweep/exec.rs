@@ -121,8 +121,8 @@ fn vo_rotation_error(rec: &crate::runner::RunRecord) -> f64 {
     let errs: Vec<f64> = kf
         .windows(2)
         .map(|w| {
-            let dt = slam::vo::fusion::wrap(truth[w[1]].z - truth[w[0]].z);
-            let dv = slam::vo::fusion::wrap(rec.vo[w[1]].z - rec.vo[w[0]].z);
+            let dt = slam::se2::wrap_angle(truth[w[1]].z - truth[w[0]].z);
+            let dv = slam::se2::wrap_angle(rec.vo[w[1]].z - rec.vo[w[0]].z);
             (dv - dt).abs().to_degrees()
         })
         .collect();

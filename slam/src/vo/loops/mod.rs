@@ -39,10 +39,10 @@ use nalgebra::{Matrix3, Vector3};
 use super::extrinsics::CameraMount;
 use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
-use super::system::{between, compose_with_jacobians, invert_with_jacobian};
 use crate::camera::Calibration;
-use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Se2};
+use crate::graph::{optimize, Edge, EdgeKind, PoseGraph};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
+use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
 
 /// A verified loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -275,7 +275,7 @@ impl LoopCloser {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vo::system::compose;
+    use crate::se2::compose;
 
     #[test]
     fn compounding_jacobians_match_finite_differences() {

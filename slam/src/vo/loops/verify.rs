@@ -6,13 +6,12 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use super::LoopCloser;
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
+use crate::se2::{between, wrap_angle};
 use crate::vo::extrinsics::CameraMount;
 use crate::vo::frontend::{relative_motion, FrontendConfig};
-use crate::vo::fusion::wrap;
 use crate::vo::landmarks::{depth_sigma, triangulate_pairs, Landmark};
 use crate::vo::loop_ba::{refine_window, PartnerPrior, WindowPoint};
 use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
-use crate::vo::system::between;
 
 impl LoopCloser {
     /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
@@ -163,7 +162,7 @@ impl LoopCloser {
             fit.covariance_with_model_error(cfg.model_error_px / cal.fx),
         );
         let dist = z.xy().norm();
-        if dist > cfg.max_distance_m || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg {
+        if dist > cfg.max_distance_m || wrap_angle(z.z).abs().to_degrees() > cfg.max_angle_deg {
             self.rejections.not_revisit += 1;
             return None;
         }
@@ -171,7 +170,7 @@ impl LoopCloser {
         let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
         let pred = between(&self.nodes[i], &self.nodes[j]);
         let mut e = z - pred;
-        e.z = wrap(e.z);
+        e.z = wrap_angle(e.z);
         let s_tot = self.chain_covariance(i, j) + cov_z;
         let d2 = s_tot
             .try_inverse()

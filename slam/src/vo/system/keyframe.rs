@@ -10,13 +10,13 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::{PendingPairs, Vslam};
 use crate::image::GrayImage;
+use crate::se2::{between, compose};
 use crate::vo::extrinsics::body_motion_from_camera;
 use crate::vo::frame::Status;
 use crate::vo::frontend::{extract, relative_motion, KeyframeFeatures, LostReason};
 use crate::vo::landmarks::pair_landmarks;
 use crate::vo::loops::{GraphOdometry, StepCovariance};
 use crate::vo::planar::refine_heading;
-use crate::vo::se2::{between, compose};
 use crate::vo::stereo_scale::{self, ScaleSource};
 
 impl Vslam {
@@ -250,8 +250,8 @@ mod tests {
 
     use crate::camera::Calibration;
     use crate::odometry::{DiffDriveModel, RobotGeometry, WheelReading};
+    use crate::se2::{compose, compose_with_jacobians};
     use crate::vo::loops::StepCovariance;
-    use crate::vo::se2::{compose, compose_with_jacobians};
     use crate::vo::{Frame, Vslam, VslamConfig};
 
     /// Drives `frames` frames of one 0.1 s encoder window each, with no image.
@@ -319,7 +319,7 @@ mod tests {
         let (mut pose, mut p) = (Vector3::zeros(), Matrix3::zeros());
         for w in &wheels {
             let inc = model.increment(w);
-            let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+            let u = inc.as_vector();
             let (next, js, ji) = compose_with_jacobians(&pose, &u);
             p = js * p * js.transpose() + ji * model.body_noise(w) * ji.transpose();
             pose = next;
