@@ -281,38 +281,5 @@ pub fn relative_error_with_jacobians(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wrap_angle_range() {
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
-        assert!((wrap_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((wrap_angle(-3.5 * PI) - 0.5 * PI).abs() < 1e-12);
-        assert!((wrap_angle(0.1 + 8.0 * PI) - 0.1).abs() < 1e-12);
-        for k in -50..50 {
-            let a = wrap_angle(k as f64 * 0.37);
-            assert!(a > -PI && a <= PI);
-        }
-    }
-
-    #[test]
-    fn group_laws() {
-        let a = Se2::new(1.0, -2.0, 0.7);
-        let b = Se2::new(-0.3, 0.5, -2.9);
-        let c = Se2::new(4.0, 1.5, 2.2);
-        let close = |p: Se2, q: Se2| {
-            (p.x - q.x).abs() < 1e-12
-                && (p.y - q.y).abs() < 1e-12
-                && wrap_angle(p.theta - q.theta).abs() < 1e-12
-        };
-        assert!(close(a.compose(&a.inverse()), Se2::identity()));
-        assert!(close(a.compose(&b).compose(&c), a.compose(&b.compose(&c))));
-        assert!(close(a.compose(&a.between(&b)), b));
-        assert!(close(a.between(&b), a.inverse().compose(&b)));
-        // A point mapped through a then a⁻¹ returns.
-        let p = a.inverse().transform_point(a.transform_point([0.3, -1.1]));
-        assert!((p[0] - 0.3).abs() < 1e-12 && (p[1] + 1.1).abs() < 1e-12);
-    }
-}
+#[path = "se2_tests.rs"]
+mod tests;

@@ -4,10 +4,11 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SVector, Vector1, Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use slam::filter::numerical_jacobian;
 use slam::graph::{
     dense_normal_equations, optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, Solver,
     SolverOptions,
@@ -116,15 +117,6 @@ fn worst_pose_difference(a: &[Se2], b: &[Se2]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Adds `d` to coordinate `c` (0: x, 1: y, else θ) of a pose.
-fn bump(p: &mut Se2, c: usize, d: f64) {
-    match c {
-        0 => p.x += d,
-        1 => p.y += d,
-        _ => p.theta += d,
-    }
-}
-
 /// Default solver options with the robust kernel `robust`.
 fn robust_opts(robust: RobustKernel) -> SolverOptions {
     SolverOptions {
@@ -208,20 +200,27 @@ fn noisy_manhattan_recovers_truth_within_noise() {
     assert!((r_gn.chi2_final - r_lm.chi2_final).abs() < 1e-8 * r_lm.chi2_final);
 }
 
+/// Unknowns of the 60-pose graph of `normal_equations_match_finite_differences_…`.
+const N_STATE: usize = 180;
+
 /// Gradient of χ² by central differences over every pose coordinate.
 fn numeric_gradient(g: &PoseGraph) -> Vec<f64> {
-    let h = 1e-6;
-    let mut out = vec![0.0; 3 * g.poses.len()];
-    for k in 0..g.poses.len() {
-        for c in 0..3 {
-            let mut gp = g.clone();
-            let mut gm = g.clone();
-            bump(&mut gp.poses[k], c, h);
-            bump(&mut gm.poses[k], c, -h);
-            out[3 * k + c] = (gp.chi2() - gm.chi2()) / (2.0 * h);
+    assert_eq!(3 * g.poses.len(), N_STATE);
+    let x0 = SVector::<f64, N_STATE>::from_fn(|i, _| {
+        let p = g.poses[i / 3];
+        [p.x, p.y, p.theta][i % 3]
+    });
+    let chi2 = |x: &SVector<f64, N_STATE>| {
+        let mut q = g.clone();
+        for (k, p) in q.poses.iter_mut().enumerate() {
+            *p = Se2::from(Vector3::new(x[3 * k], x[3 * k + 1], x[3 * k + 2]));
         }
-    }
-    out
+        Vector1::new(q.chi2())
+    };
+    numerical_jacobian(chi2, &x0, 1e-6)
+        .iter()
+        .copied()
+        .collect()
 }
 
 #[test]
@@ -238,19 +237,19 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
     // H = Σ JᵀΩJ with J from central differences of the edge errors.
     let n = 3 * g.poses.len();
     let mut h_num = nalgebra::DMatrix::<f64>::zeros(n, n);
-    let d = 1e-6;
     for e in &g.edges {
+        let (pi, pj) = (g.poses[e.from], g.poses[e.to]);
+        let x0 = Vector6::new(pi.x, pi.y, pi.theta, pj.x, pj.y, pj.theta);
+        let error = |x: &Vector6<f64>| {
+            let pi = Se2::from(Vector3::new(x[0], x[1], x[2]));
+            e.error(&pi, &Se2::from(Vector3::new(x[3], x[4], x[5])))
+        };
+        let j_ij = numerical_jacobian(error, &x0, 1e-6);
         let mut j = nalgebra::DMatrix::<f64>::zeros(3, n);
-        for (node, off) in [(e.from, 3 * e.from), (e.to, 3 * e.to)] {
+        for (side, off) in [(0, 3 * e.from), (3, 3 * e.to)] {
             for c in 0..3 {
-                let mut pp = g.poses.clone();
-                let mut pm = g.poses.clone();
-                bump(&mut pp[node], c, d);
-                bump(&mut pm[node], c, -d);
-                let col =
-                    (e.error(&pp[e.from], &pp[e.to]) - e.error(&pm[e.from], &pm[e.to])) / (2.0 * d);
                 for r in 0..3 {
-                    j[(r, off + c)] = col[r];
+                    j[(r, off + c)] = j_ij[(r, side + c)];
                 }
             }
         }

@@ -13,6 +13,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use fuzz_common::{cases, run_target};
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use proptest::prelude::*;
+use slam::filter::{continuous_angle, numerical_jacobian};
 use slam::geometry::{
     ransac_essential, ransac_fundamental, ransac_homography, recover_pose, sampson_sq, RansacConfig,
 };
@@ -58,19 +59,9 @@ fn se2_group_laws() {
     });
 }
 
-/// Central differences of `f` at `x` (columns = ∂f/∂x_k), θ differences wrapped.
+/// Central differences of `f` at `x` (columns = ∂f/∂x_k), the heading made continuous.
 fn numeric_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, x: &Vector3<f64>) -> Matrix3<f64> {
-    let h = 1e-6;
-    let mut j = Matrix3::zeros();
-    for k in 0..3 {
-        let mut d = Vector3::zeros();
-        d[k] = h;
-        let (p, m) = (f(&(x + d)), f(&(x - d)));
-        let mut col = (p - m) / (2.0 * h);
-        col.z = wrap_angle(p.z - m.z) / (2.0 * h);
-        j.set_column(k, &col);
-    }
-    j
+    numerical_jacobian(continuous_angle(f, x, 2), x, 1e-6)
 }
 
 #[test]

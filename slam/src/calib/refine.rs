@@ -259,6 +259,8 @@ fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::filter::numerical_jacobian;
+    use nalgebra::SVector;
 
     #[test]
     fn projection_jacobian_matches_finite_differences() {
@@ -267,14 +269,13 @@ mod tests {
         ];
         let pc = Vector3::new(0.12, -0.08, 0.6);
         let (_, ji, je, jp) = project_with_jacobian(&c, &pc);
-        let h = 1e-6;
+        let of_params = |v: &SVector<f64, 9>| {
+            let a: CameraParams = std::array::from_fn(|i| v[i]);
+            project_with_jacobian(&a, &pc).0
+        };
+        let num_c = numerical_jacobian(of_params, &SVector::from(c), 1e-6);
         for p in 0..9 {
-            let (mut a, mut b) = (c, c);
-            let step = h * c[p].abs().max(1.0);
-            a[p] += step;
-            b[p] -= step;
-            let num = (project_with_jacobian(&a, &pc).0 - project_with_jacobian(&b, &pc).0)
-                / (2.0 * step);
+            let num = num_c.column(p).into_owned();
             let ana = if p < 6 {
                 ji.column(p).into_owned()
             } else {
@@ -285,12 +286,9 @@ mod tests {
                 "param {p}: {num} vs {ana}"
             );
         }
+        let num_p = numerical_jacobian(|q| project_with_jacobian(&c, q).0, &pc, 1e-7);
         for k in 0..3 {
-            let mut d = Vector3::zeros();
-            d[k] = 1e-7;
-            let num = (project_with_jacobian(&c, &(pc + d)).0
-                - project_with_jacobian(&c, &(pc - d)).0)
-                / 2e-7;
+            let num = num_p.column(k);
             assert!(
                 (num - jp.column(k)).norm() < 1e-4,
                 "point {k}: {num} vs {}",
@@ -310,12 +308,10 @@ mod tests {
         let rx = r * xw;
         let (_, _, _, jp) = project_with_jacobian(&c, &(rx + t));
         let jw = jp * (-skew(&rx));
+        let f = |d: &Vector3<f64>| project_with_jacobian(&c, &(Rotation3::new(*d) * r * xw + t)).0;
+        let num_w = numerical_jacobian(f, &Vector3::zeros(), 1e-7);
         for k in 0..3 {
-            let mut d = Vector3::zeros();
-            d[k] = 1e-7;
-            let f =
-                |d: Vector3<f64>| project_with_jacobian(&c, &(Rotation3::new(d) * r * xw + t)).0;
-            let num = (f(d) - f(-d)) / 2e-7;
+            let num = num_w.column(k);
             assert!(
                 (num - jw.column(k)).norm() < 1e-4,
                 "{num} vs {}",

@@ -2,7 +2,8 @@
 //!
 //! A linear Kalman filter ([`kf`], Eq 3.14–3.20), an extended Kalman filter with user-supplied
 //! models and Jacobians ([`ekf`], Eq 3.21–3.27), χ² quantiles for innovation gating and NEES
-//! bounds ([`chi2`]), the measurement update both filters share ([`update`]) and finite-difference Jacobians for checking analytic ones ([`numdiff`]).
+//! bounds ([`chi2`]), the measurement update both filters share ([`update`]) and finite-difference
+//! Jacobians for checking analytic ones ([`numdiff`]).
 //! The encoder + visual-motion fusion filter (clone-augmented EKF) is
 //! [`crate::vo::fusion::HeadingFusion`].
 
@@ -15,5 +16,5 @@ pub mod update;
 pub use chi2::{chi2_cdf, chi2_quantile, chi2_quantile_wilson_hilferty, mean_nees_bounds};
 pub use ekf::ExtendedKalmanFilter;
 pub use kf::KalmanFilter;
-pub use numdiff::numerical_jacobian;
+pub use numdiff::{continuous_angle, numerical_jacobian};
 pub use update::UpdateReport;

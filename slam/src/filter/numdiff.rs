@@ -1,4 +1,6 @@
-//! Central finite-difference Jacobians, used to check analytic Jacobians.
+//! Central finite-difference Jacobians, used to check analytic Jacobians: the one helper of
+//! every Jacobian test in the workspace ([`numerical_jacobian`]), and [`continuous_angle`] for
+//! functions whose output holds a wrapped angle.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -22,6 +24,22 @@ pub fn numerical_jacobian<const N: usize, const M: usize>(
     j
 }
 
+/// `f` with its output component `k`, an angle wrapped to (−π, π], unwrapped next to its value
+/// at `x0`, so that central differences about `x0` never straddle the ±π cut (the derivative is
+/// unchanged).
+pub fn continuous_angle<const N: usize, const M: usize>(
+    f: impl Fn(&SVector<f64, N>) -> SVector<f64, M>,
+    x0: &SVector<f64, N>,
+    k: usize,
+) -> impl Fn(&SVector<f64, N>) -> SVector<f64, M> {
+    let a0 = f(x0)[k];
+    move |x| {
+        let mut v = f(x);
+        v[k] = a0 + crate::se2::wrap_angle(v[k] - a0);
+        v
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -34,5 +52,16 @@ mod tests {
         let j = numerical_jacobian(f, &x, 1e-5);
         let exact = Matrix2::new(3.0, 3.0, -2.0, 1.5);
         assert!((j - exact).abs().max() < 1e-9);
+    }
+
+    #[test]
+    fn continuous_angle_differentiates_across_the_cut() {
+        // θ ↦ wrap(θ + 0.5) at θ = π − 0.5 + 1e-9: a plain difference jumps by 2π.
+        let f =
+            |x: &nalgebra::Vector1<f64>| nalgebra::Vector1::new(crate::se2::wrap_angle(x[0] + 0.5));
+        let x = nalgebra::Vector1::new(std::f64::consts::PI - 0.5 + 1e-9);
+        assert!(numerical_jacobian(f, &x, 1e-6)[0].abs() > 1e5);
+        let j = numerical_jacobian(continuous_angle(f, &x, 0), &x, 1e-6)[0];
+        assert!((j - 1.0).abs() < 1e-9, "{j}");
     }
 }

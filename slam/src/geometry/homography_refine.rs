@@ -126,20 +126,22 @@ mod tests {
         let h = Matrix3::new(1.02, 0.03, 0.1, -0.02, 0.98, -0.05, 0.01, 0.02, 1.0);
         let (x1, x2) = (Vector2::new(0.2, -0.1), Vector2::new(0.31, -0.07));
         let (_, j) = transfer_residuals(&h, &x1, &x2).unwrap();
-        let eps = 1e-7;
-        for k in 0..8 {
+        // The residuals as a function of the first eight entries of H (row-major, h33 = 1).
+        let f = |p: &SVector<f64, 8>| {
             let mut hp = h;
-            let mut hm = h;
-            hp[(k / 3, k % 3)] += eps;
-            hm[(k / 3, k % 3)] -= eps;
-            let fd = (transfer_residuals(&hp, &x1, &x2).unwrap().0
-                - transfer_residuals(&hm, &x1, &x2).unwrap().0)
-                / (2.0 * eps);
+            for k in 0..8 {
+                hp[(k / 3, k % 3)] = p[k];
+            }
+            transfer_residuals(&hp, &x1, &x2).unwrap().0
+        };
+        let p0 = SVector::<f64, 8>::from_fn(|k, _| h[(k / 3, k % 3)]);
+        let fd = crate::filter::numerical_jacobian(f, &p0, 1e-7);
+        for k in 0..8 {
             for r in 0..4 {
                 assert!(
-                    (fd[r] - j[(r, k)]).abs() < 1e-7,
+                    (fd[(r, k)] - j[(r, k)]).abs() < 1e-7,
                     "entry {k} row {r}: {} vs {}",
-                    fd[r],
+                    fd[(r, k)],
                     j[(r, k)]
                 );
             }

@@ -177,16 +177,15 @@ mod tests {
         let basis = tangent_basis(&t);
         let (x1, x2) = (Vector2::new(0.1, -0.2), Vector2::new(0.15, -0.1));
         let (_, g) = residual_and_jacobian(&r, &t, &basis, &x1, &x2).unwrap();
-        let h = 1e-6;
+        // The residual as a function of the rotation (3) and tangent translation (2) increments.
+        let eval = |p: &SVector<f64, 5>| {
+            let rr = Rotation3::new(Vector3::new(p[0], p[1], p[2])).matrix() * r;
+            let tt = t + basis[0] * p[3] + basis[1] * p[4];
+            nalgebra::Vector1::new(residual_and_jacobian(&rr, &tt, &basis, &x1, &x2).unwrap().0)
+        };
+        let num = crate::filter::numerical_jacobian(eval, &SVector::zeros(), 1e-6);
         for k in 0..5 {
-            let eval = |s: f64| {
-                let mut p = [0.0; 5];
-                p[k] = s;
-                let rr = Rotation3::new(Vector3::new(p[0], p[1], p[2])).matrix() * r;
-                let tt = t + basis[0] * p[3] + basis[1] * p[4];
-                residual_and_jacobian(&rr, &tt, &basis, &x1, &x2).unwrap().0
-            };
-            let fd = (eval(h) - eval(-h)) / (2.0 * h);
+            let fd = num[k];
             assert!(
                 (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
                 "param {k}: {fd} vs {}",

@@ -81,56 +81,6 @@ impl Edge {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{RngExt, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    fn random_pose(rng: &mut ChaCha8Rng) -> Se2 {
-        Se2::new(
-            rng.random_range(-10.0..10.0),
-            rng.random_range(-10.0..10.0),
-            rng.random_range(-3.1..3.1),
-        )
-    }
-
-    #[test]
-    fn jacobians_match_central_differences() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let h = 1e-6;
-        let mut worst = 0.0f64;
-        for _ in 0..200 {
-            let pi = random_pose(&mut rng);
-            let pj = random_pose(&mut rng);
-            // A measurement close to the truth so the angle error stays away from the ±π cut.
-            let truth = pi.between(&pj);
-            let z = Se2::new(
-                truth.x + rng.random_range(-1.0..1.0),
-                truth.y + rng.random_range(-1.0..1.0),
-                truth.theta + rng.random_range(-0.5..0.5),
-            );
-            let edge = Edge::new(0, 5, z, Matrix3::identity());
-            let (e, a, b) = edge.linearize(&pi, &pj);
-            assert!((e - edge.error(&pi, &pj)).norm() < 1e-15);
-            for k in 0..3 {
-                let bump = |p: &Se2, d: f64| {
-                    let mut q = *p;
-                    match k {
-                        0 => q.x += d,
-                        1 => q.y += d,
-                        _ => q.theta += d,
-                    }
-                    q
-                };
-                let num_a =
-                    (edge.error(&bump(&pi, h), &pj) - edge.error(&bump(&pi, -h), &pj)) / (2.0 * h);
-                let num_b =
-                    (edge.error(&pi, &bump(&pj, h)) - edge.error(&pi, &bump(&pj, -h))) / (2.0 * h);
-                worst = worst
-                    .max((num_a - a.column(k)).amax())
-                    .max((num_b - b.column(k)).amax());
-            }
-        }
-        assert!(worst < 1e-7, "worst Jacobian deviation {worst:e}");
-    }
 
     #[test]
     fn zero_error_at_exact_measurement() {

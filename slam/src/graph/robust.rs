@@ -107,6 +107,8 @@ impl RobustKernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::filter::numerical_jacobian;
+    use nalgebra::Vector1;
 
     #[test]
     fn weight_is_derivative_of_rho() {
@@ -118,8 +120,8 @@ mod tests {
         ];
         for k in kernels {
             for &s in &[0.01f64, 0.5, 1.9, 2.5, 10.0, 400.0, 1e5] {
-                let h = 1e-6 * s.max(1.0);
-                let num = (k.rho(s + h) - k.rho(s - h)) / (2.0 * h);
+                let rho = |v: &Vector1<f64>| Vector1::new(k.rho(v[0]));
+                let num = numerical_jacobian(rho, &Vector1::new(s), 1e-6)[0];
                 let w = k.weight(s);
                 assert!(
                     (num - w).abs() < 1e-6 * w.max(1e-3),

@@ -271,25 +271,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn prediction_jacobians_match_finite_differences() {
-        // The covariance prediction uses J_s; check it numerically on the mean update.
-        let u = Vector3::new(0.08, 0.01, 0.05);
-        let f = |p: Vector3<f64>| {
-            let (s, c) = p.z.sin_cos();
-            Vector3::new(p.x + c * u.x - s * u.y, p.y + s * u.x + c * u.y, p.z + u.z)
-        };
-        let p0: Vector3<f64> = Vector3::new(0.3, -0.2, 0.7);
-        let (_, js, _) = compose_with_jacobians(&p0, &u);
-        let h = 1e-6;
-        for k in 0..3 {
-            let mut d = Vector3::zeros();
-            d[k] = h;
-            let num = (f(p0 + d) - f(p0 - d)) / (2.0 * h);
-            assert!((num - js.column(k)).norm() < 1e-9);
-        }
-    }
-
-    #[test]
     fn exact_heading_measurement_pulls_the_heading() {
         let mut f = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), 1e9);
         let q = Matrix3::from_diagonal(&Vector3::new(1e-6, 1e-6, 1e-4));
@@ -324,12 +305,7 @@ mod tests {
         // Use an identity covariance so that J P Jᵀ = J Jᵀ exposes J.
         f.p = M6::identity();
         let rel = f.relative_covariance();
-        let mut j = SMatrix::<f64, 3, 6>::zeros();
-        for k in 0..6 {
-            let mut d = V6::zeros();
-            d[k] = 1e-6;
-            j.set_column(k, &((between(&(f.x + d)) - between(&(f.x - d))) / 2e-6));
-        }
+        let j = crate::filter::numerical_jacobian(between, &f.x, 1e-6);
         assert!(
             (rel - j * j.transpose()).norm() < 1e-8,
             "{rel} vs {}",

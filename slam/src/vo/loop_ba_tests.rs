@@ -3,8 +3,10 @@
 //! (tolerance and covariance consistency).
 
 use super::*;
+use crate::filter::numerical_jacobian;
 use crate::vo::landmarks::camera_motion;
 use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
+use nalgebra::SVector;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -68,17 +70,8 @@ fn landmark_jacobian_matches_finite_differences() {
     let (r0, ju, jx) = model.residual_full(&u, &x, &n).expect("in front");
     let (r1, ju1) = model.residual(&u, &x, &n).expect("in front");
     assert_eq!((r0, ju), (r1, ju1));
-    let h = 1e-6;
-    let mut worst: f64 = 0.0;
-    for c in 0..3 {
-        let mut xp = x;
-        let mut xm = x;
-        xp[c] += h;
-        xm[c] -= h;
-        let (rp, _) = model.residual(&u, &xp, &n).expect("in front");
-        let (rm, _) = model.residual(&u, &xm, &n).expect("in front");
-        worst = worst.max(((rp - rm) / (2.0 * h) - jx.column(c)).abs().max());
-    }
+    let f = |v: &Vector3<f64>| model.residual(&u, v, &n).expect("in front").0;
+    let worst = (numerical_jacobian(f, &x, 1e-6) - jx).abs().max();
     assert!(worst < 1e-8, "∂r/∂X vs finite differences: {worst}");
 }
 
@@ -251,29 +244,29 @@ fn model_error_sensitivities_match_finite_differences() {
     let p = [prior(v, 0.003, 0.3f64.to_radians())];
     let fit = refine_window(&m, &u, &p, &pts, SIGMA).expect("fit");
     assert_eq!(fit.sensitivities.len(), 14);
-    let h = 0.01 / 816.0;
+    // The refined motion as a function of the 14 field amplitudes (loop view, then partner).
+    let solve = |a: &SVector<f64, 14>| {
+        let moved: Vec<WindowPoint> = pts
+            .iter()
+            .map(|q| {
+                let mut q = *q;
+                let (fj, fp) = (systematic_fields(&q.obs_j), systematic_fields(&q.obs_p));
+                for k in 0..7 {
+                    q.obs_j += fj[k] * a[k];
+                    q.obs_p += fp[k] * a[k + 7];
+                }
+                q
+            })
+            .collect();
+        refine_window(&m, &u, &p, &moved, SIGMA)
+            .expect("fit")
+            .motion
+    };
+    let fd = numerical_jacobian(solve, &SVector::zeros(), 0.01 / 816.0);
     let mut worst: f64 = 0.0;
     for k in 0..14 {
-        let solve = |a: f64| {
-            let moved: Vec<WindowPoint> = pts
-                .iter()
-                .map(|q| {
-                    let mut q = *q;
-                    if k < 7 {
-                        q.obs_j += systematic_fields(&q.obs_j)[k] * a;
-                    } else {
-                        q.obs_p += systematic_fields(&q.obs_p)[k - 7] * a;
-                    }
-                    q
-                })
-                .collect();
-            refine_window(&m, &u, &p, &moved, SIGMA)
-                .expect("fit")
-                .motion
-        };
-        let fd = (solve(h) - solve(-h)) / (2.0 * h);
         let s = fit.sensitivities[k];
-        worst = worst.max((fd - s).norm() / s.norm().max(1e-3));
+        worst = worst.max((fd.column(k) - s).norm() / s.norm().max(1e-3));
     }
     println!("worst relative sensitivity error {worst:.2e}");
     assert!(worst < 1e-3, "sensitivity vs finite differences: {worst}");

@@ -340,18 +340,10 @@ mod tests {
         let x = Vector3::new(0.3, -0.1, 1.7);
         let n = Vector2::new(0.05, 0.02);
         let (_, j) = model.residual(&u, &x, &n).expect("in front");
-        let h = 1e-6;
-        let mut worst: f64 = 0.0;
-        for c in 0..3 {
-            let mut up = u;
-            let mut um = u;
-            up[c] += h;
-            um[c] -= h;
-            let (rp, _) = model.residual(&up, &x, &n).expect("in front");
-            let (rm, _) = model.residual(&um, &x, &n).expect("in front");
-            let fd = (rp - rm) / (2.0 * h);
-            worst = worst.max((fd - j.column(c)).abs().max());
-        }
+        let f = |v: &Vector3<f64>| model.residual(v, &x, &n).expect("in front").0;
+        let worst = (crate::filter::numerical_jacobian(f, &u, 1e-6) - j)
+            .abs()
+            .max();
         assert!(worst < 1e-8, "Jacobian vs finite differences: {worst}");
     }
 
