@@ -1,4 +1,4 @@
-//! Configuration of the VSLAM ([`super::system::Vslam`]): keyframe selection, the robot's
+//! Configuration of the VSLAM ([`super::vslam::Vslam`]): keyframe selection, the robot's
 //! design values, the front-end, the fusion's noise model (VO heading σ measured on the thesis
 //! square), the translation scale source and loop closure; and the thesis's own pipeline as a
 //! preset ([`VslamConfig::thesis`]).

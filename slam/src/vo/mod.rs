@@ -11,6 +11,6 @@ pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
 pub mod stereo_scale;
-pub mod system;
+pub mod vslam;
 
-pub use system::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};
+pub use vslam::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

@@ -1,4 +1,5 @@
-//! The VSLAM entry point: [`Vslam::new`] and [`Vslam::process`], one camera frame at a time.
+//! The VSLAM system [`Vslam`]: its entry points [`Vslam::new`] and [`Vslam::process`], one camera
+//! frame at a time.
 //!
 //! Every frame brings the encoder windows completed since the previous frame; every `stride`-th
 //! frame is a keyframe (the thesis processed 1 Hz of a 10 Hz camera). Three estimates are kept:
