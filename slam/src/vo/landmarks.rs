@@ -1,6 +1,6 @@
 //! Keyframe landmarks: 3D points triangulated from a keyframe pair whose metric body motion is
 //! known (the fused estimate, translation scaled by the encoders). They let a later loop be
-//! verified metrically (planar PnP, [`super::loop_pnp`]) instead of only up to scale.
+//! verified metrically (planar PnP, [`super::loops::pnp`]) instead of only up to scale.
 //!
 //! Frames: `u = (dx, dy, dθ)` is the body motion from keyframe 1 to keyframe 2 in body-1
 //! coordinates (x forward, y left). The camera sits at `b_T_c` (body ← optical, optical x right,

@@ -6,8 +6,6 @@ pub mod frame;
 pub mod frontend;
 pub mod fusion;
 pub mod landmarks;
-pub mod loop_ba;
-pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
 pub mod stereo_scale;

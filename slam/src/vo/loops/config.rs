@@ -58,7 +58,7 @@ pub struct LoopClosureConfig {
     pub step_covariance: StepCovariance,
     /// The information matrix of a loop edge.
     pub information: LoopInformation,
-    /// σ of smooth image-space error fields ([`super::loop_ba::systematic_fields`], pixels at
+    /// σ of smooth image-space error fields ([`super::ba::systematic_fields`], pixels at
     /// the image edge) that a loop measurement's covariance carries besides keypoint noise,
     /// standing in for errors the noise model misses. On the thesis square those come from the
     /// landmark structure, not the images: with rendered depth the same loops are exact to

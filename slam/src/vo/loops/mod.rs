@@ -7,11 +7,11 @@
 //! Verification of a candidate (old keyframe i, current keyframe j), each step a gate:
 //! 1. two-view RANSAC between the keyframes (epipolar inliers ≥ `min_inliers`), whose rotation
 //!    gives the heading change;
-//! 2. planar PnP ([`super::loop_pnp`]) of keyframe i's landmarks — points triangulated with the
+//! 2. planar PnP ([`pnp`]) of keyframe i's landmarks — points triangulated with the
 //!    encoder-scaled baseline to the next keyframe ([`super::landmarks`]) — against keyframe j's
 //!    keypoints: a *metric* relative pose (dx, dy, dθ) with its covariance, accepted with at least
 //!    `min_inliers` inliers that are at least `min_inlier_ratio` of the 2D–3D matches;
-//! 3. window refinement ([`super::loop_ba`]) of the loop motion with the inliers' distances and
+//! 3. window refinement ([`ba`]) of the loop motion with the inliers' distances and
 //!    the motions of the keyframes they were triangulated with (under their odometry-chain
 //!    prior): the measurement and its marginal covariance;
 //! 4. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
@@ -29,7 +29,9 @@
 //! dead-reckoning covariance of Eq 5.6 ([`StepCovariance::DeadReckoning`]) and solves without a
 //! kernel (`cauchy_width: 0`).
 
+pub mod ba;
 mod config;
+pub mod pnp;
 mod verify;
 
 pub use config::{GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance};

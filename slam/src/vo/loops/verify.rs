@@ -3,6 +3,8 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+use super::ba::{refine_window, PartnerPrior, WindowPoint};
+use super::pnp::{planar_pnp, PnpPoint};
 use super::LoopCloser;
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
@@ -10,8 +12,6 @@ use crate::se2::{between, wrap_angle};
 use crate::vo::extrinsics::CameraMount;
 use crate::vo::frontend::{relative_motion, FrontendConfig};
 use crate::vo::landmarks::{depth_sigma, triangulate_pairs, Landmark};
-use crate::vo::loop_ba::{refine_window, PartnerPrior, WindowPoint};
-use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
 
 impl LoopCloser {
     /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
@@ -117,7 +117,7 @@ impl LoopCloser {
             return None;
         };
         // Window refinement of the loop motion, the partner keyframes' motions and the inlier
-        // landmarks' distances (see `loop_ba`: removes the bias of PnP on landmarks
+        // landmarks' distances (see `ba`: removes the bias of PnP on landmarks
         // triangulated with the odometry's relative pose).
         let mut partner_ids: Vec<usize> = Vec::new();
         let mut window: Vec<WindowPoint> = Vec::new();

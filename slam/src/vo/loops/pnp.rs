@@ -1,6 +1,6 @@
 //! Metric loop verification by planar PnP: the body motion `u = (dx, dy, dθ)` from an old
 //! keyframe i to the current keyframe j, from old landmarks (3D, camera-i frame, see
-//! [`super::landmarks`]) matched to current keypoints (ideal normalized coordinates).
+//! [`crate::vo::landmarks`]) matched to current keypoints (ideal normalized coordinates).
 //!
 //! Model (frames as in `landmarks`): a landmark `X_i` is `Y = R_bc X_i + p_bc` in body i; in
 //! camera j it is `X_j = R_bcᵀ (R_z(θ)ᵀ (Y − t) − p_bc)` with `t = (dx, dy, 0)`; the residual is
@@ -24,7 +24,7 @@
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2, Vector3};
 
-use super::extrinsics::CameraMount;
+use crate::vo::extrinsics::CameraMount;
 
 /// A metric relative pose from PnP.
 #[derive(Debug, Clone, PartialEq)]

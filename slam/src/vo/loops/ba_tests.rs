@@ -5,7 +5,7 @@
 use super::*;
 use crate::filter::numerical_jacobian;
 use crate::vo::landmarks::camera_motion;
-use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
+use crate::vo::loops::pnp::{planar_pnp, PnpPoint};
 use nalgebra::SVector;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -10,7 +10,7 @@
 //!  + Σ_p (v_p − v̄_p)ᵀ Σ_p⁻¹ (v_p − v̄_p)`
 //!
 //! with ρ the Huber loss, `X_j(u, X)` the landmark moved into camera j (the planar model of
-//! [`super::loop_pnp`]) and π the pinhole projection. The distances are eliminated by their
+//! [`super::pnp`]) and π the pinhole projection. The distances are eliminated by their
 //! Schur complement each Gauss–Newton iteration, leaving a (3 + 3P)² system.
 //!
 //! Why the partners are free: triangulating from a forward-moving pair with the odometry's
@@ -25,8 +25,8 @@ use std::ops::AddAssign;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3};
 
-use super::extrinsics::CameraMount;
-use super::loop_pnp::Model;
+use super::pnp::Model;
+use crate::vo::extrinsics::CameraMount;
 
 /// Odometry prior on a partner keyframe's motion from keyframe i.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -346,5 +346,5 @@ fn huber_cost(r: &Vector2<f64>, sigma: f64) -> f64 {
 }
 
 #[cfg(test)]
-#[path = "loop_ba_tests.rs"]
+#[path = "ba_tests.rs"]
 mod tests;
