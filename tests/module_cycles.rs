@@ -14,17 +14,6 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The one cycle left, tracked by #18 (item 2 there: `vo/system.rs` re-exports the `se2`
-/// functions and the VO modules name each other through it). It is allowed, as is any part of it
-/// once the cut starts; any other cycle fails this test.
-const KNOWN_CYCLE: [&str; 5] = [
-    "slam/src/vo/config.rs",
-    "slam/src/vo/frame.rs",
-    "slam/src/vo/fusion.rs",
-    "slam/src/vo/loops/mod.rs",
-    "slam/src/vo/system.rs",
-];
-
 type Module = Vec<String>;
 
 /// Module path of a file below `src`: `a/b.rs` and `a/b/mod.rs` are `[a, b]`, `lib.rs` is `[]`.
@@ -298,8 +287,10 @@ fn cycles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
     t.out
 }
 
+/// Any cycle fails. (The last one, among vo/{config, frame, fusion, loops/mod, system}, went when
+/// the SE(2) functions that vo/system.rs re-exported moved to the leaf module slam/src/se2.rs.)
 #[test]
-fn no_module_cycles_but_the_known_one() {
+fn no_module_cycles() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut found = Vec::new();
     for src in ["sim/src", "slam/src", "tools/src"] {
@@ -307,18 +298,11 @@ fn no_module_cycles_but_the_known_one() {
         assert!(graph.len() > 10, "{src}: only {} modules read", graph.len());
         found.extend(cycles(&graph));
     }
-    let known: BTreeSet<&str> = KNOWN_CYCLE.into_iter().collect();
-    let new: Vec<_> = found
-        .iter()
-        .filter(|c| !c.iter().all(|f| known.contains(f.as_str())))
-        .collect();
-    for c in &found {
-        eprintln!("cycle: {}", c.join(", "));
-    }
     assert!(
-        new.is_empty(),
+        found.is_empty(),
         "module cycles (cut each by moving the shared items into a leaf module):\n{}",
-        new.iter()
+        found
+            .iter()
             .map(|c| format!("  {}", c.join(", ")))
             .collect::<Vec<_>>()
             .join("\n")
