@@ -27,7 +27,7 @@ pub use super::config::VslamConfig;
 pub use super::frame::{Frame, FrameResult, Status};
 use super::frontend::KeyframeFeatures;
 use super::fusion::HeadingFusion;
-use super::loops::{LoopCloser, LoopEvent, Rejections};
+use super::loops::{KeyframeId, LoopCloser, LoopEvent, Rejections};
 use super::stereo_scale::{ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
@@ -55,7 +55,7 @@ pub struct Vslam {
     attempt_heading: f64,
     loops: Option<LoopCloser>,
     /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
-    links: Vec<(Option<usize>, Vector3<f64>)>,
+    links: Vec<(Option<KeyframeId>, Vector3<f64>)>,
     last_loop: Option<LoopEvent>,
     /// Inlier correspondences (feature indices, normalized points) of the last keyframe pair,
     /// triangulated into landmarks of the older keyframe once its metric motion is fused.
@@ -208,10 +208,12 @@ impl Vslam {
         let nodes = self.loops.as_ref().map(|l| l.nodes()).unwrap_or(&[]);
         self.links
             .iter()
-            .map(|(node, rel)| match node.and_then(|k| nodes.get(k)) {
-                Some(n) => compose(n, rel),
-                None => *rel,
-            })
+            .map(
+                |(node, rel)| match node.and_then(|k| nodes.get(k.index())) {
+                    Some(n) => compose(n, rel),
+                    None => *rel,
+                },
+            )
             .collect()
     }
 
@@ -233,7 +235,7 @@ impl Vslam {
         let lc = self.loops.as_ref()?;
         if lc.nodes().len() > nodes_before {
             if let Some(link) = self.links.last_mut() {
-                *link = (Some(lc.nodes().len() - 1), Vector3::zeros());
+                *link = (lc.newest(), Vector3::zeros());
             }
         }
         self.last_loop.take()
@@ -312,12 +314,10 @@ impl Vslam {
         let pose = self.fused.pose();
         let graph_pose = self.graph_pose();
         let link = match (
-            self.loops
-                .as_ref()
-                .and_then(|l| l.nodes().len().checked_sub(1)),
+            self.loops.as_ref().and_then(|l| l.newest()),
             self.loops.as_ref(),
         ) {
-            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &graph_pose)),
+            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k.index()], &graph_pose)),
             _ => (None, graph_pose),
         };
         self.links.push(link);

@@ -303,8 +303,8 @@ fn distance_is_the_path_length_in_the_plane_and_corners_need_a_pose() {
 /// A loop from frame i to j measured as the true motion plus (dx, dθ).
 fn loop_event(i: u64, j: u64, dx: f64, dtheta_deg: f64) -> slam::vo::loops::LoopEvent {
     slam::vo::loops::LoopEvent {
-        query_kf: 0,
-        match_kf: 0,
+        query_kf: slam::vo::loops::KeyframeId(0),
+        match_kf: slam::vo::loops::KeyframeId(0),
         query_frame: j,
         match_frame: i,
         motion: Vector3::new(0.1 * (j - i) as f64 + dx, 0.0, dtheta_deg.to_radians()),

@@ -46,13 +46,33 @@ use crate::graph::{optimize, Edge, EdgeKind, PoseGraph};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
 
+/// A keyframe of the loop closer: the index of its pose-graph node. A typed index (like rapier's
+/// handles) so that it cannot be mixed up with frame indices, feature indices or counts; it
+/// serializes as the bare index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(transparent)]
+pub struct KeyframeId(pub usize);
+
+impl KeyframeId {
+    /// The node's index into [`LoopCloser::nodes`] (and the graph's poses).
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+impl std::fmt::Display for KeyframeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
 /// A verified loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopEvent {
     /// The current keyframe.
-    pub query_kf: usize,
+    pub query_kf: KeyframeId,
     /// The earlier keyframe it matched.
-    pub match_kf: usize,
+    pub match_kf: KeyframeId,
     /// Frame index (0-based, as processed) of the current keyframe.
     pub query_frame: u64,
     /// Frame index of the earlier keyframe.
@@ -134,6 +154,11 @@ impl LoopCloser {
         &self.nodes
     }
 
+    /// The newest keyframe, if any.
+    pub fn newest(&self) -> Option<KeyframeId> {
+        self.nodes.len().checked_sub(1).map(KeyframeId)
+    }
+
     /// The settings.
     pub fn config(&self) -> &LoopClosureConfig {
         &self.cfg
@@ -141,8 +166,12 @@ impl LoopCloser {
 
     /// Adds landmarks (points in its optical frame) to keyframe `node`; a feature that already
     /// has a landmark keeps the first one.
-    pub fn add_landmarks(&mut self, node: usize, landmarks: impl IntoIterator<Item = Landmark>) {
-        if let Some(l) = self.landmarks.get_mut(node) {
+    pub fn add_landmarks(
+        &mut self,
+        node: KeyframeId,
+        landmarks: impl IntoIterator<Item = Landmark>,
+    ) {
+        if let Some(l) = self.landmarks.get_mut(node.index()) {
             for lm in landmarks {
                 if !l.iter().any(|o| o.feature == lm.feature) {
                     l.push(lm);
@@ -153,10 +182,10 @@ impl LoopCloser {
 
     /// Covariance of the relative pose from node i to node j (i < j) compounded along the
     /// odometry chain, ignoring loops (conservative).
-    pub fn chain_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
+    pub fn chain_covariance(&self, i: KeyframeId, j: KeyframeId) -> Matrix3<f64> {
         let mut p = Vector3::zeros();
         let mut cov = Matrix3::zeros();
-        for (u, q) in self.steps.iter().take(j).skip(i) {
+        for (u, q) in self.steps.iter().take(j.index()).skip(i.index()) {
             let (next, jp, ju) = compose_with_jacobians(&p, u);
             cov = jp * cov * jp.transpose() + ju * q * ju.transpose();
             p = next;
@@ -166,11 +195,11 @@ impl LoopCloser {
 
     /// Covariance of the odometry-chain motion from node i to node q (either order): for q < i,
     /// the chain covariance from q to i mapped through the SE(2) inverse.
-    fn relative_covariance(&self, i: usize, q: usize) -> Matrix3<f64> {
+    fn relative_covariance(&self, i: KeyframeId, q: KeyframeId) -> Matrix3<f64> {
         if q >= i {
             return self.chain_covariance(i, q);
         }
-        let (_, j) = invert_with_jacobian(&between(&self.nodes[q], &self.nodes[i]));
+        let (_, j) = invert_with_jacobian(&between(&self.nodes[q.index()], &self.nodes[i.index()]));
         j * self.chain_covariance(q, i) * j.transpose()
     }
 
@@ -229,8 +258,8 @@ impl LoopCloser {
             self.edges.push(e);
             let chi2 = self.solve();
             let ev = LoopEvent {
-                query_kf: id,
-                match_kf: c.match_id,
+                query_kf: KeyframeId(id),
+                match_kf: KeyframeId(c.match_id),
                 query_frame: frame,
                 match_frame: self.frames[c.match_id],
                 motion: z,

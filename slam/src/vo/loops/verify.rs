@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::ba::{refine_window, PartnerPrior, WindowPoint};
 use super::pnp::{planar_pnp, PnpPoint};
-use super::LoopCloser;
+use super::{KeyframeId, LoopCloser};
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
 use crate::se2::{between, wrap_angle};
@@ -148,7 +148,7 @@ impl LoopCloser {
             .iter()
             .map(|&q| PartnerPrior {
                 motion: between(&self.nodes[i], &self.nodes[q]),
-                cov: self.relative_covariance(i, q),
+                cov: self.relative_covariance(KeyframeId(i), KeyframeId(q)),
             })
             .collect();
         let fit = refine_window(mount, &p.motion, &priors, &window, sigma)
@@ -171,7 +171,7 @@ impl LoopCloser {
         let pred = between(&self.nodes[i], &self.nodes[j]);
         let mut e = z - pred;
         e.z = wrap_angle(e.z);
-        let s_tot = self.chain_covariance(i, j) + cov_z;
+        let s_tot = self.chain_covariance(KeyframeId(i), KeyframeId(j)) + cov_z;
         let d2 = s_tot
             .try_inverse()
             .map(|si| (e.transpose() * si * e)[0])

@@ -209,8 +209,9 @@ impl Vslam {
                     2.0 / self.cal.fx,
                     lc.config().keypoint_sigma_px / self.cal.fx,
                 );
-                let last = lc.nodes().len() - 1;
-                lc.add_landmarks(last, forward);
+                if let Some(last) = lc.newest() {
+                    lc.add_landmarks(last, forward);
+                }
             }
             let ev = lc.add_keyframe(
                 self.frame_index.saturating_sub(1),
@@ -221,8 +222,9 @@ impl Vslam {
                 &self.cfg.frontend,
                 &self.cfg.mount,
             );
-            let newest = lc.nodes().len() - 1;
-            lc.add_landmarks(newest, backward);
+            if let Some(newest) = lc.newest() {
+                lc.add_landmarks(newest, backward);
+            }
             if let Some(ev) = ev {
                 if let Some(p) = lc.nodes().last() {
                     match odometry {
