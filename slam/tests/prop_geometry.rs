@@ -13,11 +13,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use fuzz_common::{cases, run_target};
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use proptest::prelude::*;
+use slam::filter::{continuous_angle, numerical_jacobian};
 use slam::geometry::{
     ransac_essential, ransac_fundamental, ransac_homography, recover_pose, sampson_sq, RansacConfig,
 };
-use slam::graph::{normalize_angle, Se2};
-use slam::vo::se2::{compose_with_jacobians, invert_with_jacobian};
+use slam::se2::{compose_with_jacobians, invert_with_jacobian, wrap_angle, Se2};
 
 fn pose() -> impl Strategy<Value = (f64, f64, f64)> {
     (-50.0f64..50.0, -50.0f64..50.0, -3.2f64..3.2)
@@ -26,7 +26,7 @@ fn pose() -> impl Strategy<Value = (f64, f64, f64)> {
 fn close(a: &Se2, b: &Se2, tol: f64) -> bool {
     (a.x - b.x).abs() <= tol
         && (a.y - b.y).abs() <= tol
-        && normalize_angle(a.theta - b.theta).abs() <= tol
+        && wrap_angle(a.theta - b.theta).abs() <= tol
 }
 
 #[test]
@@ -59,19 +59,9 @@ fn se2_group_laws() {
     });
 }
 
-/// Central differences of `f` at `x` (columns = ∂f/∂x_k), θ differences wrapped.
+/// Central differences of `f` at `x` (columns = ∂f/∂x_k), the heading made continuous.
 fn numeric_jacobian(f: impl Fn(&Vector3<f64>) -> Vector3<f64>, x: &Vector3<f64>) -> Matrix3<f64> {
-    let h = 1e-6;
-    let mut j = Matrix3::zeros();
-    for k in 0..3 {
-        let mut d = Vector3::zeros();
-        d[k] = h;
-        let (p, m) = (f(&(x + d)), f(&(x - d)));
-        let mut col = (p - m) / (2.0 * h);
-        col.z = normalize_angle(p.z - m.z) / (2.0 * h);
-        j.set_column(k, &col);
-    }
-    j
+    numerical_jacobian(continuous_angle(f, x, 2), x, 1e-6)
 }
 
 #[test]

@@ -25,7 +25,7 @@ use nalgebra::Matrix3;
 
 use super::edge::{Edge, EdgeKind};
 use super::graph::PoseGraph;
-use super::se2::Se2;
+use crate::se2::Se2;
 use super::solver::{Solver, SolverOptions};
 use super::GraphError;
 

@@ -5,7 +5,8 @@ use rand_distr::{Distribution, Normal};
 
 use super::*;
 use crate::filter::mean_nees_bounds;
-use crate::graph::{dense_normal_equations, normalize_angle, optimize, RobustKernel};
+use crate::graph::{dense_normal_equations, optimize, RobustKernel};
+use crate::se2::wrap_angle;
 
 /// The measurement whose error (Eq 5.2, `e = R_zᵀ (t − t_z)` and `θ − θ_z`) at the true
 /// relative pose `z` is `−n`: the graph's information is the inverse covariance of `e`, not of
@@ -159,7 +160,7 @@ fn relative_covariance_is_consistent_by_nees() {
             .unwrap();
         let z = g.poses[4].between(&g.poses[13]);
         let t = truth[4].between(&truth[13]);
-        let e = Vector3::new(z.x - t.x, z.y - t.y, normalize_angle(z.theta - t.theta));
+        let e = Vector3::new(z.x - t.x, z.y - t.y, wrap_angle(z.theta - t.theta));
         sum += (e.transpose() * cov.try_inverse().unwrap() * e)[0];
     }
     let nees = sum / runs as f64;

@@ -32,9 +32,10 @@ pub mod io;
 pub mod marginals;
 pub mod options;
 pub mod robust;
-pub mod se2;
 pub mod solver;
 
+/// The graph's node type, re-exported so that graph users need one import path.
+pub use crate::se2::Se2;
 pub use checks::dense_normal_equations;
 pub use edge::{Edge, EdgeKind};
 pub use graph::{EdgeCounts, PoseGraph};
@@ -42,7 +43,6 @@ pub use io::{parse_graph, read_graph_file, write_g2o, write_toro, Format, Parsed
 pub use marginals::MAX_MARGINAL_POSES;
 pub use options::{Method, SolveReport, SolverOptions};
 pub use robust::RobustKernel;
-pub use se2::{normalize_angle, Se2};
 pub use solver::{optimize, Solver};
 
 /// Errors of the pose-graph module.

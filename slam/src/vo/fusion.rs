@@ -27,17 +27,14 @@
 //! directly or as a probability, [`HeadingFusion::with_gate_probability`]) are rejected and leave
 //! the state unchanged; updates use the Joseph form.
 
-use super::system::compose_with_jacobians;
 use crate::error::SlamError;
 use crate::filter::chi2_quantile;
 use crate::odometry::{DiffDriveModel, WheelReading};
+use crate::se2::{compose_with_jacobians, wrap_angle};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type M6 = SMatrix<f64, 6, 6>;
 type V6 = SVector<f64, 6>;
-
-/// Wraps an angle to (−π, π] (the one implementation, [`crate::odometry::wrap_angle`]).
-pub use crate::odometry::wrap_angle as wrap;
 
 /// The clone-augmented EKF.
 #[derive(Debug, Clone)]
@@ -131,7 +128,7 @@ impl HeadingFusion {
     ) -> Result<(), SlamError> {
         reading.validate()?;
         let inc = model.increment(reading);
-        let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+        let u = inc.as_vector();
         self.predict(u, &model.body_noise(reading));
         Ok(())
     }
@@ -139,7 +136,7 @@ impl HeadingFusion {
     /// Visual update with the measured heading change since the last keyframe (variance `r`).
     pub fn update_heading_change(&mut self, dtheta_rad: f64, r: f64) -> UpdateOutcome {
         let (predicted, h) = Self::heading_change_model(&self.x);
-        self.scalar_update(wrap(dtheta_rad - predicted), &h, r)
+        self.scalar_update(wrap_angle(dtheta_rad - predicted), &h, r)
     }
 
     /// Visual update with the translation direction since the last keyframe: `bearing_rad` is the
@@ -171,7 +168,7 @@ impl HeadingFusion {
         let (predicted, h) = Self::direction_model(&self.x).ok_or(SlamError::Degenerate(
             "zero baseline for a direction update",
         ))?;
-        Ok(self.scalar_update(wrap(bearing_rad - predicted), &h, r))
+        Ok(self.scalar_update(wrap_angle(bearing_rad - predicted), &h, r))
     }
 
     /// The heading-change measurement at a state `[p; p_k]`: the prediction `θ − θ_k` (unwrapped;
@@ -211,7 +208,7 @@ impl HeadingFusion {
         }
         let k = ph / s;
         self.x += k * innovation;
-        self.x[2] = wrap(self.x[2]);
+        self.x[2] = wrap_angle(self.x[2]);
         // Joseph form keeps P symmetric positive semi-definite.
         let ikh = M6::identity() - k * h.transpose();
         self.p = ikh * self.p * ikh.transpose() + k * k.transpose() * r;
@@ -274,25 +271,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn prediction_jacobians_match_finite_differences() {
-        // The covariance prediction uses J_s; check it numerically on the mean update.
-        let u = Vector3::new(0.08, 0.01, 0.05);
-        let f = |p: Vector3<f64>| {
-            let (s, c) = p.z.sin_cos();
-            Vector3::new(p.x + c * u.x - s * u.y, p.y + s * u.x + c * u.y, p.z + u.z)
-        };
-        let p0: Vector3<f64> = Vector3::new(0.3, -0.2, 0.7);
-        let (_, js, _) = compose_with_jacobians(&p0, &u);
-        let h = 1e-6;
-        for k in 0..3 {
-            let mut d = Vector3::zeros();
-            d[k] = h;
-            let num = (f(p0 + d) - f(p0 - d)) / (2.0 * h);
-            assert!((num - js.column(k)).norm() < 1e-9);
-        }
-    }
-
-    #[test]
     fn exact_heading_measurement_pulls_the_heading() {
         let mut f = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), 1e9);
         let q = Matrix3::from_diagonal(&Vector3::new(1e-6, 1e-6, 1e-4));
@@ -327,12 +305,7 @@ mod tests {
         // Use an identity covariance so that J P Jᵀ = J Jᵀ exposes J.
         f.p = M6::identity();
         let rel = f.relative_covariance();
-        let mut j = SMatrix::<f64, 3, 6>::zeros();
-        for k in 0..6 {
-            let mut d = V6::zeros();
-            d[k] = 1e-6;
-            j.set_column(k, &((between(&(f.x + d)) - between(&(f.x - d))) / 2e-6));
-        }
+        let j = crate::filter::numerical_jacobian(between, &f.x, 1e-6);
         assert!(
             (rel - j * j.transpose()).norm() < 1e-8,
             "{rel} vs {}",

@@ -6,12 +6,9 @@ pub mod frame;
 pub mod frontend;
 pub mod fusion;
 pub mod landmarks;
-pub mod loop_ba;
-pub mod loop_pnp;
 pub mod loops;
 pub mod planar;
-pub mod se2;
 pub mod stereo_scale;
-pub mod system;
+pub mod vslam;
 
-pub use system::{between, compose, Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};
+pub use vslam::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};

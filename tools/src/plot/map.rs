@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use super::{font, number, text, HPos, Panel, Picture, Rect, Ticked, VPos};
 use crate::runner::report::{map_world_distances, truth_in_start_frame, MAP_TOLERANCE_M};
 use crate::runner::RunRecord;
-use slam::vo::between;
+use slam::se2::between;
 
 const NEAR: RGBColor = RGBColor(40, 160, 60);
 const MID: RGBColor = RGBColor(235, 160, 0);

@@ -10,6 +10,28 @@ use serde::{Deserialize, Serialize};
 
 use crate::graph::{Method, RobustKernel, SolverOptions};
 
+/// Which covariance the consistency gate gives the graph's predicted loop motion.
+///
+/// Measured on `umbmark` (10 laps, seeds 1–3, some 580 loops each), with the certainty gate of
+/// the revisit test in both:
+/// - `Chain`: lap-10 end errors 1.79 / 1.01 / 1.12 cm, final ATE 1.06 / 0.66 / 0.83 cm,
+///   16 / 18 / 24 loops off by more than 5 cm / 2° (the worst 21.9 cm, 7.4°);
+/// - `Graph`: 13 / 13 / 16 such loops (the worst 13.5 cm, 3.7°), but the last revisits of the
+///   start refused: lap-10 end errors 3.42 / 6.89 / 0.95 cm, ATE 1.08 / 0.90 / 0.78 cm.
+///
+/// The solved graph's marginal would be the right covariance if the loop edges were
+/// independent. Consecutive loops re-observe the same landmarks from neighbouring keyframes, so
+/// hundreds of them overstate what the graph knows and true revisits fail the gate. The
+/// default stays `Chain`, which ignores the loops already closed and so errs the other way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GateCovariance {
+    /// Compounded along the odometry chain between the two keyframes (Eq 5.6).
+    Chain,
+    /// The solved graph's marginal covariance of the relative pose once a loop is closed
+    /// ([`crate::graph::marginals`]); the chain before.
+    Graph,
+}
+
 /// Loop-closure settings.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -40,6 +62,8 @@ pub struct LoopClosureConfig {
     pub max_angle_deg: f64,
     /// χ²(3) gate of the loop pose against the graph's prediction (99.9 %: 16.27).
     pub gate_chi2: f64,
+    /// The covariance of that prediction (see [`GateCovariance`]).
+    pub gate_covariance: GateCovariance,
     /// Landmark-scale σ of a loop translation as a fraction of its length.
     pub sigma_scale_rel: f64,
     /// Minimum triangulation parallax of a landmark, degrees.
@@ -58,7 +82,7 @@ pub struct LoopClosureConfig {
     pub step_covariance: StepCovariance,
     /// The information matrix of a loop edge.
     pub information: LoopInformation,
-    /// σ of smooth image-space error fields ([`super::loop_ba::systematic_fields`], pixels at
+    /// σ of smooth image-space error fields ([`super::ba::systematic_fields`], pixels at
     /// the image edge) that a loop measurement's covariance carries besides keypoint noise,
     /// standing in for errors the noise model misses. On the thesis square those come from the
     /// landmark structure, not the images: with rendered depth the same loops are exact to
@@ -161,6 +185,7 @@ impl Default for LoopClosureConfig {
             max_distance_m: 0.8,
             max_angle_deg: 12.0,
             gate_chi2: 16.27,
+            gate_covariance: GateCovariance::Chain,
             sigma_scale_rel: 0.03,
             min_parallax_deg: 0.3,
             landmark_span: 4,

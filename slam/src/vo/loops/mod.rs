@@ -7,18 +7,20 @@
 //! Verification of a candidate (old keyframe i, current keyframe j), each step a gate:
 //! 1. two-view RANSAC between the keyframes (epipolar inliers ≥ `min_inliers`), whose rotation
 //!    gives the heading change;
-//! 2. planar PnP ([`super::loop_pnp`]) of keyframe i's landmarks — points triangulated with the
+//! 2. planar PnP ([`pnp`]) of keyframe i's landmarks — points triangulated with the
 //!    encoder-scaled baseline to the next keyframe ([`super::landmarks`]) — against keyframe j's
 //!    keypoints: a *metric* relative pose (dx, dy, dθ) with its covariance, accepted with at least
 //!    `min_inliers` inliers that are at least `min_inlier_ratio` of the 2D–3D matches;
-//! 3. window refinement ([`super::loop_ba`]) of the loop motion with the inliers' distances and
+//! 3. window refinement ([`ba`]) of the loop motion with the inliers' distances and
 //!    the motions of the keyframes they were triangulated with (under their odometry-chain
 //!    prior): the measurement and its marginal covariance;
-//! 4. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`;
+//! 4. it must be a revisit: |t| ≤ `max_distance_m` and |dθ| ≤ `max_angle_deg`, and the loop's
+//!    own 3σ extent must fit in those bounds (a loop placed only to ±1 m, such as a periodic
+//!    poster seen along one wall, shows no revisit);
 //! 5. spatial consistency: the Mahalanobis distance between the PnP pose and the pose the graph
 //!    predicts, with the covariance of that prediction (compounded along the odometry chain
-//!    from i to j before the first loop, the solved graph's marginal after it,
-//!    [`crate::graph::marginals`]) plus the PnP covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
+//!    from i to j, or the solved graph's marginal, [`GateCovariance`]) plus the PnP
+//!    covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
 //!
 //! The loop edge's information ([`LoopInformation::Estimated`]) is the inverse of the window
@@ -30,11 +32,15 @@
 //! dead-reckoning covariance of Eq 5.6 ([`StepCovariance::DeadReckoning`]) and solves without a
 //! kernel (`cauchy_width: 0`).
 
+pub mod ba;
 mod config;
 mod map;
+pub mod pnp;
 mod verify;
 
-pub use config::{GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance};
+pub use config::{
+    GateCovariance, GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance,
+};
 pub use map::MapPoint;
 
 use nalgebra::{Matrix3, Vector3};
@@ -42,18 +48,38 @@ use nalgebra::{Matrix3, Vector3};
 use super::extrinsics::CameraMount;
 use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
-use super::system::{between, compose_with_jacobians, invert_with_jacobian};
 use crate::camera::Calibration;
-use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Se2, Solver};
+use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Solver};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
+use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
+
+/// A keyframe of the loop closer: the index of its pose-graph node. A typed index (like rapier's
+/// handles) so that it cannot be mixed up with frame indices, feature indices or counts; it
+/// serializes as the bare index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(transparent)]
+pub struct KeyframeId(pub usize);
+
+impl KeyframeId {
+    /// The node's index into [`LoopCloser::nodes`] (and the graph's poses).
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+impl std::fmt::Display for KeyframeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
 
 /// A verified loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopEvent {
     /// The current keyframe.
-    pub query_kf: usize,
+    pub query_kf: KeyframeId,
     /// The earlier keyframe it matched.
-    pub match_kf: usize,
+    pub match_kf: KeyframeId,
     /// Frame index (0-based, as processed) of the current keyframe.
     pub query_frame: u64,
     /// Frame index of the earlier keyframe.
@@ -135,6 +161,11 @@ impl LoopCloser {
         &self.nodes
     }
 
+    /// The newest keyframe, if any.
+    pub fn newest(&self) -> Option<KeyframeId> {
+        self.nodes.len().checked_sub(1).map(KeyframeId)
+    }
+
     /// The settings.
     pub fn config(&self) -> &LoopClosureConfig {
         &self.cfg
@@ -142,8 +173,12 @@ impl LoopCloser {
 
     /// Adds landmarks (points in its optical frame) to keyframe `node`; a feature that already
     /// has a landmark keeps the first one.
-    pub fn add_landmarks(&mut self, node: usize, landmarks: impl IntoIterator<Item = Landmark>) {
-        if let Some(l) = self.landmarks.get_mut(node) {
+    pub fn add_landmarks(
+        &mut self,
+        node: KeyframeId,
+        landmarks: impl IntoIterator<Item = Landmark>,
+    ) {
+        if let Some(l) = self.landmarks.get_mut(node.index()) {
             for lm in landmarks {
                 if !l.iter().any(|o| o.feature == lm.feature) {
                     l.push(lm);
@@ -154,10 +189,10 @@ impl LoopCloser {
 
     /// Covariance of the relative pose from node i to node j (i < j) compounded along the
     /// odometry chain, ignoring loops (conservative).
-    pub fn chain_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
+    pub fn chain_covariance(&self, i: KeyframeId, j: KeyframeId) -> Matrix3<f64> {
         let mut p = Vector3::zeros();
         let mut cov = Matrix3::zeros();
-        for (u, q) in self.steps.iter().take(j).skip(i) {
+        for (u, q) in self.steps.iter().take(j.index()).skip(i.index()) {
             let (next, jp, ju) = compose_with_jacobians(&p, u);
             cov = jp * cov * jp.transpose() + ju * q * ju.transpose();
             p = next;
@@ -166,29 +201,28 @@ impl LoopCloser {
     }
 
     /// Covariance of the graph's predicted motion from node i to node j (i < j), the one the
-    /// consistency gate weighs the loop's error with: until the first loop the graph is the
-    /// odometry chain, whose marginal is [`Self::chain_covariance`]; after it, the marginal of
-    /// the solved graph ([`Solver::relative_covariance`]), which the loops already closed make
-    /// smaller. Compounding the raw chain instead would, many laps after the last loop, admit a
-    /// look-alike place metres away.
+    /// consistency gate weighs the loop's error with ([`GateCovariance`]): the odometry chain
+    /// compounded ([`Self::chain_covariance`]), or, once a loop is closed and with
+    /// `GateCovariance::Graph`, the solved graph's marginal ([`Solver::relative_covariance`]),
+    /// which the loops already closed make smaller.
     fn predicted_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
-        if self.loops.is_empty() {
-            return self.chain_covariance(i, j);
+        if self.loops.is_empty() || self.cfg.gate_covariance == GateCovariance::Chain {
+            return self.chain_covariance(KeyframeId(i), KeyframeId(j));
         }
         let poses: Vec<Se2> = self.nodes.iter().map(se2).collect();
         let g = PoseGraph::new(poses, self.edges.clone());
         Solver::new(&g)
             .and_then(|mut s| s.relative_covariance(&g, &self.cfg.solver_options(), i, j))
-            .unwrap_or_else(|_| self.chain_covariance(i, j))
+            .unwrap_or_else(|_| self.chain_covariance(KeyframeId(i), KeyframeId(j)))
     }
 
     /// Covariance of the odometry-chain motion from node i to node q (either order): for q < i,
     /// the chain covariance from q to i mapped through the SE(2) inverse.
-    fn relative_covariance(&self, i: usize, q: usize) -> Matrix3<f64> {
+    fn relative_covariance(&self, i: KeyframeId, q: KeyframeId) -> Matrix3<f64> {
         if q >= i {
             return self.chain_covariance(i, q);
         }
-        let (_, j) = invert_with_jacobian(&between(&self.nodes[q], &self.nodes[i]));
+        let (_, j) = invert_with_jacobian(&between(&self.nodes[q.index()], &self.nodes[i.index()]));
         j * self.chain_covariance(q, i) * j.transpose()
     }
 
@@ -252,8 +286,8 @@ impl LoopCloser {
             self.edges.push(e);
             let chi2 = self.solve();
             let ev = LoopEvent {
-                query_kf: id,
-                match_kf: c.match_id,
+                query_kf: KeyframeId(id),
+                match_kf: KeyframeId(c.match_id),
                 query_frame: frame,
                 match_frame: self.frames[c.match_id],
                 motion: z,
@@ -294,51 +328,5 @@ impl LoopCloser {
             }
             _ => (f64::NAN, f64::NAN),
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::vo::system::compose;
-
-    #[test]
-    fn compounding_jacobians_match_finite_differences() {
-        let p = Vector3::new(0.3, -1.2, 2.1);
-        let u = Vector3::new(0.4, 0.1, -0.3);
-        let (_, jp, ju) = compose_with_jacobians(&p, &u);
-        let h = 1e-6;
-        let mut worst: f64 = 0.0;
-        for c in 0..3 {
-            let mut d = Vector3::zeros();
-            d[c] = h;
-            let fp = (compose(&(p + d), &u) - compose(&(p - d), &u)) / (2.0 * h);
-            let fu = (compose(&p, &(u + d)) - compose(&p, &(u - d))) / (2.0 * h);
-            worst = worst
-                .max((fp - jp.column(c)).abs().max())
-                .max((fu - ju.column(c)).abs().max());
-        }
-        assert!(worst < 1e-8, "{worst}");
-    }
-
-    #[test]
-    fn inverse_jacobian_matches_finite_differences() {
-        let u = Vector3::new(0.4, -0.7, 2.3);
-        let (inv, j) = invert_with_jacobian(&u);
-        assert!(
-            compose(&u, &inv).norm() < 1e-15,
-            "u ⊕ ⊖u = {:?}",
-            compose(&u, &inv)
-        );
-        let h = 1e-6;
-        let mut worst: f64 = 0.0;
-        for c in 0..3 {
-            let mut d = Vector3::zeros();
-            d[c] = h;
-            let fd =
-                (invert_with_jacobian(&(u + d)).0 - invert_with_jacobian(&(u - d)).0) / (2.0 * h);
-            worst = worst.max((fd - j.column(c)).abs().max());
-        }
-        assert!(worst < 1e-8, "{worst}");
     }
 }

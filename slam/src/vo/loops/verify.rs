@@ -3,16 +3,15 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::LoopCloser;
+use super::ba::{refine_window, PartnerPrior, WindowPoint};
+use super::pnp::{planar_pnp, PnpPoint};
+use super::{KeyframeId, LoopCloser};
 use crate::camera::Calibration;
 use crate::features::matching::match_descriptors;
+use crate::se2::{between, wrap_angle};
 use crate::vo::extrinsics::CameraMount;
 use crate::vo::frontend::{relative_motion, FrontendConfig};
-use crate::vo::fusion::wrap;
 use crate::vo::landmarks::{depth_sigma, triangulate_pairs, Landmark};
-use crate::vo::loop_ba::{refine_window, PartnerPrior, WindowPoint};
-use crate::vo::loop_pnp::{planar_pnp, PnpPoint};
-use crate::vo::system::between;
 
 impl LoopCloser {
     /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
@@ -118,7 +117,7 @@ impl LoopCloser {
             return None;
         };
         // Window refinement of the loop motion, the partner keyframes' motions and the inlier
-        // landmarks' distances (see `loop_ba`: removes the bias of PnP on landmarks
+        // landmarks' distances (see `ba`: removes the bias of PnP on landmarks
         // triangulated with the odometry's relative pose).
         let mut partner_ids: Vec<usize> = Vec::new();
         let mut window: Vec<WindowPoint> = Vec::new();
@@ -149,7 +148,7 @@ impl LoopCloser {
             .iter()
             .map(|&q| PartnerPrior {
                 motion: between(&self.nodes[i], &self.nodes[q]),
-                cov: self.relative_covariance(i, q),
+                cov: self.relative_covariance(KeyframeId(i), KeyframeId(q)),
             })
             .collect();
         let fit = refine_window(mount, &p.motion, &priors, &window, sigma)
@@ -166,7 +165,7 @@ impl LoopCloser {
         let s = cfg.sigma_scale_rel * dist;
         let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
         if dist > cfg.max_distance_m
-            || wrap(z.z).abs().to_degrees() > cfg.max_angle_deg
+            || wrap_angle(z.z).abs().to_degrees() > cfg.max_angle_deg
             || !revisit_is_certain(&cov_z, cfg.max_distance_m, cfg.max_angle_deg)
         {
             self.rejections.not_revisit += 1;
@@ -174,7 +173,7 @@ impl LoopCloser {
         }
         let pred = between(&self.nodes[i], &self.nodes[j]);
         let mut e = z - pred;
-        e.z = wrap(e.z);
+        e.z = wrap_angle(e.z);
         let s_tot = self.predicted_covariance(i, j) + cov_z;
         let d2 = s_tot
             .try_inverse()

@@ -1,4 +1,5 @@
-//! The VSLAM entry point: [`Vslam::new`] and [`Vslam::process`], one camera frame at a time.
+//! The VSLAM system [`Vslam`]: its entry points [`Vslam::new`] and [`Vslam::process`], one camera
+//! frame at a time.
 //!
 //! Every frame brings the encoder windows completed since the previous frame; every `stride`-th
 //! frame is a keyframe (the thesis processed 1 Hz of a 10 Hz camera). Three estimates are kept:
@@ -25,15 +26,15 @@ use nalgebra::{Matrix3, Vector3};
 pub use super::config::VslamConfig;
 pub use super::frame::{Frame, FrameResult, Status};
 use super::frontend::KeyframeFeatures;
-use super::fusion::{wrap, HeadingFusion};
-use super::loops::{LoopCloser, LoopEvent, Rejections};
-pub use super::se2::{between, compose, compose_with_jacobians, invert_with_jacobian};
+use super::fusion::HeadingFusion;
+use super::loops::{KeyframeId, LoopCloser, LoopEvent, Rejections};
 use super::stereo_scale::{ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::image::GrayImage;
 pub use crate::odometry::WheelReading;
 use crate::odometry::{DiffDriveModel, RobotGeometry};
+use crate::se2::{between, compose, wrap_angle};
 
 /// The VSLAM system.
 pub struct Vslam {
@@ -54,7 +55,7 @@ pub struct Vslam {
     attempt_heading: f64,
     loops: Option<LoopCloser>,
     /// Per frame: the loop-closure node it hangs from and its motion relative to that node.
-    links: Vec<(Option<usize>, Vector3<f64>)>,
+    links: Vec<(Option<KeyframeId>, Vector3<f64>)>,
     last_loop: Option<LoopEvent>,
     /// Inlier correspondences (feature indices, normalized points) of the last keyframe pair,
     /// triangulated into landmarks of the older keyframe once its metric motion is fused.
@@ -207,10 +208,12 @@ impl Vslam {
         let nodes = self.loops.as_ref().map(|l| l.nodes()).unwrap_or(&[]);
         self.links
             .iter()
-            .map(|(node, rel)| match node.and_then(|k| nodes.get(k)) {
-                Some(n) => compose(n, rel),
-                None => *rel,
-            })
+            .map(
+                |(node, rel)| match node.and_then(|k| nodes.get(k.index())) {
+                    Some(n) => compose(n, rel),
+                    None => *rel,
+                },
+            )
             .collect()
     }
 
@@ -232,7 +235,7 @@ impl Vslam {
         let lc = self.loops.as_ref()?;
         if lc.nodes().len() > nodes_before {
             if let Some(link) = self.links.last_mut() {
-                *link = (Some(lc.nodes().len() - 1), Vector3::zeros());
+                *link = (lc.newest(), Vector3::zeros());
             }
         }
         self.last_loop.take()
@@ -259,7 +262,7 @@ impl Vslam {
             })
             .map(|w| {
                 let inc = self.model.increment(w);
-                let u = Vector3::new(inc.dx_m, inc.dy_m, inc.dtheta_rad);
+                let u = inc.as_vector();
                 (u, self.model.body_noise(w))
             })
     }
@@ -268,7 +271,7 @@ impl Vslam {
     /// `stride`-th frame, or once the odometry heading has turned `max_keyframe_rotation_deg`
     /// since the last keyframe attempt.
     fn keyframe_due(&self, odometry_heading: f64) -> bool {
-        let turned = wrap(odometry_heading - self.attempt_heading)
+        let turned = wrap_angle(odometry_heading - self.attempt_heading)
             .abs()
             .to_degrees();
         self.frame_index.is_multiple_of(self.cfg.stride as u64)
@@ -311,12 +314,10 @@ impl Vslam {
         let pose = self.fused.pose();
         let graph_pose = self.graph_pose();
         let link = match (
-            self.loops
-                .as_ref()
-                .and_then(|l| l.nodes().len().checked_sub(1)),
+            self.loops.as_ref().and_then(|l| l.newest()),
             self.loops.as_ref(),
         ) {
-            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k], &graph_pose)),
+            (Some(k), Some(l)) => (Some(k), between(&l.nodes()[k.index()], &graph_pose)),
             _ => (None, graph_pose),
         };
         self.links.push(link);
