@@ -1,6 +1,7 @@
 //! Navigation gates (the "Navigation on the SLAM estimate" issue): `scenarios/navigate_square.ron`
-//! on the fused estimator's pose and, beside it, on the robot's own encoder dead reckoning;
-//! `scenarios/navigate_boxes.ron` on the truth and on the SLAM. Every number is the TRUE
+//! and `scenarios/navigate_boxes.ron` on the fused estimator's pose (`Slam`), on that
+//! estimator's own dead reckoning of the noisy encoder readings (`Odometry`), on the robot
+//! controller's exact tick counts (`Ticks`) and on the truth. Every number is the TRUE
 //! position at the instant the robot believed it had arrived, against the goal; medians over
 //! seeds 1–5. `cargo test --release --test navigation -- --nocapture` prints the distributions.
 
@@ -92,26 +93,43 @@ fn every_goal_reached_without_collision(reps: &[NavReport], what: &str) {
 }
 
 #[test]
-fn navigate_square_on_slam_and_on_odometry() {
+fn navigate_square_on_slam_odometry_ticks_and_truth() {
     let slam = nav_runs("navigate_square.ron", "Slam");
     show("navigate_square on Slam", &slam);
     let odo = nav_runs("navigate_square.ron", "Odometry");
     show("navigate_square on Odometry", &odo);
-    every_goal_reached_without_collision(&slam, "Slam");
-    every_goal_reached_without_collision(&odo, "Odometry");
-    assert!(slam.iter().chain(&odo).all(|r| r.nav_goals_total == 8));
+    let ticks = nav_runs("navigate_square.ron", "Ticks");
+    show("navigate_square on Ticks", &ticks);
+    let truth = nav_runs("navigate_square.ron", "Truth");
+    show("navigate_square on Truth", &truth);
+    let all = [
+        (&slam, "Slam"),
+        (&odo, "Odometry"),
+        (&ticks, "Ticks"),
+        (&truth, "Truth"),
+    ];
+    for (reps, what) in all {
+        every_goal_reached_without_collision(reps, what);
+        assert!(reps.iter().all(|r| r.nav_goals_total == 8), "{what}");
+    }
+    let med = |reps: &[NavReport]| median(reps.iter().map(|r| r.nav_goal_error_max_m).collect());
     // The issue's gate: median over seeds of each run's largest goal error ≤ 2 cm.
     // Measured (seeds 1–5): max 0.82, 2.44, 3.44, 1.14, 1.64 cm → median 1.64 cm.
-    let m = median(slam.iter().map(|r| r.nav_goal_error_max_m).collect());
+    let m = med(&slam);
     assert!(m <= 0.02, "median largest goal error {m} m > 2 cm");
     near(m, 0.0164, "Slam: median largest goal error, m");
-    // Encoder dead reckoning of exact tick counts with the nominal geometry equal to the true
-    // one (no E_d, E_b in this scenario): measured median of the largest error 0.05 cm, far
-    // better than the SLAM, whose encoder model sees noisy RPM windows (σ 1.144 RPM).
-    let mo = median(odo.iter().map(|r| r.nav_goal_error_max_m).collect());
-    near(mo, 0.0005, "Odometry: median largest goal error, m");
-    // Turn-then-drive drives the plan nearly exactly: path 1.1–1.4 % longer than planned.
-    for r in slam.iter().chain(&odo) {
+    // The estimator's own dead reckoning (Eq 2.30 on the noisy RPM windows the SLAM is given,
+    // σ 1.144 RPM), fed back as the SLAM is: measured 6.61, 8.37, 2.91, 2.65, 3.56
+    // cm → median 3.56 cm: the fused VO + odometry (1.64 cm) halves it.
+    near(med(&odo), 0.0356, "Odometry: median largest goal error, m");
+    // The robot's own controller on exact tick counts with the nominal geometry equal to the
+    // true one (no E_d, E_b here): measured 0.05, 0.08, 0.05, 0.07, 0.05 cm → median 0.05 cm. It says
+    // nothing of the estimators: it is the floor set by the controller and the arrival rule.
+    near(med(&ticks), 0.0005, "Ticks: median largest goal error, m");
+    // A perfect localiser: measured 0.05, 0.07, 0.04, 0.08, 0.06 cm → median 0.06 cm.
+    near(med(&truth), 0.0006, "Truth: median largest goal error, m");
+    // Turn-then-drive drives the plan nearly exactly: path at most 3 % longer than planned.
+    for r in slam.iter().chain(&odo).chain(&ticks).chain(&truth) {
         assert!(
             (1.0..1.03).contains(&r.nav_path_ratio),
             "{}",
@@ -121,13 +139,18 @@ fn navigate_square_on_slam_and_on_odometry() {
 }
 
 #[test]
-fn navigate_boxes_on_truth_and_on_slam() {
+fn navigate_boxes_on_truth_slam_odometry_and_ticks() {
     let truth = nav_runs("navigate_boxes.ron", "Truth");
     show("navigate_boxes on Truth", &truth);
     let slam = nav_runs("navigate_boxes.ron", "Slam");
     show("navigate_boxes on Slam", &slam);
+    let odo = nav_runs("navigate_boxes.ron", "Odometry");
+    show("navigate_boxes on Odometry", &odo);
+    let ticks = nav_runs("navigate_boxes.ron", "Ticks");
+    show("navigate_boxes on Ticks", &ticks);
     every_goal_reached_without_collision(&truth, "Truth");
     every_goal_reached_without_collision(&slam, "Slam");
+    every_goal_reached_without_collision(&ticks, "Ticks");
     // On the truth the planner's 8 cm margin is kept to within a cell: measured clearance
     // 8.50–8.83 cm (gate ≥ 5 cm), goal errors ≤ 0.22 cm.
     for r in &truth {
@@ -143,6 +166,27 @@ fn navigate_boxes_on_truth_and_on_slam() {
     near(c, 0.0457, "Slam: median least clearance, m");
     let e = median(slam.iter().map(|r| r.nav_goal_error_max_m).collect());
     near(e, 0.0758, "Slam: median largest goal error, m");
+    // On the estimator's own dead reckoning (noisy RPM windows, no vision) the heading drifts
+    // over the 5 goals: every goal is believed reached, but the robot meets the boxes in 3 of 5
+    // seeds (12, 0, 0, 3, 1 contacts; one collision pushes seed 1 off by metres). Largest goal
+    // errors 311.48, 15.33, 15.62, 94.80, 24.22 cm → median 24.22 cm.
+    for r in &odo {
+        assert_eq!(r.nav_goals_missed, 0, "Odometry: a goal was not reached");
+    }
+    let hits = odo.iter().filter(|r| r.nav_collisions > 0).count();
+    assert!(
+        (2..=4).contains(&hits),
+        "Odometry: {hits} seeds collided (measured 3)"
+    );
+    let e = median(odo.iter().map(|r| r.nav_goal_error_max_m).collect());
+    near(e, 0.2422, "Odometry: median largest goal error, m");
+    // On exact ticks, as on the truth: largest errors 0.21, 0.08, 0.10, 0.20, 0.04 cm →
+    // median 0.10 cm, clearance 8.51–8.83 cm.
+    let e = median(ticks.iter().map(|r| r.nav_goal_error_max_m).collect());
+    near(e, 0.0010, "Ticks: median largest goal error, m");
+    for r in &ticks {
+        assert!(r.nav_min_clearance_m >= 0.05, "{}", r.nav_min_clearance_m);
+    }
 }
 
 #[test]

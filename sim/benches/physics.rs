@@ -26,11 +26,11 @@ fn square() -> Scenario {
     load("thesis_square.ron")
 }
 
-/// navigate_square steering on the robot's own odometry (no SLAM in sim).
+/// navigate_square steering on the robot's own tick dead reckoning (no SLAM in sim).
 fn navigate_square() -> Scenario {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/navigate_square.ron");
     let text = match std::fs::read_to_string(&p) {
-        Ok(t) => t.replace("on: Slam", "on: Odometry"),
+        Ok(t) => t.replace("on: Slam", "on: Ticks"),
         Err(e) => panic!("{e}"),
     };
     match Scenario::from_str(&text, "navigate_square", Path::new(".")) {

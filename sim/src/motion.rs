@@ -19,6 +19,16 @@ use crate::nav::{Controller, PoseSource};
 use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
 use crate::world::P2;
 
+/// The slot of a pose source the harness feeds back (`Slam`, `Odometry`), `None` for the
+/// sources the robot has itself (`Ticks`, `Truth`).
+fn fed_index(on: PoseSource) -> Option<usize> {
+    match on {
+        PoseSource::Slam => Some(0),
+        PoseSource::Odometry => Some(1),
+        PoseSource::Ticks | PoseSource::Truth => None,
+    }
+}
+
 /// One step of the motion script.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -174,8 +184,9 @@ pub struct MotionRunner {
     map: KnownMap,
     /// The true pose, set by the simulation before each command while navigating.
     truth: Pose2,
-    /// The last SLAM pose and the odometry when it was given.
-    slam: Option<(Pose2, Pose2)>,
+    /// The last poses fed back by the harness (index [`fed_index`]: `Slam`, `Odometry`), each
+    /// with the robot's own tick odometry when it was given.
+    fed: [Option<(Pose2, Pose2)>; 2],
     nav_events: Vec<NavEvent>,
 }
 
@@ -195,7 +206,7 @@ impl MotionRunner {
                 footprint_m: 0.0,
             },
             truth: start,
-            slam: None,
+            fed: [None; 2],
             nav_events: Vec::new(),
         }
     }
@@ -225,11 +236,14 @@ impl MotionRunner {
         self.truth = truth;
     }
 
-    /// A SLAM estimate of the pose now (world frame), given the cumulative ticks now: `Navigate`
-    /// steps on `Slam` steer on it, moved on by the odometry until the next one.
-    pub fn set_slam_pose(&mut self, pose: Pose2, ticks: (i64, i64)) {
+    /// An estimate of the pose now (world frame) from the estimator under test, given the
+    /// cumulative ticks now: `Navigate` steps on `on` (`Slam` or `Odometry`) steer on it, moved
+    /// on by the robot's tick odometry until the next one. Ignored for `Ticks` and `Truth`.
+    pub fn set_fed_pose(&mut self, on: PoseSource, pose: Pose2, ticks: (i64, i64)) {
         self.integrate(ticks);
-        self.slam = Some((pose, self.odom));
+        if let Some(i) = fed_index(on) {
+            self.fed[i] = Some((pose, self.odom));
+        }
     }
 
     /// Events of `Navigate` steps since the last call.
@@ -239,10 +253,10 @@ impl MotionRunner {
 
     /// The pose a `Navigate` step steers on.
     fn believed(&self, on: PoseSource) -> Pose2 {
-        match (on, self.slam) {
-            (PoseSource::Truth, _) => self.truth,
-            (PoseSource::Slam, Some((slam, then))) => propagate(slam, then, self.odom),
-            (PoseSource::Odometry, _) | (PoseSource::Slam, None) => self.odom,
+        match fed_index(on).map(|i| self.fed[i]) {
+            _ if on == PoseSource::Truth => self.truth,
+            Some(Some((fed, then))) => propagate(fed, then, self.odom),
+            _ => self.odom,
         }
     }
 

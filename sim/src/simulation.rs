@@ -341,18 +341,19 @@ impl Simulation {
         }
     }
 
-    /// True when a `Navigate` step of the script steers on the SLAM estimate, so that the
-    /// harness should hand it over with [`Self::set_believed_pose`].
-    pub fn navigates_on_slam(&self) -> bool {
-        self.runner.navigates_on(PoseSource::Slam)
+    /// True when a `Navigate` step of the script steers on `on`; for `Slam` and `Odometry` the
+    /// harness should then hand that pose over with [`Self::set_believed_pose`].
+    pub fn navigates_on(&self, on: PoseSource) -> bool {
+        self.runner.navigates_on(on)
     }
 
-    /// The pose (world frame) some estimator believes the robot is at now. `Navigate` steps on
-    /// `Slam` steer on the last such pose moved on by the robot's own odometry increments since;
-    /// without one, on the odometry. Ignored by every other step.
-    pub fn set_believed_pose(&mut self, pose: Pose2) {
+    /// The pose (world frame) the estimator under test believes the robot is at now: its
+    /// estimate (`on: Slam`) or its dead reckoning (`on: Odometry`). `Navigate` steps on `on`
+    /// steer on the last such pose moved on by the robot's own tick odometry increments since;
+    /// without one, on the tick odometry. Ignored by every other step (and for `Ticks`, `Truth`).
+    pub fn set_believed_pose(&mut self, on: PoseSource, pose: Pose2) {
         let ticks = self.encoder_ticks();
-        self.runner.set_slam_pose(pose, ticks);
+        self.runner.set_fed_pose(on, pose, ticks);
     }
 
     /// What happened at each goal of the `Navigate` steps so far.

@@ -182,15 +182,20 @@ impl Twin {
         self.renderer.as_ref().map(|r| r.render(w_t_c, index))
     }
 
-    /// True when a `Navigate` step steers on the SLAM estimate ([`Self::set_believed_pose`]).
-    pub fn navigates_on_slam(&self) -> bool {
-        self.sim.navigates_on_slam()
+    /// True when a `Navigate` step steers on `on` (for `Slam`, `Odometry`: fed back with
+    /// [`Self::set_believed_pose`]).
+    pub fn navigates_on(&self, on: sim::nav::PoseSource) -> bool {
+        self.sim.navigates_on(on)
     }
 
-    /// Hands the estimator's pose (world frame) to the robot's controller: the one way a SLAM
-    /// estimate flows back into the simulation.
-    pub fn set_believed_pose(&mut self, pose: sim::robot::kinematics::Pose2) {
-        self.sim.set_believed_pose(pose);
+    /// Hands the estimator's pose (`on: Slam`) or its dead reckoning (`on: Odometry`), world
+    /// frame, to the robot's controller: the one way an estimate flows back into the simulation.
+    pub fn set_believed_pose(
+        &mut self,
+        on: sim::nav::PoseSource,
+        pose: sim::robot::kinematics::Pose2,
+    ) {
+        self.sim.set_believed_pose(on, pose);
     }
 
     /// What happened at each navigation goal so far (ground truth).

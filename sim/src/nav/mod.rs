@@ -27,10 +27,15 @@ pub const MAX_GOALS: usize = 1000;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 pub enum PoseSource {
     /// The estimate of the SLAM under test, given by the harness each frame and propagated
-    /// between frames with the robot's own encoder increments (without a harness: odometry).
+    /// between frames with the robot's own encoder increments (without a harness: `Ticks`).
     Slam,
-    /// The robot's own encoder dead reckoning (Eq 2.30, nominal geometry).
+    /// The dead reckoning of the estimator under test (Eq 2.30 on the noisy encoder readings
+    /// the SLAM is given: its per-frame odometry), fed back and propagated between frames
+    /// exactly as `Slam` (without a harness: `Ticks`).
     Odometry,
+    /// The robot's own controller dead reckoning of its exact tick counts (Eq 2.30, nominal
+    /// geometry), as the `Waypoints` step steers.
+    Ticks,
     /// The ground-truth pose (a perfect localiser: the reference).
     Truth,
 }

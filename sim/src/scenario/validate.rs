@@ -723,7 +723,7 @@ impl Scenario {
             goals: goals.to_vec(),
             tolerance_m,
             rpm: 1.0,
-            on: PoseSource::Odometry,
+            on: PoseSource::Ticks,
             controller: *controller,
             margin_m,
             cell_m,

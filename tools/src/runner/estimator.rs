@@ -16,6 +16,9 @@ pub struct Estimate {
     pub tracking: bool,
     /// Whether the estimator treated this frame as a keyframe.
     pub keyframe: bool,
+    /// Its dead reckoning from the encoder readings alone (map frame), if it keeps one: what a
+    /// `Navigate` step `on: Odometry` steers on.
+    pub odometry: Option<Vector3<f64>>,
 }
 
 /// An estimator under test: frames in; pose, covariance and status out.
@@ -128,6 +131,7 @@ impl Estimator for VslamEstimator {
             cov: r.cov,
             tracking: !matches!(r.status, Status::Lost(_)),
             keyframe: r.keyframe,
+            odometry: Some(r.odometry),
         }
     }
 
@@ -185,6 +189,7 @@ impl Estimator for OdometryEstimator {
             cov: r.odometry_cov,
             tracking: true,
             keyframe: r.keyframe,
+            odometry: Some(r.odometry),
         }
     }
 }

@@ -277,7 +277,9 @@ fn drive(
     let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
     let start = scenario.robot.start;
     let mut twin = Twin::new(scenario, true)?;
-    let feed_back = twin.navigates_on_slam();
+    use sim::nav::PoseSource;
+    let feed_slam = twin.navigates_on(PoseSource::Slam);
+    let feed_odometry = twin.navigates_on(PoseSource::Odometry);
     if wants_right {
         twin = twin.with_right_camera()?;
     }
@@ -314,9 +316,19 @@ fn drive(
             right: right.as_ref(),
         };
         sink.process(&frame, &mut estimates);
-        // Navigation on the SLAM estimate: the (first) estimator's pose steers the robot.
-        if let (true, Some((e, _))) = (feed_back, estimates.first()) {
-            twin.set_believed_pose(crate::bridge::believed_pose_in_world(&start, &e.pose));
+        // Navigation on the estimator under test: the (first) estimator's pose, or its dead
+        // reckoning from the encoder readings it was given, steers the robot.
+        if let Some((e, _)) = estimates.first() {
+            let world = |p: &Vector3<f64>| crate::bridge::believed_pose_in_world(&start, p);
+            if feed_slam {
+                twin.set_believed_pose(PoseSource::Slam, world(&e.pose));
+            }
+            if feed_odometry {
+                let odo = e.odometry.as_ref().context(
+                    "a Navigate step on Odometry needs an estimator that reports its dead reckoning",
+                )?;
+                twin.set_believed_pose(PoseSource::Odometry, world(odo));
+            }
         }
         last_image = image;
         last_view = Some((f.w_t_c, f.tick.index));
