@@ -101,7 +101,9 @@ impl Solver {
                 Default::default(),
             )
             .map_err(|_| {
-                GraphError::Numerical("marginals: the normal matrix is not positive definite".into())
+                GraphError::Numerical(
+                    "marginals: the normal matrix is not positive definite".into(),
+                )
             })?;
         let dim = self.dim;
         let mut x = vec![0.0; dim * cols];

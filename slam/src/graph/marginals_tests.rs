@@ -69,7 +69,11 @@ fn blocks_equal_the_dense_inverse_of_the_normal_matrix() {
     let (h, _) = dense_normal_equations(&g).unwrap();
     let n = h.nrows();
     // Gauge: drop pose 0.
-    let inv = h.view((3, 3), (n - 3, n - 3)).into_owned().try_inverse().unwrap();
+    let inv = h
+        .view((3, 3), (n - 3, n - 3))
+        .into_owned()
+        .try_inverse()
+        .unwrap();
     let nodes = [3, 0, 11, 15];
     let mut solver = Solver::new(&g).unwrap();
     let s = solver
@@ -81,7 +85,8 @@ fn blocks_equal_the_dense_inverse_of_the_normal_matrix() {
             let want = if na == 0 || nb == 0 {
                 Matrix3::zeros()
             } else {
-                inv.fixed_view::<3, 3>(3 * (na - 1), 3 * (nb - 1)).into_owned()
+                inv.fixed_view::<3, 3>(3 * (na - 1), 3 * (nb - 1))
+                    .into_owned()
             };
             let scale = inv.amax();
             worst = worst.max((s[a * nodes.len() + b] - want).amax() / scale);
@@ -96,7 +101,12 @@ fn chain_relative_covariance_equals_compounding() {
     // chain, Σ ← J_p Σ J_pᵀ + J_u Q J_uᵀ (Eq 5.6), which `se2` Jacobians give independently.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let (_, full) = square_graph(&mut rng, true);
-    let edges: Vec<Edge> = full.edges.iter().filter(|e| e.to == e.from + 1).cloned().collect();
+    let edges: Vec<Edge> = full
+        .edges
+        .iter()
+        .filter(|e| e.to == e.from + 1)
+        .cloned()
+        .collect();
     let mut g = PoseGraph::new(full.poses.clone(), edges);
     optimize(&mut g, &SolverOptions::default()).unwrap();
     let mut solver = Solver::new(&g).unwrap();
@@ -110,7 +120,15 @@ fn chain_relative_covariance_equals_compounding() {
         let (s, c) = p.theta.sin_cos();
         let (ux, uy) = (u.x, u.y);
         let jp = Matrix3::new(
-            1.0, 0.0, -s * ux - c * uy, 0.0, 1.0, c * ux - s * uy, 0.0, 0.0, 1.0,
+            1.0,
+            0.0,
+            -s * ux - c * uy,
+            0.0,
+            1.0,
+            c * ux - s * uy,
+            0.0,
+            0.0,
+            1.0,
         );
         let ju = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
         // The edge's covariance is that of its error, whose translation is in the rotated
@@ -146,19 +164,38 @@ fn relative_covariance_is_consistent_by_nees() {
     }
     let nees = sum / runs as f64;
     let (lo, hi) = mean_nees_bounds(3, runs, 0.95).unwrap();
-    assert!(lo <= nees && nees <= hi, "mean NEES {nees} outside [{lo}, {hi}]");
+    assert!(
+        lo <= nees && nees <= hi,
+        "mean NEES {nees} outside [{lo}, {hi}]"
+    );
 }
 
 #[test]
 fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let (_, g) = square_graph(&mut rng, false);
-    let chain: Vec<Edge> = g.edges.iter().filter(|e| e.to == e.from + 1).cloned().collect();
+    let chain: Vec<Edge> = g
+        .edges
+        .iter()
+        .filter(|e| e.to == e.from + 1)
+        .cloned()
+        .collect();
     let gc = PoseGraph::new(g.poses.clone(), chain.clone());
     let opts = SolverOptions::default();
-    let c_chain = Solver::new(&gc).unwrap().relative_covariance(&gc, &opts, 0, 15).unwrap();
-    let c_loops = Solver::new(&g).unwrap().relative_covariance(&g, &opts, 0, 15).unwrap();
-    assert!(c_loops.trace() < 0.2 * c_chain.trace(), "{} vs {}", c_loops.trace(), c_chain.trace());
+    let c_chain = Solver::new(&gc)
+        .unwrap()
+        .relative_covariance(&gc, &opts, 0, 15)
+        .unwrap();
+    let c_loops = Solver::new(&g)
+        .unwrap()
+        .relative_covariance(&g, &opts, 0, 15)
+        .unwrap();
+    assert!(
+        c_loops.trace() < 0.2 * c_chain.trace(),
+        "{} vs {}",
+        c_loops.trace(),
+        c_chain.trace()
+    );
     // One wrong loop 0 → 15 (1 m off, information 1e4) under a Cauchy kernel of width 1 has
     // χ² s = 1e4 at these poses and weight w = 1/(1 + s) ≈ 1e-4. Pose 0 is the gauge, so the
     // loop informs the relative pose directly: Σ⁻¹ = Σ_chain⁻¹ + w Ω, exactly.
@@ -188,7 +225,9 @@ fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
         .unwrap()
         .relative_covariance(&gw, &opts, 0, 15)
         .unwrap();
-    let want_full = (c_chain.try_inverse().unwrap() + omega).try_inverse().unwrap();
+    let want_full = (c_chain.try_inverse().unwrap() + omega)
+        .try_inverse()
+        .unwrap();
     let rel_full = (c_full - want_full).amax() / want_full.amax();
     assert!(rel_full < 1e-9, "{rel_full}");
 }
@@ -211,4 +250,3 @@ fn bad_requests_are_errors() {
     let zero = solver.marginal_covariances(&g, &opts, &[0]).unwrap();
     assert_eq!(zero, vec![Matrix3::zeros()]);
 }
-

@@ -19,7 +19,10 @@ pub fn write_map(dir: &Path, rec: &RunRecord) -> Result<bool> {
         return Ok(false);
     }
     let dist = crate::runner::report::map_world_distances(rec);
-    ensure!(dist.len() == rec.map.len(), "map distances do not match the map");
+    ensure!(
+        dist.len() == rec.map.len(),
+        "map distances do not match the map"
+    );
     let csv_path = dir.join("map.csv");
     let mut w = csv::Writer::from_path(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;

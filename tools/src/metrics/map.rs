@@ -78,8 +78,14 @@ impl Surfaces {
         for b in &world.boxes {
             let (s, c) = b.yaw_deg.to_radians().sin_cos();
             let (hx, hy) = (0.5 * b.size.0, 0.5 * b.size.1);
-            let corner = |lx: f64, ly: f64| (b.center.0 + c * lx - s * ly, b.center.1 + s * lx + c * ly);
-            let k = [corner(-hx, -hy), corner(hx, -hy), corner(hx, hy), corner(-hx, hy)];
+            let corner =
+                |lx: f64, ly: f64| (b.center.0 + c * lx - s * ly, b.center.1 + s * lx + c * ly);
+            let k = [
+                corner(-hx, -hy),
+                corner(hx, -hy),
+                corner(hx, hy),
+                corner(-hx, hy),
+            ];
             for i in 0..4 {
                 rects.extend(Rect::vertical(k[i], k[(i + 1) % 4], b.height_m));
             }

@@ -56,7 +56,10 @@ fn distance_equals_brute_force_sampling_of_the_surfaces() {
     let step = 0.002;
     let mut samples: Vec<Vector3<f64>> = Vec::new();
     for r in &s.rects {
-        let (nu, nv) = ((2.0 * r.half.0 / step) as i32, (2.0 * r.half.1 / step) as i32);
+        let (nu, nv) = (
+            (2.0 * r.half.0 / step) as i32,
+            (2.0 * r.half.1 / step) as i32,
+        );
         for i in 0..=nu {
             for j in 0..=nv {
                 let u = -r.half.0 + 2.0 * r.half.0 * f64::from(i) / f64::from(nu);
