@@ -94,6 +94,16 @@ pub enum MotionStep {
         #[serde(default = "default_cell_m")]
         cell_m: f64,
     },
+    /// Ackermann vehicles only: steer toward `steer_deg` (the servo is rate-limited; + = left)
+    /// and drive the rear axle at `rpm` for `seconds` (bicycle model, [`crate::robot::ackermann`]).
+    Steer {
+        /// Steering angle set point, degrees (|δ| ≤ the vehicle's `max_steer_deg`).
+        steer_deg: f64,
+        /// Rear wheel speed set point, RPM (signed).
+        rpm: f64,
+        /// Duration, seconds.
+        seconds: f64,
+    },
     /// Stand still.
     Wait {
         /// Duration, seconds.
@@ -187,6 +197,8 @@ pub struct MotionRunner {
     /// The last poses fed back by the harness (index [`fed_index`]: `Slam`, `Odometry`), each
     /// with the robot's own tick odometry when it was given.
     fed: [Option<(Pose2, Pose2)>; 2],
+    /// Steering set point of the running `Steer` step (0 for every other step), radians.
+    steer_rad: f64,
     nav_events: Vec<NavEvent>,
 }
 
@@ -207,6 +219,7 @@ impl MotionRunner {
             },
             truth: start,
             fed: [None; 2],
+            steer_rad: 0.0,
             nav_events: Vec::new(),
         }
     }
@@ -244,6 +257,12 @@ impl MotionRunner {
         if let Some(i) = fed_index(on) {
             self.fed[i] = Some((pose, self.odom));
         }
+    }
+
+    /// Steering set point of an Ackermann vehicle now (the running `Steer` step's; 0 otherwise),
+    /// radians.
+    pub fn steer_target_rad(&self) -> f64 {
+        self.steer_rad
     }
 
     /// Events of `Navigate` steps since the last call.
@@ -319,6 +338,11 @@ impl MotionRunner {
             } => Active::Timed {
                 left_rpm: *left_rpm,
                 right_rpm: *right_rpm,
+                end_s: t_s + seconds,
+            },
+            MotionStep::Steer { rpm, seconds, .. } => Active::Timed {
+                left_rpm: *rpm,
+                right_rpm: *rpm,
                 end_s: t_s + seconds,
             },
             MotionStep::Wait { seconds } => Active::Timed {
@@ -508,6 +532,10 @@ impl MotionRunner {
                         continue;
                     }
                     let a = self.start_step(&self.steps[self.next], t_s, ticks);
+                    self.steer_rad = match self.steps[self.next] {
+                        MotionStep::Steer { steer_deg, .. } => steer_deg.to_radians(),
+                        _ => 0.0,
+                    };
                     self.next += 1;
                     a
                 }

@@ -14,6 +14,7 @@ use crate::nav::map::ObstacleMap;
 use crate::nav::track::NavTrack;
 use crate::nav::{GoalRecord, PoseSource};
 use crate::physics::{ChassisParams, Physics, PhysicsError};
+use crate::robot::ackermann::{bicycle_update, rear_wheel_distances, Steering};
 use crate::robot::dynamics::SlipModel;
 use crate::robot::encoder::Encoder;
 use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
@@ -53,6 +54,9 @@ pub struct EncoderReading {
     pub left_rpm: f64,
     /// Measured right wheel speed, RPM.
     pub right_rpm: f64,
+    /// An Ackermann vehicle's steering encoder over the window, degrees (`None` for a
+    /// differential drive).
+    pub steer_deg: Option<f64>,
 }
 
 /// What happened up to one camera instant.
@@ -104,6 +108,8 @@ pub struct Simulation {
     time_limit_hit: bool,
     /// Per-goal truth of `Navigate` steps (`None` without them: nothing else changes).
     nav: Option<NavTrack>,
+    /// The steering of an Ackermann vehicle (`None`: differential drive).
+    car: Option<Steering>,
 }
 
 impl Simulation {
@@ -201,6 +207,10 @@ impl Simulation {
             max_time_s: sc.limits.max_sim_seconds,
             time_limit_hit: false,
             nav,
+            car: r
+                .kind
+                .ackermann()
+                .map(|a| Steering::new(a, crate::rng::stream(sc.seed, "encoder.steering"))),
         }
         .with_first_sample())
     }
@@ -309,6 +319,11 @@ impl Simulation {
         &self.track
     }
 
+    /// The true steering angle of an Ackermann vehicle, radians (`None`: differential drive).
+    pub fn steer_angle_rad(&self) -> Option<f64> {
+        self.car.as_ref().map(Steering::angle_rad)
+    }
+
     /// Cumulative encoder ticks (left, right), as the robot reads them.
     pub fn encoder_ticks(&self) -> (i64, i64) {
         (self.encoders[0].ticks(), self.encoders[1].ticks())
@@ -378,6 +393,49 @@ impl Simulation {
                 }
             }
         }
+        if self.car.is_some() {
+            self.step_ackermann(cmd.0);
+        } else {
+            self.step_diff_drive(cmd);
+        }
+        self.steps += 1;
+        self.record_sample();
+        if self.nav.is_some() {
+            let (p, c) = (self.pose(), self.collisions());
+            if let Some(nav) = &mut self.nav {
+                nav.step(p, c);
+            }
+        }
+        let window_end = (self.windows_closed + 1) as f64 * ENCODER_WINDOW_S;
+        if self.time_s() >= window_end - TIME_EPS_S {
+            self.close_window();
+        }
+    }
+
+    /// An Ackermann vehicle's step: one drive motor through the open differential (its PID on
+    /// the rear wheels' mean reading), the steering servo toward the `Steer` set point, the
+    /// rear wheels rolling the axle's arc, and the bicycle arc (Kinematic mode only).
+    fn step_ackermann(&mut self, rpm: f64) {
+        let target = self.runner.steer_target_rad();
+        let Some(car) = &mut self.car else {
+            return;
+        };
+        self.pids[0].set_target(rpm);
+        let dangle = self.motors[0].step(self.pids[0].duty_pct(), self.dt_s);
+        let r_mean = 0.5 * (self.wheel_radius_m[0] + self.wheel_radius_m[1]);
+        let ds = dangle * r_mean;
+        let delta = car.step(target, self.dt_s);
+        let l = car.spec().wheelbase_m;
+        let (dl, dr) = rear_wheel_distances(ds, delta, l, self.track_m);
+        self.encoders[0].advance(dl / self.wheel_radius_m[0]);
+        self.encoders[1].advance(dr / self.wheel_radius_m[1]);
+        if let Body::Kinematic { pose, twist } = &mut self.body {
+            *pose = bicycle_update(*pose, ds, delta, l);
+            *twist = (ds / self.dt_s, ds * delta.tan() / l / self.dt_s);
+        }
+    }
+
+    fn step_diff_drive(&mut self, cmd: (f64, f64)) {
         self.pids[0].set_target(cmd.0);
         self.pids[1].set_target(cmd.1);
         let mut dist = [0.0; 2];
@@ -406,26 +464,20 @@ impl Simulation {
                 physics.step();
             }
         }
-        self.steps += 1;
-        self.record_sample();
-        if self.nav.is_some() {
-            let (p, c) = (self.pose(), self.collisions());
-            if let Some(nav) = &mut self.nav {
-                nav.step(p, c);
-            }
-        }
-        let window_end = (self.windows_closed + 1) as f64 * ENCODER_WINDOW_S;
-        if self.time_s() >= window_end - TIME_EPS_S {
-            self.close_window();
-        }
     }
 
     fn close_window(&mut self) {
         let dt = (self.steps - self.window_start_step) as f64 / self.physics_hz;
         let (lt, lr) = self.encoders[0].close_window(dt);
         let (rt, rr) = self.encoders[1].close_window(dt);
-        self.pids[0].update(lr, dt);
-        self.pids[1].update(rr, dt);
+        let steer_deg = self.car.as_mut().map(Steering::close_window);
+        if steer_deg.is_some() {
+            // One drive motor behind the open differential: its PID reads the mean.
+            self.pids[0].update(0.5 * (lr + rr), dt);
+        } else {
+            self.pids[0].update(lr, dt);
+            self.pids[1].update(rr, dt);
+        }
         self.pending.push(EncoderReading {
             t_s: self.time_s(),
             dt_s: dt,
@@ -433,6 +485,7 @@ impl Simulation {
             right_ticks: rt,
             left_rpm: lr,
             right_rpm: rr,
+            steer_deg,
         });
         self.window_start_step = self.steps;
         self.windows_closed += 1;

@@ -12,6 +12,9 @@
 //!   `slam` section does not set;
 //! - the encoders: [`wheel_readings`] turns one frame's encoder windows into `slam` readings
 //!   (window length, left and right wheel speed in RPM, as the robot's software reads them);
+//! - an Ackermann car's encoders: [`ackermann_readings`] (rear wheels and steering angle per
+//!   window) and [`ackermann_model`] (its odometry model from the design values; σ_δ covers the
+//!   steering encoder's noise and quantization q: σ_δ² = σ² + q²/12);
 //! - the images: [`gray`] turns a rendered frame's gray plane into the `slam` image type (the
 //!   depth plane is ground truth and stays behind).
 //!
@@ -164,4 +167,44 @@ pub fn believed_pose_in_world(
         y_m: start.y_m + s * est.x + c * est.y,
         theta_rad: th0 + est.z,
     }
+}
+
+/// One frame's encoder windows of an Ackermann car as the SLAM reads them (cleared and
+/// refilled): rear wheels and steering angle; empty for a differential drive.
+pub fn ackermann_readings(
+    tick: &sim::simulation::FrameTick,
+    out: &mut Vec<slam::odometry::AckermannReading>,
+) {
+    out.clear();
+    out.extend(tick.encoders.iter().filter_map(|e| {
+        e.steer_deg
+            .map(|steer_deg| slam::odometry::AckermannReading {
+                wheels: WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm),
+                steer_deg,
+            })
+    }));
+}
+
+/// The odometry model of a scenario's Ackermann car from its design values (rear wheel radius
+/// and track, wheelbase, encoder σ; σ_δ² = σ² + q²/12), with yaw weight `steer_weight` on the
+/// steering; `None` for a differential drive.
+pub fn ackermann_model(
+    s: &Scenario,
+    steer_weight: f64,
+) -> Result<Option<slam::odometry::AckermannModel>> {
+    let Some(a) = s.robot.kind.ackermann() else {
+        return Ok(None);
+    };
+    let geometry = slam::odometry::RobotGeometry {
+        wheel_radius_m: s.robot.wheel_diameter_m / 2.0,
+        track_m: s.robot.track_m,
+    };
+    let sigma_steer = (a.steer_sigma_deg.powi(2) + a.steer_resolution_deg.powi(2) / 12.0).sqrt();
+    Ok(Some(slam::odometry::AckermannModel::new(
+        geometry,
+        a.wheelbase_m,
+        s.noise.encoder_sigma_rpm,
+        sigma_steer,
+        steer_weight,
+    )?))
 }

@@ -11,7 +11,9 @@
 //! The rear wheels are an unsteered axle of track b rolling without slip, so the open
 //! differential splits the drive into Δs_L = Δs (1 − b κ / 2), Δs_R = Δs (1 + b κ / 2), which
 //! the wheel encoders count. The steering encoder reports, per encoder window, the window's mean
-//! angle quantized to its resolution plus Gaussian noise from its own seeded stream.
+//! angle plus Gaussian noise (its own seeded stream), quantized to its resolution: with σ about
+//! one count the quantization is dithered, so its error is close to white with variance q²/12
+//! (quantizing before the noise would make it a constant bias at a held angle).
 //! Frames: world x forward, y left, z up; δ > 0 steers left (counter-clockwise).
 
 use rand::RngExt;
@@ -132,8 +134,9 @@ impl Steering {
         self.angle_rad
     }
 
-    /// Closes an encoder window: the window's mean angle quantized to the resolution, plus
-    /// noise, degrees.
+    /// Closes an encoder window: the window's mean angle plus the sensor's noise, then quantized
+    /// to the resolution (the noise is in the analogue front end, before the digital count),
+    /// degrees.
     pub fn close_window(&mut self) -> f64 {
         let mean = if self.window_steps > 0 {
             self.window_sum_rad / self.window_steps as f64
@@ -142,14 +145,17 @@ impl Steering {
         };
         self.window_sum_rad = 0.0;
         self.window_steps = 0;
-        let q = self.spec.steer_resolution_deg;
-        let deg = mean.to_degrees();
-        let mut read = if q > 0.0 { (deg / q).round() * q } else { deg };
+        let mut deg = mean.to_degrees();
         if self.spec.steer_sigma_deg > 0.0 {
             let n: f64 = self.rng.sample(StandardNormal);
-            read += self.spec.steer_sigma_deg * n;
+            deg += self.spec.steer_sigma_deg * n;
         }
-        read
+        let q = self.spec.steer_resolution_deg;
+        if q > 0.0 {
+            (deg / q).round() * q
+        } else {
+            deg
+        }
     }
 }
 

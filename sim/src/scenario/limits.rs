@@ -155,7 +155,9 @@ impl Scenario {
 /// Nominal duration of one step, seconds; `pos` tracks the waypoint legs' start points.
 fn step_duration_s(s: &MotionStep, d: f64, track: f64, pos: &mut P2) -> f64 {
     match s {
-        MotionStep::Drive { seconds, .. } | MotionStep::Wait { seconds } => *seconds,
+        MotionStep::Drive { seconds, .. }
+        | MotionStep::Steer { seconds, .. }
+        | MotionStep::Wait { seconds } => *seconds,
         MotionStep::Straight { metres, rpm } => metres.abs() / speed_mps(*rpm, d),
         MotionStep::Turn { degrees, rpm } => {
             degrees.to_radians().abs() * 0.5 * track / speed_mps(*rpm, d)

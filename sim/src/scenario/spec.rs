@@ -97,6 +97,59 @@ fn default_physics_hz() -> f64 {
     200.0
 }
 
+/// The kind of vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, Default)]
+pub enum VehicleKind {
+    /// Two driven wheels and a caster (thesis §2.3).
+    #[default]
+    DiffDrive,
+    /// A car-like vehicle: bicycle kinematics about the rear axle ([`crate::robot::ackermann`]);
+    /// `Kinematic` mode only.
+    Ackermann {
+        /// Rear-to-front axle distance L, metres (> 0).
+        wheelbase_m: f64,
+        /// Largest steering angle, degrees (in (0, 60]).
+        max_steer_deg: f64,
+        /// Steering rate limit, degrees per second (> 0).
+        steer_rate_deg_s: f64,
+        /// Steering-encoder quantization, degrees (default 360/4096).
+        #[serde(default = "steer_res0")]
+        steer_resolution_deg: f64,
+        /// Steering-encoder noise σ, degrees (default 0.1).
+        #[serde(default = "steer_sigma0")]
+        steer_sigma_deg: f64,
+    },
+}
+
+fn steer_res0() -> f64 {
+    crate::robot::ackermann::STEER_RESOLUTION_DEG
+}
+fn steer_sigma0() -> f64 {
+    crate::robot::ackermann::STEER_SIGMA_DEG
+}
+
+impl VehicleKind {
+    /// The Ackermann geometry, `None` for a differential drive.
+    pub fn ackermann(&self) -> Option<crate::robot::ackermann::AckermannSpec> {
+        match *self {
+            VehicleKind::DiffDrive => None,
+            VehicleKind::Ackermann {
+                wheelbase_m,
+                max_steer_deg,
+                steer_rate_deg_s,
+                steer_resolution_deg,
+                steer_sigma_deg,
+            } => Some(crate::robot::ackermann::AckermannSpec {
+                wheelbase_m,
+                max_steer_deg,
+                steer_rate_deg_s,
+                steer_resolution_deg,
+                steer_sigma_deg,
+            }),
+        }
+    }
+}
+
 /// How the robot body moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, Default)]
 pub enum RobotMode {
@@ -178,6 +231,10 @@ pub struct RobotSpec {
     /// Body model.
     #[serde(default)]
     pub mode: RobotMode,
+    /// Vehicle: the thesis's differential drive (default) or an Ackermann car whose rear axle
+    /// (track `track_m`, wheels `wheel_diameter_m`) carries the encoders.
+    #[serde(default)]
+    pub kind: VehicleKind,
     /// Start pose.
     #[serde(default)]
     pub start: StartPose,
@@ -207,6 +264,7 @@ impl Default for RobotSpec {
             motor_tau_s: tau0(),
             ticks_per_rev: tpr0(),
             mode: RobotMode::default(),
+            kind: VehicleKind::default(),
             start: StartPose::default(),
             friction_mu: mu0(),
             mass_kg: mass0(),

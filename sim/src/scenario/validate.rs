@@ -6,7 +6,7 @@ use crate::motion::MotionStep;
 use crate::world::{TextureSpec, P2};
 
 use super::limits::*;
-use super::{Scenario, ScenarioError};
+use super::{RobotMode, Scenario, ScenarioError};
 
 /// Minimum physics rate, Hz.
 pub const MIN_PHYSICS_HZ: f64 = 100.0;
@@ -418,6 +418,60 @@ impl Scenario {
                 ),
             ));
         }
+        self.validate_ackermann(cx)
+    }
+
+    /// An Ackermann vehicle: geometry and steering limits, `Kinematic` mode (no Rapier model
+    /// of it yet), and a script of `Steer`, `Wait` and `Repeat` steps only.
+    fn validate_ackermann(&self, cx: &Ctx) -> Result<(), ScenarioError> {
+        let Some(a) = self.robot.kind.ackermann() else {
+            return Ok(());
+        };
+        let f = "robot.kind.Ackermann";
+        cx.positive(&format!("{f}.wheelbase_m"), a.wheelbase_m)?;
+        cx.at_most(&format!("{f}.wheelbase_m"), a.wheelbase_m, 10.0, "m")?;
+        cx.positive(&format!("{f}.max_steer_deg"), a.max_steer_deg)?;
+        cx.at_most(&format!("{f}.max_steer_deg"), a.max_steer_deg, 60.0, "°")?;
+        cx.positive(&format!("{f}.steer_rate_deg_s"), a.steer_rate_deg_s)?;
+        cx.at_most(
+            &format!("{f}.steer_rate_deg_s"),
+            a.steer_rate_deg_s,
+            3600.0,
+            "°/s",
+        )?;
+        cx.non_negative(&format!("{f}.steer_resolution_deg"), a.steer_resolution_deg)?;
+        cx.at_most(
+            &format!("{f}.steer_resolution_deg"),
+            a.steer_resolution_deg,
+            10.0,
+            "°",
+        )?;
+        cx.non_negative(&format!("{f}.steer_sigma_deg"), a.steer_sigma_deg)?;
+        cx.at_most(
+            &format!("{f}.steer_sigma_deg"),
+            a.steer_sigma_deg,
+            10.0,
+            "°",
+        )?;
+        if self.robot.mode != RobotMode::Kinematic {
+            return Err(cx.err(
+                "robot.mode",
+                "an Ackermann vehicle has no Rapier model yet: set mode: Kinematic",
+            ));
+        }
+        fn first_bad(steps: &[MotionStep], f: &str) -> Option<String> {
+            steps.iter().enumerate().find_map(|(i, s)| match s {
+                MotionStep::Steer { .. } | MotionStep::Wait { .. } => None,
+                MotionStep::Repeat { steps, .. } => first_bad(steps, &format!("{f}[{i}].steps")),
+                _ => Some(format!("{f}[{i}]")),
+            })
+        }
+        if let Some(at) = first_bad(&self.motion, "motion") {
+            return Err(cx.err(
+                at,
+                "an Ackermann vehicle drives Steer(steer_deg, rpm, seconds), Wait and Repeat only",
+            ));
+        }
         Ok(())
     }
 
@@ -813,6 +867,35 @@ impl Scenario {
             } => {
                 self.validate_navigate(cx, f, goals, *tolerance_m, controller, *margin_m, *cell_m)?;
                 self.rpm_ok(cx, &format!("{f}.rpm"), *rpm)
+            }
+            MotionStep::Steer {
+                steer_deg,
+                rpm,
+                seconds,
+            } => {
+                let Some(a) = self.robot.kind.ackermann() else {
+                    return Err(cx.err(f, "Steer needs robot.kind: Ackermann(...)"));
+                };
+                cx.finite(&format!("{f}.steer_deg"), *steer_deg)?;
+                if steer_deg.abs() > a.max_steer_deg {
+                    return Err(cx.err(
+                        format!("{f}.steer_deg"),
+                        format!(
+                            "|{}|° exceeds robot.kind.Ackermann.max_steer_deg {}",
+                            num(*steer_deg),
+                            a.max_steer_deg
+                        ),
+                    ));
+                }
+                cx.finite(&format!("{f}.rpm"), *rpm)?;
+                let h = 0.5 * self.robot.track_m * steer_deg.to_radians().tan() / a.wheelbase_m;
+                if rpm.abs() * (1.0 + h.abs()) > max {
+                    return Err(cx.err(
+                        format!("{f}.rpm"),
+                        format!("the outer rear wheel needs more than robot.max_rpm {max}"),
+                    ));
+                }
+                cx.non_negative(&format!("{f}.seconds"), *seconds)
             }
             MotionStep::Wait { seconds } => cx.non_negative(&format!("{f}.seconds"), *seconds),
             MotionStep::Repeat { steps, .. } => {
