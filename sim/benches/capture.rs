@@ -56,7 +56,7 @@ fn main() {
         let mut out = RenderedFrame::default();
         let sharp = median_ms(20, |k| r.render_into(&turn(0.05 * k as f64), 0, &mut out));
         println!("capture sharp frame: {sharp:.2} ms");
-        let mut report = |name: &str, frames: usize, f: &dyn Fn(usize) -> usize| {
+        let report = |name: &str, frames: usize, f: &dyn Fn(usize) -> usize| {
             let mut k_used = 0;
             let ms = median_ms(frames, |k| k_used = f(k));
             println!(

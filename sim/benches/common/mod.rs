@@ -48,6 +48,7 @@ pub fn thesis_world() -> WorldSpec {
 }
 
 /// The default (thesis) camera with `supersample`, pixel noise σ = 2 and vignetting 0.2.
+#[allow(dead_code)] // shared by the benches; some (capture) do not use it
 pub fn bench_camera(supersample: u32) -> CameraSpec {
     let mut cam: CameraSpec = ron::from_str("()").expect("default camera");
     cam.supersample = supersample;

@@ -88,7 +88,7 @@ fn covariance_is_consistent_by_nees_over_60_runs() {
                 let d = if t < 3.0 {
                     0.0
                 } else if t < 10.0 {
-                    20.0 * ((t - 3.0) / 7.0 * 3.14).sin()
+                    20.0 * ((t - 3.0) / 7.0 * std::f64::consts::PI).sin()
                 } else {
                     -15.0
                 };
