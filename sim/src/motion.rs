@@ -19,6 +19,16 @@ use crate::nav::{Controller, PoseSource};
 use crate::robot::kinematics::{arc_update, wrap_angle, Pose2};
 use crate::world::P2;
 
+/// The slot of a pose source the harness feeds back (`Slam`, `Odometry`), `None` for the
+/// sources the robot has itself (`Ticks`, `Truth`).
+fn fed_index(on: PoseSource) -> Option<usize> {
+    match on {
+        PoseSource::Slam => Some(0),
+        PoseSource::Odometry => Some(1),
+        PoseSource::Ticks | PoseSource::Truth => None,
+    }
+}
+
 /// One step of the motion script.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -83,6 +93,16 @@ pub enum MotionStep {
         /// Planning grid cell, metres (default 0.02).
         #[serde(default = "default_cell_m")]
         cell_m: f64,
+    },
+    /// Ackermann vehicles only: steer toward `steer_deg` (the servo is rate-limited; + = left)
+    /// and drive the rear axle at `rpm` for `seconds` (bicycle model, [`crate::robot::ackermann`]).
+    Steer {
+        /// Steering angle set point, degrees (|δ| ≤ the vehicle's `max_steer_deg`).
+        steer_deg: f64,
+        /// Rear wheel speed set point, RPM (signed).
+        rpm: f64,
+        /// Duration, seconds.
+        seconds: f64,
     },
     /// Stand still.
     Wait {
@@ -174,8 +194,11 @@ pub struct MotionRunner {
     map: KnownMap,
     /// The true pose, set by the simulation before each command while navigating.
     truth: Pose2,
-    /// The last SLAM pose and the odometry when it was given.
-    slam: Option<(Pose2, Pose2)>,
+    /// The last poses fed back by the harness (index [`fed_index`]: `Slam`, `Odometry`), each
+    /// with the robot's own tick odometry when it was given.
+    fed: [Option<(Pose2, Pose2)>; 2],
+    /// Steering set point of the running `Steer` step (0 for every other step), radians.
+    steer_rad: f64,
     nav_events: Vec<NavEvent>,
 }
 
@@ -195,7 +218,8 @@ impl MotionRunner {
                 footprint_m: 0.0,
             },
             truth: start,
-            slam: None,
+            fed: [None; 2],
+            steer_rad: 0.0,
             nav_events: Vec::new(),
         }
     }
@@ -225,11 +249,20 @@ impl MotionRunner {
         self.truth = truth;
     }
 
-    /// A SLAM estimate of the pose now (world frame), given the cumulative ticks now: `Navigate`
-    /// steps on `Slam` steer on it, moved on by the odometry until the next one.
-    pub fn set_slam_pose(&mut self, pose: Pose2, ticks: (i64, i64)) {
+    /// An estimate of the pose now (world frame) from the estimator under test, given the
+    /// cumulative ticks now: `Navigate` steps on `on` (`Slam` or `Odometry`) steer on it, moved
+    /// on by the robot's tick odometry until the next one. Ignored for `Ticks` and `Truth`.
+    pub fn set_fed_pose(&mut self, on: PoseSource, pose: Pose2, ticks: (i64, i64)) {
         self.integrate(ticks);
-        self.slam = Some((pose, self.odom));
+        if let Some(i) = fed_index(on) {
+            self.fed[i] = Some((pose, self.odom));
+        }
+    }
+
+    /// Steering set point of an Ackermann vehicle now (the running `Steer` step's; 0 otherwise),
+    /// radians.
+    pub fn steer_target_rad(&self) -> f64 {
+        self.steer_rad
     }
 
     /// Events of `Navigate` steps since the last call.
@@ -239,10 +272,10 @@ impl MotionRunner {
 
     /// The pose a `Navigate` step steers on.
     fn believed(&self, on: PoseSource) -> Pose2 {
-        match (on, self.slam) {
-            (PoseSource::Truth, _) => self.truth,
-            (PoseSource::Slam, Some((slam, then))) => propagate(slam, then, self.odom),
-            (PoseSource::Odometry, _) | (PoseSource::Slam, None) => self.odom,
+        match fed_index(on).map(|i| self.fed[i]) {
+            _ if on == PoseSource::Truth => self.truth,
+            Some(Some((fed, then))) => propagate(fed, then, self.odom),
+            _ => self.odom,
         }
     }
 
@@ -305,6 +338,11 @@ impl MotionRunner {
             } => Active::Timed {
                 left_rpm: *left_rpm,
                 right_rpm: *right_rpm,
+                end_s: t_s + seconds,
+            },
+            MotionStep::Steer { rpm, seconds, .. } => Active::Timed {
+                left_rpm: *rpm,
+                right_rpm: *rpm,
                 end_s: t_s + seconds,
             },
             MotionStep::Wait { seconds } => Active::Timed {
@@ -494,6 +532,10 @@ impl MotionRunner {
                         continue;
                     }
                     let a = self.start_step(&self.steps[self.next], t_s, ticks);
+                    self.steer_rad = match self.steps[self.next] {
+                        MotionStep::Steer { steer_deg, .. } => steer_deg.to_radians(),
+                        _ => 0.0,
+                    };
                     self.next += 1;
                     a
                 }
