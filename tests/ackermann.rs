@@ -88,9 +88,9 @@ fn odometry_runs(steer_weight: f64) -> (Vec<f64>, f64) {
         let end = sim.pose();
         let t0 = Vector3::new(start.x_m, start.y_m, start.theta_rad);
         let t1 = Vector3::new(end.x_m, end.y_m, end.theta_rad);
-        let truth = slam::vo::between(&t0, &t1);
+        let truth = slam::se2::between(&t0, &t1);
         let mut e = x - truth;
-        e.z = slam::odometry::wrap_angle(e.z);
+        e.z = slam::se2::wrap_angle(e.z);
         errors.push(e.xy().norm());
         nees += (e.transpose() * p.try_inverse().expect("P") * e)[0];
     }

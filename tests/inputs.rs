@@ -136,7 +136,12 @@ fn sweep_specs_are_bounded_before_anything_is_expanded() {
     );
     // A metric that runs.csv does not hold would chart and summarize nothing, silently.
     refused(
-        &["sweep", s(&corpus("sweep/sw_metric_unknown.ron")), "--out", o],
+        &[
+            "sweep",
+            s(&corpus("sweep/sw_metric_unknown.ron")),
+            "--out",
+            o,
+        ],
         &["`metrics`: \"loops_closed\" is not a per-run metric"],
     );
     let _ = std::fs::remove_dir_all(&out);

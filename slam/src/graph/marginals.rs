@@ -25,9 +25,9 @@ use nalgebra::Matrix3;
 
 use super::edge::{Edge, EdgeKind};
 use super::graph::PoseGraph;
-use crate::se2::Se2;
 use super::solver::{Solver, SolverOptions};
 use super::GraphError;
+use crate::se2::Se2;
 
 /// Largest number of poses whose joint covariance one call returns.
 pub const MAX_MARGINAL_POSES: usize = 64;

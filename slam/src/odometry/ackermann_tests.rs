@@ -114,7 +114,7 @@ fn covariance_is_consistent_by_nees_over_60_runs() {
                 (x, p) = m.propagate(&x, &p, &rd).expect("propagate");
             }
             let mut e = x - truth;
-            e[2] = crate::odometry::wrap_angle(e[2]);
+            e[2] = crate::se2::wrap_angle(e[2]);
             sum += (e.transpose() * p.try_inverse().expect("P invertible") * e)[0];
         }
         let mean = sum / runs as f64;
