@@ -332,3 +332,41 @@ fn the_readme_main_run_prints_what_the_readme_shows() {
     assert!(shown.len() >= 10, "{shown:?}");
     assert_eq!(printed, shown, "the README's run output is stale");
 }
+
+#[test]
+fn thesis_real_loops_study_reproduces_and_matches_the_readme() {
+    // 3 runs, 1 simulation (seed 1 of every estimator).
+    let out = rerun("thesis_real_loops", (0, 10));
+    assert_eq!(assert_rows_reproduce("thesis_real_loops", &out), 3);
+    let text = readme();
+    let m = |est: &str, metric: &str| median("thesis_real_loops", &[("estimator", est)], metric);
+    let row = |est: &str| {
+        (
+            format!("{:.2} cm", 100.0 * m(est, "ate_rmse_m")),
+            format!("{:.2} cm", 100.0 * m(est, "corner_rmse_m")),
+        )
+    };
+    let (fa, fc) = row("fused");
+    let (la, lc) = row("loop_closed");
+    let (ta, tc) = row("thesis");
+    let tv = format!("{:.2} cm", 100.0 * m("thesis", "ate_rmse_vo_m"));
+    let ratio = |a: f64, b: f64| format!("{:.2}×", a / b);
+    for line in [
+        format!("| default (fused), no loops | {fa} | {fc} | |"),
+        format!(
+            "| default (fused), loops on | {la} ({}) | {lc} ({}) | ≤ 0.6×: **missed** |",
+            ratio(m("loop_closed", "ate_rmse_m"), m("fused", "ate_rmse_m")),
+            ratio(
+                m("loop_closed", "corner_rmse_m"),
+                m("fused", "corner_rmse_m")
+            )
+        ),
+        format!("| thesis pipeline, VO (before its loop closing) | {tv} | {tc} | |"),
+        format!(
+            "| thesis pipeline, after loop closing | {ta} ({}) | {tc} | ≤ 0.5×: **missed** |",
+            ratio(m("thesis", "ate_rmse_m"), m("thesis", "ate_rmse_vo_m"))
+        ),
+    ] {
+        assert!(text.contains(&line), "the README's row is not {line:?}");
+    }
+}
