@@ -207,7 +207,8 @@ fn the_graph_carries_the_thesis_weights() {
         assert!((cm * e.information * cm - Matrix3::identity()).abs().max() < 1e-12);
     }
     // Odometry edges: Σ_ij = R_iᵀ (P_j − J P_i Jᵀ) R_i with J = ∂(p_i ⊕ u)/∂p_i, the covariance
-    // of the encoders' motion from keyframe i to j in frame i, plus the graph's floor.
+    // of the encoders' motion from keyframe i to j in frame i, plus the graph's floor, then
+    // rotated into the frame of the edge's error.
     let (frames, results) = (lc.frames(), &est.results);
     let at = |f: u64| &results[(f as usize).min(results.len() - 1)];
     let floor = Matrix3::from_diagonal(&Vector3::new(1e-8, 1e-8, 3e-10));
@@ -220,7 +221,12 @@ fn the_graph_carries_the_thesis_weights() {
         let rot = Matrix3::new(cs, -sn, 0.0, sn, cs, 0.0, 0.0, 0.0, 1.0);
         let world = rj.odometry_cov - jp * ri.odometry_cov * jp.transpose();
         let sigma = rot.transpose() * world * rot;
-        let want = (sigma + sigma.transpose()) * 0.5 + floor;
+        let frame_i = (sigma + sigma.transpose()) * 0.5 + floor;
+        // The error of Eq 5.2 expresses the translation rotated by the edge's own rotation R_ij:
+        // its covariance is R_ijᵀ Σ R_ij (`Edge::information_from_frame_i`).
+        let (sz, cz) = e.measurement.theta.sin_cos();
+        let rz = Matrix3::new(cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0);
+        let want = rz.transpose() * frame_i * rz;
         let info = e.information.try_inverse().expect("invertible");
         for (a, b) in (0..3).flat_map(|a| (0..3).map(move |b| (a, b))) {
             let scale = (want[(a, a)] * want[(b, b)]).sqrt();
