@@ -11,18 +11,17 @@ use nalgebra::Vector3;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{font, number, text, HPos, Panel, Picture, Rect, Ticked, VPos};
+use super::{text, HPos, Panel, Picture, Rect, VPos};
 use crate::runner::report::{map_world_distances, truth_in_start_frame, MAP_TOLERANCE_M};
 use crate::runner::RunRecord;
-use slam::se2::between;
 
 const NEAR: RGBColor = RGBColor(40, 160, 60);
 const MID: RGBColor = RGBColor(235, 160, 0);
 const FAR: RGBColor = RGBColor(210, 40, 40);
-const WALL: RGBColor = RGBColor(90, 90, 90);
+/// As `topdown` draws the walls.
+const WALL: RGBColor = RGBColor(150, 150, 150);
 const TRUTH: RGBColor = RGBColor(20, 20, 20);
 const ESTIMATE: RGBColor = RGBColor(200, 0, 60);
-const GRID: RGBColor = RGBColor(228, 228, 228);
 const SIZE: (u32, u32) = (1200, 1000);
 
 /// Everything the picture shows, in centimetres.
@@ -51,19 +50,7 @@ impl MapPicture {
             .zip(&d)
             .map(|(m, &d)| (100.0 * m.p_m.x, 100.0 * m.p_m.y, d))
             .collect();
-        let walls: Vec<[(f64, f64); 2]> = match rec.truth.first() {
-            Some(t0) => rec
-                .walls
-                .iter()
-                .map(|&((ax, ay), (bx, by))| {
-                    [
-                        cm(&between(t0, &Vector3::new(ax, ay, 0.0))),
-                        cm(&between(t0, &Vector3::new(bx, by, 0.0))),
-                    ]
-                })
-                .collect(),
-            None => Vec::new(),
-        };
+        let walls = super::topdown::walls_in_start_frame(rec);
         let truth: Vec<(f64, f64)> = truth_in_start_frame(&rec.truth).iter().map(cm).collect();
         let estimate: Vec<(f64, f64)> = rec.estimate.iter().map(cm).collect();
         let panel = Panel {
@@ -154,33 +141,7 @@ impl Picture for MapPicture {
         )?;
         let area = self.panel.outer.area(root);
         let (xr, yr) = self.view.clone();
-        let plot = self.panel.plot();
-        let step = super::nice_step(
-            (xr.end - xr.start).max(yr.end - yr.start),
-            plot.w.max(plot.h) as usize / 90,
-        );
-        let mut chart = self
-            .panel
-            .builder(&area)
-            .build_cartesian_2d(Ticked::new(xr.clone(), step), Ticked::new(yr.clone(), step))?;
-        let fmt = |v: &f64| number(*v);
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .axis_style(BLACK)
-            .x_desc("x [cm]")
-            .y_desc("y [cm]")
-            .label_style(font(15.0))
-            .axis_desc_style(font(17.0))
-            .x_label_formatter(&fmt)
-            .y_label_formatter(&fmt)
-            .draw()?;
-        for w in &self.walls {
-            chart.draw_series(std::iter::once(PathElement::new(
-                w.to_vec(),
-                WALL.stroke_width(3),
-            )))?;
-        }
+        let mut chart = super::topdown::floor_plan(&self.panel, &area, &self.view, &self.walls)?;
         let inside = |x: f64, y: f64| xr.contains(&x) && yr.contains(&y);
         // Over the walls, far points first, so that the good ones stay visible on top.
         for pass in [FAR, MID, NEAR] {

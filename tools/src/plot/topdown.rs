@@ -324,19 +324,7 @@ impl Topdown {
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
         }
 
-        let walls_world: Vec<[(f64, f64); 2]> = match rec.truth.first() {
-            Some(t0) => rec
-                .walls
-                .iter()
-                .map(|&((ax, ay), (bx, by))| {
-                    [
-                        cm(&between(t0, &Vector3::new(ax, ay, 0.0))),
-                        cm(&between(t0, &Vector3::new(bx, by, 0.0))),
-                    ]
-                })
-                .collect(),
-            None => Vec::new(),
-        };
+        let walls_world = walls_in_start_frame(rec);
 
         let mut legend: Vec<(String, Sample)> =
             vec![("Ground truth".into(), Sample::Line(TRUTH, 2))];
@@ -459,35 +447,8 @@ impl Topdown {
     where
         DB::ErrorType: 'static,
     {
-        let panel = self.layout.map;
-        let area = panel.outer.area(root);
-        let plot = panel.plot();
-        let (xr, yr) = self.view.clone();
-        let step = super::nice_step(
-            (xr.end - xr.start).max(yr.end - yr.start),
-            plot.w.max(plot.h) as usize / 90,
-        );
-        let mut chart = panel
-            .builder(&area)
-            .build_cartesian_2d(Ticked::new(xr, step), Ticked::new(yr, step))?;
-        let fmt = |v: &f64| number(*v);
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .axis_style(BLACK)
-            .x_desc("x [cm]")
-            .y_desc("y [cm]")
-            .label_style(font(15.0))
-            .axis_desc_style(font(17.0))
-            .x_label_formatter(&fmt)
-            .y_label_formatter(&fmt)
-            .draw()?;
-        for w in &self.walls {
-            chart.draw_series(std::iter::once(PathElement::new(
-                w.to_vec(),
-                WALL.stroke_width(3),
-            )))?;
-        }
+        let area = self.layout.map.outer.area(root);
+        let mut chart = floor_plan(&self.layout.map, &area, &self.view, &self.walls)?;
         for e in &self.ellipses {
             chart.draw_series(std::iter::once(PathElement::new(e.clone(), ELLIPSE)))?;
         }
@@ -677,6 +638,64 @@ impl Picture for Topdown {
         )?;
         Ok(())
     }
+}
+
+/// The record's wall and box outlines in the start frame, centimetres.
+pub(super) fn walls_in_start_frame(rec: &RunRecord) -> Vec<[(f64, f64); 2]> {
+    match rec.truth.first() {
+        Some(t0) => rec
+            .walls
+            .iter()
+            .map(|&((ax, ay), (bx, by))| {
+                [
+                    cm(&between(t0, &Vector3::new(ax, ay, 0.0))),
+                    cm(&between(t0, &Vector3::new(bx, by, 0.0))),
+                ]
+            })
+            .collect(),
+        None => Vec::new(),
+    }
+}
+
+/// A top-down chart in centimetres on `panel` over `view`: the grid, the axes, and `walls`
+/// drawn first (everything else goes over them).
+pub(super) fn floor_plan<'a, DB: DrawingBackend>(
+    panel: &Panel,
+    area: &'a DrawingArea<DB, Shift>,
+    view: &(Range<f64>, Range<f64>),
+    walls: &[[(f64, f64); 2]],
+) -> Result<ChartContext<'a, DB, Cartesian2d<Ticked, Ticked>>>
+where
+    DB::ErrorType: 'static,
+{
+    let plot = panel.plot();
+    let (xr, yr) = view.clone();
+    let step = super::nice_step(
+        (xr.end - xr.start).max(yr.end - yr.start),
+        plot.w.max(plot.h) as usize / 90,
+    );
+    let mut chart = panel
+        .builder(area)
+        .build_cartesian_2d(Ticked::new(xr, step), Ticked::new(yr, step))?;
+    let fmt = |v: &f64| number(*v);
+    chart
+        .configure_mesh()
+        .bold_line_style(GRID)
+        .axis_style(BLACK)
+        .x_desc("x [cm]")
+        .y_desc("y [cm]")
+        .label_style(font(15.0))
+        .axis_desc_style(font(17.0))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .draw()?;
+    for w in walls {
+        chart.draw_series(std::iter::once(PathElement::new(
+            w.to_vec(),
+            WALL.stroke_width(3),
+        )))?;
+    }
+    Ok(chart)
 }
 
 /// Draws `trajectory.png` of a run.
