@@ -8,6 +8,7 @@ use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::capture::{integrate, Exposure};
 use sim::render::{RenderedFrame, Renderer};
+use sim::reproject::Reprojector;
 use std::path::Path;
 use std::time::Instant;
 
@@ -43,6 +44,7 @@ fn main() {
         .expect("pool");
     let cam: sim::camera::CameraSpec = ron::from_str("()").expect("camera");
     let r = Renderer::new(&thesis_world(), &cam, Path::new("."), 1).expect("renderer");
+    let rp = Reprojector::new(&thesis_world(), &cam, Path::new("."), 1).expect("reprojector");
     let m = MountSpec::default();
     let turn = |t: f64| camera_pose_in_world(-1.0, -1.5, 0.3 + 48f64.to_radians() * t, &m);
     let still = |_: f64| camera_pose_in_world(-1.0, -1.5, 0.3, &m);
@@ -79,6 +81,17 @@ fn main() {
                 .1
                 .sub_exposures
         });
+        report(
+            "turn 48°/s, RS 30.5 ms, exposure 33 ms, reprojected",
+            5,
+            &|k| {
+                let e = exp(0.0305, 0.0333, k);
+                let j = e.row_start_s(240);
+                let kk = sim::capture::sub_exposures(&turn(j), &turn(j + e.exposure_s), cam.fx);
+                rp.integrate(&turn, &e, 0, kk)
+                    .map_or(0, |(_, t)| t.sub_exposures)
+            },
+        );
         report("turn 48°/s, RS 30.5 ms, no exposure", 10, &|k| {
             integrate(&r, &turn, &exp(0.0305, 0.0, k), 0, None)
                 .1

@@ -79,6 +79,22 @@ pub struct CameraSpec {
     /// mid-exposure instead: the same brightness and timing, no blur (an ablation switch).
     #[serde(default = "yes")]
     pub motion_blur: bool,
+    /// How the motion blur is evaluated ([`BlurMethod`]); `Exact` by default.
+    #[serde(default)]
+    pub blur: BlurMethod,
+}
+
+/// How a blurred frame's exposure integral is evaluated.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+pub enum BlurMethod {
+    /// K full sub-exposure renders, every row from its own pose ([`crate::capture`]): exact to
+    /// the ≤ 1 px sample spacing, K sharp frames' cost.
+    #[default]
+    Exact,
+    /// One wider sharp render at mid-exposure, each pixel integrated along its reprojected path
+    /// ([`crate::reproject`]): about 4–6 sharp frames' cost at the thesis robot's turn; falls
+    /// back to `Exact` when a path leaves the reference's margin.
+    Reprojected,
 }
 
 fn yes() -> bool {

@@ -30,6 +30,8 @@ pub mod nav;
 pub mod physics;
 /// The renderer: gray frames and depth through the distorted camera.
 pub mod render;
+/// Motion blur from one wider sharp render, reprojected along each pixel's path.
+pub mod reproject;
 /// Seeded, portable random streams, one per noise source.
 pub mod rng;
 /// The differential-drive robot: kinematics, slip, motors and encoders (§2.1, §2.3).

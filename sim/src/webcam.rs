@@ -21,12 +21,13 @@
 
 use nalgebra::Isometry3;
 
-use crate::camera::CameraSpec;
+use crate::camera::{BlurMethod, CameraSpec};
 use crate::camera_model::camera_pose_with_attitude;
 use crate::capture::{integrate, CaptureTruth, Exposure};
 use crate::floor::{Floor, FloorError};
 use crate::history::{PoseHistory, PoseSample};
 use crate::render::{RenderError, RenderedFrame, Renderer};
+use crate::reproject::Reprojector;
 use crate::scenario::Scenario;
 use crate::sensor::{Sensor, SensorError};
 use crate::timing::{FrameClock, FrameTiming, TimingError};
@@ -64,12 +65,18 @@ pub struct CapturedFrame {
     pub exposure_s: f64,
 }
 
+/// Fewest sub-exposures for which `blur: Reprojected` reprojects instead of rendering each one:
+/// a reprojected frame costs about four sharp frames (`cargo bench -p sim --bench capture`), the
+/// exact integral K of them.
+const REPROJECT_MIN_K: usize = 4;
+
 /// Scale of the auto-exposure metering view.
 const METER_SCALE: u32 = 8;
 
 /// The webcam of a scenario.
 pub struct Webcam {
     renderer: Renderer,
+    reprojector: Option<Reprojector>,
     meter: Renderer,
     sensor: Sensor,
     clock: FrameClock,
@@ -118,6 +125,9 @@ impl Webcam {
         )?;
         Ok(Webcam {
             renderer: Renderer::new(&sc.world, c, &sc.base_dir, sc.seed)?,
+            reprojector: (c.motion_blur && c.blur == BlurMethod::Reprojected)
+                .then(|| Reprojector::new(&sc.world, c, &sc.base_dir, sc.seed))
+                .transpose()?,
             meter: Renderer::new(&sc.world, &scaled(c, METER_SCALE), &sc.base_dir, sc.seed)?,
             sensor,
             clock: FrameClock::new(c.timing, sc.seed)?,
@@ -198,7 +208,12 @@ impl Webcam {
             } else {
                 1
             };
-            let (rad, truth) = integrate(&self.renderer, &pose_at, &exp, index, Some(k));
+            let reprojected = match &self.reprojector {
+                Some(rp) if k >= REPROJECT_MIN_K => rp.integrate(&pose_at, &exp, index, k),
+                _ => None,
+            };
+            let (rad, truth) = reprojected
+                .unwrap_or_else(|| integrate(&self.renderer, &pose_at, &exp, index, Some(k)));
             let gray = self.sensor.develop(&rad.radiance, &rad.depth_m, index);
             (
                 Some(RenderedFrame {
