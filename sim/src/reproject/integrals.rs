@@ -11,7 +11,8 @@ pub(super) const MAX_PIECES: usize = 8;
 /// column.
 pub(super) struct Integrals {
     pub(super) row_run: Vec<f32>,
-    pub(super) col_run: Vec<f32>,
+    /// Built on first use: most frames (a turn, straight driving) integrate along rows only.
+    pub(super) col_run: std::sync::OnceLock<Vec<f32>>,
     pub(super) val: Vec<f32>,
     pub(super) w: usize,
     pub(super) h: usize,
@@ -22,7 +23,6 @@ impl Integrals {
     pub(super) fn new(gray: &[u8], w: usize, h: usize) -> Self {
         let val: Vec<f32> = gray.iter().map(|&g| f32::from(g)).collect();
         let mut row_run = vec![0f32; w * h];
-        let mut col_run = vec![0f32; w * h];
         for j in 0..h {
             let g = &val[j * w..(j + 1) * w];
             let r = &mut row_run[j * w..(j + 1) * w];
@@ -30,19 +30,28 @@ impl Integrals {
                 r[i] = r[i - 1] + 0.5 * (g[i - 1] + g[i]);
             }
         }
-        for i in 0..w {
-            let c = &mut col_run[i * h..(i + 1) * h];
-            for j in 1..h {
-                c[j] = c[j - 1] + 0.5 * (val[(j - 1) * w + i] + val[j * w + i]);
-            }
-        }
         Integrals {
             row_run,
-            col_run,
+            col_run: std::sync::OnceLock::new(),
             val,
             w,
             h,
         }
+    }
+
+    /// The column integrals, built on first use.
+    fn col_run(&self) -> &[f32] {
+        self.col_run.get_or_init(|| {
+            let (w, h) = (self.w, self.h);
+            let mut col_run = vec![0f32; w * h];
+            for i in 0..w {
+                let c = &mut col_run[i * h..(i + 1) * h];
+                for j in 1..h {
+                    c[j] = c[j - 1] + 0.5 * (self.val[(j - 1) * w + i] + self.val[j * w + i]);
+                }
+            }
+            col_run
+        })
     }
 
     /// The cell and fraction of coordinate `u` on a line of `n` ≥ 2 samples.
@@ -89,10 +98,8 @@ impl Integrals {
         let (i, a) = Self::cell(u, self.w);
         let (c0, c1) = (Self::cell(v0, self.h), Self::cell(v1, self.h));
         let (h, w) = (self.h, self.w);
-        let (ca, cb) = (
-            &self.col_run[i * h..(i + 1) * h],
-            &self.col_run[(i + 1) * h..],
-        );
+        let cols = self.col_run();
+        let (ca, cb) = (&cols[i * h..(i + 1) * h], &cols[(i + 1) * h..]);
         let left = self.running(ca, i, w, c1) - self.running(ca, i, w, c0);
         let right = self.running(cb, i + 1, w, c1) - self.running(cb, i + 1, w, c0);
         (1.0 - a) * left + a * right

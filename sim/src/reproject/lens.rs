@@ -167,4 +167,77 @@ impl Paths {
         }
         (u, w, s)
     }
+
+    /// [`Self::at`] of pixels `n0 … n0 + 7` by the same f32 operations in the same order (so the
+    /// same values), or `None` unless they share one full span of [`NODE_STEP`] = 8 pixels.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn at_x8(
+        &self,
+        n0: usize,
+        lens: &Lens,
+        depth: &[f32],
+    ) -> Option<[[f32; 8]; 3]> {
+        use std::arch::x86_64::*;
+        let k = n0 / NODE_STEP;
+        if n0 % NODE_STEP != 0 || k + 1 >= self.nodes.len() || self.cols[k + 1] - self.cols[k] != 8
+        {
+            return None;
+        }
+        let (a, b) = (self.nodes[k], self.nodes[k + 1]);
+        let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let f = _mm256_div_ps(lanes, _mm256_set1_ps(8.0));
+        let v: [__m256; 5] = std::array::from_fn(|c| {
+            let (ac, bc) = (_mm256_set1_ps(a[c]), _mm256_set1_ps(b[c]));
+            _mm256_add_ps(ac, _mm256_mul_ps(f, _mm256_sub_ps(bc, ac)))
+        });
+        // nearest(): (u + ½, v + ½) truncated, inside the image; u, v ≥ −½ (false for NaN).
+        let half = _mm256_set1_ps(0.5);
+        let ge = |x: __m256| _mm256_cmp_ps::<_CMP_GE_OQ>(x, _mm256_set1_ps(-0.5));
+        let i = _mm256_cvttps_epi32(_mm256_add_ps(v[0], half));
+        let j = _mm256_cvttps_epi32(_mm256_add_ps(v[1], half));
+        let in_range = |x: __m256i, n: usize| {
+            _mm256_andnot_si256(
+                _mm256_cmpgt_epi32(_mm256_setzero_si256(), x),
+                _mm256_cmpgt_epi32(_mm256_set1_epi32(n as i32), x),
+            )
+        };
+        let inside = _mm256_and_ps(
+            _mm256_and_ps(ge(v[0]), ge(v[1])),
+            _mm256_castsi256_ps(_mm256_and_si256(
+                in_range(i, lens.width),
+                in_range(j, lens.height),
+            )),
+        );
+        let idx = _mm256_add_epi32(
+            _mm256_mullo_epi32(j, _mm256_set1_epi32(lens.width as i32)),
+            i,
+        );
+        let idx = _mm256_and_si256(idx, _mm256_castps_si256(inside));
+        let d = _mm256_mask_i32gather_ps::<4>(_mm256_setzero_ps(), depth.as_ptr(), idx, inside);
+        let z = _mm256_sub_ps(d, _mm256_set1_ps(self.t_z));
+        let zero = _mm256_setzero_ps();
+        let valid = _mm256_and_ps(
+            inside,
+            _mm256_and_ps(
+                _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(d, zero),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(v[2], _mm256_set1_ps(1e-6)),
+                ),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(z, zero),
+            ),
+        );
+        let inv_s = _mm256_div_ps(v[2], z);
+        let s = _mm256_div_ps(z, v[2]);
+        let u = _mm256_add_ps(v[0], _mm256_mul_ps(v[3], inv_s));
+        let w = _mm256_add_ps(v[1], _mm256_mul_ps(v[4], inv_s));
+        let mut out = [[0f32; 8]; 3];
+        _mm256_storeu_ps(out[0].as_mut_ptr(), _mm256_blendv_ps(v[0], u, valid));
+        _mm256_storeu_ps(out[1].as_mut_ptr(), _mm256_blendv_ps(v[1], w, valid));
+        _mm256_storeu_ps(out[2].as_mut_ptr(), _mm256_blendv_ps(zero, s, valid));
+        Some(out)
+    }
 }

@@ -50,29 +50,18 @@ impl Reference<'_> {
         }
         let w = rays.len();
         let paths = a.map(|a| Paths::new(self.lens, rays, &a));
-        let mut p: [Vec<(f32, f32, f32)>; 3] = Default::default();
-        for (pe, path) in p.iter_mut().zip(&paths) {
-            pe.reserve(w);
-            for n in 0..w {
-                pe.push(path.at(n, self.lens, self.depth));
-            }
-        }
         let mut n = 0;
         while n + 8 <= w {
-            let pick = |e: usize, c: usize| -> [f32; 8] {
-                std::array::from_fn(|l| {
-                    let q = p[e][n + l];
-                    [q.0, q.1][c]
-                })
+            let scalar = |e: usize| -> [[f32; 8]; 3] {
+                let q: [(f32, f32, f32); 8] =
+                    std::array::from_fn(|l| paths[e].at(n + l, self.lens, self.depth));
+                [q.map(|q| q.0), q.map(|q| q.1), q.map(|q| q.2)]
             };
-            let (u0, v0, um, vm, u1, v1) = (
-                pick(0, 0),
-                pick(0, 1),
-                pick(1, 0),
-                pick(1, 1),
-                pick(2, 0),
-                pick(2, 1),
-            );
+            // SAFETY: AVX2 is enabled for this function.
+            let [p0, pm, p1] = [0, 1, 2].map(|e| {
+                unsafe { paths[e].at_x8(n, self.lens, self.depth) }.unwrap_or_else(|| scalar(e))
+            });
+            let [[u0, v0, _], [um, vm, sm], [u1, v1, _]] = [p0, pm, p1];
             // SAFETY: AVX2 is enabled for this function.
             let (first, second) = unsafe {
                 (
@@ -81,7 +70,7 @@ impl Reference<'_> {
                 )
             };
             for l in 0..8 {
-                let (q0, qm, q1) = (p[0][n + l], p[1][n + l], p[2][n + l]);
+                let (q0, qm, q1) = ((u0[l], v0[l]), (um[l], vm[l]), (u1[l], v1[l]));
                 let a = if Integrals::is_row_segment(q0.0, q0.1, qm.0, qm.1) {
                     first[l]
                 } else {
@@ -93,13 +82,14 @@ impl Reference<'_> {
                     self.sums.mean_along(qm.0, qm.1, q1.0, q1.1)
                 };
                 out[n + l] = 0.5 * (a + b);
-                dep[n + l] = qm.2;
+                dep[n + l] = sm[l];
             }
             n += 8;
         }
         for k in n..w {
-            out[k] = self.sums.mean_along_path(p[0][k], p[1][k], p[2][k]);
-            dep[k] = p[1][k].2;
+            let [p0, pm, p1] = [0, 1, 2].map(|e| paths[e].at(k, self.lens, self.depth));
+            out[k] = self.sums.mean_along_path(p0, pm, p1);
+            dep[k] = pm.2;
         }
     }
 
