@@ -183,7 +183,9 @@ impl Paths {
     ) -> Option<[[f32; 8]; 3]> {
         use std::arch::x86_64::*;
         let k = n0 / NODE_STEP;
-        if n0 % NODE_STEP != 0 || k + 1 >= self.nodes.len() || self.cols[k + 1] - self.cols[k] != 8
+        if !n0.is_multiple_of(NODE_STEP)
+            || k + 1 >= self.nodes.len()
+            || self.cols[k + 1] - self.cols[k] != 8
         {
             return None;
         }
