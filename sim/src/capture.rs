@@ -140,7 +140,12 @@ pub fn integrate(
             }
         }
         if kk == k / 2 {
-            depth.clone_from(&sub.depth_m);
+            if kk + 1 == k {
+                // The last sub-exposure: its depth map can be moved out.
+                depth = std::mem::take(&mut sub.depth_m);
+            } else {
+                depth.clone_from(&sub.depth_m);
+            }
         }
     }
     let inv = 1.0 / k as f32;
