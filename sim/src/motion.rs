@@ -6,6 +6,10 @@
 //! controller would; `Waypoints` turns toward each point then drives to it using the robot's
 //! dead-reckoned pose from ticks (Eq 2.30), never ground truth. `Navigate` plans around the
 //! known obstacles to each goal and steers on the pose its `on` names ([`crate::nav`]).
+//! `Kidnap` teleports the robot (the physics moves the body; the wheels turn not at all, so the
+//! encoders and the runner's tick odometry see no motion; ground truth jumps). `Blackout` stands
+//! the robot still (both wheel set points 0) for its seconds while the camera sees black: the
+//! harness renders every frame of it as zeros ([`MotionRunner::in_blackout`]).
 //! `Repeat` expands a block.
 //! The thesis square is `Repeat(times: 4, steps: [Straight(metres: 1.0, rpm: 20), Turn(degrees:
 //! 90, rpm: 20)])`.
@@ -104,6 +108,19 @@ pub enum MotionStep {
         /// Duration, seconds.
         seconds: f64,
     },
+    /// Teleport the robot to `to` = (x metres, y metres, θ degrees), world frame, in no time.
+    /// The body jumps (physics), the wheels do not turn: the encoders and the robot's tick
+    /// odometry see no motion, and nothing tells the SLAM.
+    Kidnap {
+        /// Target pose (x_m, y_m, θ_deg).
+        to: (f64, f64, f64),
+    },
+    /// Stand still (both wheel set points 0) for `seconds` while the camera sees black: every
+    /// frame captured during the step is all zeros.
+    Blackout {
+        /// Duration, seconds (0 < s ≤ [`crate::scenario::MAX_BLACKOUT_S`]).
+        seconds: f64,
+    },
     /// Stand still.
     Wait {
         /// Duration, seconds.
@@ -200,6 +217,8 @@ pub struct MotionRunner {
     /// Steering set point of the running `Steer` step (0 for every other step), radians.
     steer_rad: f64,
     nav_events: Vec<NavEvent>,
+    /// A `Kidnap` target the simulation has not applied yet.
+    teleport: Option<Pose2>,
 }
 
 impl MotionRunner {
@@ -221,7 +240,23 @@ impl MotionRunner {
             fed: [None; 2],
             steer_rad: 0.0,
             nav_events: Vec::new(),
+            teleport: None,
         }
+    }
+
+    /// The pose a `Kidnap` step just asked the body to jump to (taken once; the simulation
+    /// applies it to the physics).
+    pub fn take_teleport(&mut self) -> Option<Pose2> {
+        self.teleport.take()
+    }
+
+    /// True while a `Blackout` step runs: the camera sees black.
+    pub fn in_blackout(&self) -> bool {
+        self.active.is_some()
+            && matches!(
+                self.steps.get(self.next.wrapping_sub(1)),
+                Some(MotionStep::Blackout { .. })
+            )
     }
 
     /// The map `Navigate` steps plan on (default: no obstacles, a point robot).
@@ -345,10 +380,16 @@ impl MotionRunner {
                 right_rpm: *rpm,
                 end_s: t_s + seconds,
             },
-            MotionStep::Wait { seconds } => Active::Timed {
+            MotionStep::Wait { seconds } | MotionStep::Blackout { seconds } => Active::Timed {
                 left_rpm: 0.0,
                 right_rpm: 0.0,
                 end_s: t_s + seconds,
+            },
+            // Applied by the simulation through `take_teleport`; ends at once.
+            MotionStep::Kidnap { .. } => Active::Timed {
+                left_rpm: 0.0,
+                right_rpm: 0.0,
+                end_s: t_s,
             },
             MotionStep::Straight { metres, rpm } => {
                 let s = if *metres < 0.0 { -1.0 } else { 1.0 };
@@ -536,6 +577,13 @@ impl MotionRunner {
                         MotionStep::Steer { steer_deg, .. } => steer_deg.to_radians(),
                         _ => 0.0,
                     };
+                    if let MotionStep::Kidnap { to } = self.steps[self.next] {
+                        self.teleport = Some(Pose2 {
+                            x_m: to.0,
+                            y_m: to.1,
+                            theta_rad: wrap_angle(to.2.to_radians()),
+                        });
+                    }
                     self.next += 1;
                     a
                 }
@@ -659,5 +707,32 @@ mod tests {
         assert_eq!(r.command(3.0, (target + turn, target - turn)), (0.0, 0.0));
         assert!(r.is_done());
         assert!((r.odometry().theta_rad + std::f64::consts::FRAC_PI_2).abs() < 2e-3);
+    }
+
+    #[test]
+    fn kidnap_asks_for_one_teleport_and_blackout_stands_still_in_the_dark() {
+        let mut r = MotionRunner::new(
+            &[
+                MotionStep::Kidnap {
+                    to: (1.0, -0.5, 90.0),
+                },
+                MotionStep::Blackout { seconds: 2.0 },
+            ],
+            geom(),
+            Pose2::default(),
+        );
+        assert_eq!(r.command(0.0, (0, 0)), (0.0, 0.0));
+        let to = r.take_teleport().expect("teleport");
+        assert_eq!((to.x_m, to.y_m), (1.0, -0.5));
+        assert!((to.theta_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(r.take_teleport(), None);
+        // The kidnap ended at once; the blackout runs with both wheels stopped.
+        assert!(r.in_blackout());
+        assert_eq!(r.command(1.0, (0, 0)), (0.0, 0.0));
+        assert!(r.in_blackout());
+        // The tick odometry never saw the jump.
+        assert_eq!(r.odometry(), Pose2::default());
+        r.command(2.0, (0, 0));
+        assert!(!r.in_blackout() && r.is_done());
     }
 }

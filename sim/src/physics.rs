@@ -164,6 +164,16 @@ impl Physics {
         }
     }
 
+    /// Moves the chassis to (x, y, θ) at rest (a kidnap: no force, no contact on the way).
+    pub fn teleport(&mut self, x_m: f64, y_m: f64, theta_rad: f64) {
+        let b = &mut self.world.bodies[self.chassis];
+        b.set_translation(v2(x_m, y_m), true);
+        b.set_rotation(rapier2d::math::rotation_from_angle(theta_rad as f32), true);
+        b.set_linvel(Vector::ZERO, true);
+        b.set_angvel(0.0, true);
+        self.touching = false;
+    }
+
     /// Applies a world-frame impulse (N·s) at a world point (metres) on the chassis.
     pub fn apply_impulse_at_point(&mut self, impulse: (f64, f64), point: (f64, f64)) {
         let b = &mut self.world.bodies[self.chassis];

@@ -70,6 +70,11 @@ pub struct FrameTick {
     pub truth: BodyTruth,
     /// Encoder windows completed since the previous frame.
     pub encoders: Vec<EncoderReading>,
+    /// A `Blackout` step runs at the frame time: the camera sees black (ground truth of the
+    /// scenario, for the renderer and the metrics; not a sensor reading).
+    pub dark: bool,
+    /// A `Kidnap` moved the body since the previous frame (ground truth, for the metrics).
+    pub kidnapped: bool,
 }
 
 enum Body {
@@ -110,6 +115,8 @@ pub struct Simulation {
     nav: Option<NavTrack>,
     /// The steering of an Ackermann vehicle (`None`: differential drive).
     car: Option<Steering>,
+    /// A `Kidnap` happened since the last frame.
+    kidnapped: bool,
 }
 
 impl Simulation {
@@ -211,6 +218,7 @@ impl Simulation {
                 .kind
                 .ackermann()
                 .map(|a| Steering::new(a, crate::rng::stream(sc.seed, "encoder.steering"))),
+            kidnapped: false,
         }
         .with_first_sample())
     }
@@ -384,6 +392,9 @@ impl Simulation {
             self.runner.observe_truth(p);
         }
         let cmd = self.runner.command(t, self.encoder_ticks());
+        if let Some(to) = self.runner.take_teleport() {
+            self.teleport(to);
+        }
         if let Some(p) = truth_before {
             let (step, contacts) = (self.runner.step_index(), self.collisions());
             let events = self.runner.take_nav_events();
@@ -410,6 +421,23 @@ impl Simulation {
         if self.time_s() >= window_end - TIME_EPS_S {
             self.close_window();
         }
+    }
+
+    /// A `Kidnap`: the body jumps to `to` at rest; wheels, motors and encoders are untouched.
+    fn teleport(&mut self, to: Pose2) {
+        self.kidnapped = true;
+        match &mut self.body {
+            Body::Kinematic { pose, twist } => {
+                *pose = to;
+                *twist = (0.0, 0.0);
+            }
+            Body::Dynamic { physics, .. } => physics.teleport(to.x_m, to.y_m, to.theta_rad),
+        }
+    }
+
+    /// True while a `Blackout` step runs: every camera frame is black.
+    pub fn camera_dark(&self) -> bool {
+        self.runner.in_blackout()
     }
 
     /// An Ackermann vehicle's step: one drive motor through the open differential (its PID on
@@ -524,6 +552,8 @@ impl Simulation {
             t_s: self.time_s(),
             truth: self.truth(),
             encoders: std::mem::take(&mut self.pending),
+            dark: self.camera_dark(),
+            kidnapped: std::mem::take(&mut self.kidnapped),
         })
     }
 }

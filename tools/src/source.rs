@@ -31,6 +31,16 @@ pub struct TwinFrame {
     pub capture: Option<CapturedFrame>,
 }
 
+/// The frame a camera gives during a `Blackout`: every pixel 0, nothing hit (depth 0).
+fn black(f: &RenderedFrame) -> RenderedFrame {
+    RenderedFrame {
+        width: f.width,
+        height: f.height,
+        gray: vec![0; f.gray.len()],
+        depth_m: vec![0.0; f.depth_m.len()],
+    }
+}
+
 /// Physics + renderer for one scenario.
 pub struct Twin {
     /// The scenario being simulated.
@@ -138,7 +148,10 @@ impl Twin {
                 return self.ended();
             };
             let wants = render(&tick);
-            let captured = cam.capture(self.sim.history(), index, timing, exposure_s, wants);
+            let mut captured = cam.capture(self.sim.history(), index, timing, exposure_s, wants);
+            if tick.dark {
+                captured.image = captured.image.as_ref().map(black);
+            }
             let w_t_c = captured.truth.w_t_c_mid;
             let image = captured.image.clone();
             let right = self.right_image(&image, &w_t_c, tick.index);
@@ -163,7 +176,13 @@ impl Twin {
             Some(r) if render(&tick) => Some(r.render(&w_t_c, tick.index)),
             _ => None,
         };
-        let right = self.right_image(&image, &w_t_c, tick.index);
+        let mut right = self.right_image(&image, &w_t_c, tick.index);
+        let image = if tick.dark {
+            right = right.as_ref().map(black);
+            image.as_ref().map(black)
+        } else {
+            image
+        };
         Ok(Some(TwinFrame {
             tick,
             w_t_c,

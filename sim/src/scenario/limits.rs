@@ -63,6 +63,10 @@ pub const MAX_DISTORTION_COEFF: f64 = 1000.0;
 /// that textures and depths lose precision, and no indoor test world is that large.
 pub const MAX_COORD_M: f64 = 1000.0;
 
+/// Longest `Blackout` step, seconds (a camera dark for longer is a broken camera, not a test of
+/// relocalization).
+pub const MAX_BLACKOUT_S: f64 = 600.0;
+
 /// Largest height or size of a wall, box, quad or ceiling, metres.
 pub const MAX_SIZE_M: f64 = 100.0;
 
@@ -157,7 +161,9 @@ fn step_duration_s(s: &MotionStep, d: f64, track: f64, pos: &mut P2) -> f64 {
     match s {
         MotionStep::Drive { seconds, .. }
         | MotionStep::Steer { seconds, .. }
-        | MotionStep::Wait { seconds } => *seconds,
+        | MotionStep::Wait { seconds }
+        | MotionStep::Blackout { seconds } => *seconds,
+        MotionStep::Kidnap { .. } => 0.0,
         MotionStep::Straight { metres, rpm } => metres.abs() / speed_mps(*rpm, d),
         MotionStep::Turn { degrees, rpm } => {
             degrees.to_radians().abs() * 0.5 * track / speed_mps(*rpm, d)

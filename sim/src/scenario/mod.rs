@@ -9,7 +9,7 @@ pub mod load;
 pub mod spec;
 pub mod validate;
 
-pub use limits::{Limits, DEFAULT_MAX_SIM_SECONDS};
+pub use limits::{Limits, DEFAULT_MAX_SIM_SECONDS, MAX_BLACKOUT_S};
 pub use spec::*;
 
 /// Everything that can be wrong with a scenario.

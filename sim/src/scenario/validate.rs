@@ -461,7 +461,10 @@ impl Scenario {
         }
         fn first_bad(steps: &[MotionStep], f: &str) -> Option<String> {
             steps.iter().enumerate().find_map(|(i, s)| match s {
-                MotionStep::Steer { .. } | MotionStep::Wait { .. } => None,
+                MotionStep::Steer { .. }
+                | MotionStep::Wait { .. }
+                | MotionStep::Blackout { .. }
+                | MotionStep::Kidnap { .. } => None,
                 MotionStep::Repeat { steps, .. } => first_bad(steps, &format!("{f}[{i}].steps")),
                 _ => Some(format!("{f}[{i}]")),
             })
@@ -469,7 +472,8 @@ impl Scenario {
         if let Some(at) = first_bad(&self.motion, "motion") {
             return Err(cx.err(
                 at,
-                "an Ackermann vehicle drives Steer(steer_deg, rpm, seconds), Wait and Repeat only",
+                "an Ackermann vehicle drives Steer(steer_deg, rpm, seconds), Wait, Blackout, Kidnap \
+                 and Repeat only",
             ));
         }
         Ok(())
@@ -712,6 +716,27 @@ impl Scenario {
         Ok(())
     }
 
+    /// A `Kidnap` target: finite coordinates within the world limit, a finite heading, and a
+    /// place the robot can stand (clear of every wall and box by its footprint radius).
+    fn validate_kidnap(&self, cx: &Ctx, f: &str, to: (f64, f64, f64)) -> Result<(), ScenarioError> {
+        cx.coord(&format!("{f}.0"), to.0)?;
+        cx.coord(&format!("{f}.1"), to.1)?;
+        cx.angle(&format!("{f}.2"), to.2)?;
+        let d = crate::nav::map::ObstacleMap::of(&self.world).distance((to.0, to.1));
+        let r = self.robot.footprint_radius_m;
+        if d <= r {
+            return Err(cx.err(
+                f,
+                format!(
+                    "({}, {}) is {d:.3} m from a wall or box, within the footprint radius {r} m: \
+                     the robot cannot be put there",
+                    to.0, to.1
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// A `Navigate` step: bounded goal count, goals inside the world's extent and clear of its
     /// inflated obstacles, positive tolerance, look-ahead and cell, a grid of bounded size.
     #[allow(clippy::too_many_arguments)]
@@ -898,6 +923,11 @@ impl Scenario {
                 cx.non_negative(&format!("{f}.seconds"), *seconds)
             }
             MotionStep::Wait { seconds } => cx.non_negative(&format!("{f}.seconds"), *seconds),
+            MotionStep::Blackout { seconds } => {
+                cx.positive(&format!("{f}.seconds"), *seconds)?;
+                cx.at_most(&format!("{f}.seconds"), *seconds, MAX_BLACKOUT_S, "s")
+            }
+            MotionStep::Kidnap { to } => self.validate_kidnap(cx, &format!("{f}.to"), *to),
             MotionStep::Repeat { steps, .. } => {
                 for (k, st) in steps.iter().enumerate() {
                     self.validate_step(cx, &format!("{f}.steps[{k}]"), st)?;
