@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::extrinsics::CameraMount;
 use super::frontend::FrontendConfig;
 use super::loops::{GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance};
+use super::lost::RelocConfig;
 use super::stereo_scale::ScaleSource;
 use crate::geometry::two_view::{Solver, TwoViewConfig};
 
@@ -68,6 +69,8 @@ pub struct VslamConfig {
     pub scale: ScaleSource,
     /// Loop closure (active when a vocabulary is given, see [`Vslam::with_vocabulary`]).
     pub loop_closure: LoopClosureConfig,
+    /// Tracking-loss detection and relocalization ([`super::lost`]; off by default).
+    pub relocalization: RelocConfig,
 }
 
 impl Default for VslamConfig {
@@ -90,6 +93,7 @@ impl Default for VslamConfig {
             refine_heading: true,
             scale: ScaleSource::Encoders,
             loop_closure: LoopClosureConfig::default(),
+            relocalization: RelocConfig::default(),
         }
     }
 }

@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::frontend::LostReason;
-use super::loops::LoopEvent;
+use super::loops::{KeyframeId, LoopEvent};
 use crate::geometry::two_view::ModelKind;
 use crate::image::GrayImage;
 use crate::odometry::WheelReading;
@@ -44,6 +44,34 @@ pub enum Status {
     Rejected,
 }
 
+/// Whether the SLAM believes it knows where it is ([`super::lost`]); always `Tracking` with
+/// relocalization off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TrackingState {
+    /// Not lost.
+    Tracking,
+    /// Lost: the pose is dead reckoning with inflated covariance.
+    Lost,
+    /// Found again at this frame; the pose has jumped to the relocalized one.
+    Relocalized(Relocalization),
+}
+
+/// How the SLAM found itself again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Relocalization {
+    /// It tracked the keyframe it had before the loss again (the camera came back on the view
+    /// it lost).
+    Retracked,
+    /// Bag of words, PnP of the stored landmarks and the window refinement against an earlier
+    /// keyframe; the graph is re-anchored on that loop.
+    Database {
+        /// The keyframe it relocalized against.
+        match_kf: KeyframeId,
+        /// PnP inliers.
+        inliers: usize,
+    },
+}
+
 /// The estimate after a frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameResult {
@@ -69,4 +97,6 @@ pub struct FrameResult {
     pub status: Status,
     /// The loop closed at this frame, if any.
     pub loop_closed: Option<LoopEvent>,
+    /// Lost, tracking or relocalized (see [`super::lost`]).
+    pub tracking: TrackingState,
 }

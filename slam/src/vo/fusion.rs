@@ -256,6 +256,25 @@ impl HeadingFusion {
         (m + m.transpose()) * 0.5
     }
 
+    /// Adds `q` to the uncertainty of the whole trajectory (current pose and clone alike, fully
+    /// correlated): the absolute pose is unknown by `q` when tracking is lost, the motion since
+    /// the keyframe is not.
+    pub fn inflate(&mut self, q: &Matrix3<f64>) {
+        for (r, c) in [(0, 0), (0, 3), (3, 0), (3, 3)] {
+            let b = self.p.fixed_view::<3, 3>(r, c) + q;
+            self.p.fixed_view_mut::<3, 3>(r, c).copy_from(&b);
+        }
+    }
+
+    /// Sets the covariance of the current pose to `cov` (uncorrelated with the clone; a
+    /// relocalization knows the pose afresh); call [`Self::reset_clone`] next.
+    pub fn set_covariance(&mut self, cov: &Matrix3<f64>) {
+        self.p = M6::zeros();
+        self.p.fixed_view_mut::<3, 3>(0, 0).copy_from(cov);
+        self.p.fixed_view_mut::<3, 3>(3, 3).copy_from(cov);
+        self.symmetrize();
+    }
+
     /// Moves the current pose (after a loop closure re-estimated it); covariance unchanged.
     pub fn set_pose(&mut self, pose: Vector3<f64>) {
         self.x.fixed_rows_mut::<3>(0).copy_from(&pose);

@@ -7,8 +7,11 @@ pub mod frontend;
 pub mod fusion;
 pub mod landmarks;
 pub mod loops;
+pub mod lost;
 pub mod planar;
 pub mod stereo_scale;
 pub mod vslam;
 
-pub use vslam::{Frame, FrameResult, Status, Vslam, VslamConfig, WheelReading};
+pub use vslam::{
+    Frame, FrameResult, Relocalization, Status, TrackingState, Vslam, VslamConfig, WheelReading,
+};

@@ -20,14 +20,16 @@
 //! the robot's design values (wheel radius, track, camera mount).
 
 mod keyframe;
+mod relocate;
 
 use nalgebra::{Matrix3, Vector3};
 
 pub use super::config::VslamConfig;
-pub use super::frame::{Frame, FrameResult, Status};
+pub use super::frame::{Frame, FrameResult, Relocalization, Status, TrackingState};
 use super::frontend::KeyframeFeatures;
 use super::fusion::HeadingFusion;
 use super::loops::{KeyframeId, LoopCloser, LoopEvent, Rejections};
+use super::lost::LostDetector;
 use super::stereo_scale::{ScaleSource, StereoScale};
 use crate::camera::Calibration;
 use crate::error::SlamError;
@@ -69,6 +71,14 @@ pub struct Vslam {
     last_vo_dtheta: f64,
     /// The last VO step's translation when it took the VO direction (zero for pure rotation).
     last_vo_step: Vector3<f64>,
+    /// Tracking-loss detection ([`super::lost`]; idle with relocalization off).
+    lost: LostDetector,
+    /// The fused covariance when the robot became lost, restored once it is found again.
+    lost_saved_cov: Option<Matrix3<f64>>,
+    /// Restore `lost_saved_cov` after the keyframe being started.
+    restore_cov: bool,
+    /// Found again at the frame being processed.
+    reloc_now: Option<Relocalization>,
 }
 
 struct PendingPairs {
@@ -121,6 +131,9 @@ impl Vslam {
                 });
             }
         }
+        if let Some((name, reason)) = cfg.relocalization.invalid() {
+            return Err(SlamError::InvalidParameter { name, reason });
+        }
         let model = DiffDriveModel::new(
             RobotGeometry {
                 wheel_radius_m: cfg.wheel_radius_m,
@@ -131,7 +144,6 @@ impl Vslam {
         let zero = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), f64::INFINITY);
         let fused = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), cfg.gate_chi2);
         Ok(Vslam {
-            cfg,
             cal,
             model,
             frame_index: 0,
@@ -153,6 +165,11 @@ impl Vslam {
             last_vo_step: Vector3::zeros(),
             pending_pairs: None,
             stereo: None,
+            lost: LostDetector::new(cfg.relocalization.clone()),
+            lost_saved_cov: None,
+            restore_cov: false,
+            reloc_now: None,
+            cfg,
         })
     }
 
@@ -332,6 +349,7 @@ impl Vslam {
             keyframe: is_keyframe,
             status,
             loop_closed: self.last_loop.take(),
+            tracking: self.tracking_state(),
         }
     }
 }

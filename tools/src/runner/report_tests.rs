@@ -312,6 +312,7 @@ fn loop_event(i: u64, j: u64, dx: f64, dtheta_deg: f64) -> slam::vo::loops::Loop
         inliers: 0,
         consistency_chi2: 0.0,
         chi2: (0.0, 0.0),
+        relocalization: false,
     }
 }
 

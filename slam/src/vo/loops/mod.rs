@@ -36,12 +36,14 @@ pub mod ba;
 mod config;
 mod map;
 pub mod pnp;
+mod reloc;
 mod verify;
 
 pub use config::{
     GateCovariance, GraphOdometry, LoopClosureConfig, LoopInformation, StepCovariance,
 };
 pub use map::MapPoint;
+pub use reloc::RelocLimits;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -94,6 +96,9 @@ pub struct LoopEvent {
     pub consistency_chi2: f64,
     /// χ² of the graph before and after optimization.
     pub chi2: (f64, f64),
+    /// A relocalization: the robot was lost, the consistency gate was skipped, and the graph
+    /// was re-anchored on this loop ([`crate::vo::lost`]).
+    pub relocalization: bool,
 }
 
 /// Why a loop candidate was refused (counted for diagnostics).
@@ -129,6 +134,14 @@ pub struct LoopCloser {
     pub loops: Vec<LoopEvent>,
     /// Refused candidates so far, by reason.
     pub rejections: Rejections,
+    /// Lost: the inflation of the next odometry edge, not yet applied.
+    pending_lost: Option<Matrix3<f64>>,
+    /// Lost since this node: candidates older than it relocalize.
+    lost_since: Option<usize>,
+    /// Verified relocalizations awaiting a consistent second one.
+    hypotheses: Vec<reloc::Hypothesis>,
+    /// Bounds and confirmation of relocalization loops.
+    reloc_limits: RelocLimits,
 }
 
 impl LoopCloser {
@@ -153,6 +166,10 @@ impl LoopCloser {
             edges: Vec::new(),
             loops: Vec::new(),
             rejections: Rejections::default(),
+            pending_lost: None,
+            lost_since: None,
+            hypotheses: Vec::new(),
+            reloc_limits: RelocLimits::default(),
         })
     }
 
@@ -241,12 +258,17 @@ impl LoopCloser {
         mount: &CameraMount,
     ) -> Option<LoopEvent> {
         let id = self.nodes.len();
+        let gap = self.pending_lost.take();
+        if gap.is_some() {
+            self.lost_since = Some(id);
+        }
         if let Some(prev) = self.nodes.last() {
             let z = between(prev, &pose);
             // A floor (0.1 mm, 0.001°) keeps the information finite and positive definite for
             // steps the filter considers exact (the first keyframe, a step without motion).
             let cov = (rel_cov + rel_cov.transpose()) * 0.5
-                + Matrix3::from_diagonal(&Vector3::new(1e-8, 1e-8, 3e-10));
+                + Matrix3::from_diagonal(&Vector3::new(1e-8, 1e-8, 3e-10))
+                + gap.unwrap_or_else(Matrix3::zeros);
             let info = cov
                 .try_inverse()
                 .filter(|m| m.iter().all(|v| v.is_finite()))
@@ -269,7 +291,11 @@ impl LoopCloser {
         self.landmarks.push(Vec::new());
         self.retriangulate(id, cal, frontend, mount);
         for c in candidates {
-            let Some((z, cov_z, inliers, d2)) = self.verify(c.match_id, id, cal, frontend, mount)
+            // Lost: a keyframe mapped before the loss relocalizes without the consistency gate.
+            let reloc = self.lost_since.is_some_and(|ls| c.match_id < ls);
+            let bounds = reloc.then_some(self.reloc_limits);
+            let Some((z, cov_z, inliers, d2)) =
+                self.verify(c.match_id, id, cal, frontend, mount, bounds)
             else {
                 continue;
             };
@@ -283,6 +309,16 @@ impl LoopCloser {
                 Edge::information_from_frame_i(&se2(&z), &info),
             );
             e.kind = EdgeKind::Loop;
+            if reloc {
+                // A relocalization needs a second, consistent one at another keyframe.
+                let Some(h) = self.confirm(c.match_id, id, &z, &cov_z) else {
+                    continue;
+                };
+                self.reanchor(c.match_id, id, &z);
+                if let Some(first) = self.loop_edge(h.match_id, h.node, &h.z, &h.cov) {
+                    self.edges.push(first);
+                }
+            }
             self.edges.push(e);
             let chi2 = self.solve();
             let ev = LoopEvent {
@@ -295,6 +331,7 @@ impl LoopCloser {
                 inliers,
                 consistency_chi2: d2,
                 chi2,
+                relocalization: reloc,
             };
             self.loops.push(ev);
             return Some(ev);

@@ -73,7 +73,9 @@ impl LoopCloser {
     }
 
     /// The verification gates of the module docs; the loop pose, its covariance, the PnP
-    /// inliers and the consistency χ².
+    /// inliers and the consistency χ². With `reloc` bounds (a relocalization: the graph's
+    /// prediction is meaningless across the lost gap) the consistency test is skipped and the
+    /// revisit bounds are the tighter of the two; every other gate holds.
     pub(super) fn verify(
         &mut self,
         i: usize,
@@ -81,8 +83,16 @@ impl LoopCloser {
         cal: &Calibration,
         frontend: &FrontendConfig,
         mount: &CameraMount,
+        reloc: Option<super::RelocLimits>,
     ) -> Option<(Vector3<f64>, Matrix3<f64>, usize, f64)> {
         let cfg = &self.cfg;
+        let (max_distance_m, max_angle_deg) = match reloc {
+            Some(r) => (
+                r.max_distance_m.min(cfg.max_distance_m),
+                r.max_angle_deg.min(cfg.max_angle_deg),
+            ),
+            None => (cfg.max_distance_m, cfg.max_angle_deg),
+        };
         let (old, cur) = (&self.features[i], &self.features[j]);
         let two_view = relative_motion(old, cur, cal, frontend)
             .ok()
@@ -164,9 +174,9 @@ impl LoopCloser {
         let dist = z.xy().norm();
         let s = cfg.sigma_scale_rel * dist;
         let cov_z = cov_pnp + Matrix3::from_diagonal(&Vector3::new(s * s, s * s, 0.0));
-        if dist > cfg.max_distance_m
-            || wrap_angle(z.z).abs().to_degrees() > cfg.max_angle_deg
-            || !revisit_is_certain(&cov_z, cfg.max_distance_m, cfg.max_angle_deg)
+        if dist > max_distance_m
+            || wrap_angle(z.z).abs().to_degrees() > max_angle_deg
+            || !revisit_is_certain(&cov_z, max_distance_m, max_angle_deg)
         {
             self.rejections.not_revisit += 1;
             return None;
@@ -179,7 +189,7 @@ impl LoopCloser {
             .try_inverse()
             .map(|si| (e.transpose() * si * e)[0])
             .unwrap_or(f64::INFINITY);
-        if !(d2 <= cfg.gate_chi2) {
+        if reloc.is_none() && !(d2 <= cfg.gate_chi2) {
             self.rejections.inconsistent += 1;
             return None;
         }

@@ -96,6 +96,7 @@ impl Vslam {
             Err(reason) => {
                 // Keep the old keyframe (and the fusion clone) so the next view can still match it.
                 self.vo_from_keyframe(Some(&odom_rel));
+                self.lost_check(false, false, &odom_rel);
                 return Status::Lost(reason);
             }
         };
@@ -183,6 +184,7 @@ impl Vslam {
                 }
             }
         };
+        self.lost_check(true, matches!(status, Status::Tracking { .. }), &odom_rel);
         self.vo_from_keyframe(None);
         self.start_keyframe(features, odom);
         status
@@ -235,6 +237,9 @@ impl Vslam {
                 self.last_loop = Some(ev);
             }
         }
+        if let Some(ev) = self.last_loop.filter(|e| e.relocalization) {
+            self.relocalized(&ev);
+        }
         if let Some(st) = self.stereo.as_mut() {
             st.commit();
         }
@@ -243,6 +248,7 @@ impl Vslam {
         self.vo_from_keyframe(None);
         self.fused.reset_clone();
         self.odometry.reset_clone();
+        self.after_keyframe_started();
     }
 }
 
