@@ -3,6 +3,7 @@
 
 pub mod estimator;
 pub mod nav_report;
+pub mod reloc_report;
 pub mod report;
 
 use std::time::Instant;
@@ -66,6 +67,14 @@ pub struct RunRecord {
     pub map: Vec<slam::vo::loops::MapPoint>,
     /// What happened at each goal of the scenario's `Navigate` steps (empty without them).
     pub navigation: Vec<sim::nav::GoalRecord>,
+    /// Per frame: a `Blackout` step ran (ground truth of the scenario).
+    pub dark: Vec<bool>,
+    /// Per frame: a `Kidnap` moved the robot since the previous frame (ground truth).
+    pub kidnapped: Vec<bool>,
+    /// The loop closer's revisit bounds (metres, degrees) when loop closure was on, the tighter
+    /// relocalization bounds with relocalization on: the relocalization metrics call a place
+    /// mapped when the true pose is within them of a keyframe's true pose.
+    pub revisit_bounds: Option<(f64, f64)>,
     /// Wall-clock time in the simulation (physics + rendering), seconds.
     pub sim_seconds: f64,
     /// Wall-clock time in the estimator, seconds.
@@ -166,6 +175,15 @@ pub fn run_vslam_shared(
     )?;
     for ((rec, est), (_, cfg)) in recs.iter_mut().zip(ests.iter_mut()).zip(setups) {
         rec.loop_closure = cfg.loop_closure.enabled;
+        let (lc, rl) = (&cfg.loop_closure, &cfg.relocalization);
+        rec.revisit_bounds = lc.enabled.then_some(if rl.enabled {
+            (
+                lc.max_distance_m.min(rl.max_distance_m),
+                lc.max_angle_deg.min(rl.max_angle_deg),
+            )
+        } else {
+            (lc.max_distance_m, lc.max_angle_deg)
+        });
         est.end_of_sequence(last_image.as_ref());
         finish(rec, est);
         rec.odometry = est.results.iter().map(|r| r.odometry).collect();
@@ -343,6 +361,8 @@ fn drive(
         base.truth.push(Vector3::new(t.x_m, t.y_m, t.theta_rad));
         base.truth_v_omega.push((t.v_mps, t.omega_radps));
         base.truth_camera.push(f.w_t_c);
+        base.dark.push(f.tick.dark);
+        base.kidnapped.push(f.tick.kidnapped);
         for (rec, (e, secs)) in recs.iter_mut().zip(&estimates) {
             rec.slam_seconds += secs;
             rec.estimate.push(e.pose);
@@ -371,6 +391,8 @@ fn drive(
         rec.truth = base.truth.clone();
         rec.truth_v_omega = base.truth_v_omega.clone();
         rec.truth_camera = base.truth_camera.clone();
+        rec.dark = base.dark.clone();
+        rec.kidnapped = base.kidnapped.clone();
         rec.walls = base.walls.clone();
         rec.surfaces = base.surfaces.clone();
         rec.sim_seconds = base.sim_seconds;

@@ -100,6 +100,10 @@ pub struct RunReport {
     /// Navigation goals and their summary (`nav_…` fields), only for runs with `Navigate` steps.
     #[serde(flatten)]
     pub navigation: Option<super::nav_report::NavReport>,
+    /// Tracking loss and relocalization (`reloc_…` fields), only for runs with `Kidnap` or
+    /// `Blackout` steps.
+    #[serde(flatten)]
+    pub relocalization: Option<super::reloc_report::RelocReport>,
 }
 
 /// Ground truth expressed in the frame of its first pose.
@@ -300,6 +304,7 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
                 .into(),
         null_reasons: BTreeMap::new(),
         navigation: super::nav_report::nav_report(rec),
+        relocalization: super::reloc_report::reloc_report(rec),
     };
     rep.null_reasons = null_reasons(&rep, &se2);
     rep
@@ -486,6 +491,9 @@ pub fn table(r: &RunReport) -> String {
     s += "  alignment: estimate map frame = true start pose (thesis convention)\n";
     if let Some(n) = &r.navigation {
         s += &super::nav_report::nav_table(n);
+    }
+    if let Some(rl) = &r.relocalization {
+        s += &super::reloc_report::reloc_table(rl);
     }
     for (k, why) in &r.null_reasons {
         s += &format!("  {k} is not a number: {why}\n");
