@@ -2,13 +2,17 @@
 //! inverted-index queries and vocabulary training.
 //!
 //! Goals: lookup of 1,000 descriptors in a k = 10, L = 4 tree ≤ 1 ms; a query against 10,000
-//! stored frames of ~500 words ≤ 5 ms; loading a k = 10, L = 4 vocabulary well under 10 ms.
+//! stored frames of ~500 words ≤ 5 ms; loading a k = 10, L = 4 vocabulary well under 10 ms; a
+//! relocalization query (the lost keyframe's 500 descriptors quantized with the project's default
+//! vocabulary, then the database of 1,000 keyframes queried for its best 5) ≤ 5 ms (#15).
 
 use std::sync::LazyLock;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use slam::place::{BowVector, Database, VocabConfig, Vocabulary, Weighting};
+use slam::place::{
+    BowVector, Database, LoopConfig, LoopDetector, VocabConfig, Vocabulary, Weighting,
+};
 use slam::Descriptor;
 
 fn main() {
@@ -99,6 +103,40 @@ fn query_10k_frames_500_words(bencher: divan::Bencher) {
     bencher.bench_local(|| {
         i = (i + 1) % queries.len();
         db.query(&queries[i], 10, |_| false)
+    });
+}
+
+/// The project's default vocabulary (the one `twin run` closes loops with).
+const DEFAULT_VOCABULARY: &[u8] = include_bytes!("../../scenarios/vocab/default.voc");
+
+/// A loop detector holding 1,000 keyframes of 500 descriptors each, drawn from one pool of
+/// 20,000 (a scene seen again and again: the words repeat across keyframes, so the posting
+/// lists are long, as in a mapped room), and 16 query keyframes from the same pool.
+static KEYFRAMES_1000: LazyLock<(LoopDetector, Vec<Vec<Descriptor>>)> = LazyLock::new(|| {
+    let vocabulary = Vocabulary::load(&mut &DEFAULT_VOCABULARY[..]).expect("default vocabulary");
+    let pool = random_descs(20_000, 4);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let keyframe = |rng: &mut ChaCha8Rng| -> Vec<Descriptor> {
+        (0..500)
+            .map(|_| pool[rng.random_range(0..pool.len())])
+            .collect()
+    };
+    let mut det = LoopDetector::new(vocabulary, LoopConfig::default()).expect("detector");
+    for id in 0..1000 {
+        det.process(id, &keyframe(&mut rng))
+            .expect("increasing ids");
+    }
+    let queries = (0..16).map(|_| keyframe(&mut rng)).collect();
+    (det, queries)
+});
+
+#[divan::bench]
+fn relocalization_query_1000_keyframes(bencher: divan::Bencher) {
+    let (det, queries) = &*KEYFRAMES_1000;
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % queries.len();
+        det.scores(2000, divan::black_box(&queries[i]), 5)
     });
 }
 
