@@ -314,7 +314,7 @@ impl LoopCloser {
                 let Some(h) = self.confirm(c.match_id, id, &z, &cov_z) else {
                     continue;
                 };
-                self.reanchor(c.match_id, id, &z);
+                self.reanchor(c.match_id, id, &z, &cov_z);
                 if let Some(first) = self.loop_edge(h.match_id, h.node, &h.z, &h.cov) {
                     self.edges.push(first);
                 }

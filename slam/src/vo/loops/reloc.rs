@@ -16,7 +16,8 @@
 //! current node, the relocalized pose is `T_j' = T_i ⊕ z`; every node of the lost stretch
 //! `k ≥ lost_since` moves rigidly by `C = T_j' ⊕ T_j⁻¹`, `T_k' = C ⊕ T_k`, so the loop edge
 //! starts at zero error and the inflated gap edge takes the jump; both loop edges go into the
-//! graph, which is then solved.
+//! graph, which is then solved. The consistency gate of later loops compounds the odometry
+//! chain; across the gap it takes the relocalization's covariance instead of `Q_lost`.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -146,12 +147,21 @@ impl LoopCloser {
     }
 
     /// Moves the lost stretch rigidly so that node `j` sits at `nodes[i] ⊕ z` (module docs) and
-    /// ends the lost state.
-    pub(super) fn reanchor(&mut self, i: usize, j: usize, z: &Vector3<f64>) {
+    /// ends the lost state. The gap's step in the odometry chain (which the consistency gate of
+    /// later loops compounds) takes the relocalization's covariance `cov` plus the chain's from
+    /// the gap to j: the gap is known now, and `Q_lost` there would let any later loop across
+    /// it through the gate.
+    pub(super) fn reanchor(&mut self, i: usize, j: usize, z: &Vector3<f64>, cov: &Matrix3<f64>) {
         self.hypotheses.clear();
         let Some(from) = self.lost_since.take() else {
             return;
         };
+        if from > 0 && from <= j {
+            let after = self.chain_covariance(super::KeyframeId(from), super::KeyframeId(j));
+            if let Some(step) = self.steps.get_mut(from - 1) {
+                step.1 = cov + after;
+            }
+        }
         let target = compose(&self.nodes[i], z);
         let (inv, _) = invert_with_jacobian(&self.nodes[j]);
         let corr = compose(&target, &inv);
