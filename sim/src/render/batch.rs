@@ -173,31 +173,14 @@ impl RayBatch {
     pub fn planes(&mut self, p: &FramePlanes) {
         let n = self.t.len();
         let mut run = self.run(0, n);
-        let ([dx, dy, dz], (t, m, u, v, c), _) = run.fields();
-        for k in 0..n {
-            let d2 = dz[k];
-            let tf = -p.cz / d2;
-            if d2 < 0.0 && tf < t[k] {
-                t[k] = tf;
-                m[k] = p.floor_material;
-                u[k] = p.cxy[0] + tf * dx[k];
-                v[k] = -(p.cxy[1] + tf * dy[k]);
-                c[k] = -d2;
-            }
+        #[allow(unused_mut)]
+        let mut k0 = 0;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            k0 = unsafe { super::simd::planes(&mut run, p) };
         }
-        if let Some((h, mat)) = p.ceiling {
-            for k in 0..n {
-                let d2 = dz[k];
-                let tc = h / d2;
-                if d2 > 0.0 && tc < t[k] {
-                    t[k] = tc;
-                    m[k] = mat;
-                    u[k] = p.cxy[0] + tc * dx[k];
-                    v[k] = p.cxy[1] + tc * dy[k];
-                    c[k] = d2;
-                }
-            }
-        }
+        plane_lanes(&mut run, p, k0);
     }
 
     /// Depth (z along the optical axis) of ray `k` with optical-frame z `ray_z`; 0 on a miss.
@@ -207,6 +190,37 @@ impl RayBatch {
             self.t[k] * ray_z
         } else {
             0.0
+        }
+    }
+}
+
+/// Pass 4 on lanes `k0..` of `run` (the portable lane code).
+#[inline(always)]
+pub(super) fn plane_lanes(run: &mut Run<'_>, p: &FramePlanes, k0: usize) {
+    let n = run.t.len();
+    let ([dx, dy, dz], (t, m, u, v, c), _) = run.fields();
+    for k in k0..n {
+        let d2 = dz[k];
+        let tf = -p.cz / d2;
+        if d2 < 0.0 && tf < t[k] {
+            t[k] = tf;
+            m[k] = p.floor_material;
+            u[k] = p.cxy[0] + tf * dx[k];
+            v[k] = -(p.cxy[1] + tf * dy[k]);
+            c[k] = -d2;
+        }
+    }
+    if let Some((h, mat)) = p.ceiling {
+        for k in k0..n {
+            let d2 = dz[k];
+            let tc = h / d2;
+            if d2 > 0.0 && tc < t[k] {
+                t[k] = tc;
+                m[k] = mat;
+                u[k] = p.cxy[0] + tc * dx[k];
+                v[k] = p.cxy[1] + tc * dy[k];
+                c[k] = d2;
+            }
         }
     }
 }

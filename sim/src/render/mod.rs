@@ -21,7 +21,8 @@
 //! world directions, angular intervals (sequential, carrying the hint as the single-ray
 //! [`trace`] does), walls and rectangles per run of rays in one interval, floor and ceiling,
 //! footprints, materials per run (rasters batched, `MipTexture::sample_batch`), then the
-//! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it). Every
+//! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it), the wall faces
+//! and the floor/ceiling pass as AVX2 intrinsics (module `simd`). Every
 //! value is the same IEEE expression as in the single-ray trace, so the pixels are identical
 //! to it (`batch` and `golden` tests).
 
@@ -30,6 +31,8 @@ mod batch;
 mod golden;
 pub mod noise;
 mod row;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 pub mod trace;
 mod walls;
 

@@ -1,5 +1,7 @@
-//! The walls and rectangles of a run of samples in one angular interval, as branch-free loops
-//! over the run (SIMD): exactly the values of [`super::trace::trace_walls`] for every sample.
+//! The walls and rectangles of a run of samples in one angular interval, as loops over the run
+//! (the faces eight lanes at a time by the AVX2 kernel of `super::simd` where the CPU has it, the
+//! remaining lanes by the portable lane code): exactly the values of
+//! [`super::trace::trace_walls`] for every sample.
 //!
 //! Per face, front to back, each sample not yet settled evaluates t = k·(1/cross(d, e)) and its
 //! height z = t·d_z; it takes the face when t ∈ (0, ∞), z ≥ −cz and not z > top, and is settled
@@ -67,32 +69,52 @@ impl<'a> Run<'a> {
     /// Tests `faces` (front to back) on every sample of the run; `cz` is the camera height.
     #[inline(always)]
     pub fn faces(&mut self, faces: &[FaceRel], cz: f32) {
-        let n = self.t.len();
-        let ([dx, dy, dz], (t, m, u, v, c), done) = self.fields();
         for (fi, f) in faces.iter().enumerate() {
-            for k in 0..n {
-                let (x, y, z) = (dx[k], dy[k], dz[k]);
-                let den = x * f.e[1] - y * f.e[0];
-                let inv = 1.0 / den;
-                let tf = f.k * inv;
-                let valid = tf > 0.0 && tf < f32::INFINITY;
-                let zf = tf * z;
-                let below = zf < -cz;
-                let accept = valid && !below && !(zf > f.top);
-                let settled = accept || (valid && below && z < 0.0);
-                if done[k] == 0 && accept {
-                    let s = (f.a[0] * y - f.a[1] * x) * inv;
-                    t[k] = tf;
-                    m[k] = f.material;
-                    u[k] = f.u0 + s * f.len;
-                    v[k] = f.height - (cz + zf);
-                    c[k] = (f.n[0] * x + f.n[1] * y).abs();
-                }
-                done[k] |= u32::from(settled);
-            }
-            if fi + 1 < faces.len() && done.iter().all(|&d| d != 0) {
+            let k0 = self.face_simd(f, cz);
+            self.face_lanes(f, cz, k0);
+            if fi + 1 < faces.len() && self.done.iter().all(|&d| d != 0) {
                 break;
             }
+        }
+    }
+
+    /// Face `f` on the first lanes with the AVX2 kernel where the CPU has it; returns how many
+    /// lanes it did (0 without AVX2).
+    #[inline(always)]
+    fn face_simd(&mut self, f: &FaceRel, cz: f32) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { super::simd::face(self, f, cz) };
+        }
+        let _ = (f, cz);
+        0
+    }
+
+    /// Face `f` on lanes `k0..` (the portable lane code).
+    #[inline(always)]
+    pub fn face_lanes(&mut self, f: &FaceRel, cz: f32, k0: usize) {
+        let n = self.t.len();
+        let ([dx, dy, dz], (t, m, u, v, c), done) = self.fields();
+        for k in k0..n {
+            let (x, y, z) = (dx[k], dy[k], dz[k]);
+            let den = x * f.e[1] - y * f.e[0];
+            let inv = 1.0 / den;
+            let tf = f.k * inv;
+            let valid = tf > 0.0 && tf < f32::INFINITY;
+            let zf = tf * z;
+            let below = zf < -cz;
+            let accept = valid && !below && !(zf > f.top);
+            let settled = accept || (valid && below && z < 0.0);
+            if done[k] == 0 && accept {
+                let s = (f.a[0] * y - f.a[1] * x) * inv;
+                t[k] = tf;
+                m[k] = f.material;
+                u[k] = f.u0 + s * f.len;
+                v[k] = f.height - (cz + zf);
+                c[k] = (f.n[0] * x + f.n[1] * y).abs();
+            }
+            done[k] |= u32::from(settled);
         }
     }
 
