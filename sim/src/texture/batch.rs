@@ -47,12 +47,26 @@ impl MipTexture {
         self.sample_batch_generic(u, v, values, s);
     }
 
-    /// [`Self::sample_batch`] compiled for AVX2 (the same integer and IEEE f32 operations per
-    /// lane, so the same values).
+    /// [`Self::sample_batch`] with AVX2: the mip levels, then per run of samples on one level
+    /// the kernel of `super::simd` (eight samples at a time, the same integer and IEEE f32
+    /// operations per lane, so the same values) and `Level::sample` for the last few.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn sample_batch_avx2(&self, u: &[f32], v: &[f32], values: &mut [f32], s: &mut SampleScratch) {
-        self.sample_batch_generic(u, v, values, s);
+        let n = values.len().min(u.len()).min(v.len());
+        s.level.clear();
+        s.level
+            .extend(values[..n].iter().map(|&fp| self.level_of(fp) as u32));
+        let mut k = 0;
+        while k < n {
+            let end = run_end(&s.level[..n], k);
+            let lv = &self.levels[s.level[k] as usize];
+            let done = super::simd::sample_level(lv, &u[k..end], &v[k..end], &mut values[k..end]);
+            for i in k + done..end {
+                values[i] = lv.sample(u[i], v[i]);
+            }
+            k = end;
+        }
     }
 
     #[inline(always)]
@@ -156,7 +170,16 @@ mod tests {
                 wrap,
             });
             let n = 3000;
-            let u: Vec<f32> = (0..n).map(|k| -1.3 + 0.00137 * k as f32).collect();
+            let mut u: Vec<f32> = (0..n).map(|k| -1.3 + 0.00137 * k as f32).collect();
+            // Far coordinates and NaN (the saturating conversions of the kernels).
+            for (k, x) in [
+                (5, f32::NAN),
+                (800, 31_000.0),
+                (1201, -27_500.5),
+                (2999, f32::NAN),
+            ] {
+                u[k] = x;
+            }
             let v: Vec<f32> = (0..n).map(|k| 0.7 - 0.00091 * k as f32).collect();
             let fp: Vec<f32> = (0..n)
                 .map(|k| [0.0, 0.004, 0.03, 0.2, 5.0, f32::INFINITY][(k / 7) % 6])

@@ -15,6 +15,8 @@ mod checker;
 mod poster;
 mod procedural;
 mod raster;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 
 pub(crate) use batch::run_end;
 pub use batch::SampleScratch;

@@ -182,7 +182,7 @@ impl Level {
 
     /// Fixed-point bilinear sample (8-bit fractions) at metric (u_m, v_m).
     #[inline(always)]
-    fn sample(&self, u_m: f32, v_m: f32) -> f32 {
+    pub(super) fn sample(&self, u_m: f32, v_m: f32) -> f32 {
         let (x0, ax) = self.axis(u_m * self.inv_tu, self.w, self.wf, self.inv_wf);
         let (y0, ay) = self.axis(v_m * self.inv_tv, self.h, self.hf, self.inv_hf);
         let k = y0 * self.stride + x0;
