@@ -10,6 +10,7 @@
 //! 4. [`RayBatch::planes`]: the floor or ceiling wherever nearer (the expressions of
 //!    [`super::trace::floor_or_ceiling`], with the branch on the ceiling hoisted).
 
+use super::rays::Rays;
 use super::trace::{FramePlanes, Hit};
 use super::walls::Run;
 use crate::texture::run_end;
@@ -39,13 +40,10 @@ pub(super) struct RayBatch {
 impl RayBatch {
     /// Pass 1: world directions `rot · ray` of `rays`, no hits, no intervals yet.
     #[inline(always)]
-    pub fn reset(&mut self, rays: &[[f32; 3]], rot: &[[f32; 3]; 3]) {
+    pub fn reset(&mut self, rays: Rays<'_>, rot: &[[f32; 3]; 3]) {
         let n = rays.len();
         let miss = Hit::MISS;
         for (a, x) in [
-            (&mut self.dx, 0.0),
-            (&mut self.dy, 0.0),
-            (&mut self.dz, 0.0),
             (&mut self.t, miss.t),
             (&mut self.u, miss.u),
             (&mut self.v, miss.v),
@@ -62,15 +60,13 @@ impl RayBatch {
             a.clear();
             a.resize(n, x);
         }
-        let m = rot;
-        for (((c, x), y), z) in rays
-            .iter()
-            .zip(self.dx.iter_mut())
-            .zip(self.dy.iter_mut())
-            .zip(self.dz.iter_mut())
+        let (x, y, z) = (&rays.x[..n], &rays.y[..n], &rays.z[..n]);
+        for (d, m) in [&mut self.dx, &mut self.dy, &mut self.dz]
+            .into_iter()
+            .zip(rot)
         {
-            [*x, *y, *z] =
-                std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2]);
+            d.clear();
+            d.extend((0..n).map(|k| m[0] * x[k] + m[1] * y[k] + m[2] * z[k]));
         }
     }
 
@@ -96,38 +92,41 @@ impl RayBatch {
     pub fn all_stay(
         &self,
         range: std::ops::Range<usize>,
-        rays: &[[f32; 3]],
+        rays: Rays<'_>,
         g: &FrameGeometry,
         k: usize,
     ) -> bool {
         let nb = g.breaks.len();
         let (b0, b1) = (g.breaks[k], g.breaks[if k + 1 == nb { 0 } else { k + 1 }]);
         let mut ok = true;
-        for ((&x, &y), ray) in self.dx[range.clone()].iter().zip(&self.dy[range]).zip(rays) {
+        for ((&x, &y), &rz) in self.dx[range.clone()]
+            .iter()
+            .zip(&self.dy[range])
+            .zip(rays.z)
+        {
             let c0 = b0[0] * y - b0[1] * x;
             let c1 = x * b1[1] - y * b1[0];
             let horizontal = x * x + y * y > 1e-14;
-            ok &= ray[2] == 0.0 || !horizontal || (!(c0 < 0.0) && !(c1 <= 0.0));
+            ok &= rz == 0.0 || !horizontal || (!(c0 < 0.0) && !(c1 <= 0.0));
         }
         ok
     }
 
     /// [`Self::locate`] for every ray of `range` when [`Self::all_stay`] holds for hint `k`.
+    /// Each ray is located once, after [`Self::reset`], so its interval was `u32::MAX` and its
+    /// `done` 0: the stores need not read them.
     #[inline(always)]
-    pub fn stay(&mut self, range: std::ops::Range<usize>, rays: &[[f32; 3]], k: usize) {
+    pub fn stay(&mut self, range: std::ops::Range<usize>, rays: Rays<'_>, k: usize) {
         let it = self.dx[range.clone()]
             .iter()
             .zip(&self.dy[range.clone()])
             .zip(&mut self.interval[range.clone()])
             .zip(&mut self.done[range])
-            .zip(rays);
-        for ((((&x, &y), iv), done), ray) in it {
-            if ray[2] != 0.0 {
-                *iv = k as u32;
-                if !(x * x + y * y > 1e-14) {
-                    *done = 1;
-                }
-            }
+            .zip(rays.z);
+        for ((((&x, &y), iv), done), &rz) in it {
+            let traced = rz != 0.0;
+            *iv = if traced { k as u32 } else { u32::MAX };
+            *done = u32::from(traced && !(x * x + y * y > 1e-14));
         }
     }
 
@@ -273,7 +272,8 @@ mod tests {
         }
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut b = RayBatch::default();
-        b.reset(&rays, &id);
+        let soa = crate::render::rays::SoaRays::new(&rays);
+        b.reset(soa.range(0..rays.len()), &id);
         let mut hint = 0;
         for (k, r) in rays.iter().enumerate() {
             b.locate(k, r[2], &g, &mut hint);

@@ -22,7 +22,8 @@
 //! [`trace`] does), walls and rectangles per run of rays in one interval, floor and ceiling,
 //! footprints, materials per run (rasters batched, `MipTexture::sample_batch`), then the
 //! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it), the wall faces
-//! and the floor/ceiling pass as AVX2 intrinsics (module `simd`). Every
+//! and the floor/ceiling pass as AVX2 intrinsics (module `simd`), likewise noise, box filter and
+//! quantisation (module `pixels`); the ray table is kept as a structure of arrays (`rays`). Every
 //! value is the same IEEE expression as in the single-ray trace, so the pixels are identical
 //! to it (`batch` and `golden` tests).
 
@@ -30,6 +31,9 @@ mod batch;
 #[cfg(test)]
 mod golden;
 pub mod noise;
+#[cfg(target_arch = "x86_64")]
+mod pixels;
+mod rays;
 mod row;
 #[cfg(target_arch = "x86_64")]
 mod simd;
@@ -37,13 +41,14 @@ pub mod trace;
 mod walls;
 
 use crate::camera::CameraSpec;
-use crate::camera_model::{CameraModel, CameraModelError, RayTable};
+use crate::camera_model::{CameraModel, CameraModelError};
 use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
 use noise::GaussTable;
 use rayon::prelude::*;
+use rays::SoaRays;
 use row::{RowContext, RowScratch};
 use std::path::Path;
 use std::sync::Mutex;
@@ -86,7 +91,12 @@ pub struct RenderedFrame {
 pub struct Renderer {
     scene: Scene,
     camera: CameraModel,
-    rays: RayTable,
+    /// Supersamples per axis.
+    supersample: u32,
+    /// Rays of the supersamples (the ray table's order).
+    samples: SoaRays,
+    /// Rays of the pixel centres.
+    centres: SoaRays,
     /// Quantile table of the pixel noise (σ already applied); `None` when σ = 0.
     noise: Option<GaussTable>,
     /// Vignetting strength divided by the squared principal-point-to-corner distance.
@@ -162,7 +172,9 @@ impl Renderer {
         Ok(Renderer {
             scene,
             camera: model,
-            rays,
+            supersample: rays.supersample,
+            samples: SoaRays::new(&rays.samples),
+            centres: SoaRays::new(&rays.centres),
             noise: (camera.pixel_noise_sigma > 0.0)
                 .then(|| GaussTable::new(camera.pixel_noise_sigma)),
             vig_per_px2,

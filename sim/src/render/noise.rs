@@ -16,7 +16,7 @@
 /// log2 of the table size.
 const BITS: u32 = 13;
 /// Number of table entries.
-const N: usize = 1 << BITS;
+pub(super) const N: usize = 1 << BITS;
 /// SplitMix64 increment (2⁶⁴ / golden ratio).
 pub const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
 
@@ -97,6 +97,11 @@ impl GaussTable {
             *t = (v * scale) as f32;
         }
         GaussTable { table }
+    }
+
+    /// The table: entry k is σ·z_k.
+    pub(super) fn quantiles(&self) -> &[f32; N] {
+        &self.table
     }
 
     /// The noise value (gray levels) of pixel `i` in the row stream `row_seed`.

@@ -32,6 +32,15 @@ pub(super) struct RowScratch {
     noise: Vec<f32>,
 }
 
+/// Whether the CPU has AVX2 (the kernels of `super::simd` and `super::pixels`).
+#[inline(always)]
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx2");
+    #[allow(unreachable_code)]
+    false
+}
+
 /// Pixels per chunk of the interval search.
 const LOCATE_CHUNK: usize = 16;
 
@@ -100,14 +109,14 @@ impl RowContext<'_> {
     #[inline(always)]
     fn row_generic(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
         let r = self.r;
-        let ss = (r.rays.supersample * r.rays.supersample) as usize;
-        let sup = r.rays.supersample as usize;
+        let ss = (r.supersample * r.supersample) as usize;
+        let sup = r.supersample as usize;
         let w = gray.len();
         let n = w * ss;
         let mid = (sup % 2 == 1).then_some((sup / 2) * sup + sup / 2);
         let footprint_per_m = (1.0 / (r.camera.fx * sup as f64)) as f32;
-        let samples = &r.rays.samples[j * n..(j + 1) * n];
-        let centres = &r.rays.centres[j * w..(j + 1) * w];
+        let samples = r.samples.range(j * n..(j + 1) * n);
+        let centres = r.centres.range(j * w..(j + 1) * w);
         let g = self.geom;
         s.samples.reset(samples, &self.rot);
         if mid.is_none() {
@@ -121,21 +130,24 @@ impl RowContext<'_> {
             let i1 = (i0 + LOCATE_CHUNK).min(w);
             let (px, cr) = (i0 * ss..i1 * ss, i0..i1);
             let k = hint.min(g.breaks.len() - 1);
-            if s.samples.all_stay(px.clone(), &samples[px.clone()], g, k)
-                && (mid.is_some() || s.centres.all_stay(cr.clone(), &centres[cr.clone()], g, k))
+            if s.samples
+                .all_stay(px.clone(), samples.range(px.clone()), g, k)
+                && (mid.is_some()
+                    || s.centres
+                        .all_stay(cr.clone(), centres.range(cr.clone()), g, k))
             {
-                s.samples.stay(px.clone(), &samples[px], k);
+                s.samples.stay(px.clone(), samples.range(px), k);
                 if mid.is_none() {
-                    s.centres.stay(cr.clone(), &centres[cr], k);
+                    s.centres.stay(cr.clone(), centres.range(cr), k);
                 }
                 continue;
             }
-            for (i, (px, centre)) in samples[px].chunks_exact(ss).zip(&centres[cr]).enumerate() {
-                for (q, ray) in px.iter().enumerate() {
-                    s.samples.locate((i0 + i) * ss + q, ray[2], g, &mut hint);
+            for i in i0..i1 {
+                for q in i * ss..(i + 1) * ss {
+                    s.samples.locate(q, samples.z[q], g, &mut hint);
                 }
                 if mid.is_none() {
-                    s.centres.locate(i0 + i, centre[2], g, &mut hint);
+                    s.centres.locate(i, centres.z[i], g, &mut hint);
                 }
             }
         }
@@ -145,30 +157,41 @@ impl RowContext<'_> {
             Some(mid) => {
                 for (i, d) in depth.iter_mut().enumerate() {
                     let k = i * ss + mid;
-                    *d = s.samples.depth(k, samples[k][2]);
+                    *d = s.samples.depth(k, samples.z[k]);
                 }
             }
             None => {
                 s.centres.walls(g, self.planes.cz);
                 s.centres.planes(&self.planes);
                 for (i, d) in depth.iter_mut().enumerate() {
-                    *d = s.centres.depth(i, centres[i][2]);
+                    *d = s.centres.depth(i, centres.z[i]);
                 }
             }
         }
         self.shade(s, footprint_per_m);
-        // Pass 6: box filter, vignetting, noise, quantisation.
+        // Pass 6: box filter, vignetting, noise, quantisation (AVX2 kernels of `pixels` for
+        // the leading lanes where the CPU has it, this code for the rest).
+        let avx2 = has_avx2();
         s.acc.clear();
         if ss == 1 {
             // The one-term sum is the value itself (up to the sign of a zero, which the
             // quantisation below maps to gray 0 either way).
             s.acc.extend_from_slice(&s.values);
         } else {
-            s.acc.extend(
-                s.values
-                    .chunks_exact(ss)
-                    .map(|vals| vals.iter().sum::<f32>()),
-            );
+            s.acc.resize(w, 0.0);
+            #[allow(unused_mut)]
+            let mut p0 = 0;
+            #[cfg(target_arch = "x86_64")]
+            if avx2 && ss == 4 {
+                // SAFETY: the CPU supports AVX2 (`has_avx2`).
+                p0 = unsafe { super::pixels::sum4(&s.values, &mut s.acc) };
+            }
+            for (a, vals) in s.acc[p0..]
+                .iter_mut()
+                .zip(s.values[p0 * ss..].chunks_exact(ss))
+            {
+                *a = vals.iter().sum::<f32>();
+            }
         }
         let dy2 = (j as f32 - r.camera.cy as f32).powi(2);
         let vig = r.vig_per_px2;
@@ -176,17 +199,40 @@ impl RowContext<'_> {
         let shade = |acc: f32, dx2: f32| acc * inv_ss * (1.0 - vig * (dx2 + dy2));
         let quantise = |v: f32| (v.clamp(0.0, 255.0) + 0.5) as u8;
         let (acc, dx2) = (&s.acc[..w], &r.col_dx2[..w]);
-        if let Some(n) = r.noise.as_ref() {
+        let noise = r.noise.as_ref().map(|n| {
             let row_seed = row_noise_seed(r.seed, self.frame_index, j as u32);
             s.noise.clear();
-            s.noise.extend((0..w).map(|i| n.sample(row_seed, i)));
-            let noise = &s.noise[..w];
-            for i in 0..w {
-                gray[i] = quantise(shade(acc[i], dx2[i]) + noise[i]);
+            s.noise.resize(w, 0.0);
+            #[allow(unused_mut)]
+            let mut i0 = 0;
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: the CPU supports AVX2 (`has_avx2`).
+                i0 = unsafe { super::pixels::noise_row(n.quantiles(), row_seed, &mut s.noise) };
             }
-        } else {
-            for i in 0..w {
-                gray[i] = quantise(shade(acc[i], dx2[i]));
+            for (i, z) in s.noise.iter_mut().enumerate().skip(i0) {
+                *z = n.sample(row_seed, i);
+            }
+            &s.noise[..w]
+        });
+        #[allow(unused_mut)]
+        let mut i0 = 0;
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            let c = super::pixels::Shade { inv_ss, vig, dy2 };
+            // SAFETY: the CPU supports AVX2 (`has_avx2`).
+            i0 = unsafe { super::pixels::quantise(acc, dx2, noise, c, gray) };
+        }
+        match noise {
+            Some(noise) => {
+                for i in i0..w {
+                    gray[i] = quantise(shade(acc[i], dx2[i]) + noise[i]);
+                }
+            }
+            None => {
+                for i in i0..w {
+                    gray[i] = quantise(shade(acc[i], dx2[i]));
+                }
             }
         }
     }
