@@ -130,6 +130,12 @@ impl RayBatch {
         }
     }
 
+    /// The angular interval of every ray (`u32::MAX`: not traced), after pass 2.
+    #[inline(always)]
+    pub fn intervals(&self) -> &[u32] {
+        &self.interval
+    }
+
     /// Pass 3: faces and rectangles, per run of rays in the same interval.
     #[inline(always)]
     pub fn walls(&mut self, g: &FrameGeometry, cz: f32) {
@@ -141,11 +147,8 @@ impl RayBatch {
             if iv != u32::MAX {
                 let k = iv as usize;
                 let mut run = self.run(a, b);
-                run.faces(
-                    &g.faces[g.face_start[k] as usize..g.face_start[k + 1] as usize],
-                    cz,
-                );
-                run.rects(&g.rects[g.rect_start[k] as usize..g.rect_start[k + 1] as usize]);
+                run.faces(g.faces_of(k), cz);
+                run.rects(g.rects_of(k));
             }
             a = b;
         }

@@ -225,7 +225,8 @@ impl Renderer {
 
     /// Renders every image row `j` from its own camera pose `row_pose(j)` (a rolling shutter, or
     /// one instant of a moving exposure): row j is exactly row j of [`Self::render`] at that pose.
-    /// The visibility structure is rebuilt per row, so this costs more than a single-pose frame.
+    /// The visibility structure is rebuilt per row (its breakpoints, and the candidate lists of
+    /// the intervals the row's rays fall in), so this costs more than a single-pose frame.
     pub fn render_rows_into(
         &self,
         row_pose: &(dyn Fn(usize) -> Isometry3<f64> + Sync),
@@ -242,9 +243,13 @@ impl Renderer {
                 || (RowScratch::default(), FrameGeometry::default()),
                 |(scratch, geom), (j, (g, d))| {
                     let w_t_c = row_pose(j);
-                    geom.prepare(&self.scene, w_t_c.translation.vector);
-                    let ctx = self.row_context(&w_t_c, geom, frame_index);
-                    ctx.row(j, g, d, scratch)
+                    // Only the intervals this row's rays fall in get candidate lists.
+                    geom.prepare_breaks(&self.scene, w_t_c.translation.vector);
+                    self.row_context(&w_t_c, geom, frame_index)
+                        .locate(j, g.len(), scratch);
+                    scratch.intervals(|k| geom.build(k));
+                    self.row_context(&w_t_c, geom, frame_index)
+                        .finish(j, g, d, scratch)
                 },
             );
     }

@@ -32,6 +32,22 @@ pub(super) struct RowScratch {
     noise: Vec<f32>,
 }
 
+impl RowScratch {
+    /// Calls `f` for every angular interval that rays of the row located by
+    /// [`RowContext::locate`] fell in (once per run of rays in one interval).
+    pub(super) fn intervals(&self, mut f: impl FnMut(usize)) {
+        for iv in [self.samples.intervals(), self.centres.intervals()] {
+            let mut a = 0;
+            while a < iv.len() {
+                if iv[a] != u32::MAX {
+                    f(iv[a] as usize);
+                }
+                a = run_end(iv, a);
+            }
+        }
+    }
+}
+
 /// Whether the CPU has AVX2 (the kernels of `super::simd` and `super::pixels`).
 #[inline(always)]
 fn has_avx2() -> bool {
@@ -88,33 +104,57 @@ impl RowContext<'_> {
         }
     }
 
-    /// Renders row `j` into `gray` and `depth` (compiled for AVX2 where the CPU has it: the
-    /// same IEEE f32 and integer operations per lane, so the same pixels).
+    /// Renders row `j` into `gray` and `depth`: [`Self::locate`] then [`Self::finish`].
     pub(super) fn row(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+        self.locate(j, gray.len(), s);
+        self.finish(j, gray, depth, s);
+    }
+
+    /// Passes 1 and 2 of row `j` (`w` pixels) into `s`: world directions and angular
+    /// intervals. Reads only the breakpoints of the geometry, so a lazily prepared one
+    /// ([`FrameGeometry::prepare_breaks`]) serves; [`RowScratch::intervals`] then lists the
+    /// intervals whose candidates [`Self::finish`] reads. Compiled for AVX2 where the CPU has it
+    /// (the same IEEE f32 operations per lane).
+    pub(super) fn locate(&self, j: usize, w: usize, s: &mut RowScratch) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { self.row_avx2(j, gray, depth, s) };
+            unsafe { self.locate_avx2(j, w, s) };
             return;
         }
-        self.row_generic(j, gray, depth, s);
+        self.locate_generic(j, w, s);
+    }
+
+    /// Passes 3–6 of row `j` after [`Self::locate`], into `gray` and `depth` (AVX2 as there).
+    pub(super) fn finish(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { self.finish_avx2(j, gray, depth, s) };
+            return;
+        }
+        self.finish_generic(j, gray, depth, s);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn row_avx2(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
-        self.row_generic(j, gray, depth, s);
+    fn locate_avx2(&self, j: usize, w: usize, s: &mut RowScratch) {
+        self.locate_generic(j, w, s);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn finish_avx2(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+        self.finish_generic(j, gray, depth, s);
     }
 
     #[inline(always)]
-    fn row_generic(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+    fn locate_generic(&self, j: usize, w: usize, s: &mut RowScratch) {
         let r = self.r;
         let ss = (r.supersample * r.supersample) as usize;
         let sup = r.supersample as usize;
-        let w = gray.len();
         let n = w * ss;
         let mid = (sup % 2 == 1).then_some((sup / 2) * sup + sup / 2);
-        let footprint_per_m = (1.0 / (r.camera.fx * sup as f64)) as f32;
         let samples = r.samples.range(j * n..(j + 1) * n);
         let centres = r.centres.range(j * w..(j + 1) * w);
         let g = self.geom;
@@ -151,6 +191,20 @@ impl RowContext<'_> {
                 }
             }
         }
+    }
+
+    #[inline(always)]
+    fn finish_generic(&self, j: usize, gray: &mut [u8], depth: &mut [f32], s: &mut RowScratch) {
+        let r = self.r;
+        let ss = (r.supersample * r.supersample) as usize;
+        let sup = r.supersample as usize;
+        let w = gray.len();
+        let n = w * ss;
+        let mid = (sup % 2 == 1).then_some((sup / 2) * sup + sup / 2);
+        let footprint_per_m = (1.0 / (r.camera.fx * sup as f64)) as f32;
+        let samples = r.samples.range(j * n..(j + 1) * n);
+        let centres = r.centres.range(j * w..(j + 1) * w);
+        let g = self.geom;
         s.samples.walls(g, self.planes.cz);
         s.samples.planes(&self.planes);
         match mid {

@@ -69,8 +69,7 @@ pub fn trace_walls(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &
     let k = if d[0] * d[0] + d[1] * d[1] > 1e-14 {
         let k = g.locate([d[0], d[1]], *hint);
         *hint = k;
-        let (s0, s1) = (g.face_start[k] as usize, g.face_start[k + 1] as usize);
-        for f in &g.faces[s0..s1] {
+        for f in g.faces_of(k) {
             let den = d[0] * f.e[1] - d[1] * f.e[0];
             let inv = 1.0 / den;
             let t = f.k * inv;
@@ -102,8 +101,7 @@ pub fn trace_walls(g: &FrameGeometry, planes: &FramePlanes, d: [f32; 3], hint: &
     } else {
         *hint
     };
-    let (r0, r1) = (g.rect_start[k] as usize, g.rect_start[k + 1] as usize);
-    for r in &g.rects[r0..r1] {
+    for r in g.rects_of(k) {
         let nd = r.n[0] * d[0] + r.n[1] * d[1] + r.n[2] * d[2];
         let t = r.np / nd;
         if !(t > 0.0 && t < hit.t) {

@@ -65,16 +65,20 @@ pub struct FrameGeometry {
     pub cam: Vector3<f64>,
     /// Unit breakpoint directions sorted by azimuth; interval k spans [breaks[k], breaks[k+1]).
     pub breaks: Vec<[f32; 2]>,
-    /// CSR offsets into `faces` per interval (len = intervals + 1).
-    pub face_start: Vec<u32>,
-    /// Face candidates, front to back within each interval.
+    /// Face candidates of the built intervals, each interval's front to back.
     pub faces: Vec<FaceRel>,
-    /// CSR offsets into `rects` per interval.
-    pub rect_start: Vec<u32>,
-    /// Rectangle candidates per interval.
+    /// Rectangle candidates of the built intervals.
     pub rects: Vec<RectRel>,
+    /// Range of `faces` per interval.
+    face_range: Vec<[u32; 2]>,
+    /// Range of `rects` per interval.
+    rect_range: Vec<[u32; 2]>,
+    /// Whether an interval's lists are built.
+    built: Vec<bool>,
     angles: Vec<f64>,
     all_faces: Vec<FaceRel>,
+    /// a, e (as f64) and cross(a, e) of every face of `all_faces`.
+    faces_f64: Vec<([f64; 2], [f64; 2], f64)>,
     all_rects: Vec<(RectRel, [[f64; 2]; 4])>,
     order: Vec<(f64, u32)>,
 }
@@ -107,6 +111,16 @@ impl FrameGeometry {
 
     /// Rebuilds the structure for a camera at `cam` (world metres).
     pub fn prepare(&mut self, scene: &Scene, cam: Vector3<f64>) {
+        self.prepare_breaks(scene, cam);
+        for k in 0..self.intervals() {
+            self.build(k);
+        }
+    }
+
+    /// The first part of [`Self::prepare`]: the breakpoints (enough for [`Self::locate`]), the
+    /// candidate lists of no interval yet; [`Self::build`] adds those of the intervals a caller
+    /// needs (exactly the lists of [`Self::prepare`], which builds every interval).
+    pub fn prepare_breaks(&mut self, scene: &Scene, cam: Vector3<f64>) {
         self.cam = cam;
         let (cx, cy) = (cam.x, cam.y);
         self.angles.clear();
@@ -159,46 +173,97 @@ impl FrameGeometry {
                 corners,
             ));
         }
+        self.faces_f64.clear();
+        self.faces_f64.extend(self.all_faces.iter().map(|f| {
+            let a = [f64::from(f.a[0]), f64::from(f.a[1])];
+            let e = [f64::from(f.e[0]), f64::from(f.e[1])];
+            (a, e, cross(a, e))
+        }));
         self.angles.sort_by(f64::total_cmp);
         self.angles.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         self.breaks.clear();
         self.breaks
             .extend(self.angles.iter().map(|a| [a.cos() as f32, a.sin() as f32]));
-        self.face_start.clear();
-        self.rect_start.clear();
         self.faces.clear();
         self.rects.clear();
         let n = self.angles.len();
-        for k in 0..n {
-            let a0 = self.angles[k];
-            let a1 = if k + 1 < n {
-                self.angles[k + 1]
-            } else {
-                self.angles[0] + 2.0 * PI
-            };
-            let mid = 0.5 * (a0 + a1);
-            let m = [mid.cos(), mid.sin()];
-            self.face_start.push(self.faces.len() as u32);
-            self.order.clear();
-            for (i, f) in self.all_faces.iter().enumerate() {
-                let a = [f64::from(f.a[0]), f64::from(f.a[1])];
-                let e = [f64::from(f.e[0]), f64::from(f.e[1])];
-                if let Some(t) = ray_segment(m, a, e) {
-                    self.order.push((t, i as u32));
-                }
+        self.face_range.clear();
+        self.face_range.resize(n, [0, 0]);
+        self.rect_range.clear();
+        self.rect_range.resize(n, [0, 0]);
+        self.built.clear();
+        self.built.resize(n, false);
+    }
+
+    /// Builds the candidate lists of interval `k` after [`Self::prepare_breaks`] (nothing if
+    /// they are built already).
+    pub fn build(&mut self, k: usize) {
+        if self.built[k] {
+            return;
+        }
+        self.built[k] = true;
+        let n = self.angles.len();
+        let a0 = self.angles[k];
+        let a1 = if k + 1 < n {
+            self.angles[k + 1]
+        } else {
+            self.angles[0] + 2.0 * PI
+        };
+        let mid = 0.5 * (a0 + a1);
+        let m = [mid.cos(), mid.sin()];
+        self.order.clear();
+        for (i, &(a, e, ka)) in self.faces_f64.iter().enumerate() {
+            // Cheap exact rejections before the two divisions of `ray_segment`: its
+            // t = ka / den is not > 0 unless ka and den are non-zero with one sign, and
+            // s = sa / den is < 0 where sa and den have opposite signs and |sa| ≥ 1e-200
+            // (with |den| ≤ |e| ≤ 1e3·√2, s cannot underflow to −0 then).
+            let den = cross(m, e);
+            if !((ka > 0.0 && den > 0.0) || (ka < 0.0 && den < 0.0)) {
+                continue;
             }
-            self.order.sort_by(|x, y| x.0.total_cmp(&y.0));
-            self.faces
-                .extend(self.order.iter().map(|&(_, i)| self.all_faces[i as usize]));
-            self.rect_start.push(self.rects.len() as u32);
-            for (r, c) in &self.all_rects {
-                if rect_meets_ray(m, c) {
-                    self.rects.push(*r);
-                }
+            let sa = cross(a, m);
+            let short = e[0].abs().max(e[1].abs()) <= 1e3;
+            if short && sa.abs() >= 1e-200 && (sa > 0.0) != (den > 0.0) {
+                continue;
+            }
+            if let Some(t) = ray_segment(m, a, e) {
+                self.order.push((t, i as u32));
             }
         }
-        self.face_start.push(self.faces.len() as u32);
-        self.rect_start.push(self.rects.len() as u32);
+        self.order.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let f0 = self.faces.len() as u32;
+        self.faces
+            .extend(self.order.iter().map(|&(_, i)| self.all_faces[i as usize]));
+        self.face_range[k] = [f0, self.faces.len() as u32];
+        let r0 = self.rects.len() as u32;
+        for (r, c) in &self.all_rects {
+            if rect_meets_ray(m, c) {
+                self.rects.push(*r);
+            }
+        }
+        self.rect_range[k] = [r0, self.rects.len() as u32];
+    }
+
+    /// Whether the lists of interval `k` are built.
+    #[inline(always)]
+    pub fn is_built(&self, k: usize) -> bool {
+        self.built[k]
+    }
+
+    /// Face candidates of interval `k`, front to back (built: [`Self::build`]).
+    #[inline(always)]
+    pub fn faces_of(&self, k: usize) -> &[FaceRel] {
+        debug_assert!(self.built[k], "interval {k} not built");
+        let [a, b] = self.face_range[k];
+        &self.faces[a as usize..b as usize]
+    }
+
+    /// Rectangle candidates of interval `k` (built: [`Self::build`]).
+    #[inline(always)]
+    pub fn rects_of(&self, k: usize) -> &[RectRel] {
+        debug_assert!(self.built[k], "interval {k} not built");
+        let [a, b] = self.rect_range[k];
+        &self.rects[a as usize..b as usize]
     }
 
     /// Interval containing horizontal direction `d` (need not be unit), walking from `hint`.
@@ -280,7 +345,7 @@ mod tests {
         assert_eq!(g.intervals(), 12);
         for k in 0..g.intervals() {
             // Inside a closed room every direction sees exactly one wall.
-            assert_eq!(g.face_start[k + 1] - g.face_start[k], 1);
+            assert_eq!(g.faces_of(k).len(), 1);
         }
         for (i, ang) in [0.1f32, 1.7, 3.1, -2.0, -0.3].iter().enumerate() {
             let d = [ang.cos(), ang.sin()];
@@ -288,6 +353,57 @@ mod tests {
             let b0 = g.breaks[k];
             let b1 = g.breaks[(k + 1) % g.intervals()];
             assert!(b0[0] * d[1] - b0[1] * d[0] >= 0.0 && d[0] * b1[1] - d[1] * b1[0] > 0.0);
+        }
+    }
+
+    #[test]
+    fn lazily_built_intervals_equal_the_eager_ones() {
+        let spec = WorldSpec {
+            walls: vec![
+                WallSpec {
+                    points: vec![(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)],
+                    closed: true,
+                    height_m: 1.0,
+                    texture: TextureSpec::Uniform { gray: 100 },
+                },
+                WallSpec {
+                    points: vec![(0.3, -1.0), (0.9, 0.4), (1.5, -0.2)],
+                    closed: false,
+                    height_m: 0.5,
+                    texture: TextureSpec::Uniform { gray: 10 },
+                },
+            ],
+            boxes: vec![],
+            quads: vec![],
+            floor: None,
+            ceiling: None,
+            background: 0,
+        };
+        let scene = Scene::build(&spec, Path::new(".")).unwrap();
+        let cam = Vector3::new(-0.4, 0.1, 0.2);
+        let (mut eager, mut lazy) = (FrameGeometry::default(), FrameGeometry::default());
+        eager.prepare(&scene, cam);
+        // A used structure, rebuilt lazily in a scrambled order with repeats.
+        lazy.prepare(&scene, Vector3::new(1.0, 1.0, 0.2));
+        lazy.prepare_breaks(&scene, cam);
+        let n = eager.intervals();
+        assert_eq!(lazy.breaks, eager.breaks);
+        for k in (0..3 * n).map(|i| (i * 7) % n) {
+            lazy.build(k);
+        }
+        for k in 0..n {
+            assert!(lazy.is_built(k));
+            let bits = |f: &[FaceRel]| -> Vec<[u32; 3]> {
+                f.iter()
+                    .map(|f| [f.k.to_bits(), f.a[0].to_bits(), f.material])
+                    .collect()
+            };
+            assert_eq!(
+                bits(lazy.faces_of(k)),
+                bits(eager.faces_of(k)),
+                "interval {k}"
+            );
+            assert_eq!(lazy.rects_of(k).len(), eager.rects_of(k).len());
         }
     }
 }
