@@ -140,12 +140,19 @@ pub fn integrate(
             }
         }
         if kk == k / 2 {
-            depth.clone_from(&sub.depth_m);
+            if kk + 1 == k {
+                depth = std::mem::take(&mut sub.depth_m); // the last sub-exposure: no copy
+            } else {
+                depth.clone_from(&sub.depth_m);
+            }
         }
     }
-    let inv = 1.0 / k as f32;
-    for a in &mut acc {
-        *a *= inv;
+    // For K = 1 the factor is 1 and x · 1 = x exactly (whole gray levels), so skip the pass.
+    if k > 1 {
+        let inv = 1.0 / k as f32;
+        for a in &mut acc {
+            *a *= inv;
+        }
     }
     let truth = CaptureTruth {
         first_row_s: exp.start_s,
