@@ -185,6 +185,17 @@ impl RayBatch {
         plane_lanes(&mut run, p, k0);
     }
 
+    /// [`Self::depth`] of rays `0..out.len()` (optical-frame z `ray_z`) into `out`, as one
+    /// contiguous loop that compiles to SIMD.
+    #[inline(always)]
+    pub fn depths(&self, ray_z: &[f32], out: &mut [f32]) {
+        let n = out.len();
+        let (t, m, z) = (&self.t[..n], &self.material[..n], &ray_z[..n]);
+        for (((d, &t), &m), &z) in out.iter_mut().zip(t).zip(m).zip(z) {
+            *d = if m != u32::MAX { t * z } else { 0.0 };
+        }
+    }
+
     /// Depth (z along the optical axis) of ray `k` with optical-frame z `ray_z`; 0 on a miss.
     #[inline(always)]
     pub fn depth(&self, k: usize, ray_z: f32) -> f32 {

@@ -208,6 +208,7 @@ impl RowContext<'_> {
         s.samples.walls(g, self.planes.cz);
         s.samples.planes(&self.planes);
         match mid {
+            Some(_) if ss == 1 => s.samples.depths(samples.z, depth),
             Some(mid) => {
                 for (i, d) in depth.iter_mut().enumerate() {
                     let k = i * ss + mid;
@@ -217,9 +218,7 @@ impl RowContext<'_> {
             None => {
                 s.centres.walls(g, self.planes.cz);
                 s.centres.planes(&self.planes);
-                for (i, d) in depth.iter_mut().enumerate() {
-                    *d = s.centres.depth(i, centres.z[i]);
-                }
+                s.centres.depths(centres.z, depth);
             }
         }
         self.shade(s, footprint_per_m);
