@@ -10,6 +10,7 @@
 //! 4. [`RayBatch::planes`]: the floor or ceiling wherever nearer (the expressions of
 //!    [`super::trace::floor_or_ceiling`], with the branch on the ceiling hoisted).
 
+use super::rays::Rays;
 use super::trace::{FramePlanes, Hit};
 use super::walls::Run;
 use crate::texture::run_end;
@@ -39,13 +40,10 @@ pub(super) struct RayBatch {
 impl RayBatch {
     /// Pass 1: world directions `rot · ray` of `rays`, no hits, no intervals yet.
     #[inline(always)]
-    pub fn reset(&mut self, rays: &[[f32; 3]], rot: &[[f32; 3]; 3]) {
+    pub fn reset(&mut self, rays: Rays<'_>, rot: &[[f32; 3]; 3]) {
         let n = rays.len();
         let miss = Hit::MISS;
         for (a, x) in [
-            (&mut self.dx, 0.0),
-            (&mut self.dy, 0.0),
-            (&mut self.dz, 0.0),
             (&mut self.t, miss.t),
             (&mut self.u, miss.u),
             (&mut self.v, miss.v),
@@ -62,15 +60,13 @@ impl RayBatch {
             a.clear();
             a.resize(n, x);
         }
-        let m = rot;
-        for (((c, x), y), z) in rays
-            .iter()
-            .zip(self.dx.iter_mut())
-            .zip(self.dy.iter_mut())
-            .zip(self.dz.iter_mut())
+        let (x, y, z) = (&rays.x[..n], &rays.y[..n], &rays.z[..n]);
+        for (d, m) in [&mut self.dx, &mut self.dy, &mut self.dz]
+            .into_iter()
+            .zip(rot)
         {
-            [*x, *y, *z] =
-                std::array::from_fn(|i| m[i][0] * c[0] + m[i][1] * c[1] + m[i][2] * c[2]);
+            d.clear();
+            d.extend((0..n).map(|k| m[0] * x[k] + m[1] * y[k] + m[2] * z[k]));
         }
     }
 
@@ -96,39 +92,48 @@ impl RayBatch {
     pub fn all_stay(
         &self,
         range: std::ops::Range<usize>,
-        rays: &[[f32; 3]],
+        rays: Rays<'_>,
         g: &FrameGeometry,
         k: usize,
     ) -> bool {
         let nb = g.breaks.len();
         let (b0, b1) = (g.breaks[k], g.breaks[if k + 1 == nb { 0 } else { k + 1 }]);
         let mut ok = true;
-        for ((&x, &y), ray) in self.dx[range.clone()].iter().zip(&self.dy[range]).zip(rays) {
+        for ((&x, &y), &rz) in self.dx[range.clone()]
+            .iter()
+            .zip(&self.dy[range])
+            .zip(rays.z)
+        {
             let c0 = b0[0] * y - b0[1] * x;
             let c1 = x * b1[1] - y * b1[0];
             let horizontal = x * x + y * y > 1e-14;
-            ok &= ray[2] == 0.0 || !horizontal || (!(c0 < 0.0) && !(c1 <= 0.0));
+            ok &= rz == 0.0 || !horizontal || (!(c0 < 0.0) && !(c1 <= 0.0));
         }
         ok
     }
 
     /// [`Self::locate`] for every ray of `range` when [`Self::all_stay`] holds for hint `k`.
+    /// Each ray is located once, after [`Self::reset`], so its interval was `u32::MAX` and its
+    /// `done` 0: the stores need not read them.
     #[inline(always)]
-    pub fn stay(&mut self, range: std::ops::Range<usize>, rays: &[[f32; 3]], k: usize) {
+    pub fn stay(&mut self, range: std::ops::Range<usize>, rays: Rays<'_>, k: usize) {
         let it = self.dx[range.clone()]
             .iter()
             .zip(&self.dy[range.clone()])
             .zip(&mut self.interval[range.clone()])
             .zip(&mut self.done[range])
-            .zip(rays);
-        for ((((&x, &y), iv), done), ray) in it {
-            if ray[2] != 0.0 {
-                *iv = k as u32;
-                if !(x * x + y * y > 1e-14) {
-                    *done = 1;
-                }
-            }
+            .zip(rays.z);
+        for ((((&x, &y), iv), done), &rz) in it {
+            let traced = rz != 0.0;
+            *iv = if traced { k as u32 } else { u32::MAX };
+            *done = u32::from(traced && !(x * x + y * y > 1e-14));
         }
+    }
+
+    /// The angular interval of every ray (`u32::MAX`: not traced), after pass 2.
+    #[inline(always)]
+    pub fn intervals(&self) -> &[u32] {
+        &self.interval
     }
 
     /// Pass 3: faces and rectangles, per run of rays in the same interval.
@@ -142,11 +147,8 @@ impl RayBatch {
             if iv != u32::MAX {
                 let k = iv as usize;
                 let mut run = self.run(a, b);
-                run.faces(
-                    &g.faces[g.face_start[k] as usize..g.face_start[k + 1] as usize],
-                    cz,
-                );
-                run.rects(&g.rects[g.rect_start[k] as usize..g.rect_start[k + 1] as usize]);
+                run.faces(g.faces_of(k), cz);
+                run.rects(g.rects_of(k));
             }
             a = b;
         }
@@ -173,30 +175,24 @@ impl RayBatch {
     pub fn planes(&mut self, p: &FramePlanes) {
         let n = self.t.len();
         let mut run = self.run(0, n);
-        let ([dx, dy, dz], (t, m, u, v, c), _) = run.fields();
-        for k in 0..n {
-            let d2 = dz[k];
-            let tf = -p.cz / d2;
-            if d2 < 0.0 && tf < t[k] {
-                t[k] = tf;
-                m[k] = p.floor_material;
-                u[k] = p.cxy[0] + tf * dx[k];
-                v[k] = -(p.cxy[1] + tf * dy[k]);
-                c[k] = -d2;
-            }
+        #[allow(unused_mut)]
+        let mut k0 = 0;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            k0 = unsafe { super::simd::planes(&mut run, p) };
         }
-        if let Some((h, mat)) = p.ceiling {
-            for k in 0..n {
-                let d2 = dz[k];
-                let tc = h / d2;
-                if d2 > 0.0 && tc < t[k] {
-                    t[k] = tc;
-                    m[k] = mat;
-                    u[k] = p.cxy[0] + tc * dx[k];
-                    v[k] = p.cxy[1] + tc * dy[k];
-                    c[k] = d2;
-                }
-            }
+        plane_lanes(&mut run, p, k0);
+    }
+
+    /// [`Self::depth`] of rays `0..out.len()` (optical-frame z `ray_z`) into `out`, as one
+    /// contiguous loop that compiles to SIMD.
+    #[inline(always)]
+    pub fn depths(&self, ray_z: &[f32], out: &mut [f32]) {
+        let n = out.len();
+        let (t, m, z) = (&self.t[..n], &self.material[..n], &ray_z[..n]);
+        for (((d, &t), &m), &z) in out.iter_mut().zip(t).zip(m).zip(z) {
+            *d = if m != u32::MAX { t * z } else { 0.0 };
         }
     }
 
@@ -207,6 +203,37 @@ impl RayBatch {
             self.t[k] * ray_z
         } else {
             0.0
+        }
+    }
+}
+
+/// Pass 4 on lanes `k0..` of `run` (the portable lane code).
+#[inline(always)]
+pub(super) fn plane_lanes(run: &mut Run<'_>, p: &FramePlanes, k0: usize) {
+    let n = run.t.len();
+    let ([dx, dy, dz], (t, m, u, v, c), _) = run.fields();
+    for k in k0..n {
+        let d2 = dz[k];
+        let tf = -p.cz / d2;
+        if d2 < 0.0 && tf < t[k] {
+            t[k] = tf;
+            m[k] = p.floor_material;
+            u[k] = p.cxy[0] + tf * dx[k];
+            v[k] = -(p.cxy[1] + tf * dy[k]);
+            c[k] = -d2;
+        }
+    }
+    if let Some((h, mat)) = p.ceiling {
+        for k in k0..n {
+            let d2 = dz[k];
+            let tc = h / d2;
+            if d2 > 0.0 && tc < t[k] {
+                t[k] = tc;
+                m[k] = mat;
+                u[k] = p.cxy[0] + tc * dx[k];
+                v[k] = p.cxy[1] + tc * dy[k];
+                c[k] = d2;
+            }
         }
     }
 }
@@ -259,7 +286,8 @@ mod tests {
         }
         let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         let mut b = RayBatch::default();
-        b.reset(&rays, &id);
+        let soa = crate::render::rays::SoaRays::new(&rays);
+        b.reset(soa.range(0..rays.len()), &id);
         let mut hint = 0;
         for (k, r) in rays.iter().enumerate() {
             b.locate(k, r[2], &g, &mut hint);

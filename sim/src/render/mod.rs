@@ -21,7 +21,9 @@
 //! world directions, angular intervals (sequential, carrying the hint as the single-ray
 //! [`trace`] does), walls and rectangles per run of rays in one interval, floor and ceiling,
 //! footprints, materials per run (rasters batched, `MipTexture::sample_batch`), then the
-//! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it). Every
+//! pixel pass — branch-free loops that compile to SIMD (AVX2 where the CPU has it), the wall faces
+//! and the floor/ceiling pass as AVX2 intrinsics (module `simd`), likewise noise, box filter and
+//! quantisation (module `pixels`); the ray table is kept as a structure of arrays (`rays`). Every
 //! value is the same IEEE expression as in the single-ray trace, so the pixels are identical
 //! to it (`batch` and `golden` tests).
 
@@ -29,18 +31,24 @@ mod batch;
 #[cfg(test)]
 mod golden;
 pub mod noise;
+#[cfg(target_arch = "x86_64")]
+mod pixels;
+mod rays;
 mod row;
+#[cfg(target_arch = "x86_64")]
+mod simd;
 pub mod trace;
 mod walls;
 
 use crate::camera::CameraSpec;
-use crate::camera_model::{CameraModel, CameraModelError, RayTable};
+use crate::camera_model::{CameraModel, CameraModelError};
 use crate::world::scene::{Scene, WorldError};
 use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
 use noise::GaussTable;
 use rayon::prelude::*;
+use rays::SoaRays;
 use row::{RowContext, RowScratch};
 use std::path::Path;
 use std::sync::Mutex;
@@ -83,7 +91,12 @@ pub struct RenderedFrame {
 pub struct Renderer {
     scene: Scene,
     camera: CameraModel,
-    rays: RayTable,
+    /// Supersamples per axis.
+    supersample: u32,
+    /// Rays of the supersamples (the ray table's order).
+    samples: SoaRays,
+    /// Rays of the pixel centres.
+    centres: SoaRays,
     /// Quantile table of the pixel noise (σ already applied); `None` when σ = 0.
     noise: Option<GaussTable>,
     /// Vignetting strength divided by the squared principal-point-to-corner distance.
@@ -159,7 +172,9 @@ impl Renderer {
         Ok(Renderer {
             scene,
             camera: model,
-            rays,
+            supersample: rays.supersample,
+            samples: SoaRays::new(&rays.samples),
+            centres: SoaRays::new(&rays.centres),
             noise: (camera.pixel_noise_sigma > 0.0)
                 .then(|| GaussTable::new(camera.pixel_noise_sigma)),
             vig_per_px2,
@@ -210,7 +225,8 @@ impl Renderer {
 
     /// Renders every image row `j` from its own camera pose `row_pose(j)` (a rolling shutter, or
     /// one instant of a moving exposure): row j is exactly row j of [`Self::render`] at that pose.
-    /// The visibility structure is rebuilt per row, so this costs more than a single-pose frame.
+    /// The visibility structure is rebuilt per row (its breakpoints, and the candidate lists of
+    /// the intervals the row's rays fall in), so this costs more than a single-pose frame.
     pub fn render_rows_into(
         &self,
         row_pose: &(dyn Fn(usize) -> Isometry3<f64> + Sync),
@@ -227,9 +243,13 @@ impl Renderer {
                 || (RowScratch::default(), FrameGeometry::default()),
                 |(scratch, geom), (j, (g, d))| {
                     let w_t_c = row_pose(j);
-                    geom.prepare(&self.scene, w_t_c.translation.vector);
-                    let ctx = self.row_context(&w_t_c, geom, frame_index);
-                    ctx.row(j, g, d, scratch)
+                    // Only the intervals this row's rays fall in get candidate lists.
+                    geom.prepare_breaks(&self.scene, w_t_c.translation.vector);
+                    self.row_context(&w_t_c, geom, frame_index)
+                        .locate(j, g.len(), scratch);
+                    scratch.intervals(|k| geom.build(k));
+                    self.row_context(&w_t_c, geom, frame_index)
+                        .finish(j, g, d, scratch)
                 },
             );
     }
