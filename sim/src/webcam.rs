@@ -66,9 +66,9 @@ pub struct CapturedFrame {
 }
 
 /// Fewest sub-exposures for which `blur: Reprojected` reprojects instead of rendering each one:
-/// a reprojected frame costs about four sharp frames (`cargo bench -p sim --bench capture`), the
-/// exact integral K of them.
-const REPROJECT_MIN_K: usize = 4;
+/// a reprojected frame costs about 7 sharp frames, an exact rolling-shutter sub-exposure about
+/// 1.5 (`cargo bench -p sim --bench capture`), so reprojection is cheaper from K = 5.
+const REPROJECT_MIN_K: usize = 5;
 
 /// Scale of the auto-exposure metering view.
 const METER_SCALE: u32 = 8;
