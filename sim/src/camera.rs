@@ -92,7 +92,7 @@ pub enum BlurMethod {
     #[default]
     Exact,
     /// One wider sharp render at mid-exposure, each pixel integrated along its reprojected path
-    /// ([`crate::reproject`]): about 4–6 sharp frames' cost at the thesis robot's turn; falls
+    /// ([`crate::reproject`]): about 7 sharp frames' cost at the thesis robot's turn (K ≈ 26 exact); falls
     /// back to `Exact` when a path leaves the reference's margin.
     Reprojected,
 }
