@@ -101,13 +101,14 @@ fn main() {
     let m = match_descriptors(&d.d1, &d.d2, &MatchConfig::default());
     eprintln!(
         "frame 640x480: FAST-9 t=10 NMS corners = {} (frame 2: {}); described {} / {}; \
-         cross-checked matches (<= 40 bits) = {}; backend Avx512 available = {}",
+         cross-checked matches (<= 40 bits) = {}; backend Avx512 available = {}, Avx2 available = {}",
         d.kps.len(),
         detect_fast(&d.img2, 10, true).map(|k| k.len()).unwrap_or(0),
         d.d1.len(),
         d.d2.len(),
         m.len(),
-        MatchBackend::Avx512.available()
+        MatchBackend::Avx512.available(),
+        MatchBackend::Avx2.available()
     );
     cpu_report(d);
     divan::main();
@@ -189,6 +190,7 @@ fn cpu_report(d: &Data) {
     let cfg = MatchConfig::default();
     for b in [
         MatchBackend::Avx512,
+        MatchBackend::Avx2,
         MatchBackend::Popcnt,
         MatchBackend::Portable,
     ] {
@@ -252,7 +254,7 @@ fn brief256_steered_full(b: Bencher) {
     });
 }
 
-#[divan::bench(sample_count = 10, args = [MatchBackend::Auto, MatchBackend::Popcnt, MatchBackend::Portable])]
+#[divan::bench(sample_count = 10, args = [MatchBackend::Auto, MatchBackend::Avx2, MatchBackend::Popcnt, MatchBackend::Portable])]
 fn match_crosscheck(b: Bencher, backend: MatchBackend) {
     let d = data();
     if !backend.available() {

@@ -6,12 +6,12 @@
 //! (cross-check), `distance ≤ max_distance` (thesis: 40 bits), Lowe ratio `d1 < ratio · d2`
 //! (skipped when there is no second train).
 //!
-//! Kernels (identical results): portable (`u64::count_ones`), scalar with the hardware `popcnt`
-//! instruction, and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8
-//! distances). [`MatchBackend::Auto`] picks the fastest available at run time; the build does not
-//! assume any target CPU. There is no AVX2 kernel: without a vector popcount, the nibble-lookup
-//! popcount plus the horizontal sums cost about as many µops per distance as four scalar
-//! `popcnt`s, so the scalar `popcnt` kernel is the fallback.
+//! Kernels (identical results, ties included): portable (`u64::count_ones`), scalar with the
+//! hardware `popcnt` instruction, AVX2 (trains transposed into blocks of 8 as 32-bit lanes,
+//! nibble-lookup `vpshufb` popcount, `vpmaddubsw`/`vpmaddwd` lane sums; see `matching_avx2.rs`)
+//! and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8 distances).
+//! [`MatchBackend::Auto`] picks the fastest available at run time (AVX-512, then AVX2, then
+//! `popcnt`); the build does not assume any target CPU.
 
 use crate::{hamming, Descriptor, SlamError};
 
@@ -56,6 +56,8 @@ pub enum MatchBackend {
     Portable,
     /// Scalar with the x86 `popcnt` instruction.
     Popcnt,
+    /// AVX2 (nibble-lookup popcount, 8 trains per vector).
+    Avx2,
     /// AVX-512F + AVX-512 VPOPCNTDQ.
     Avx512,
 }
@@ -68,6 +70,8 @@ impl MatchBackend {
             #[cfg(target_arch = "x86_64")]
             MatchBackend::Popcnt => std::arch::is_x86_feature_detected!("popcnt"),
             #[cfg(target_arch = "x86_64")]
+            MatchBackend::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
             MatchBackend::Avx512 => {
                 std::arch::is_x86_feature_detected!("avx512f")
                     && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
@@ -79,10 +83,14 @@ impl MatchBackend {
 
     fn resolve(self) -> MatchBackend {
         match self {
-            MatchBackend::Auto => [MatchBackend::Avx512, MatchBackend::Popcnt]
-                .into_iter()
-                .find(|b| b.available())
-                .unwrap_or(MatchBackend::Portable),
+            MatchBackend::Auto => [
+                MatchBackend::Avx512,
+                MatchBackend::Avx2,
+                MatchBackend::Popcnt,
+            ]
+            .into_iter()
+            .find(|b| b.available())
+            .unwrap_or(MatchBackend::Portable),
             b => b,
         }
     }
@@ -177,6 +185,9 @@ pub fn nearest_neighbours(
         // SAFETY: availability checked above.
         MatchBackend::Avx512 => unsafe { avx512::nn(query, train) },
         #[cfg(target_arch = "x86_64")]
+        // SAFETY: availability checked above; `train` is non-empty.
+        MatchBackend::Avx2 => unsafe { avx2::nn(query, train) },
+        #[cfg(target_arch = "x86_64")]
         // SAFETY: availability checked above.
         MatchBackend::Popcnt => unsafe { nn_popcnt(query, train) },
         _ => nn_scalar(query, train),
@@ -216,6 +227,10 @@ fn nn_scalar(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
 unsafe fn nn_popcnt(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
     nn_scalar(query, train)
 }
+
+#[cfg(target_arch = "x86_64")]
+#[path = "matching_avx2.rs"]
+mod avx2;
 
 #[cfg(target_arch = "x86_64")]
 #[path = "matching_avx512.rs"]

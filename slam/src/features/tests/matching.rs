@@ -59,6 +59,7 @@ fn backends() -> Vec<MatchBackend> {
         MatchBackend::Auto,
         MatchBackend::Portable,
         MatchBackend::Popcnt,
+        MatchBackend::Avx2,
         MatchBackend::Avx512,
     ]
     .into_iter()
@@ -195,4 +196,94 @@ fn cross_check_distance_and_ratio_filters() {
         },
     );
     assert!(amb.is_empty());
+}
+
+/// A pool of 6 descriptors with many equal pairwise distances (zero, all ones, single bits,
+/// a random one and its complement), so exact ties between trains and between queries abound.
+fn tie_pool(rng: &mut ChaCha8Rng) -> Vec<Descriptor> {
+    let r: Descriptor = random_descs(1, rng)[0];
+    vec![
+        [0; 4],
+        [u64::MAX; 4],
+        [1, 0, 0, 0],
+        [0, 0, 0, 1 << 63],
+        r,
+        r.map(|w| !w),
+    ]
+}
+
+/// `n` descriptors: from the tie pool (`mode` 0), noisy pool copies (1), or random (2).
+fn draw(n: usize, mode: u32, pool: &[Descriptor], rng: &mut ChaCha8Rng) -> Vec<Descriptor> {
+    (0..n)
+        .map(|_| {
+            let p = pool[rng.random_range(0..pool.len())];
+            match mode {
+                0 => p,
+                1 => perturb(&p, rng.random_range(0..3), rng),
+                _ => random_descs(1, rng)[0],
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn avx2_is_available_on_avx2_cpus() {
+    #[cfg(target_arch = "x86_64")]
+    assert_eq!(
+        MatchBackend::Avx2.available(),
+        std::arch::is_x86_feature_detected!("avx2")
+    );
+    #[cfg(not(target_arch = "x86_64"))]
+    assert!(!MatchBackend::Avx2.available());
+    if !MatchBackend::Avx2.available() {
+        assert!(nearest_neighbours(&[[0; 4]], &[[0; 4]], MatchBackend::Avx2).is_err());
+    }
+}
+
+#[test]
+fn avx2_tables_equal_portable_exactly_with_ties() {
+    if !MatchBackend::Avx2.available() {
+        return;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(20);
+    let sizes = [0, 1, 7, 8, 9, 513, 1000];
+    for &nq in &sizes {
+        for &nt in &sizes {
+            for mode in 0..3 {
+                let pool = tie_pool(&mut rng);
+                let q = draw(nq, mode, &pool, &mut rng);
+                let t = draw(nt, mode, &pool, &mut rng);
+                let want = nearest_neighbours(&q, &t, MatchBackend::Portable).unwrap();
+                let got = nearest_neighbours(&q, &t, MatchBackend::Avx2).unwrap();
+                assert!(got == want, "{nq}x{nt} mode {mode}");
+            }
+        }
+    }
+}
+
+mod prop {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// Random sizes across the 8-lane and 512-train tile boundaries; descriptors are indices
+        /// into a 4-element pool of random descriptors (ties) or fully random words.
+        #[test]
+        fn avx2_equals_portable(
+            pool in proptest::collection::vec(any::<[u64; 4]>(), 4),
+            q in proptest::collection::vec((0..5usize, any::<[u64; 4]>()), 0..40),
+            t in proptest::collection::vec((0..5usize, any::<[u64; 4]>()), 0..600),
+        ) {
+            prop_assume!(MatchBackend::Avx2.available());
+            let pick = |v: &[(usize, Descriptor)]| -> Vec<Descriptor> {
+                v.iter().map(|&(k, r)| if k < 4 { pool[k] } else { r }).collect()
+            };
+            let (q, t) = (pick(&q), pick(&t));
+            prop_assert_eq!(
+                nearest_neighbours(&q, &t, MatchBackend::Avx2).unwrap(),
+                nearest_neighbours(&q, &t, MatchBackend::Portable).unwrap()
+            );
+        }
+    }
 }
