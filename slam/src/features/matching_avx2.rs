@@ -23,11 +23,15 @@ const NONE: i32 = i32::MAX;
 #[target_feature(enable = "avx2")]
 pub(super) unsafe fn nn(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
     let nb = train.len().div_ceil(8);
-    let mut tt = vec![0u32; nb * 64];
+    // Block b: 16 vectors of 8 lanes; vector k < 8 holds the low nibbles of word k, vector 8 + k
+    // the high nibbles (shifted down), so `q ^ t` needs no masking before the lookup.
+    let mut tt = vec![0u32; nb * 128];
     for (j, t) in train.iter().enumerate() {
         let (b, l) = (j / 8, j % 8);
         for k in 0..8 {
-            tt[b * 64 + k * 8 + l] = (t[k / 2] >> (32 * (k % 2))) as u32;
+            let (lo, hi) = nibbles((t[k / 2] >> (32 * (k % 2))) as u32);
+            tt[b * 128 + k * 8 + l] = lo;
+            tt[b * 128 + (8 + k) * 8 + l] = hi;
         }
     }
     let mut pad = vec![0i32; nb * 8];
@@ -43,7 +47,6 @@ pub(super) unsafe fn nn(query: &[Descriptor], train: &[Descriptor]) -> NearestNe
         0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3,
         3, 4,
     );
-    let low = _mm256_set1_epi8(0x0f);
     let ones8 = _mm256_set1_epi8(1);
     let ones16 = _mm256_set1_epi16(1);
     let one = _mm256_set1_epi32(1);
@@ -55,19 +58,22 @@ pub(super) unsafe fn nn(query: &[Descriptor], train: &[Descriptor]) -> NearestNe
             let mut best = _mm256_loadu_si256(st);
             let mut bidx = _mm256_loadu_si256(st.add(1));
             let mut second = _mm256_loadu_si256(st.add(2));
-            let qw: [__m256i; 8] =
-                std::array::from_fn(|k| _mm256_set1_epi32((q[k / 2] >> (32 * (k % 2))) as i32));
+            let qw: [__m256i; 16] = std::array::from_fn(|k| {
+                let (lo, hi) = nibbles((q[k % 8 / 2] >> (32 * (k % 2))) as u32);
+                _mm256_set1_epi32(if k < 8 { lo } else { hi } as i32)
+            });
             let qi = _mm256_set1_epi32(i as i32);
             let mut bcur = _mm256_set1_epi32(b0 as i32);
             for b in b0..b1e {
-                let t = tt.as_ptr().add(b * 64) as *const __m256i;
+                let t = tt.as_ptr().add(b * 128) as *const __m256i;
                 let mut acc = _mm256_setzero_si256();
-                for (k, &qk) in qw.iter().enumerate() {
-                    let x = _mm256_xor_si256(qk, _mm256_loadu_si256(t.add(k)));
-                    let lo = _mm256_shuffle_epi8(lut, _mm256_and_si256(x, low));
-                    let hi =
-                        _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16::<4>(x), low));
-                    acc = _mm256_add_epi8(acc, _mm256_add_epi8(lo, hi));
+                for k in 0..8 {
+                    let lo = _mm256_xor_si256(qw[k], _mm256_loadu_si256(t.add(k)));
+                    let hi = _mm256_xor_si256(qw[8 + k], _mm256_loadu_si256(t.add(8 + k)));
+                    acc = _mm256_add_epi8(
+                        acc,
+                        _mm256_add_epi8(_mm256_shuffle_epi8(lut, lo), _mm256_shuffle_epi8(lut, hi)),
+                    );
                 }
                 let mut d = _mm256_madd_epi16(_mm256_maddubs_epi16(acc, ones8), ones16);
                 d = _mm256_add_epi32(
@@ -120,4 +126,9 @@ pub(super) unsafe fn nn(query: &[Descriptor], train: &[Descriptor]) -> NearestNe
         })
         .collect();
     NearestNeighbours { rows, cols }
+}
+
+/// (low nibbles, high nibbles shifted down) of every byte of `w`.
+fn nibbles(w: u32) -> (u32, u32) {
+    (w & 0x0f0f_0f0f, (w >> 4) & 0x0f0f_0f0f)
 }
