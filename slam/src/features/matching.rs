@@ -7,9 +7,9 @@
 //! (skipped when there is no second train).
 //!
 //! Kernels (identical results, ties included): portable (`u64::count_ones`), scalar with the
-//! hardware `popcnt` instruction, AVX2 (trains transposed into blocks of 8 as 32-bit lanes,
-//! nibble-lookup `vpshufb` popcount, `vpmaddubsw`/`vpmaddwd` lane sums; see `matching_avx2.rs`)
-//! and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8 distances).
+//! hardware `popcnt` instruction, AVX2 (trains transposed into nibble-split blocks of 32, one
+//! `vpshufb` per nibble position with the query's `popcount(v ^ n)` table counts 32 trains,
+//! 16-bit distance lanes; see `matching_avx2.rs`) and AVX-512 (`vpopcntq`, trains transposed into blocks of 8 so one vector holds 8 distances).
 //! [`MatchBackend::Auto`] picks the fastest available at run time (AVX-512, then AVX2, then
 //! `popcnt`); the build does not assume any target CPU.
 
@@ -56,7 +56,7 @@ pub enum MatchBackend {
     Portable,
     /// Scalar with the x86 `popcnt` instruction.
     Popcnt,
-    /// AVX2 (nibble-lookup popcount, 8 trains per vector).
+    /// AVX2 (per-query nibble lookup tables, 32 trains per vector).
     Avx2,
     /// AVX-512F + AVX-512 VPOPCNTDQ.
     Avx512,

@@ -261,6 +261,25 @@ fn avx2_tables_equal_portable_exactly_with_ties() {
     }
 }
 
+#[test]
+fn avx2_equals_portable_across_16_bit_chunks() {
+    if !MatchBackend::Avx2.available() {
+        return;
+    }
+    // The AVX2 kernel stores query and block indices in 16 bits and merges chunks of 2^16.
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for (nq, nt) in [(65_540, 9), (3, 65_540), (65_537, 33)] {
+        for mode in [0, 2] {
+            let pool = tie_pool(&mut rng);
+            let q = draw(nq, mode, &pool, &mut rng);
+            let t = draw(nt, mode, &pool, &mut rng);
+            let want = nearest_neighbours(&q, &t, MatchBackend::Portable).unwrap();
+            let got = nearest_neighbours(&q, &t, MatchBackend::Avx2).unwrap();
+            assert!(got == want, "{nq}x{nt} mode {mode}");
+        }
+    }
+}
+
 mod prop {
     use super::*;
     use proptest::prelude::*;
