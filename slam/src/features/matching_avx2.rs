@@ -5,11 +5,12 @@
 //! byte `s` = that nibble of train `32b + s`. The query nibble `v` at position `p` is the same
 //! for the whole vector, so one `vpshufb` with the table `popcount(v ^ n)` counts the differing
 //! bits of 32 trains at once (no XOR, no masks). Counts are summed per byte over 32 positions
-//! (≤ 128), widened to 16 bits, and the two halves added: 32 distances per block. Two queries
-//! share each train load. Per lane the query keeps best / best block / second best (strict `<`,
-//! ties keep the smaller block), per train the column minimum is updated with strict `<` in
-//! query order, and the lanes are merged like the AVX-512 kernel, so the tables are identical to
-//! the scalar ones. Queries and trains are processed in chunks of 2¹⁶ (16-bit indices) whose
+//! (≤ 128), widened to 16 bits, and the two halves added: 32 distances per block. Each table
+//! load serves a group of `G` blocks (`QN` queries can share each train load; on Zen 3 one query
+//! and 8 blocks measured fastest: 16.0 ms for 5.5k × 5.4k vs 18.1 ms for 2 queries × 4 blocks).
+//! Per lane the query keeps best / best block / second best (strict `<`, ties keep the smaller
+//! block), per train the column minimum is updated with strict `<` in query order, and the lanes
+//! are merged like the AVX-512 kernel, so the tables are identical to the scalar ones. Queries and trains are processed in chunks of 2¹⁶ (16-bit indices) whose
 //! tables are merged with the scalar semantics.
 
 use super::NearestNeighbours;
@@ -20,8 +21,10 @@ use std::arch::x86_64::*;
 const PAD: i16 = 0x2000;
 /// "No distance yet" (compares are signed 16-bit).
 const NONE: i16 = i16::MAX;
-/// Blocks (of 32 trains) per group sharing one table load.
-const G: usize = 4;
+/// Blocks (of 32 trains) per group sharing one table load (8 accumulators in registers).
+const G: usize = 8;
+/// Queries sharing each train load.
+const QN: usize = 1;
 /// Chunk size for queries and trains (indices stored in 16 bits).
 const CHUNK: usize = 1 << 16;
 
@@ -87,9 +90,8 @@ unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours
             *v = PAD;
         }
     }
-    let tabs: Vec<[u8; 32]> = (0..16u32)
-        .map(|v| std::array::from_fn(|n| (v ^ (n as u32 % 16)).count_ones() as u8))
-        .collect();
+    let tabs: [[u8; 32]; 16] =
+        std::array::from_fn(|v| std::array::from_fn(|n| (v ^ (n % 16)).count_ones() as u8));
     let qn: Vec<[u8; 64]> = query
         .iter()
         .map(|q| std::array::from_fn(|p| nibble(q, p)))
@@ -109,12 +111,13 @@ unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours
     };
     for g0 in (0..nb).step_by(G) {
         let mut i = 0;
-        while i + 2 <= query.len() {
-            st.group::<2>(g0, i, &mut rs, &mut col_d, &mut col_i);
-            i += 2;
+        while i + QN <= query.len() {
+            st.group::<QN>(g0, i, &mut rs, &mut col_d, &mut col_i);
+            i += QN;
         }
-        if i < query.len() {
+        while i < query.len() {
             st.group::<1>(g0, i, &mut rs, &mut col_d, &mut col_i);
+            i += 1;
         }
     }
     let rows = rs
@@ -158,7 +161,7 @@ unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours
 struct State<'a> {
     tt: &'a [u8],
     pad: &'a [i16],
-    tabs: &'a [[u8; 32]],
+    tabs: &'a [[u8; 32]; 16],
     qn: &'a [[u8; 64]],
 }
 
@@ -176,11 +179,12 @@ impl State<'_> {
     ) {
         let z = _mm256_setzero_si256();
         let mut d = [[[z; 2]; G]; Q];
+        let qa: [&[u8; 64]; Q] = std::array::from_fn(|a| &self.qn[i + a]);
         for half in 0..2 {
             let mut acc = [[z; G]; Q];
             for p in 32 * half..32 * half + 32 {
                 let tab: [__m256i; Q] = std::array::from_fn(|a| {
-                    let v = self.qn[i + a][p] as usize;
+                    let v = qa[a][p & 63] as usize & 15;
                     _mm256_loadu_si256(self.tabs[v].as_ptr() as *const __m256i)
                 });
                 for g in 0..G {
