@@ -7,7 +7,8 @@
 //! bits of 32 trains at once (no XOR, no masks). Counts are summed per byte over 32 positions
 //! (≤ 128), widened to 16 bits, and the two halves added: 32 distances per block. Each table
 //! load serves a group of `G` blocks (`QN` queries can share each train load; on Zen 3 one query
-//! and 8 blocks measured fastest: 16.0 ms for 5.5k × 5.4k vs 18.1 ms for 2 queries × 4 blocks).
+//! and 8 blocks measured fastest: 15.6 ms for the 5.5k × 5.4k bench vs 18.6 ms for 2 queries ×
+//! 4 blocks). The storage is 32-byte aligned: split loads made the same kernel 20.9 ms.
 //! Per lane the query keeps best / best block / second best (strict `<`, ties keep the smaller
 //! block), per train the column minimum is updated with strict `<` in query order, and the lanes
 //! are merged like the AVX-512 kernel, so the tables are identical to the scalar ones. Queries and trains are processed in chunks of 2¹⁶ (16-bit indices) whose
@@ -76,10 +77,10 @@ fn byte_of(h: usize, m: usize) -> usize {
 #[target_feature(enable = "avx2")]
 unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours {
     let nb = train.len().div_ceil(32).div_ceil(G) * G;
-    let mut tt = vec![0u8; nb * 64 * 32];
+    let mut tt = vec![A32([0u8; 32]); nb * 64];
     for (j, t) in train.iter().enumerate() {
         for p in 0..64 {
-            tt[(j / 32 * 64 + p) * 32 + j % 32] = nibble(t, p);
+            tt[j / 32 * 64 + p].0[j % 32] = nibble(t, p);
         }
     }
     // Per block: two halves of 16 lanes (16-bit), in unpack order.
@@ -90,8 +91,8 @@ unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours
             *v = PAD;
         }
     }
-    let tabs: [[u8; 32]; 16] =
-        std::array::from_fn(|v| std::array::from_fn(|n| (v ^ (n % 16)).count_ones() as u8));
+    let tabs: [A32<[u8; 32]>; 16] =
+        std::array::from_fn(|v| A32(std::array::from_fn(|n| (v ^ (n % 16)).count_ones() as u8)));
     let qn: Vec<[u8; 64]> = query
         .iter()
         .map(|q| std::array::from_fn(|p| nibble(q, p)))
@@ -158,10 +159,15 @@ unsafe fn chunk(query: &[Descriptor], train: &[Descriptor]) -> NearestNeighbours
     NearestNeighbours { rows, cols }
 }
 
+/// 32-byte aligned vector storage (256-bit loads must not split cache lines).
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct A32<T>(T);
+
 struct State<'a> {
-    tt: &'a [u8],
+    tt: &'a [A32<[u8; 32]>],
     pad: &'a [i16],
-    tabs: &'a [[u8; 32]; 16],
+    tabs: &'a [A32<[u8; 32]>; 16],
     qn: &'a [[u8; 64]],
 }
 
@@ -185,11 +191,11 @@ impl State<'_> {
             for p in 32 * half..32 * half + 32 {
                 let tab: [__m256i; Q] = std::array::from_fn(|a| {
                     let v = qa[a][p & 63] as usize & 15;
-                    _mm256_loadu_si256(self.tabs[v].as_ptr() as *const __m256i)
+                    _mm256_load_si256(self.tabs[v].0.as_ptr() as *const __m256i)
                 });
                 for g in 0..G {
-                    let t = _mm256_loadu_si256(
-                        self.tt.as_ptr().add(((g0 + g) * 64 + p) * 32) as *const __m256i
+                    let t = _mm256_load_si256(
+                        self.tt.as_ptr().add((g0 + g) * 64 + p) as *const __m256i
                     );
                     for (acc_a, &tab_a) in acc.iter_mut().zip(&tab) {
                         acc_a[g] = _mm256_add_epi8(acc_a[g], _mm256_shuffle_epi8(tab_a, t));
