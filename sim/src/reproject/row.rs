@@ -24,32 +24,36 @@ impl Reference<'_> {
         out: &mut [f32],
         dep: &mut [f32],
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if self.simd && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { self.row_avx2(a, rays, out, dep) };
-            return;
-        }
-        self.row_generic(a, rays, out, dep);
-    }
-
-    /// [`Self::row`] compiled for AVX2 (no FMA: the same IEEE f32 operations, so the same
-    /// values as the generic build), with the straight, mostly horizontal paths integrated eight
-    /// pixels at a time ([`Self::straight_x8`]).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    pub(super) fn row_avx2(
-        &self,
-        a: &[Relative; 3],
-        rays: &[[f32; 2]],
-        out: &mut [f32],
-        dep: &mut [f32],
-    ) {
         if rays.iter().any(|r| r[0].is_nan()) {
             return self.row_exact(a, rays, out, dep);
         }
-        let w = rays.len();
         let paths = a.map(|a| Paths::new(self.lens, rays, &a));
+        #[cfg(target_arch = "x86_64")]
+        if self.simd && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { self.row_avx2(&paths, out, dep) };
+            return;
+        }
+        self.row_generic(&paths, 0, out, dep);
+    }
+
+    /// Pixels `from..` of the row, one at a time.
+    #[inline(always)]
+    fn row_generic(&self, paths: &[Paths; 3], from: usize, out: &mut [f32], dep: &mut [f32]) {
+        for n in from..out.len() {
+            let [p0, pm, p1] = [0, 1, 2].map(|e| paths[e].at(n, self.lens, self.depth));
+            out[n] = self.sums.mean_along_path(p0, pm, p1);
+            dep[n] = pm.2;
+        }
+    }
+
+    /// [`Self::row`] compiled for AVX2 (no FMA: the same IEEE f32 operations, so the same
+    /// values as the generic build), with the segments integrated along rows done eight
+    /// pixels at a time ([`Self::mean_x8`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    pub(super) fn row_avx2(&self, paths: &[Paths; 3], out: &mut [f32], dep: &mut [f32]) {
+        let w = out.len();
         let mut n = 0;
         while n + 8 <= w {
             let scalar = |e: usize| -> [[f32; 8]; 3] {
@@ -86,11 +90,7 @@ impl Reference<'_> {
             }
             n += 8;
         }
-        for k in n..w {
-            let [p0, pm, p1] = [0, 1, 2].map(|e| paths[e].at(k, self.lens, self.depth));
-            out[k] = self.sums.mean_along_path(p0, pm, p1);
-            dep[k] = pm.2;
-        }
+        self.row_generic(paths, n, out, dep);
     }
 
     /// [`Integrals::mean_along`] of eight segments (u0, v0)–(u1, v1) that are integrated along
@@ -174,27 +174,6 @@ impl Reference<'_> {
         let mut o = [0f32; 8];
         _mm256_storeu_ps(o.as_mut_ptr(), _mm256_div_ps(sum, du));
         o
-    }
-
-    pub(super) fn row_generic(
-        &self,
-        a: &[Relative; 3],
-        rays: &[[f32; 2]],
-        out: &mut [f32],
-        dep: &mut [f32],
-    ) {
-        if rays.iter().any(|r| r[0].is_nan()) {
-            return self.row_exact(a, rays, out, dep);
-        }
-        let paths = a.map(|a| Paths::new(self.lens, rays, &a));
-        let depth = self.depth;
-        for (n, (o, d)) in out.iter_mut().zip(dep.iter_mut()).enumerate() {
-            let p0 = paths[0].at(n, self.lens, depth);
-            let pm = paths[1].at(n, self.lens, depth);
-            let p1 = paths[2].at(n, self.lens, depth);
-            *o = self.sums.mean_along_path(p0, pm, p1);
-            *d = pm.2;
-        }
     }
 
     /// [`Self::row`] with every ray reprojected on its own (rows with undefined rays).
