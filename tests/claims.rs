@@ -354,7 +354,7 @@ fn thesis_real_loops_study_reproduces_and_matches_the_readme() {
     for line in [
         format!("| default (fused), no loops | {fa} | {fc} | |"),
         format!(
-            "| default (fused), loops on | {la} ({}) | {lc} ({}) | ≤ 0.6×: **missed** |",
+            "| default (fused), loops on | {la} ({}) | {lc} ({}) | ≤ 0.6×: ATE **missed**, corner RMSE met |",
             ratio(m("loop_closed", "ate_rmse_m"), m("fused", "ate_rmse_m")),
             ratio(
                 m("loop_closed", "corner_rmse_m"),

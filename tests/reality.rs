@@ -20,11 +20,12 @@ fn thesis_real_seeds_1_to_3_stay_near_the_measured_figures() {
     let vo = med(|r| r.thesis_vo_corner_m);
     let fused = med(|r| r.fused_ate_m);
     println!("encoders {enc:.4} m, thesis VO corner {vo:.4} m, fused ATE {fused:.4} m");
-    // Measured medians (seeds 1–3): encoders 5.51 cm, thesis VO corner 39.27 cm, fused 2.60 cm.
+    // Measured medians (seeds 1–3, `blur: Reprojected`): encoders 5.51 cm, thesis VO corner 38.59 cm,
+    // fused 3.62 cm.
     for (name, got, measured) in [
         ("encoder corner RMSE", enc, 0.0551),
-        ("thesis VO corner RMSE", vo, 0.39272),
-        ("fused ATE", fused, 0.0260),
+        ("thesis VO corner RMSE", vo, 0.38589),
+        ("fused ATE", fused, 0.0362),
     ] {
         assert!(
             got >= measured / 1.5 && got <= measured * 1.5,

@@ -60,7 +60,7 @@ const TRUE_DEG: f64 = twin::metrics::revisit::TRUE_LOOP_ROTATION_DEG;
 
 /// Seeds whose loops are not all true by the metric error: (seed, false loops, bound on the
 /// largest translation error m, on the largest rotation error °), bounds 1.2× the measured.
-/// Measured: seed 3's one loop (the thesis pipeline on thesis_real, VO graph) is off by 14.94 cm /
+/// Measured: seed 3's one loop (the thesis pipeline on thesis_square, VO graph) is off by 14.94 cm /
 /// 2.37°: a revisit, measured too poorly to count as true.
 const THESIS_FALSE_LOOPS: &[(u64, usize, f64, f64)] = &[(3, 1, 0.18, 2.85)];
 
