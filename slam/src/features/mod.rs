@@ -8,11 +8,13 @@
 //!   [`subpixel`] — `cornerSubPix`-style refinement.
 //! * [`blur`] — separable smoothing; [`orientation`] — intensity centroid (Eq 4.20–4.22);
 //!   [`brief`] — BRIEF / steered BRIEF (Eq 4.18–4.19, 4.23–4.24).
-//! * [`matching`] — exact cross-checked Hamming matcher.
+//! * [`matching`] — exact cross-checked Hamming matcher; [`guided`] — the same restricted to
+//!   an epipolar band.
 
 pub mod blur;
 pub mod brief;
 pub mod fast;
+pub mod guided;
 pub mod harris;
 pub mod matching;
 pub mod orientation;
@@ -22,6 +24,7 @@ pub mod subpixel;
 pub use blur::{smooth, Smoothing};
 pub use brief::{BriefConfig, BriefExtractor, Described};
 pub use fast::{detect_fast, fast_score};
+pub use guided::{band_neighbours, match_guided, BandNeighbours};
 pub use harris::{
     detect_harris, harris_at, response_image, sobel, HarrisConfig, ResponseKind, Window,
 };

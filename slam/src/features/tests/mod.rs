@@ -2,6 +2,7 @@
 
 mod brief;
 mod fast;
+mod guided;
 mod harris;
 mod matching;
 mod pipeline;
