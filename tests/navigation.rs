@@ -38,6 +38,43 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn nav_runs(name: &str, on: &str) -> Vec<NavReport> {
+    nav_runs_with_consistency(name, on)
+        .into_iter()
+        .map(|(r, _)| r)
+        .collect()
+}
+
+/// How far the estimator's reported position covariance P (its 2 × 2 block) is from the
+/// truth over one run: the mean position NEES e_xyᵀ P⁻¹ e_xy over frames (2 for a consistent
+/// filter) and the largest |e_xy| / √λ_max(P), the k a belief-space margin k·σ would have needed.
+#[derive(Debug, Clone, Copy)]
+struct Consistency {
+    mean_nees: f64,
+    max_error_over_sigma: f64,
+}
+
+fn consistency(rec: &twin::runner::RunRecord) -> Consistency {
+    let (mut sum, mut n, mut k_max) = (0.0, 0usize, 0.0f64);
+    for (i, p) in rec.estimate_cov.iter().enumerate() {
+        let e = (rec.estimate[i] - rec.truth[i])
+            .fixed_rows::<2>(0)
+            .into_owned();
+        let p2 = p.fixed_view::<2, 2>(0, 0).into_owned();
+        let Some(inv) = p2.try_inverse() else {
+            continue; // the start, where P = 0
+        };
+        sum += (e.transpose() * inv * e)[0];
+        n += 1;
+        let sigma = p2.symmetric_eigenvalues().max().sqrt();
+        k_max = k_max.max(e.norm() / sigma);
+    }
+    Consistency {
+        mean_nees: sum / n.max(1) as f64,
+        max_error_over_sigma: k_max,
+    }
+}
+
+fn nav_runs_with_consistency(name: &str, on: &str) -> Vec<(NavReport, Consistency)> {
     SEEDS
         .iter()
         .map(|&seed| {
@@ -46,7 +83,8 @@ fn nav_runs(name: &str, on: &str) -> Vec<NavReport> {
                 ..Default::default()
             };
             let rec = run_vslam(scenario(name, on), &opts).expect("run completes");
-            report(&rec, 10).navigation.expect("a navigation report")
+            let nav = report(&rec, 10).navigation.expect("a navigation report");
+            (nav, consistency(&rec))
         })
         .collect()
 }
@@ -142,8 +180,12 @@ fn navigate_square_on_slam_odometry_ticks_and_truth() {
 fn navigate_boxes_on_truth_slam_odometry_and_ticks() {
     let truth = nav_runs("navigate_boxes.ron", "Truth");
     show("navigate_boxes on Truth", &truth);
-    let slam = nav_runs("navigate_boxes.ron", "Slam");
+    let (slam, cons): (Vec<NavReport>, Vec<Consistency>) =
+        nav_runs_with_consistency("navigate_boxes.ron", "Slam")
+            .into_iter()
+            .unzip();
     show("navigate_boxes on Slam", &slam);
+    println!("  position consistency: {cons:.2?}");
     let odo = nav_runs("navigate_boxes.ron", "Odometry");
     show("navigate_boxes on Odometry", &odo);
     let ticks = nav_runs("navigate_boxes.ron", "Ticks");
@@ -166,6 +208,24 @@ fn navigate_boxes_on_truth_slam_odometry_and_ticks() {
     near(c, 0.0457, "Slam: median least clearance, m");
     let e = median(slam.iter().map(|r| r.nav_goal_error_max_m).collect());
     near(e, 0.0758, "Slam: median largest goal error, m");
+    // Why the margin is not kept, and why inflating the plan by k·σ of the estimator's own
+    // position covariance (belief-space planning) is no fix with this estimator: that
+    // covariance is over-confident here. Mean position NEES over the frames (2 when
+    // consistent) measured 5.90, 3.73, 1.19, 14.84, 1.78 → median 3.73; the largest
+    // |error| / σ_max 3.62, 3.72, 2.53, 4.77, 3.05 → median 3.62, while σ_max itself reaches
+    // 3.8–6.5 cm late in the runs: a k·σ margin covering the error (3.62 × 5 cm ≈ 18 cm) is more
+    // than the 13.9 cm of slack each side of the 68 cm gap between the two far boxes (and the
+    // 43–45 cm passages by the walls have 1.5–2.5 cm). The error is a heading error (−4.4° at the end of seed 4) from
+    // visual heading changes the χ² gate accepts: e.g. seed 4's keyframe step at t = 2.0 s,
+    // true Δθ 0.04°, VO −1.18° from a 620-inlier homography of the box ahead.
+    let nees = median(cons.iter().map(|c| c.mean_nees).collect());
+    near(nees, 3.73, "Slam: median of the mean position NEES");
+    assert!(
+        nees > 2.0,
+        "the covariance is over-confident (mean NEES {nees} > 2)"
+    );
+    let k = median(cons.iter().map(|c| c.max_error_over_sigma).collect());
+    near(k, 3.62, "Slam: median largest error / σ");
     // On the estimator's own dead reckoning (noisy RPM windows, no vision) the heading drifts
     // over the 5 goals: every goal is believed reached, but the robot meets the boxes in 3 of 5
     // seeds (12, 0, 0, 3, 1 contacts; one collision pushes seed 1 off by metres). Largest goal
