@@ -15,6 +15,7 @@ use crate::nav::track::NavTrack;
 use crate::nav::{GoalRecord, PoseSource};
 use crate::physics::{ChassisParams, Physics, PhysicsError};
 use crate::robot::ackermann::{bicycle_update, rear_wheel_distances, Steering};
+use crate::robot::car_dynamics::CarGrip;
 use crate::robot::dynamics::SlipModel;
 use crate::robot::encoder::Encoder;
 use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
@@ -85,6 +86,8 @@ enum Body {
     Dynamic {
         physics: Box<Physics>,
         slip: SlipModel,
+        /// The tyre grip of an Ackermann car (`None`: the differential drive's `slip`).
+        car: Option<CarGrip>,
     },
 }
 
@@ -152,9 +155,19 @@ impl Simulation {
                     r.friction_mu,
                     r.wheel_load_fraction,
                 );
+                let car = r.kind.ackermann().map(|a| {
+                    CarGrip::new(
+                        physics.mass_kg(),
+                        physics.inertia_kgm2(),
+                        a.wheelbase_m,
+                        r.friction_mu,
+                        r.wheel_load_fraction,
+                    )
+                });
                 Body::Dynamic {
                     physics: Box::new(physics),
                     slip,
+                    car,
                 }
             }
         };
@@ -442,7 +455,10 @@ impl Simulation {
 
     /// An Ackermann vehicle's step: one drive motor through the open differential (its PID on
     /// the rear wheels' mean reading), the steering servo toward the `Steer` set point, the
-    /// rear wheels rolling the axle's arc, and the bicycle arc (Kinematic mode only).
+    /// rear wheels turning as the axle's arc at the steering's curvature splits the motor's
+    /// rotation (the encoders count that rotation, slip or not), and the body: the exact bicycle
+    /// arc (`Kinematic`) or the Rapier chassis under the tyre impulses of
+    /// [`crate::robot::car_dynamics`] (`Dynamic`).
     fn step_ackermann(&mut self, rpm: f64) {
         let target = self.runner.steer_target_rad();
         let Some(car) = &mut self.car else {
@@ -457,9 +473,31 @@ impl Simulation {
         let (dl, dr) = rear_wheel_distances(ds, delta, l, self.track_m);
         self.encoders[0].advance(dl / self.wheel_radius_m[0]);
         self.encoders[1].advance(dr / self.wheel_radius_m[1]);
-        if let Body::Kinematic { pose, twist } = &mut self.body {
-            *pose = bicycle_update(*pose, ds, delta, l);
-            *twist = (ds / self.dt_s, ds * delta.tan() / l / self.dt_s);
+        match &mut self.body {
+            Body::Kinematic { pose, twist } => {
+                *pose = bicycle_update(*pose, ds, delta, l);
+                *twist = (ds / self.dt_s, ds * delta.tan() / l / self.dt_s);
+            }
+            Body::Dynamic {
+                physics,
+                car: Some(grip),
+                ..
+            } => {
+                let s = physics.state();
+                let imp = grip.impulses(
+                    (s.x_m, s.y_m, s.theta_rad),
+                    (s.vx_mps, s.vy_mps, s.omega_radps),
+                    ds / self.dt_s,
+                    delta,
+                    self.dt_s,
+                );
+                for w in &imp {
+                    physics.apply_impulse_at_point(w.impulse, w.point);
+                }
+                physics.step();
+            }
+            // Not built: a car in Dynamic mode always has its grip.
+            Body::Dynamic { car: None, .. } => {}
         }
     }
 
@@ -478,7 +516,7 @@ impl Simulation {
                 *pose = arc_update(*pose, dist[0], dist[1], self.track_m);
                 *twist = body_twist(surface.0, surface.1, self.track_m);
             }
-            Body::Dynamic { physics, slip } => {
+            Body::Dynamic { physics, slip, .. } => {
                 let s = physics.state();
                 let imp = slip.impulses(
                     (s.x_m, s.y_m, s.theta_rad),

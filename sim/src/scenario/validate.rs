@@ -6,7 +6,7 @@ use crate::motion::MotionStep;
 use crate::world::{TextureSpec, P2};
 
 use super::limits::*;
-use super::{RobotMode, Scenario, ScenarioError};
+use super::{Scenario, ScenarioError};
 
 /// Minimum physics rate, Hz.
 pub const MIN_PHYSICS_HZ: f64 = 100.0;
@@ -421,8 +421,8 @@ impl Scenario {
         self.validate_ackermann(cx)
     }
 
-    /// An Ackermann vehicle: geometry and steering limits, `Kinematic` mode (no Rapier model
-    /// of it yet), and a script of `Steer`, `Wait` and `Repeat` steps only.
+    /// An Ackermann vehicle: geometry and steering limits (either mode), and a script of
+    /// `Steer`, `Wait` and `Repeat` steps only.
     fn validate_ackermann(&self, cx: &Ctx) -> Result<(), ScenarioError> {
         let Some(a) = self.robot.kind.ackermann() else {
             return Ok(());
@@ -453,12 +453,6 @@ impl Scenario {
             10.0,
             "°",
         )?;
-        if self.robot.mode != RobotMode::Kinematic {
-            return Err(cx.err(
-                "robot.mode",
-                "an Ackermann vehicle has no Rapier model yet: set mode: Kinematic",
-            ));
-        }
         fn first_bad(steps: &[MotionStep], f: &str) -> Option<String> {
             steps.iter().enumerate().find_map(|(i, s)| match s {
                 MotionStep::Steer { .. }
