@@ -331,3 +331,19 @@ fn dynamic_car_at_full_lock_slides_within_mu_g() {
         }
     }
 }
+
+#[test]
+fn dynamic_car_is_deterministic() {
+    let t = dynamic(&text());
+    let run = || {
+        let mut sim = Simulation::new(&parse(&t).expect("scenario")).expect("sim");
+        let mut ticks = Vec::new();
+        while let Some(tick) = sim.advance_frame() {
+            ticks.push(tick);
+        }
+        ticks
+    };
+    let (a, b) = (run(), run());
+    assert!(a.len() > 500, "{}", a.len());
+    assert_eq!(a, b);
+}
