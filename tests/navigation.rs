@@ -47,10 +47,15 @@ fn nav_runs(name: &str, on: &str) -> Vec<NavReport> {
 /// How far the estimator's reported position covariance P (its 2 × 2 block) is from the
 /// truth over one run: the mean position NEES e_xyᵀ P⁻¹ e_xy over frames (2 for a consistent
 /// filter) and the largest |e_xy| / √λ_max(P), the k a belief-space margin k·σ would have needed.
+/// Also the VO heading changes the fusion accepted (keyframe steps with `Status::Tracking`):
+/// the sum of z² = (Δθ_vo − Δθ_true)² / r, r the VSLAM's own variance σ₀² + (k·|Δθ_vo|)² (its
+/// default `vo_heading_sigma_deg` and `vo_heading_sigma_rel`), and their number.
 #[derive(Debug, Clone, Copy)]
 struct Consistency {
     mean_nees: f64,
     max_error_over_sigma: f64,
+    vo_z2_sum: f64,
+    vo_steps: usize,
 }
 
 fn consistency(rec: &twin::runner::RunRecord) -> Consistency {
@@ -68,10 +73,36 @@ fn consistency(rec: &twin::runner::RunRecord) -> Consistency {
         let sigma = p2.symmetric_eigenvalues().max().sqrt();
         k_max = k_max.max(e.norm() / sigma);
     }
+    let cfg = slam::vo::VslamConfig::default();
+    let wrap = slam::se2::wrap_angle;
+    let keyframes: Vec<usize> = (0..rec.keyframe.len())
+        .filter(|&i| rec.keyframe[i])
+        .collect();
+    let (mut vo_z2_sum, mut vo_steps) = (0.0, 0usize);
+    for w in keyframes.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !matches!(rec.results[b].status, slam::vo::Status::Tracking { .. }) {
+            continue;
+        }
+        let truth = wrap(rec.truth[b][2] - rec.truth[a][2]);
+        let vo = wrap(rec.results[b].vo_open_loop[2] - rec.results[a].vo_open_loop[2]);
+        let r = cfg.vo_heading_sigma_deg.to_radians().powi(2)
+            + (cfg.vo_heading_sigma_rel * vo.abs()).powi(2);
+        vo_z2_sum += wrap(vo - truth).powi(2) / r;
+        vo_steps += 1;
+    }
     Consistency {
         mean_nees: sum / n.max(1) as f64,
         max_error_over_sigma: k_max,
+        vo_z2_sum,
+        vo_steps,
     }
+}
+
+/// The pooled mean z² of the accepted VO heading changes (1 when the VO heading model holds).
+fn vo_mean_z2(cons: &[Consistency]) -> f64 {
+    let n: usize = cons.iter().map(|c| c.vo_steps).sum();
+    cons.iter().map(|c| c.vo_z2_sum).sum::<f64>() / n.max(1) as f64
 }
 
 fn nav_runs_with_consistency(name: &str, on: &str) -> Vec<(NavReport, Consistency)> {
@@ -132,8 +163,17 @@ fn every_goal_reached_without_collision(reps: &[NavReport], what: &str) {
 
 #[test]
 fn navigate_square_on_slam_odometry_ticks_and_truth() {
-    let slam = nav_runs("navigate_square.ron", "Slam");
+    let (slam, cons): (Vec<NavReport>, Vec<Consistency>) =
+        nav_runs_with_consistency("navigate_square.ron", "Slam")
+            .into_iter()
+            .unzip();
     show("navigate_square on Slam", &slam);
+    // On the boards the VO heading model holds: mean z² of the accepted VO heading changes
+    // measured 0.66 over 342 keyframe steps (against 5.32 in the box room); the position NEES
+    // 2.31, 0.81, 3.36, 0.61, 2.54 (median 2.31, 2 when consistent).
+    let z2 = vo_mean_z2(&cons);
+    println!("  position consistency: {cons:.2?}; VO heading mean z² {z2:.2}");
+    near(z2, 0.66, "Slam: mean z² of the accepted VO heading changes");
     let odo = nav_runs("navigate_square.ron", "Odometry");
     show("navigate_square on Odometry", &odo);
     let ticks = nav_runs("navigate_square.ron", "Ticks");
@@ -218,6 +258,15 @@ fn navigate_boxes_on_truth_slam_odometry_and_ticks() {
     // 43–45 cm passages by the walls have 1.5–2.5 cm). The error is a heading error (−4.4° at the end of seed 4) from
     // visual heading changes the χ² gate accepts: e.g. seed 4's keyframe step at t = 2.0 s,
     // true Δθ 0.04°, VO −1.18° from a 620-inlier homography of the box ahead.
+    // The VO heading model (σ₀ 0.03°, k 0.01, fitted on the thesis square) does not hold in
+    // this room: over the 665 accepted keyframe steps of seeds 1–5 the mean z² is 5.32 (1 when
+    // consistent; 0.66 on navigate_square's 342), per seed 1.09, 12.6, 0.58, 11.1, 1.04 (a few
+    // large errors in seeds 2 and 4); the rms error while driving 0.101° against 0.020° on the
+    // square.
+    let z2 = vo_mean_z2(&cons);
+    let steps: usize = cons.iter().map(|c| c.vo_steps).sum();
+    println!("  accepted VO heading steps {steps}, mean z² {z2:.2}");
+    near(z2, 5.32, "Slam: mean z² of the accepted VO heading changes");
     let nees = median(cons.iter().map(|c| c.mean_nees).collect());
     near(nees, 3.73, "Slam: median of the mean position NEES");
     assert!(
