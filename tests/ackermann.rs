@@ -3,7 +3,7 @@
 //! (slam::odometry::ackermann) is consistent by NEES over 60 seeds of the simulated encoders;
 //! `scenarios/ackermann_loop.ron` runs with the fused VO + odometry estimator (the rear axle
 //! read as a differential drive of the rear track) within a gate set from measurement; bad
-//! fields are errors naming them. `cargo test --release --test ackermann -- --nocapture` prints
+//! fields are errors naming them (the Rapier model of the car: `tests/ackermann_dynamic.rs`). `cargo test --release --test ackermann -- --nocapture` prints
 //! the measurements.
 
 use std::path::Path;
@@ -180,7 +180,6 @@ fn bad_ackermann_fields_are_errors_naming_the_field() {
             "steer_rate_deg_s: 0.0",
             "robot.kind.Ackermann.steer_rate_deg_s",
         ),
-        ("mode: Kinematic,", "mode: Dynamic,", "robot.mode"),
         (
             "steer_deg: 20.0",
             "steer_deg: 35.0",
