@@ -12,7 +12,8 @@
 //!   `J_i = ∂(p ⊕ u)/∂u = Rot(θ)` (Eq 5.5, [`jacobian_compose_increment`][ji]).
 //! - Inverse `⊖u = (−R(θ)ᵀ t, −θ)` ([`Se2::inverse`][si]; [`invert_with_jacobian`][ij]).
 //! - Between `a ⊖ b = a⁻¹ · b`, the pose of `b` seen from `a` ([`Se2::between`][sb];
-//!   [`between`][b]): the measurement `z_ij` of a pose-graph edge i → j.
+//!   [`between`][b]): the measurement `z_ij` of a pose-graph edge i → j. Its Jacobians
+//!   ([`jacobians_between`][jb]) are Eq 5.8–5.9 with `z_ij` the identity.
 //! - The relative-pose error of Eq 5.2 ([`relative_error`][re]),
 //!   `e_ij = [ R_ijᵀ (R_iᵀ (t_j − t_i) − t_ij) ; wrap(θ_j − θ_i − θ_ij) ]`, and its Jacobians
 //!   for the additive `(x, y, θ)` parametrization ([`relative_error_with_jacobians`][rej]):
@@ -32,6 +33,7 @@
 //! [ij]: crate::se2::invert_with_jacobian
 //! [sb]: crate::se2::Se2::between
 //! [b]: crate::se2::between
+//! [jb]: crate::se2::jacobians_between
 //! [re]: crate::se2::relative_error
 //! [rej]: crate::se2::relative_error_with_jacobians
 
@@ -229,6 +231,27 @@ pub fn invert_with_jacobian(u: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
 #[inline]
 pub fn between(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
     Se2::from(*a).between(&Se2::from(*b)).into()
+}
+
+/// The Jacobians of `a ⊖ b` ([`between`]) with respect to `a` and `b`: with `d = t_b − t_a`,
+/// `∂(a ⊖ b)/∂a = [ −R_aᵀ , ∂R_aᵀ/∂θ_a d ; 0ᵀ , −1 ]` and `∂(a ⊖ b)/∂b = [ R_aᵀ , 0 ; 0ᵀ , 1 ]`
+/// (Eq 5.8–5.9 with `z_ij` the identity).
+pub fn jacobians_between(a: &Vector3<f64>, b: &Vector3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
+    let (s, c) = a.z.sin_cos();
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let ja = Matrix3::new(
+        -c,
+        -s,
+        -s * dx + c * dy,
+        s,
+        -c,
+        -c * dx - s * dy,
+        0.0,
+        0.0,
+        -1.0,
+    );
+    let jb = Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+    (ja, jb)
 }
 
 /// The relative-pose error `e_ij` of Eq 5.2 of the measurement `z` (pose j seen from pose i) at

@@ -1,5 +1,5 @@
 //! Tests of [`super`]: angle wrapping, the group laws, and every Jacobian (Eq 5.4, 5.5, the
-//! inverse's, Eq 5.8, 5.9) against [`crate::filter::numerical_jacobian`].
+//! inverse's, between's, Eq 5.8, 5.9) against [`crate::filter::numerical_jacobian`].
 
 use super::*;
 use crate::filter::{continuous_angle, numerical_jacobian};
@@ -87,6 +87,30 @@ fn compose_and_inverse_jacobians_match_numerical_jacobian() {
     assert!(ws < 2.6e-9, "J_s (Eq 5.4): {ws:e}");
     assert!(wi < 1.7e-9, "J_i (Eq 5.5): {wi:e}");
     assert!(winv < 8.4e-10, "inverse: {winv:e}");
+}
+
+#[test]
+fn between_jacobians_match_numerical_jacobian_and_eq_5_8_5_9_at_the_identity() {
+    let mut rng = ChaCha8Rng::seed_from_u64(58);
+    let (mut wa, mut wb) = (0.0f64, 0.0f64);
+    for _ in 0..500 {
+        let a = random_pose(&mut rng, 10.0);
+        let b = random_pose(&mut rng, 10.0);
+        let (ja, jb) = jacobians_between(&a, &b);
+        // Exactly Eq 5.8–5.9's A_ij, B_ij for the measurement z_ij = identity.
+        let (_, a_ij, b_ij) = relative_error_with_jacobians(&Se2::identity(), &a.into(), &b.into());
+        assert_eq!((ja - a_ij).amax(), 0.0);
+        assert_eq!((jb - b_ij).amax(), 0.0);
+        let num_a = numerical_jacobian(continuous_angle(|x| between(x, &b), &a, 2), &a, 1e-6);
+        let num_b = numerical_jacobian(continuous_angle(|x| between(&a, x), &b, 2), &b, 1e-6);
+        wa = wa.max((num_a - ja).amax());
+        wb = wb.max((num_b - jb).amax());
+    }
+    println!("worst |J - J_num|: d(a ⊖ b)/da {wa:.1e}, d(a ⊖ b)/db {wb:.1e}");
+    // Measured 1.8e-9 and 1.5e-9 (round-off of the central differences, steps up to 1e-5 at
+    // |x| ≤ 10); bounds 2× measured.
+    assert!(wa < 3.6e-9, "d(a ⊖ b)/da: {wa:e}");
+    assert!(wb < 3.0e-9, "d(a ⊖ b)/db: {wb:e}");
 }
 
 #[test]

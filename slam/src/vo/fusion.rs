@@ -30,7 +30,7 @@
 use crate::error::SlamError;
 use crate::filter::chi2_quantile;
 use crate::odometry::{DiffDriveModel, WheelReading};
-use crate::se2::{compose_with_jacobians, wrap_angle};
+use crate::se2::{compose_with_jacobians, jacobians_between, wrap_angle};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 type M6 = SMatrix<f64, 6, 6>;
@@ -234,24 +234,12 @@ impl HeadingFusion {
     /// the clone's frame: Σ = J P Jᵀ with J the Jacobian of `between(p_k, p)` (used as the
     /// odometry-edge information of the pose graph, thesis Eq 5.6).
     pub fn relative_covariance(&self) -> Matrix3<f64> {
-        let (xk, yk, tk) = (self.x[3], self.x[4], self.x[5]);
-        let (dx, dy) = (self.x[0] - xk, self.x[1] - yk);
-        let (s, c) = tk.sin_cos();
+        let current = Vector3::new(self.x[0], self.x[1], self.x[2]);
+        let clone = Vector3::new(self.x[3], self.x[4], self.x[5]);
+        let (j_clone, j_current) = jacobians_between(&clone, &current);
         let mut j = SMatrix::<f64, 3, 6>::zeros();
-        // d/d(current)
-        j[(0, 0)] = c;
-        j[(0, 1)] = s;
-        j[(1, 0)] = -s;
-        j[(1, 1)] = c;
-        j[(2, 2)] = 1.0;
-        // d/d(clone)
-        j[(0, 3)] = -c;
-        j[(0, 4)] = -s;
-        j[(0, 5)] = -s * dx + c * dy;
-        j[(1, 3)] = s;
-        j[(1, 4)] = -c;
-        j[(1, 5)] = -c * dx - s * dy;
-        j[(2, 5)] = -1.0;
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&j_current);
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&j_clone);
         let m = j * self.p * j.transpose();
         (m + m.transpose()) * 0.5
     }
