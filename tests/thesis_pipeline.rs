@@ -214,7 +214,7 @@ fn the_graph_carries_the_thesis_weights() {
     let floor = Matrix3::from_diagonal(&Vector3::new(1e-8, 1e-8, 3e-10));
     let mut checked = 0;
     for e in lc.edges().iter().filter(|e| e.kind == EdgeKind::Odometry) {
-        let (ri, rj) = (at(frames[e.from]), at(frames[e.to]));
+        let (ri, rj) = (at(frames[e.from.index()]), at(frames[e.to.index()]));
         let u = between(&ri.odometry, &rj.odometry);
         let (_, jp, _) = compose_with_jacobians(&ri.odometry, &u);
         let (sn, cs) = ri.odometry.z.sin_cos();

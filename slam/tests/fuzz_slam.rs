@@ -10,7 +10,7 @@ use fuzz_common::{cases, corpus_bytes, mutate_text, mutations, run_target, Cappe
 use nalgebra::{Matrix3, Vector2};
 use proptest::prelude::*;
 use slam::geometry::{ransac_essential, ransac_fundamental, ransac_homography, RansacConfig};
-use slam::graph::{optimize, parse_graph, Edge, Format, PoseGraph, Se2, SolverOptions};
+use slam::graph::{optimize, parse_graph, Edge, Format, NodeId, PoseGraph, Se2, SolverOptions};
 
 #[global_allocator]
 static ALLOC: CappedAlloc = CappedAlloc;
@@ -261,7 +261,7 @@ fn pose_graph_target((poses, edges): GraphInput) {
                 2 => Matrix3::new(1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0),
                 _ => Matrix3::identity() * w,
             };
-            Edge::new(a, b, Se2::new(x, y, t), info)
+            Edge::new(NodeId(a), NodeId(b), Se2::new(x, y, t), info)
         })
         .collect();
     let mut g = PoseGraph::new(poses, edges);

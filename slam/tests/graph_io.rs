@@ -5,7 +5,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::graph::{
     optimize, parse_graph, read_graph_file, write_g2o, write_toro, Edge, EdgeKind, Format,
-    GraphError, PoseGraph, Se2, SolverOptions,
+    GraphError, NodeId, PoseGraph, Se2, SolverOptions,
 };
 
 /// A random graph with non-contiguous ascending ids, full SPD information matrices and a mix
@@ -40,7 +40,12 @@ fn random_graph(seed: u64, n: usize) -> PoseGraph {
     let mut edges = Vec::new();
     for i in 0..n - 1 {
         let z = poses[i].between(&poses[i + 1]);
-        edges.push(Edge::new(i, i + 1, z, random_info(&mut rng)));
+        edges.push(Edge::new(
+            NodeId(i),
+            NodeId(i + 1),
+            z,
+            random_info(&mut rng),
+        ));
     }
     for _ in 0..n / 2 {
         let i = rng.random_range(0..n);
@@ -51,7 +56,7 @@ fn random_graph(seed: u64, n: usize) -> PoseGraph {
                 rng.random_range(-5.0..5.0),
                 rng.random_range(-3.0..3.0),
             );
-            edges.push(Edge::new(i, j, z, random_info(&mut rng)));
+            edges.push(Edge::new(NodeId(i), NodeId(j), z, random_info(&mut rng)));
         }
     }
     let mut g = PoseGraph::new(poses, edges);
@@ -125,8 +130,14 @@ fn ids_are_mapped_and_unknown_tags_noted() {
     let p = parse_graph(text, Format::G2o).expect("parses");
     assert_eq!(p.graph.ids, vec![10, 20, 30]);
     assert_eq!(p.graph.poses[2], Se2::new(1.0, 0.0, 0.0));
-    assert_eq!((p.graph.edges[0].from, p.graph.edges[0].to), (2, 0));
-    assert_eq!((p.graph.edges[1].from, p.graph.edges[1].to), (0, 1));
+    assert_eq!(
+        (p.graph.edges[0].from, p.graph.edges[0].to),
+        (NodeId(2), NodeId(0))
+    );
+    assert_eq!(
+        (p.graph.edges[1].from, p.graph.edges[1].to),
+        (NodeId(0), NodeId(1))
+    );
     assert_eq!(p.graph.edges[1].kind, EdgeKind::Odometry);
     assert_eq!(p.notes.len(), 2, "{:?}", p.notes);
     assert!(
@@ -208,7 +219,12 @@ fn invalid_graphs_are_rejected_by_the_solver() {
     // Hand-built graphs are validated too.
     let mut bad = PoseGraph::new(
         vec![Se2::identity(), Se2::new(f64::NAN, 0.0, 0.0)],
-        vec![Edge::new(0, 1, Se2::identity(), Matrix3::identity())],
+        vec![Edge::new(
+            NodeId(0),
+            NodeId(1),
+            Se2::identity(),
+            Matrix3::identity(),
+        )],
     );
     assert!(matches!(
         optimize(&mut bad, &SolverOptions::default()),
@@ -216,7 +232,12 @@ fn invalid_graphs_are_rejected_by_the_solver() {
     ));
     let mut bad = PoseGraph::new(
         vec![Se2::identity(), Se2::identity()],
-        vec![Edge::new(0, 5, Se2::identity(), Matrix3::identity())],
+        vec![Edge::new(
+            NodeId(0),
+            NodeId(5),
+            Se2::identity(),
+            Matrix3::identity(),
+        )],
     );
     assert!(matches!(
         optimize(&mut bad, &SolverOptions::default()),
@@ -224,7 +245,12 @@ fn invalid_graphs_are_rejected_by_the_solver() {
     ));
     let mut bad = PoseGraph::new(
         vec![Se2::identity(), Se2::identity()],
-        vec![Edge::new(0, 1, Se2::identity(), Matrix3::identity())],
+        vec![Edge::new(
+            NodeId(0),
+            NodeId(1),
+            Se2::identity(),
+            Matrix3::identity(),
+        )],
     );
     let o = SolverOptions {
         robust: slam::graph::RobustKernel::Cauchy(-1.0),

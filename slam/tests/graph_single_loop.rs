@@ -15,7 +15,7 @@ use nalgebra::Matrix3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use slam::graph::{optimize, Edge, EdgeKind, Method, PoseGraph, Se2, SolverOptions};
+use slam::graph::{optimize, Edge, EdgeKind, Method, NodeId, PoseGraph, Se2, SolverOptions};
 
 const STEP_M: f64 = 0.1;
 
@@ -36,13 +36,13 @@ fn chain(noise: &[[f64; 3]], sigma: [f64; 3]) -> (PoseGraph, Vec<Se2>) {
     let mut poses = vec![Se2::identity()];
     for (k, d) in noise.iter().enumerate() {
         let z = Se2::new(STEP_M + d[0], d[1], d[2]);
-        edges.push(Edge::new(k, k + 1, z, info));
+        edges.push(Edge::new(NodeId(k), NodeId(k + 1), z, info));
         let next = poses[k].compose(&z);
         poses.push(next);
     }
     let mut e = Edge::new(
-        n,
-        0,
+        NodeId(n),
+        NodeId(0),
         truth[n].between(&truth[0]),
         Matrix3::identity() * 1e12,
     );

@@ -10,8 +10,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use slam::filter::numerical_jacobian;
 use slam::graph::{
-    dense_normal_equations, optimize, Edge, EdgeKind, Method, PoseGraph, RobustKernel, Se2, Solver,
-    SolverOptions,
+    dense_normal_equations, optimize, Edge, EdgeKind, Method, NodeId, PoseGraph, RobustKernel, Se2,
+    Solver, SolverOptions,
 };
 
 /// Lower Cholesky factor L of the measurement covariance Σ = L Lᵀ (x, y, θ; m, m, rad).
@@ -71,7 +71,7 @@ fn manhattan(seed: u64, n: usize, noise: bool) -> Synthetic {
     let mut edges = Vec::new();
     for i in 0..n - 1 {
         let z = noisy(&truth[i].between(&truth[i + 1]), &l, &mut rng, noise);
-        edges.push(Edge::new(i, i + 1, z, info));
+        edges.push(Edge::new(NodeId(i), NodeId(i + 1), z, info));
     }
     for j in 11..n {
         let candidates: Vec<usize> = (0..j - 10).filter(|&i| cells[i] == cells[j]).collect();
@@ -80,7 +80,7 @@ fn manhattan(seed: u64, n: usize, noise: bool) -> Synthetic {
         }
         let i = candidates[rng.random_range(0..candidates.len())];
         let z = noisy(&truth[i].between(&truth[j]), &l, &mut rng, noise);
-        edges.push(Edge::new(i, j, z, info));
+        edges.push(Edge::new(NodeId(i), NodeId(j), z, info));
     }
     let mut poses = vec![truth[0]];
     for e in edges.iter().take(n - 1) {
@@ -238,7 +238,7 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
     let n = 3 * g.poses.len();
     let mut h_num = nalgebra::DMatrix::<f64>::zeros(n, n);
     for e in &g.edges {
-        let (pi, pj) = (g.poses[e.from], g.poses[e.to]);
+        let (pi, pj) = (g.poses[e.from.index()], g.poses[e.to.index()]);
         let x0 = Vector6::new(pi.x, pi.y, pi.theta, pj.x, pj.y, pj.theta);
         let error = |x: &Vector6<f64>| {
             let pi = Se2::from(Vector3::new(x[0], x[1], x[2]));
@@ -246,7 +246,7 @@ fn normal_equations_match_finite_differences_and_sparse_step_matches_dense() {
         };
         let j_ij = numerical_jacobian(error, &x0, 1e-6);
         let mut j = nalgebra::DMatrix::<f64>::zeros(3, n);
-        for (side, off) in [(0, 3 * e.from), (3, 3 * e.to)] {
+        for (side, off) in [(0, 3 * e.from.index()), (3, 3 * e.to.index())] {
             for c in 0..3 {
                 for r in 0..3 {
                     j[(r, off + c)] = j_ij[(r, side + c)];
@@ -316,7 +316,12 @@ fn corrupt(g: &PoseGraph, fraction: f64, seed: u64) -> (PoseGraph, Vec<usize>) {
             }
         };
         let template = g.edges[loops[rng.random_range(0..loops.len())]];
-        out.edges[k] = Edge::new(a, b, template.measurement, template.information);
+        out.edges[k] = Edge::new(
+            NodeId(a),
+            NodeId(b),
+            template.measurement,
+            template.information,
+        );
     }
     (out, chosen[..count].to_vec())
 }
@@ -359,7 +364,7 @@ fn robust_kernels_survive_wrong_loops() {
             .iter()
             .map(|&k| {
                 let e = &g.edges[k];
-                kernel.weight(e.chi2(&g.poses[e.from], &g.poses[e.to]))
+                kernel.weight(e.chi2(&g.poses[e.from.index()], &g.poses[e.to.index()]))
             })
             .fold(0.0, f64::max);
         println!(

@@ -17,8 +17,8 @@ pub fn dense_normal_equations(
     let mut h = DMatrix::zeros(n, n);
     let mut b = DVector::zeros(n);
     for e in &graph.edges {
-        let (err, a, bj) = e.linearize(&graph.poses[e.from], &graph.poses[e.to]);
-        let (i, j) = (3 * e.from, 3 * e.to);
+        let (err, a, bj) = e.linearize(&graph.poses[e.from.index()], &graph.poses[e.to.index()]);
+        let (i, j) = (3 * e.from.index(), 3 * e.to.index());
         let o = &e.information;
         let blocks = [(i, a), (j, bj)];
         for (r, jr) in &blocks {
@@ -48,7 +48,10 @@ pub(crate) fn check_connected(graph: &PoseGraph) -> Result<(), GraphError> {
         x
     }
     for e in &graph.edges {
-        let (a, b) = (find(&mut parent, e.from), find(&mut parent, e.to));
+        let (a, b) = (
+            find(&mut parent, e.from.index()),
+            find(&mut parent, e.to.index()),
+        );
         if a != b {
             parent[a.max(b)] = a.min(b);
         }

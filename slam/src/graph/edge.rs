@@ -13,6 +13,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::node::NodeId;
 use crate::se2::{relative_error, relative_error_with_jacobians, Se2};
 
 /// What an edge came from, for reporting (the solver treats both alike, except that robust
@@ -25,14 +26,14 @@ pub enum EdgeKind {
     Loop,
 }
 
-/// A relative-pose constraint between poses `from` (i) and `to` (j), indices into
+/// A relative-pose constraint between nodes `from` (i) and `to` (j) of
 /// [`super::PoseGraph::poses`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Edge {
-    /// Index i of the reference pose.
-    pub from: usize,
-    /// Index j of the observed pose.
-    pub to: usize,
+    /// Node i, the reference pose.
+    pub from: NodeId,
+    /// Node j, the observed pose.
+    pub to: NodeId,
     /// The measurement `z_ij` (pose j in frame i).
     pub measurement: Se2,
     /// Information matrix Ω (symmetric positive definite, x–y–θ order).
@@ -42,9 +43,9 @@ pub struct Edge {
 }
 
 impl Edge {
-    /// An edge whose kind is inferred from the indices (`to == from + 1` ⇒ odometry).
-    pub fn new(from: usize, to: usize, measurement: Se2, information: Matrix3<f64>) -> Self {
-        let kind = if to == from + 1 {
+    /// An edge whose kind is inferred from the nodes (`to == from + 1` ⇒ odometry).
+    pub fn new(from: NodeId, to: NodeId, measurement: Se2, information: Matrix3<f64>) -> Self {
+        let kind = if to.index() == from.index() + 1 {
             EdgeKind::Odometry
         } else {
             EdgeKind::Loop
@@ -119,7 +120,12 @@ mod tests {
                 rng.random_range(-0.05..0.05),
             );
             let pj = pi.compose(&Se2::new(z.x + d.x, z.y + d.y, z.theta + d.z));
-            let edge = Edge::new(0, 1, z, Edge::information_from_frame_i(&z, &omega_i));
+            let edge = Edge::new(
+                NodeId(0),
+                NodeId(1),
+                z,
+                Edge::information_from_frame_i(&z, &omega_i),
+            );
             let want = (d.transpose() * omega_i * d)[0];
             worst = worst.max((edge.chi2(&pi, &pj) - want).abs() / want);
         }
@@ -130,11 +136,16 @@ mod tests {
     fn zero_error_at_exact_measurement() {
         let pi = Se2::new(1.0, 2.0, 3.0);
         let pj = Se2::new(-4.0, 0.5, -2.5);
-        let edge = Edge::new(3, 4, pi.between(&pj), Matrix3::identity() * 2.0);
+        let edge = Edge::new(
+            NodeId(3),
+            NodeId(4),
+            pi.between(&pj),
+            Matrix3::identity() * 2.0,
+        );
         assert!(edge.error(&pi, &pj).norm() < 1e-14);
         assert_eq!(edge.kind, EdgeKind::Odometry);
         assert_eq!(
-            Edge::new(4, 3, Se2::identity(), Matrix3::identity()).kind,
+            Edge::new(NodeId(4), NodeId(3), Se2::identity(), Matrix3::identity()).kind,
             EdgeKind::Loop
         );
     }

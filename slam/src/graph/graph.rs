@@ -43,8 +43,8 @@ impl PoseGraph {
         self.edges
             .iter()
             .filter_map(|e| {
-                let pi = self.poses.get(e.from)?;
-                let pj = self.poses.get(e.to)?;
+                let pi = self.poses.get(e.from.index())?;
+                let pj = self.poses.get(e.to.index())?;
                 Some(e.chi2(pi, pj))
             })
             .sum()
@@ -81,7 +81,7 @@ impl PoseGraph {
         }
         let n = self.poses.len();
         for (k, e) in self.edges.iter().enumerate() {
-            if e.from >= n || e.to >= n {
+            if e.from.index() >= n || e.to.index() >= n {
                 return Err(GraphError::Invalid(format!(
                     "edge {k} ({} -> {}) references a pose outside 0..{n}",
                     e.from, e.to

@@ -21,6 +21,7 @@ use nalgebra::Matrix3;
 
 use super::edge::Edge;
 use super::graph::{check_information, PoseGraph};
+use super::node::NodeId;
 use super::GraphError;
 use crate::se2::Se2;
 
@@ -170,10 +171,14 @@ pub fn parse_graph(text: &str, format: Format) -> Result<ParsedGraph, GraphError
     let mut edges = Vec::with_capacity(pending.len());
     for p in &pending {
         let lookup = |id: u64| {
-            index.get(&id).copied().ok_or_else(|| GraphError::Parse {
-                line: p.line,
-                msg: format!("edge references unknown vertex {id}"),
-            })
+            index
+                .get(&id)
+                .copied()
+                .map(NodeId)
+                .ok_or_else(|| GraphError::Parse {
+                    line: p.line,
+                    msg: format!("edge references unknown vertex {id}"),
+                })
         };
         edges.push(Edge::new(lookup(p.from)?, lookup(p.to)?, p.z, p.info));
     }
@@ -224,8 +229,8 @@ fn write_with(graph: &PoseGraph, vertex: &str, edge: &str, order: &[(usize, usiz
         let _ = write!(
             s,
             "{edge} {} {} {} {} {}",
-            id(e.from),
-            id(e.to),
+            id(e.from.index()),
+            id(e.to.index()),
             z.x,
             z.y,
             z.theta

@@ -25,6 +25,7 @@ use nalgebra::Matrix3;
 
 use super::edge::{Edge, EdgeKind};
 use super::graph::PoseGraph;
+use super::node::NodeId;
 use super::solver::{Solver, SolverOptions};
 use super::GraphError;
 use crate::se2::Se2;
@@ -40,7 +41,7 @@ impl Solver {
         &mut self,
         graph: &PoseGraph,
         opts: &SolverOptions,
-        nodes: &[usize],
+        nodes: &[NodeId],
     ) -> Result<Vec<Matrix3<f64>>, GraphError> {
         self.check_topology(graph)?;
         graph.validate()?;
@@ -50,7 +51,7 @@ impl Solver {
                 nodes.len()
             )));
         }
-        if let Some(&k) = nodes.iter().find(|&&k| k >= graph.poses.len()) {
+        if let Some(&k) = nodes.iter().find(|k| k.index() >= graph.poses.len()) {
             return Err(GraphError::Invalid(format!(
                 "marginal covariances: pose {k} is not in the graph ({} poses)",
                 graph.poses.len()
@@ -61,8 +62,8 @@ impl Solver {
         let free: Vec<(usize, usize)> = nodes
             .iter()
             .enumerate()
-            .filter(|(_, &k)| k > 0)
-            .map(|(a, &k)| (a, k - 1))
+            .filter(|(_, k)| k.index() > 0)
+            .map(|(a, k)| (a, k.index() - 1))
             .collect();
         if free.is_empty() || self.symbolic.is_none() {
             return Ok(blocks);
@@ -136,12 +137,12 @@ impl Solver {
         &mut self,
         graph: &PoseGraph,
         opts: &SolverOptions,
-        i: usize,
-        j: usize,
+        i: NodeId,
+        j: NodeId,
     ) -> Result<Matrix3<f64>, GraphError> {
         let s = self.marginal_covariances(graph, opts, &[i, j])?;
         let (_, a, b) = Edge::new(i, j, Se2::identity(), Matrix3::identity())
-            .linearize(&graph.poses[i], &graph.poses[j]);
+            .linearize(&graph.poses[i.index()], &graph.poses[j.index()]);
         let cov = a * s[0] * a.transpose()
             + a * s[1] * b.transpose()
             + b * s[2] * a.transpose()

@@ -5,7 +5,7 @@ use rand_distr::{Distribution, Normal};
 
 use super::*;
 use crate::filter::mean_nees_bounds;
-use crate::graph::{dense_normal_equations, optimize, RobustKernel};
+use crate::graph::{dense_normal_equations, optimize, NodeId, RobustKernel};
 use crate::se2::wrap_angle;
 
 /// The measurement whose error (Eq 5.2, `e = R_zᵀ (t − t_z)` and `θ − θ_z`) at the true
@@ -43,8 +43,8 @@ fn square_graph(rng: &mut ChaCha8Rng, noisy: bool) -> (Vec<Se2>, PoseGraph) {
     for k in 1..truth.len() {
         let z = truth[k - 1].between(&truth[k]);
         edges.push(Edge::new(
-            k - 1,
-            k,
+            NodeId(k - 1),
+            NodeId(k),
             perturb(&z, &noise(&sd_odo)),
             info(&sd_odo),
         ));
@@ -52,8 +52,8 @@ fn square_graph(rng: &mut ChaCha8Rng, noisy: bool) -> (Vec<Se2>, PoseGraph) {
     for k in 8..truth.len() {
         let z = truth[k - 8].between(&truth[k]);
         edges.push(Edge::new(
-            k - 8,
-            k,
+            NodeId(k - 8),
+            NodeId(k),
             perturb(&z, &noise(&sd_loop)),
             info(&sd_loop),
         ));
@@ -78,7 +78,7 @@ fn blocks_equal_the_dense_inverse_of_the_normal_matrix() {
     let nodes = [3, 0, 11, 15];
     let mut solver = Solver::new(&g).unwrap();
     let s = solver
-        .marginal_covariances(&g, &SolverOptions::default(), &nodes)
+        .marginal_covariances(&g, &SolverOptions::default(), &nodes.map(NodeId))
         .unwrap();
     let mut worst: f64 = 0.0;
     for (a, &na) in nodes.iter().enumerate() {
@@ -105,14 +105,14 @@ fn chain_relative_covariance_equals_compounding() {
     let edges: Vec<Edge> = full
         .edges
         .iter()
-        .filter(|e| e.to == e.from + 1)
+        .filter(|e| e.to.index() == e.from.index() + 1)
         .cloned()
         .collect();
     let mut g = PoseGraph::new(full.poses.clone(), edges);
     optimize(&mut g, &SolverOptions::default()).unwrap();
     let mut solver = Solver::new(&g).unwrap();
     let got = solver
-        .relative_covariance(&g, &SolverOptions::default(), 2, 5)
+        .relative_covariance(&g, &SolverOptions::default(), NodeId(2), NodeId(5))
         .unwrap();
     let mut p = Se2::identity();
     let mut cov = Matrix3::zeros();
@@ -156,7 +156,7 @@ fn relative_covariance_is_consistent_by_nees() {
         optimize(&mut g, &SolverOptions::default()).unwrap();
         let mut solver = Solver::new(&g).unwrap();
         let cov = solver
-            .relative_covariance(&g, &SolverOptions::default(), 4, 13)
+            .relative_covariance(&g, &SolverOptions::default(), NodeId(4), NodeId(13))
             .unwrap();
         let z = g.poses[4].between(&g.poses[13]);
         let t = truth[4].between(&truth[13]);
@@ -178,18 +178,18 @@ fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
     let chain: Vec<Edge> = g
         .edges
         .iter()
-        .filter(|e| e.to == e.from + 1)
+        .filter(|e| e.to.index() == e.from.index() + 1)
         .cloned()
         .collect();
     let gc = PoseGraph::new(g.poses.clone(), chain.clone());
     let opts = SolverOptions::default();
     let c_chain = Solver::new(&gc)
         .unwrap()
-        .relative_covariance(&gc, &opts, 0, 15)
+        .relative_covariance(&gc, &opts, NodeId(0), NodeId(15))
         .unwrap();
     let c_loops = Solver::new(&g)
         .unwrap()
-        .relative_covariance(&g, &opts, 0, 15)
+        .relative_covariance(&g, &opts, NodeId(0), NodeId(15))
         .unwrap();
     assert!(
         c_loops.trace() < 0.2 * c_chain.trace(),
@@ -203,7 +203,12 @@ fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
     let mut wrong = chain;
     let z = g.poses[0].between(&g.poses[15]);
     let omega = Matrix3::from_diagonal(&Vector3::new(1e4, 1e4, 1e4));
-    let loop_edge = Edge::new(0, 15, perturb(&z, &Vector3::new(1.0, 0.0, 0.0)), omega);
+    let loop_edge = Edge::new(
+        NodeId(0),
+        NodeId(15),
+        perturb(&z, &Vector3::new(1.0, 0.0, 0.0)),
+        omega,
+    );
     let s = loop_edge.chi2(&g.poses[0], &g.poses[15]);
     assert!((s - 1e4).abs() < 1e-6, "{s}");
     wrong.push(loop_edge);
@@ -214,7 +219,7 @@ fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
     };
     let c_wrong = Solver::new(&gw)
         .unwrap()
-        .relative_covariance(&gw, &robust, 0, 15)
+        .relative_covariance(&gw, &robust, NodeId(0), NodeId(15))
         .unwrap();
     let want = (c_chain.try_inverse().unwrap() + omega / (1.0 + s))
         .try_inverse()
@@ -224,7 +229,7 @@ fn loops_shrink_the_relative_covariance_and_a_switched_off_loop_does_not() {
     // The same loop without a kernel counts in full.
     let c_full = Solver::new(&gw)
         .unwrap()
-        .relative_covariance(&gw, &opts, 0, 15)
+        .relative_covariance(&gw, &opts, NodeId(0), NodeId(15))
         .unwrap();
     let want_full = (c_chain.try_inverse().unwrap() + omega)
         .try_inverse()
@@ -240,14 +245,16 @@ fn bad_requests_are_errors() {
     let mut solver = Solver::new(&g).unwrap();
     let opts = SolverOptions::default();
     assert!(matches!(
-        solver.marginal_covariances(&g, &opts, &[1, 16]),
+        solver.marginal_covariances(&g, &opts, &[NodeId(1), NodeId(16)]),
         Err(GraphError::Invalid(_))
     ));
-    let many: Vec<usize> = (0..=MAX_MARGINAL_POSES).map(|k| k % 16).collect();
+    let many: Vec<NodeId> = (0..=MAX_MARGINAL_POSES).map(|k| NodeId(k % 16)).collect();
     assert!(matches!(
         solver.marginal_covariances(&g, &opts, &many),
         Err(GraphError::Invalid(_))
     ));
-    let zero = solver.marginal_covariances(&g, &opts, &[0]).unwrap();
+    let zero = solver
+        .marginal_covariances(&g, &opts, &[NodeId(0)])
+        .unwrap();
     assert_eq!(zero, vec![Matrix3::zeros()]);
 }

@@ -40,6 +40,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::checks::check_connected;
 use super::edge::EdgeKind;
 use super::graph::PoseGraph;
+use super::node::NodeId;
 use super::options::check_options;
 pub use super::options::{Method, SolveReport, SolverOptions};
 use super::robust::RobustKernel;
@@ -72,7 +73,7 @@ struct EdgeSlots {
 /// symbolic factorization and all work buffers are built once in [`Solver::new`].
 pub struct Solver {
     n_poses: usize,
-    pairs: Vec<(usize, usize)>,
+    pairs: Vec<(NodeId, NodeId)>,
     pub(super) dim: usize,
     pub(super) col_ptr: Vec<usize>,
     pub(super) row_idx: Vec<usize>,
@@ -104,7 +105,7 @@ impl Solver {
         // Off-diagonal block rows per column block (upper triangle: row < col).
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); nb];
         for e in &graph.edges {
-            if let (Some(a), Some(b)) = (free(e.from), free(e.to)) {
+            if let (Some(a), Some(b)) = (free(e.from.index()), free(e.to.index())) {
                 let (r, c) = (a.min(b), a.max(b));
                 cols[c].push(r);
             }
@@ -141,7 +142,7 @@ impl Solver {
             .edges
             .iter()
             .map(|e| {
-                let (bi, bj) = (free(e.from), free(e.to));
+                let (bi, bj) = (free(e.from.index()), free(e.to.index()));
                 let off = match (bi, bj) {
                     (Some(a), Some(b)) => {
                         let (r, c) = (a.min(b), a.max(b));
@@ -248,7 +249,7 @@ impl Solver {
                 .iter()
                 .zip(&robust_mask)
                 .filter(|(_, &m)| m)
-                .map(|(e, _)| e.chi2(&graph.poses[e.from], &graph.poses[e.to]))
+                .map(|(e, _)| e.chi2(&graph.poses[e.from.index()], &graph.poses[e.to.index()]))
                 .fold(0.0f64, f64::max);
             let k2 = match opts.robust {
                 RobustKernel::Huber(k) | RobustKernel::Cauchy(k) => k * k,
@@ -430,8 +431,8 @@ impl Solver {
         self.h.iter_mut().for_each(|v| *v = 0.0);
         self.b.iter_mut().for_each(|v| *v = 0.0);
         for ((edge, slot), &robust) in graph.edges.iter().zip(&self.slots).zip(mask) {
-            let pi = &graph.poses[edge.from];
-            let pj = &graph.poses[edge.to];
+            let pi = &graph.poses[edge.from.index()];
+            let pj = &graph.poses[edge.to.index()];
             let (e, a, bj) = edge.linearize(pi, pj);
             let omega_e = edge.information * e;
             let w = if robust {
@@ -533,7 +534,7 @@ fn cost(graph: &PoseGraph, poses: &[Se2], kernel: RobustKernel, mask: &[bool]) -
         .iter()
         .zip(mask)
         .map(|(e, &robust)| {
-            let s = e.chi2(&poses[e.from], &poses[e.to]);
+            let s = e.chi2(&poses[e.from.index()], &poses[e.to.index()]);
             if robust {
                 kernel.rho(s)
             } else {

@@ -15,11 +15,26 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vect
 
 use super::extrinsics::CameraMount;
 
+/// A keypoint of a keyframe: the index of its point and descriptor in the keyframe's
+/// features. A landmark is known by its keyframe and this id (a keyframe keeps at most one
+/// landmark per feature). Typed (like rapier's handles) so that it cannot be mixed up with a
+/// keyframe, a match index or a count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct FeatureId(pub usize);
+
+impl FeatureId {
+    /// The index into the keyframe's points and descriptors.
+    #[inline]
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
 /// A triangulated keyframe point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Landmark {
-    /// Index of the keypoint (and descriptor) in its keyframe.
-    pub feature: usize,
+    /// The keypoint (and descriptor) of its keyframe it was triangulated from.
+    pub feature: FeatureId,
     /// The point in that keyframe's optical frame, metres.
     pub p_c: Vector3<f64>,
     /// σ of its distance along the ray, metres (from the parallax, see [`depth_sigma`]).
@@ -120,14 +135,14 @@ pub fn pair_landmarks(
         if let Some((p_c, parallax)) = p {
             let q = c1_t_c2.inverse_transform_point(&p_c.into()).coords;
             forward.push(Landmark {
-                feature: a,
+                feature: FeatureId(a),
                 p_c,
                 sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
                 partner_offset: 1,
                 partner_obs: n.1[k],
             });
             backward.push(Landmark {
-                feature: b,
+                feature: FeatureId(b),
                 p_c: q,
                 sigma_depth_m: depth_sigma(q.norm(), parallax, sigma_angle),
                 partner_offset: -1,

@@ -234,7 +234,7 @@ pub(crate) mod tests {
             .iter()
             .map(|&(x, y)| MapPoint {
                 p_m: Vector3::new(x, y, 0.3),
-                keyframe: 0,
+                keyframe: slam::vo::loops::KeyframeId(0),
                 sigma_depth_m: 0.01,
             })
             .collect();

@@ -202,7 +202,7 @@ impl Default for LoopClosureConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::{optimize, Edge, PoseGraph, Se2};
+    use crate::graph::{optimize, Edge, NodeId, PoseGraph, Se2};
 
     #[test]
     fn the_identity_loop_information_is_the_identity_in_its_units() {
@@ -249,9 +249,9 @@ mod tests {
         let odo = Matrix3::from_diagonal(&Vector3::new(a, a, 1e6));
         let lp = Matrix3::from_diagonal(&Vector3::new(w, w, 1e6));
         let edges = vec![
-            Edge::new(0, 1, Se2::new(1.0, 0.0, 0.0), odo),
-            Edge::new(1, 2, Se2::new(1.0, 0.0, 0.0), odo),
-            Edge::new(0, 2, Se2::new(1.8, 0.0, 0.0), lp),
+            Edge::new(NodeId(0), NodeId(1), Se2::new(1.0, 0.0, 0.0), odo),
+            Edge::new(NodeId(1), NodeId(2), Se2::new(1.0, 0.0, 0.0), odo),
+            Edge::new(NodeId(0), NodeId(2), Se2::new(1.8, 0.0, 0.0), lp),
         ];
         let poses = vec![
             Se2::new(0.0, 0.0, 0.0),

@@ -9,7 +9,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::LoopCloser;
+use super::{KeyframeId, LoopCloser};
 use crate::vo::extrinsics::CameraMount;
 use crate::vo::landmarks::body_isometry;
 
@@ -19,7 +19,7 @@ pub struct MapPoint {
     /// Position in the map frame, metres.
     pub p_m: Vector3<f64>,
     /// The keyframe that holds it.
-    pub keyframe: usize,
+    pub keyframe: KeyframeId,
     /// σ of its distance along the keyframe's ray, metres.
     pub sigma_depth_m: f64,
 }
@@ -33,7 +33,7 @@ impl LoopCloser {
             let m_t_c = body_isometry(node) * b_t_c;
             out.extend(lms.iter().map(|l| MapPoint {
                 p_m: (m_t_c * Point3::from(l.p_c)).coords,
-                keyframe: k,
+                keyframe: KeyframeId(k),
                 sigma_depth_m: l.sigma_depth_m,
             }));
         }

@@ -32,9 +32,11 @@
 //! dead-reckoning covariance of Eq 5.6 ([`StepCovariance::DeadReckoning`]) and solves without a
 //! kernel (`cauchy_width: 0`).
 
+/// Window refinement of a loop's motion and covariance (§5.6; the thesis uses the identity).
 pub mod ba;
 mod config;
 mod map;
+/// Metric loop verification by planar PnP on keyframe landmarks (§5.4, §5.6).
 pub mod pnp;
 mod reloc;
 mod verify;
@@ -51,7 +53,7 @@ use super::extrinsics::CameraMount;
 use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
 use crate::camera::Calibration;
-use crate::graph::{optimize, Edge, EdgeKind, PoseGraph, Solver};
+use crate::graph::{optimize, Edge, EdgeKind, NodeId, PoseGraph, Solver};
 use crate::place::{LoopConfig, LoopDetector, Vocabulary};
 use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
 
@@ -66,6 +68,11 @@ impl KeyframeId {
     /// The node's index into [`LoopCloser::nodes`] (and the graph's poses).
     pub fn index(self) -> usize {
         self.0
+    }
+
+    /// The keyframe's node in the pose graph (the same index).
+    pub fn node(self) -> NodeId {
+        NodeId(self.0)
     }
 }
 
@@ -137,7 +144,7 @@ pub struct LoopCloser {
     /// Lost: the inflation of the next odometry edge, not yet applied.
     pending_lost: Option<Matrix3<f64>>,
     /// Lost since this node: candidates older than it relocalize.
-    lost_since: Option<usize>,
+    lost_since: Option<KeyframeId>,
     /// Verified relocalizations awaiting a consistent second one.
     hypotheses: Vec<reloc::Hypothesis>,
     /// Bounds and confirmation of relocalization loops.
@@ -222,15 +229,17 @@ impl LoopCloser {
     /// compounded ([`Self::chain_covariance`]), or, once a loop is closed and with
     /// `GateCovariance::Graph`, the solved graph's marginal ([`Solver::relative_covariance`]),
     /// which the loops already closed make smaller.
-    fn predicted_covariance(&self, i: usize, j: usize) -> Matrix3<f64> {
+    fn predicted_covariance(&self, i: KeyframeId, j: KeyframeId) -> Matrix3<f64> {
         if self.loops.is_empty() || self.cfg.gate_covariance == GateCovariance::Chain {
-            return self.chain_covariance(KeyframeId(i), KeyframeId(j));
+            return self.chain_covariance(i, j);
         }
         let poses: Vec<Se2> = self.nodes.iter().map(se2).collect();
         let g = PoseGraph::new(poses, self.edges.clone());
         Solver::new(&g)
-            .and_then(|mut s| s.relative_covariance(&g, &self.cfg.solver_options(), i, j))
-            .unwrap_or_else(|_| self.chain_covariance(KeyframeId(i), KeyframeId(j)))
+            .and_then(|mut s| {
+                s.relative_covariance(&g, &self.cfg.solver_options(), i.node(), j.node())
+            })
+            .unwrap_or_else(|_| self.chain_covariance(i, j))
     }
 
     /// Covariance of the odometry-chain motion from node i to node q (either order): for q < i,
@@ -257,7 +266,7 @@ impl LoopCloser {
         frontend: &FrontendConfig,
         mount: &CameraMount,
     ) -> Option<LoopEvent> {
-        let id = self.nodes.len();
+        let id = KeyframeId(self.nodes.len());
         let gap = self.pending_lost.take();
         if gap.is_some() {
             self.lost_since = Some(id);
@@ -274,8 +283,8 @@ impl LoopCloser {
                 .filter(|m| m.iter().all(|v| v.is_finite()))
                 .unwrap_or_else(|| Matrix3::identity() * 1e6);
             self.edges.push(Edge::new(
-                id - 1,
-                id,
+                NodeId(id.index() - 1),
+                id.node(),
                 se2(&z),
                 Edge::information_from_frame_i(&se2(&z), &info),
             ));
@@ -285,17 +294,18 @@ impl LoopCloser {
         self.frames.push(frame);
         let candidates = self
             .detector
-            .process(id, &features.descriptors)
+            .process(id.index(), &features.descriptors)
             .unwrap_or_default();
         self.features.push(features);
         self.landmarks.push(Vec::new());
         self.retriangulate(id, cal, frontend, mount);
         for c in candidates {
+            // The detector numbers its images as the keyframes are numbered.
+            let m = KeyframeId(c.match_id);
             // Lost: a keyframe mapped before the loss relocalizes without the consistency gate.
-            let reloc = self.lost_since.is_some_and(|ls| c.match_id < ls);
+            let reloc = self.lost_since.is_some_and(|ls| m < ls);
             let bounds = reloc.then_some(self.reloc_limits);
-            let Some((z, cov_z, inliers, d2)) =
-                self.verify(c.match_id, id, cal, frontend, mount, bounds)
+            let Some((z, cov_z, inliers, d2)) = self.verify(m, id, cal, frontend, mount, bounds)
             else {
                 continue;
             };
@@ -303,18 +313,18 @@ impl LoopCloser {
                 continue;
             };
             let mut e = Edge::new(
-                c.match_id,
-                id,
+                m.node(),
+                id.node(),
                 se2(&z),
                 Edge::information_from_frame_i(&se2(&z), &info),
             );
             e.kind = EdgeKind::Loop;
             if reloc {
                 // A relocalization needs a second, consistent one at another keyframe.
-                let Some(h) = self.confirm(c.match_id, id, &z, &cov_z) else {
+                let Some(h) = self.confirm(m, id, &z, &cov_z) else {
                     continue;
                 };
-                self.reanchor(c.match_id, id, &z, &cov_z);
+                self.reanchor(m, id, &z, &cov_z);
                 if let Some(first) = self.loop_edge(h.match_id, h.node, &h.z, &h.cov) {
                     self.edges.push(first);
                 }
@@ -322,10 +332,10 @@ impl LoopCloser {
             self.edges.push(e);
             let chi2 = self.solve();
             let ev = LoopEvent {
-                query_kf: KeyframeId(id),
-                match_kf: KeyframeId(c.match_id),
+                query_kf: id,
+                match_kf: m,
                 query_frame: frame,
-                match_frame: self.frames[c.match_id],
+                match_frame: self.frames[m.index()],
                 motion: z,
                 score: c.score,
                 inliers,

@@ -21,7 +21,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{se2, LoopCloser};
+use super::{se2, KeyframeId, LoopCloser};
 use crate::graph::{Edge, EdgeKind};
 use crate::se2::{between, compose, invert_with_jacobian, wrap_angle};
 
@@ -48,9 +48,9 @@ impl Default for RelocLimits {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Hypothesis {
     /// The lost keyframe.
-    pub node: usize,
+    pub node: KeyframeId,
     /// The mapped keyframe it matched.
-    pub match_id: usize,
+    pub match_id: KeyframeId,
     /// The loop measurement and its covariance (frame of `match_id`).
     pub z: Vector3<f64>,
     pub cov: Matrix3<f64>,
@@ -93,13 +93,18 @@ impl LoopCloser {
     /// A loop edge from node `i` to node `j` measuring `z` with covariance `cov`.
     pub(super) fn loop_edge(
         &self,
-        i: usize,
-        j: usize,
+        i: KeyframeId,
+        j: KeyframeId,
         z: &Vector3<f64>,
         cov: &Matrix3<f64>,
     ) -> Option<Edge> {
         let info = self.cfg.information.information(cov)?;
-        let mut e = Edge::new(i, j, se2(z), Edge::information_from_frame_i(&se2(z), &info));
+        let mut e = Edge::new(
+            i.node(),
+            j.node(),
+            se2(z),
+            Edge::information_from_frame_i(&se2(z), &info),
+        );
         e.kind = EdgeKind::Loop;
         Some(e)
     }
@@ -108,24 +113,25 @@ impl LoopCloser {
     /// otherwise it is kept as a hypothesis itself and `None` is returned.
     pub(super) fn confirm(
         &mut self,
-        i: usize,
-        j: usize,
+        i: KeyframeId,
+        j: KeyframeId,
         z: &Vector3<f64>,
         cov: &Matrix3<f64>,
     ) -> Option<Hypothesis> {
-        let pose = compose(&self.nodes[i], z);
+        let node = |k: KeyframeId| &self.nodes[k.index()];
+        let pose = compose(node(i), z);
         let found = self.hypotheses.iter().rev().copied().find(|h| {
             if h.node >= j {
                 return false;
             }
-            let pred = compose(&h.pose, &between(&self.nodes[h.node], &self.nodes[j]));
+            let pred = compose(&h.pose, &between(node(h.node), node(j)));
             let mut e = between(&pred, &pose);
             e.z = wrap_angle(e.z);
-            let s = rotate(cov, self.nodes[i].z - pred.z)
-                + rotate(&h.cov, self.nodes[h.match_id].z - pred.z)
+            let s = rotate(cov, node(i).z - pred.z)
+                + rotate(&h.cov, node(h.match_id).z - pred.z)
                 + rotate(
-                    &self.chain_covariance(super::KeyframeId(h.node), super::KeyframeId(j)),
-                    self.nodes[h.node].z - self.nodes[j].z,
+                    &self.chain_covariance(h.node, j),
+                    node(h.node).z - node(j).z,
                 );
             s.try_inverse()
                 .map(|si| (e.transpose() * si * e)[0])
@@ -151,21 +157,27 @@ impl LoopCloser {
     /// later loops compounds) takes the relocalization's covariance `cov` plus the chain's from
     /// the gap to j: the gap is known now, and `Q_lost` there would let any later loop across
     /// it through the gate.
-    pub(super) fn reanchor(&mut self, i: usize, j: usize, z: &Vector3<f64>, cov: &Matrix3<f64>) {
+    pub(super) fn reanchor(
+        &mut self,
+        i: KeyframeId,
+        j: KeyframeId,
+        z: &Vector3<f64>,
+        cov: &Matrix3<f64>,
+    ) {
         self.hypotheses.clear();
         let Some(from) = self.lost_since.take() else {
             return;
         };
-        if from > 0 && from <= j {
-            let after = self.chain_covariance(super::KeyframeId(from), super::KeyframeId(j));
-            if let Some(step) = self.steps.get_mut(from - 1) {
+        if from.index() > 0 && from <= j {
+            let after = self.chain_covariance(from, j);
+            if let Some(step) = self.steps.get_mut(from.index() - 1) {
                 step.1 = cov + after;
             }
         }
-        let target = compose(&self.nodes[i], z);
-        let (inv, _) = invert_with_jacobian(&self.nodes[j]);
+        let target = compose(&self.nodes[i.index()], z);
+        let (inv, _) = invert_with_jacobian(&self.nodes[j.index()]);
         let corr = compose(&target, &inv);
-        for k in from..=j.min(self.nodes.len() - 1) {
+        for k in from.index()..=j.index().min(self.nodes.len() - 1) {
             self.nodes[k] = compose(&corr, &self.nodes[k]);
         }
     }

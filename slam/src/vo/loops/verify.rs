@@ -11,7 +11,7 @@ use crate::features::matching::match_descriptors;
 use crate::se2::{between, wrap_angle};
 use crate::vo::extrinsics::CameraMount;
 use crate::vo::frontend::{relative_motion, FrontendConfig};
-use crate::vo::landmarks::{depth_sigma, triangulate_pairs, Landmark};
+use crate::vo::landmarks::{depth_sigma, triangulate_pairs, FeatureId, Landmark};
 
 impl LoopCloser {
     /// Re-triangulates the landmarks of keyframe `id − landmark_span` against keyframe `id`
@@ -19,16 +19,16 @@ impl LoopCloser {
     /// check in both views filters the matches.
     pub(super) fn retriangulate(
         &mut self,
-        id: usize,
+        id: KeyframeId,
         cal: &Calibration,
         frontend: &FrontendConfig,
         mount: &CameraMount,
     ) {
         let span = self.cfg.landmark_span;
-        if span == 0 || id < span {
+        if span == 0 || id.index() < span {
             return;
         }
-        let i = id - span;
+        let (i, id) = (id.index() - span, id.index());
         let u = between(&self.nodes[i], &self.nodes[id]);
         if u.xy().norm() < self.cfg.min_landmark_baseline_m {
             return;
@@ -58,7 +58,7 @@ impl LoopCloser {
             .zip(&n2)
             .filter_map(|((m, p), o)| {
                 p.map(|(p_c, parallax)| Landmark {
-                    feature: m.query,
+                    feature: FeatureId(m.query),
                     p_c,
                     sigma_depth_m: depth_sigma(p_c.norm(), parallax, sigma_angle),
                     partner_offset: span as isize,
@@ -78,8 +78,8 @@ impl LoopCloser {
     /// revisit bounds are the tighter of the two; every other gate holds.
     pub(super) fn verify(
         &mut self,
-        i: usize,
-        j: usize,
+        i: KeyframeId,
+        j: KeyframeId,
         cal: &Calibration,
         frontend: &FrontendConfig,
         mount: &CameraMount,
@@ -93,7 +93,7 @@ impl LoopCloser {
             ),
             None => (cfg.max_distance_m, cfg.max_angle_deg),
         };
-        let (old, cur) = (&self.features[i], &self.features[j]);
+        let (old, cur) = (&self.features[i.index()], &self.features[j.index()]);
         let two_view = relative_motion(old, cur, cal, frontend)
             .ok()
             .filter(|m| m.inliers >= cfg.min_inliers);
@@ -106,8 +106,11 @@ impl LoopCloser {
         let r_b = r_bc * m.r.transpose() * r_bc.transpose();
         let theta0 = r_b[(1, 0)].atan2(r_b[(0, 0)]);
         // 2D–3D matches: keyframe i's landmarks against keyframe j's keypoints.
-        let lms = &self.landmarks[i];
-        let descs: Vec<_> = lms.iter().map(|l| old.descriptors[l.feature]).collect();
+        let lms = &self.landmarks[i.index()];
+        let descs: Vec<_> = lms
+            .iter()
+            .map(|l| old.descriptors[l.feature.index()])
+            .collect();
         let matches = match_descriptors(&descs, &cur.descriptors, &frontend.matching);
         let pts: Vec<PnpPoint> = matches
             .iter()
@@ -129,14 +132,15 @@ impl LoopCloser {
         // Window refinement of the loop motion, the partner keyframes' motions and the inlier
         // landmarks' distances (see `ba`: removes the bias of PnP on landmarks
         // triangulated with the odometry's relative pose).
-        let mut partner_ids: Vec<usize> = Vec::new();
+        let mut partner_ids: Vec<KeyframeId> = Vec::new();
         let mut window: Vec<WindowPoint> = Vec::new();
         for &k in &p.inlier_set {
             let l = &lms[matches[k].query];
-            let Some(node) = i.checked_add_signed(l.partner_offset) else {
+            let Some(node) = i.index().checked_add_signed(l.partner_offset) else {
                 continue;
             };
-            if node >= self.nodes.len() || node == i {
+            let node = KeyframeId(node);
+            if node.index() >= self.nodes.len() || node == i {
                 continue;
             }
             let slot = match partner_ids.iter().position(|&q| q == node) {
@@ -157,8 +161,8 @@ impl LoopCloser {
         let priors: Vec<PartnerPrior> = partner_ids
             .iter()
             .map(|&q| PartnerPrior {
-                motion: between(&self.nodes[i], &self.nodes[q]),
-                cov: self.relative_covariance(KeyframeId(i), KeyframeId(q)),
+                motion: between(&self.nodes[i.index()], &self.nodes[q.index()]),
+                cov: self.relative_covariance(i, q),
             })
             .collect();
         let fit = refine_window(mount, &p.motion, &priors, &window, sigma)
@@ -181,7 +185,7 @@ impl LoopCloser {
             self.rejections.not_revisit += 1;
             return None;
         }
-        let pred = between(&self.nodes[i], &self.nodes[j]);
+        let pred = between(&self.nodes[i.index()], &self.nodes[j.index()]);
         let mut e = z - pred;
         e.z = wrap_angle(e.z);
         let s_tot = self.predicted_covariance(i, j) + cov_z;
