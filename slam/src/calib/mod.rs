@@ -6,10 +6,15 @@
 //! corner (i, j) is observation index j·cols + i. Pixel coordinates are those of the (distorted)
 //! image, origin at the centre of the top-left pixel.
 
+/// Checkerboard corner detection: Harris, not FAST (§5.3).
 pub mod detect;
+/// Ordering corner candidates into the board's grid of inner corners (§5.3).
 pub mod grid;
+/// Board-to-image homography by the normalized DLT (§4.2, Eq 4.29–4.34).
 pub mod homography;
+/// Levenberg–Marquardt refinement of every calibration parameter on the reprojection error (§4.2).
 pub mod refine;
+/// Zhang's closed-form calibration from planar views (§4.2, Eq 4.28–4.57).
 pub mod zhang;
 
 use nalgebra::Vector2;

@@ -10,13 +10,21 @@
 //!   [`brief`] — BRIEF / steered BRIEF (Eq 4.18–4.19, 4.23–4.24).
 //! * [`matching`] — exact cross-checked Hamming matcher.
 
+/// Separable smoothing, BRIEF's pre-filter (§4.1.3).
 pub mod blur;
+/// BRIEF and steered BRIEF descriptors (§4.1.3–4.1.4, Eq 4.18–4.19, 4.23–4.24).
 pub mod brief;
+/// FAST-9 corners with OpenCV's semantics (§4.1.2).
 pub mod fast;
+/// Harris and Shi–Tomasi corner responses (§4.1.1, Eq 4.9–4.17).
 pub mod harris;
+/// Brute-force Hamming matching of binary descriptors (§4.1.3).
 pub mod matching;
+/// Keypoint orientation by the intensity centroid (§4.1.4, Eq 4.20–4.22).
 pub mod orientation;
+/// Spreading FAST corners over the image, ranked by Harris (§4.1.1–4.1.2).
 pub mod spread;
+/// Sub-pixel corner refinement as OpenCV's `cornerSubPix`, for checkerboard corners (§5.3).
 pub mod subpixel;
 
 pub use blur::{smooth, Smoothing};

@@ -7,10 +7,15 @@
 //! The encoder + visual-motion fusion filter (clone-augmented EKF) is
 //! [`crate::vo::fusion::HeadingFusion`].
 
+/// χ² quantiles and NEES bands, the consistency tests of the filters (§3.1–3.2).
 pub mod chi2;
+/// Extended Kalman filter (§3.2, Eq 3.21–3.27).
 pub mod ekf;
+/// Linear Kalman filter (§3.1, Eq 3.14–3.20).
 pub mod kf;
+/// Central finite-difference Jacobians, the one helper of every Jacobian test (not in the thesis).
 pub mod numdiff;
+/// The Kalman measurement update shared by the KF and the EKF (Eq 3.16–3.20, 3.23–3.27).
 pub mod update;
 
 pub use chi2::{chi2_cdf, chi2_quantile, chi2_quantile_wilson_hilferty, mean_nees_bounds};

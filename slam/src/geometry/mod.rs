@@ -20,19 +20,32 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod eigenvalues;
+/// The RANSAC problem shared by the epipolar estimators, F and E (§3.4, Eq 4.91).
 pub mod epipolar;
+/// The essential matrix E = KᵀFK and its decomposition into R, t (§4.3.2, Eq 4.92–4.103).
 pub mod essential;
+/// The calibrated 5-point solver (Nistér 2004) and its RANSAC (§3.4, Eq 4.89–4.91).
 pub mod five_point;
+/// The fundamental matrix by the normalized 8-point algorithm, and RANSAC (§3.4, Eq 4.81–4.91).
 pub mod fundamental;
+/// F-or-H model selection by GRIC and pure-rotation detection (Torr et al., the thesis's ref. 52).
 pub mod gric;
+/// The plane-induced homography and its decomposition (§4.2, Eq 4.29–4.34).
 pub mod homography;
+/// Levenberg–Marquardt refinement of a homography on the transfer error (beyond the thesis).
 pub mod homography_refine;
 mod linalg;
+/// Hartley normalization of point sets (Eq 4.29–4.34, 4.91).
 pub mod normalize;
+/// The generic RANSAC driver with MSAC scoring and adaptive stopping (§3.4).
 pub mod ransac;
+/// Levenberg–Marquardt refinement of a relative pose on the Sampson distances (beyond the thesis).
 pub mod refine;
+/// The epipolar constraint and the Sampson distance (Eq 4.90).
 pub mod sampson;
+/// Two-view triangulation (§4.3, Eq 4.104–4.107).
 pub mod triangulate;
+/// The two-view pipeline the visual odometry calls (§5.5, Eq 5.1).
 pub mod two_view;
 
 pub use essential::{

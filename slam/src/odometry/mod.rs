@@ -8,10 +8,15 @@
 //! Frames: world x forward, y left, z up; the robot body frame has x forward, y left, and the
 //! heading θ is measured counter-clockwise from world x. Poses are SE(2) ([`crate::se2::Se2`], metres and radians).
 
+/// Ackermann (car-like) odometry (§2.2, Eq 2.2, 2.26, 5.4–5.6).
 pub mod ackermann;
+/// Encoder dead reckoning with covariance propagation (§2.1, §5.6, Eq 2.30, 5.4–5.6).
 pub mod dead_reckoning;
+/// Covariance ellipses of the position (Eq 5.7).
 pub mod ellipse;
+/// Encoder readings and robot geometry (§5.6).
 pub mod encoder;
+/// The exact differential-drive arc update and its Jacobians (Eq 2.2, 2.23–2.30, 5.4–5.6).
 pub mod model;
 
 pub use ackermann::{AckermannModel, AckermannReading};

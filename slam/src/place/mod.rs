@@ -7,11 +7,17 @@
 //! proportional to the postings of the words in common; [`loop_detect`] turns the query results
 //! into loop-closure candidates for geometric verification.
 
+/// Bag-of-words vectors and the similarity of Eq 3.47 (§3.5.1).
 pub mod bow;
+/// The inverted-index image database (§3.5.1).
 pub mod database;
+/// The error type of place recognition (§3.5).
 pub mod error;
+/// k-medoids clustering of binary descriptors (§3.5.2).
 pub mod kmedoids;
+/// Loop-closure candidates from bag-of-words similarity (§3.5).
 pub mod loop_detect;
+/// The vocabulary tree, built by recursive k-medoids (§5.4).
 pub mod vocabulary;
 
 pub use bow::{BowVector, Weighting};

@@ -18,17 +18,27 @@
 //! (Eq 4.117–4.119, incremental box sums, diamond search of Zhu and Ma; the per-pixel checks and
 //! the sub-pixel step in `checks`), [`depth`] (Z = f b / d, point clouds).
 
+/// Block matching on rectified rows (§4.3.3, Eq 4.117–4.119).
 pub mod block_match;
 mod candidate;
 pub(crate) mod checks;
+/// Block-matching costs SAD, MAD, MSE (Eq 4.117–4.119).
 pub mod cost;
+/// Disparity to depth and point cloud (§4.3.1, Eq 4.71).
 pub mod depth;
+/// Diamond search of Zhu and Ma for block matching (§4.3.3, Figure 18).
 pub mod diamond;
+/// What block matching is asked and what it answers (§4.3.3).
 pub mod disparity;
+/// Rectification of a rig from an essential matrix (§4.3.2, Eq 4.92–4.103).
 pub mod essential;
+/// Exhaustive block matching with incremental box sums (§4.3.3, Eq 4.117–4.119).
 pub mod exhaustive;
+/// Rectification of a calibrated rig (§4.3.3, Eq 4.108–4.116).
 pub mod rectify;
+/// Rectification look-up tables and bilinear resampling (§4.3.3).
 pub mod remap;
+/// Depth by stereo triangulation (§4.3.1, Eq 4.64–4.71).
 pub mod triangulate;
 
 pub use block_match::match_blocks;
