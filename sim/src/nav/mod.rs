@@ -9,10 +9,16 @@
 //! true pose of that instant, so the goal error is the truth against the goal.
 //! Frames: world x forward, y left, z up; metres, radians.
 
+/// The `Navigate` step's executor.
 pub mod follow;
+/// The known map a navigating robot plans on.
 pub mod map;
+/// Shortest paths on the inflated grid.
 pub mod planner;
+/// The robot's nominal geometry and the heading feedback of straight legs, shared by the
+/// `Waypoints` and `Navigate` steps.
 pub mod steer;
+/// The ground-truth side of navigation.
 pub mod track;
 
 use serde::{Deserialize, Serialize};

@@ -30,6 +30,7 @@
 mod batch;
 #[cfg(test)]
 mod golden;
+/// Fast, portable, counter-based Gaussian pixel noise.
 pub mod noise;
 #[cfg(target_arch = "x86_64")]
 mod pixels;
@@ -37,6 +38,7 @@ mod rays;
 mod row;
 #[cfg(target_arch = "x86_64")]
 mod simd;
+/// Tracing one viewing ray through the prepared scene.
 pub mod trace;
 mod walls;
 

@@ -4,9 +4,13 @@
 //! semantics ([`validate`]); every failure is a one-line [`ScenarioError`] naming the file,
 //! the position (parse errors: `file:line:col`) or the field path, and the problem.
 
+/// Bounds on what a scenario may ask for, checked up front by `validate`.
 pub mod limits;
+/// Reading a scenario file.
 pub mod load;
+/// The serializable scenario.
 pub mod spec;
+/// Semantic checks after parsing.
 pub mod validate;
 
 pub use limits::{Limits, DEFAULT_MAX_SIM_SECONDS, MAX_BLACKOUT_S};

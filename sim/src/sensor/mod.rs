@@ -33,10 +33,15 @@
 //! byte-identical for any thread count; the JPEG codecs are built without their SIMD paths, so
 //! the bytes are the same on every CPU.
 
+/// Defocus of a fixed-focus lens.
 pub mod defocus;
+/// Exposure time, analog gain and auto exposure (AE) with a first-order lag.
 pub mod exposure;
+/// The MJPEG round trip.
 pub mod jpeg;
+/// Photon shot noise (Poisson) and read noise (Gaussian), in electrons.
 pub mod photon;
+/// Vignetting.
 pub mod vignetting;
 
 use std::borrow::Cow;

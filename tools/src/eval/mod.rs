@@ -17,6 +17,7 @@
 //! both start at the identity) every number is `twin run`'s; `se2` gives its
 //! `ate_rmse_se2_aligned_m` as `ate_rmse_m`.
 
+/// Reading the trajectories `twin eval` compares.
 pub mod load;
 
 use anyhow::{bail, Result};

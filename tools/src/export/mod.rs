@@ -8,10 +8,15 @@
 //! Conventions: world x forward, y left, z up (metres); camera optical frame x right, y down,
 //! z forward; timestamps in seconds (TUM, KITTI) or integer nanoseconds (EuRoC).
 
+/// EuRoC / ASL layout.
 pub mod euroc;
+/// KITTI odometry layout.
 pub mod kitti;
+/// The SLAM's map as files.
 pub mod map;
+/// MCAP output through the `mcap` crate (uncompressed chunks, with the summary and indexes).
 pub mod mcap;
+/// TUM RGB-D layout.
 pub mod tum;
 
 use std::fs;

@@ -10,12 +10,19 @@
 //! Frames: world x forward, y left, z up. Poses are body-to-world (`w_T_b`): position of the body
 //! origin and orientation quaternion `(qx, qy, qz, qw)` (Hamilton, as in the TUM format).
 
+/// Least-squares alignment of an estimated trajectory to ground truth on associated positions.
 pub mod align;
+/// Association of estimated poses with ground-truth poses by timestamp.
 pub mod associate;
+/// Absolute trajectory error (ATE).
 pub mod ate;
+/// Corner RMSE (thesis Eq 5.3) and drift per metre travelled.
 pub mod corner;
+/// The SLAM's map against the true world (thesis §1.1, Fig 36).
 pub mod map;
+/// Ground truth for loop closure.
 pub mod revisit;
+/// Relative pose error (RPE) over a fixed frame delta (Sturm et al., TUM RGB-D benchmark).
 pub mod rpe;
 
 pub use align::{align_points, AlignmentTransform};

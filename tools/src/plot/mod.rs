@@ -5,8 +5,11 @@
 //! in explicit pixel rectangles ([`Rect`], [`Panel`]) before anything is drawn, so that the
 //! layout (a legend never covering the data) can be tested without reading pixels.
 
+/// What a reader sees instead of field names.
 pub mod labels;
+/// `map.png`: the SLAM's map seen from above against the true walls (thesis Fig 36).
 pub mod map;
+/// `trajectory.png` of `twin run --out`: the top-down view beside the error curves (Figs 33–37).
 pub mod topdown;
 
 pub use labels::number;

@@ -1,9 +1,15 @@
 //! The scenario runner: drives the simulation and an estimator frame by frame (online), records
 //! ground truth and estimates, and computes the metrics of `twin run`.
 
+/// The one small trait through which the runner drives any estimator, so a user can put their own
+/// SLAM under test.
 pub mod estimator;
+/// The numbers of navigation.
 pub mod nav_report;
+/// The numbers of relocalization, for runs with `Kidnap` or `Blackout` steps (ground truth decides;
+/// the SLAM is never told).
 pub mod reloc_report;
+/// The numbers of a run.
 pub mod report;
 
 use std::time::Instant;

@@ -7,10 +7,15 @@
 //! `ros2msg` schemas, [`cdr`]). Times: `log_time` = `publish_time` = the sample time in integer
 //! nanoseconds from the start of the run; message stamps are the same time.
 
+/// A small CDR encoder for ROS 2 messages.
 pub mod cdr;
+/// `twin export --format mcap`.
 pub mod dataset;
+/// The `foxglove` MCAP profile.
 pub mod foxglove;
+/// The `ros2` MCAP profile.
 pub mod ros2;
+/// `run.mcap` of `twin run --out`.
 pub mod run;
 
 use std::collections::BTreeMap;
