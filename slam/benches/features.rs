@@ -70,6 +70,30 @@ struct Data {
     extractor: BriefExtractor,
     d1: Vec<Descriptor>,
     d2: Vec<Descriptor>,
+    /// Positions of the described keypoints of frame 1 and frame 2, pixels.
+    p1: Vec<nalgebra::Vector2<f64>>,
+    p2: Vec<nalgebra::Vector2<f64>>,
+}
+
+/// Frame 2 is the scene shifted by (2, 1) px, so a keypoint at p appears at p − (2, 1): its
+/// epipolar line is the line through p along (2, 1), F = [e]ₓ with e = (2, 1, 0).
+const SHIFT: (f64, f64) = (2.0, 1.0);
+
+fn shift_fundamental() -> nalgebra::Matrix3<f64> {
+    nalgebra::Vector3::new(SHIFT.0, SHIFT.1, 0.0).cross_matrix()
+}
+
+/// Band of the guided-matching bench, pixels.
+const BAND_PX: f64 = 2.0;
+
+/// Matches whose train lies within 1.5 px of where the query's scene point went.
+fn true_matches(d: &Data, m: &[Match]) -> usize {
+    m.iter()
+        .filter(|m| {
+            let want = d.p1[m.query] - nalgebra::Vector2::new(SHIFT.0, SHIFT.1);
+            (d.p2[m.train] - want).norm() < 1.5
+        })
+        .count()
 }
 
 fn data() -> &'static Data {
@@ -81,9 +105,12 @@ fn data() -> &'static Data {
         let extractor = BriefExtractor::new(BriefConfig::default()).expect("brief");
         compute_orientations(&img, &mut kps, 15);
         let smoothed = smooth(&img, &extractor.config().smoothing);
-        let d1 = extractor.describe(&img, &kps).expect("d1").descriptors;
+        let e1 = extractor.describe(&img, &kps).expect("d1");
         let k2 = detect_fast(&img2, 10, true).expect("fast2");
-        let d2 = extractor.describe(&img2, &k2).expect("d2").descriptors;
+        let e2 = extractor.describe(&img2, &k2).expect("d2");
+        let at = |k: &[Keypoint]| k.iter().map(|k| nalgebra::Vector2::new(k.x, k.y)).collect();
+        let (p1, p2) = (at(&e1.keypoints), at(&e2.keypoints));
+        let (d1, d2) = (e1.descriptors, e2.descriptors);
         Data {
             img,
             img2,
@@ -92,6 +119,8 @@ fn data() -> &'static Data {
             extractor,
             d1,
             d2,
+            p1,
+            p2,
         }
     })
 }
@@ -109,6 +138,23 @@ fn main() {
         m.len(),
         MatchBackend::Avx512.available(),
         MatchBackend::Avx2.available()
+    );
+    let g = match_guided(
+        &d.p1,
+        &d.d1,
+        &d.p2,
+        &d.d2,
+        &shift_fundamental(),
+        BAND_PX,
+        &MatchConfig::default(),
+    )
+    .expect("guided");
+    eprintln!(
+        "cross-checked matches: brute force {} ({} true within 1.5 px), guided in a {BAND_PX} px band {} ({} true)",
+        m.len(),
+        true_matches(d, &m),
+        g.len(),
+        true_matches(d, &g)
     );
     cpu_report(d);
     divan::main();
@@ -200,6 +246,10 @@ fn cpu_report(d: &Data) {
             });
         }
     }
+    let f = shift_fundamental();
+    cpu_time("match_guided band 2 px", 15, || {
+        black_box(match_guided(&d.p1, &d.d1, &d.p2, &d.d2, &f, BAND_PX, &cfg).ok());
+    });
 }
 
 #[divan::bench(sample_count = 30)]
@@ -251,6 +301,15 @@ fn brief256_steered_full(b: Bencher) {
         d.extractor
             .describe(black_box(&d.img), &d.kps)
             .map(|o| o.kept.len())
+    });
+}
+
+#[divan::bench(sample_count = 30)]
+fn match_guided_band_2px(b: Bencher) {
+    let d = data();
+    let (f, cfg) = (shift_fundamental(), MatchConfig::default());
+    b.bench(|| {
+        match_guided(black_box(&d.p1), &d.d1, &d.p2, &d.d2, &f, BAND_PX, &cfg).map(|m| m.len())
     });
 }
 

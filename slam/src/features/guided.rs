@@ -9,9 +9,10 @@
 //! The candidate pairs are exactly those (i, j). Over them the matcher computes what
 //! [`super::matching`] computes over all pairs — per query the best and second-best Hamming
 //! distance, per train the best query, ties to the smaller index — and applies the same
-//! filters (cross-check, `max_distance`, Lowe ratio). Trains are bucketed in a grid of
-//! [`CELL_PX`] cells, and each query visits only the cells its band crosses, so the cost is
-//! proportional to the band's area rather than to the number of trains. A query at the epipole
+//! filters (cross-check, `max_distance`, Lowe ratio). Trains are bucketed in strips of
+//! [`STRIP_PX`] across the line's direction, sorted along it, and each query binary-searches in
+//! every strip the stretch its band crosses, so the cost is proportional to the band's area
+//! rather than to the number of trains. A query at the epipole
 //! (a = b = 0) has no line and no candidates.
 
 use nalgebra::{Matrix3, Vector2, Vector3};
@@ -19,8 +20,11 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 use super::matching::{Match, MatchConfig};
 use crate::{hamming, Descriptor, SlamError};
 
-/// Side of the grid cells trains are bucketed in, pixels.
-pub const CELL_PX: f64 = 16.0;
+/// Width of the strips trains are bucketed in, pixels.
+pub const STRIP_PX: f64 = 8.0;
+
+/// Step of each strip's look-up table along its sorted coordinate, pixels.
+const STEP_PX: f64 = 4.0;
 
 /// Best/second-best over the band pairs: per query (best distance, best train, second-best
 /// distance), `(u32::MAX, usize::MAX, u32::MAX)` for a query with no candidate; per train
@@ -33,86 +37,98 @@ pub struct BandNeighbours {
     pub cols: Vec<(u32, usize)>,
 }
 
-/// Trains bucketed by position.
-struct Grid {
-    origin: Vector2<f64>,
-    nx: usize,
-    ny: usize,
-    /// Train indices of cell (cx, cy) are `items[start[cy·nx + cx]..start[cy·nx + cx + 1]]`,
-    /// in increasing order.
+/// Trains in strips of [`STRIP_PX`] along one axis (`s`), sorted within each strip by the
+/// other coordinate (`r`), stored contiguously.
+struct Strips {
+    origin: f64,
+    /// Strip k holds entries `start[k]..start[k + 1]`.
     start: Vec<usize>,
-    items: Vec<usize>,
+    /// Smallest r, and the number of [`STEP_PX`] steps the r-range spans.
+    r_origin: f64,
+    steps: usize,
+    /// Strip k, step t: the first entry of the strip with r ≥ r_origin + t·STEP_PX, at
+    /// `first[k·(steps + 1) + t]`.
+    first: Vec<usize>,
+    /// Per entry: (r, s, train index), strip by strip, r increasing.
+    items: Vec<(f64, f64, usize)>,
 }
 
-impl Grid {
-    fn new(pts: &[Vector2<f64>]) -> Grid {
-        let (mut lo, mut hi) = (pts[0], pts[0]);
-        for p in pts {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
+impl Strips {
+    /// Strips along u (`along_u`: s = u, r = v) or along v (s = v, r = u).
+    fn new(pts: &[Vector2<f64>], along_u: bool) -> Strips {
+        let sr = |p: &Vector2<f64>| if along_u { (p.x, p.y) } else { (p.y, p.x) };
+        let (lo, hi) = pts.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            let s = sr(p).0;
+            (lo.min(s), hi.max(s))
+        });
+        let (r_lo, r_hi) = pts.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            let r = sr(p).1;
+            (lo.min(r), hi.max(r))
+        });
+        let steps = ((r_hi - r_lo) / STEP_PX) as usize + 1;
+        let n = ((hi - lo) / STRIP_PX) as usize + 1;
+        let strip = |s: f64| (((s - lo) / STRIP_PX) as usize).min(n - 1);
+        let mut items: Vec<(usize, f64, f64, usize)> = pts
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let (s, r) = sr(p);
+                (strip(s), r, s, j)
+            })
+            .collect();
+        items.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.3.cmp(&b.3)));
+        let mut start = vec![0usize; n + 1];
+        for it in &items {
+            start[it.0 + 1] += 1;
         }
-        let nx = ((hi.x - lo.x) / CELL_PX) as usize + 1;
-        let ny = ((hi.y - lo.y) / CELL_PX) as usize + 1;
-        let cell = |p: &Vector2<f64>| {
-            let cx = (((p.x - lo.x) / CELL_PX) as usize).min(nx - 1);
-            let cy = (((p.y - lo.y) / CELL_PX) as usize).min(ny - 1);
-            cy * nx + cx
-        };
-        let mut start = vec![0usize; nx * ny + 1];
-        for p in pts {
-            start[cell(p) + 1] += 1;
-        }
-        for k in 0..nx * ny {
+        for k in 0..n {
             start[k + 1] += start[k];
         }
-        let mut fill = start.clone();
-        let mut items = vec![0usize; pts.len()];
-        for (j, p) in pts.iter().enumerate() {
-            let c = cell(p);
-            items[fill[c]] = j;
-            fill[c] += 1;
+        let items: Vec<(f64, f64, usize)> =
+            items.into_iter().map(|(_, r, s, j)| (r, s, j)).collect();
+        let mut first = Vec::with_capacity(n * (steps + 1));
+        for k in 0..n {
+            let strip = &items[start[k]..start[k + 1]];
+            for t in 0..=steps {
+                let r = r_lo + t as f64 * STEP_PX;
+                first.push(start[k] + strip.partition_point(|it| it.0 < r));
+            }
         }
-        Grid {
+        Strips {
             origin: lo,
-            nx,
-            ny,
             start,
+            r_origin: r_lo,
+            steps,
+            first,
             items,
         }
     }
 
-    /// Calls `f` with every train of every cell the band |a·u + b·v + c| ≤ w (a² + b² = 1) can
-    /// touch: walks the grid's columns when the line is closer to horizontal, else its rows.
-    fn for_band(&self, (a, b, c): (f64, f64, f64), w: f64, mut f: impl FnMut(usize)) {
-        let horizontal = b.abs() >= a.abs();
-        // Along the walked axis s (u for a horizontal line), the other coordinate is
-        // r(s) = −(k·s + c)/m ± w/|m|, with (k, m) = (a, b) or (b, a).
-        let (k, m, n_walk, n_other, o_walk, o_other) = if horizontal {
-            (a, b, self.nx, self.ny, self.origin.x, self.origin.y)
-        } else {
-            (b, a, self.ny, self.nx, self.origin.y, self.origin.x)
-        };
-        let half = w / m.abs();
-        for s in 0..n_walk {
-            let (s0, s1) = (
-                o_walk + s as f64 * CELL_PX,
-                o_walk + (s + 1) as f64 * CELL_PX,
-            );
-            let (r0, r1) = (-(k * s0 + c) / m, -(k * s1 + c) / m);
-            let (lo, hi) = (r0.min(r1) - half, r0.max(r1) + half);
-            let (lo, hi) = ((lo - o_other) / CELL_PX, (hi - o_other) / CELL_PX);
-            if hi < 0.0 || lo >= n_other as f64 {
+    /// Calls `f(j, s, r)` for every train of every strip whose r lies in the band's r-range
+    /// over that strip, for the line k·s + m·r + c = 0 (|m| ≥ |k|) and half-width w.
+    fn for_band(&self, (k, m, c): (f64, f64, f64), w: f64, mut f: impl FnMut(usize, f64, f64)) {
+        let inv_m = 1.0 / m;
+        let half = w * inv_m.abs();
+        // r along the line at the strip's two edges: r(s) = −(k·s + c)/m, stepping by STRIP_PX.
+        let dr = -k * STRIP_PX * inv_m;
+        let mut r1 = -(k * self.origin + c) * inv_m;
+        let (steps, inv_step) = (self.steps as f64, 1.0 / STEP_PX);
+        for q in 0..self.start.len() - 1 {
+            let r0 = r1;
+            r1 += dr;
+            let end = self.start[q + 1];
+            if self.start[q] == end {
                 continue;
             }
-            let (t0, t1) = (lo.max(0.0) as usize, (hi as usize).min(n_other - 1));
-            for t in t0..=t1 {
-                let cell = if horizontal {
-                    t * self.nx + s
-                } else {
-                    s * self.nx + t
-                };
-                for &j in &self.items[self.start[cell]..self.start[cell + 1]] {
-                    f(j);
+            let (lo, hi) = (r0.min(r1) - half, r0.max(r1) + half);
+            // The table's entry at or below lo (clamped; NaN-free: m ≠ 0), then a short scan.
+            let t = ((lo - self.r_origin) * inv_step).clamp(0.0, steps) as usize;
+            for &(r, s, j) in &self.items[self.first[q * (self.steps + 1) + t]..end] {
+                if r > hi {
+                    break;
+                }
+                if r >= lo {
+                    f(j, s, r);
                 }
             }
         }
@@ -166,16 +182,14 @@ pub fn band_neighbours(
     if train.is_empty() {
         return Ok(BandNeighbours { rows, cols });
     }
-    let grid = Grid::new(train_px);
+    // Lines closer to horizontal walk strips along u, the others strips along v.
+    let (by_u, by_v) = (Strips::new(train_px, true), Strips::new(train_px, false));
     for (i, x) in query_px.iter().enumerate() {
-        let Some(l) = line(f, x) else { continue };
+        let Some((a, b, c)) = line(f, x) else {
+            continue;
+        };
         let (d1, j1, d2) = &mut rows[i];
-        grid.for_band(l, band_px, |j| {
-            let p = &train_px[j];
-            if (l.0 * p.x + l.1 * p.y + l.2).abs() > band_px {
-                return;
-            }
-            let d = hamming(&query[i], &train[j]);
+        let mut visit = |j: usize, d: u32| {
             if d < *d1 {
                 (*d2, *d1, *j1) = (*d1, d, j);
             } else if d == *d1 {
@@ -184,11 +198,24 @@ pub fn band_neighbours(
             } else if d < *d2 {
                 *d2 = d;
             }
-            let c = &mut cols[j];
-            if d < c.0 || (d == c.0 && i < c.1) {
-                *c = (d, i);
+            let col = &mut cols[j];
+            if d < col.0 || (d == col.0 && i < col.1) {
+                *col = (d, i);
             }
-        });
+        };
+        if b.abs() >= a.abs() {
+            by_u.for_band((a, b, c), band_px, |j, u, v| {
+                if (a * u + b * v + c).abs() <= band_px {
+                    visit(j, hamming(&query[i], &train[j]));
+                }
+            });
+        } else {
+            by_v.for_band((b, a, c), band_px, |j, v, u| {
+                if (a * u + b * v + c).abs() <= band_px {
+                    visit(j, hamming(&query[i], &train[j]));
+                }
+            });
+        }
     }
     Ok(BandNeighbours { rows, cols })
 }
