@@ -73,4 +73,21 @@ mod tests {
         assert!(associate(&est, &[at(1.0), at(0.0)], 0.1).is_err());
         assert!(associate(&est, &gt, -1.0).is_err());
     }
+
+    #[test]
+    fn equal_timestamps_on_either_side() {
+        // Ground truth with two poses at one time is sorted (non-decreasing), not an error.
+        let gt = [at(0.0), at(0.1), at(0.1), at(0.2)];
+        assert_eq!(
+            associate(&[at(0.1), at(0.2)], &gt, 0.0).unwrap(),
+            vec![(0, 1), (1, 3)]
+        );
+        // Two estimates at t = 0.1 and truth at 0 and 0.1: the first takes the exact match
+        // (Δt 0), the second the pose before it (Δt 0.1 ≤ 0.15): both neighbours are candidates.
+        let gt = [at(0.0), at(0.1)];
+        assert_eq!(
+            associate(&[at(0.1), at(0.1)], &gt, 0.15).unwrap(),
+            vec![(0, 1), (1, 0)]
+        );
+    }
 }
