@@ -195,4 +195,26 @@ mod tests {
         assert!((b.rotation_rad.rmse - 0.1).abs() < 1e-12);
         assert!(ate(&est, &gt, 0.0, Alignment::Se3).is_err()); // collinear estimate
     }
+
+    #[test]
+    fn origin_alignment_uses_the_first_pose_pair() {
+        // est (0, 0, 0°), (1, 0, 0°); truth (1, 1, 90°), (1, 2.5, 90°). T = G₀ E₀⁻¹ turns by 90°
+        // and shifts by (1, 1): est₁ ↦ (1, 2), 0.5 m short of the truth; headings agree.
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let est = [
+            TimedPose::from_se2(0.0, 0.0, 0.0, 0.0),
+            TimedPose::from_se2(1.0, 1.0, 0.0, 0.0),
+        ];
+        let gt = [
+            TimedPose::from_se2(0.0, 1.0, 1.0, half_pi),
+            TimedPose::from_se2(1.0, 1.0, 2.5, half_pi),
+        ];
+        let r = ate(&est, &gt, 0.0, Alignment::Origin).unwrap();
+        assert_eq!((r.alignment, r.transform.alignment), (Alignment::Origin, Alignment::Origin));
+        assert!((r.transform.translation() - Vector3::new(1.0, 1.0, 0.0)).norm() < 1e-12);
+        assert!(r.errors_m[0] < 1e-12);
+        assert!((r.errors_m[1] - 0.5).abs() < 1e-12);
+        assert!(r.rotation_rad.max < 1e-7);
+    }
 }
+

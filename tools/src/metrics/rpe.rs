@@ -134,6 +134,10 @@ mod tests {
         // Over 3 steps turning 0.3 rad each the chord is sin(0.45)/sin(0.15) m per metre of step.
         assert!((r3.translation_m.rmse - 0.1 * 0.45f64.sin() / 0.15f64.sin()).abs() < 1e-12);
         assert!(rpe(&est, &gt, 0.0, 0).is_err());
-        assert!(rpe(&est[..2], &gt, 0.0, 5).is_err());
+        // Two associated poses, Δ = 5: Δ + 1 = 6 are needed.
+        assert_eq!(
+            rpe(&est[..2], &gt, 0.0, 5),
+            Err(MetricsError::TooFewPoses { got: 2, needed: 6 })
+        );
     }
 }
