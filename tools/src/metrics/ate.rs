@@ -210,11 +210,13 @@ mod tests {
             TimedPose::from_se2(1.0, 1.0, 2.5, half_pi),
         ];
         let r = ate(&est, &gt, 0.0, Alignment::Origin).unwrap();
-        assert_eq!((r.alignment, r.transform.alignment), (Alignment::Origin, Alignment::Origin));
+        assert_eq!(
+            (r.alignment, r.transform.alignment),
+            (Alignment::Origin, Alignment::Origin)
+        );
         assert!((r.transform.translation() - Vector3::new(1.0, 1.0, 0.0)).norm() < 1e-12);
         assert!(r.errors_m[0] < 1e-12);
         assert!((r.errors_m[1] - 0.5).abs() < 1e-12);
         assert!(r.rotation_rad.max < 1e-7);
     }
 }
-

@@ -188,6 +188,22 @@ mod tests {
         let still: Vec<_> = (0..3)
             .map(|i| TimedPose::from_se2(i as f64, 0.0, 0.0, 0.0))
             .collect();
-        assert!(drift_per_metre(&still, &still, 0.0).is_err());
+        assert!(matches!(
+            drift_per_metre(&still, &still, 0.0),
+            Err(MetricsError::Degenerate(_))
+        ));
+        // Two associated poses are enough: 0.5 m of truth, 0.01 m off at the end.
+        let two = drift_per_metre(&est[..2], &gt[..2], 0.0).unwrap();
+        assert!((two.path_length_m - 0.5).abs() < 1e-15);
+        assert!((two.drift_ratio - 0.02).abs() < 1e-15);
+        // One is not, and none neither (an error, not a panic).
+        assert_eq!(
+            drift_per_metre(&est[..1], &gt, 0.0),
+            Err(MetricsError::TooFewPoses { got: 1, needed: 2 })
+        );
+        assert_eq!(
+            drift_per_metre(&[], &gt, 0.0),
+            Err(MetricsError::TooFewPoses { got: 0, needed: 2 })
+        );
     }
 }
