@@ -182,4 +182,34 @@ mod tests {
         assert!((v.errors[3].rotation_deg - 2.1).abs() < 1e-9);
         assert!(v.errors[5].translation_m.is_infinite() && !v.errors[5].revisit);
     }
+
+    #[test]
+    fn loop_error_is_the_offset_in_the_true_relative_frame() {
+        // Truth (1, 2, 30°) → (1.5, 2.7, 50°); the measured motion is the true one composed with
+        // e = (3 cm, −2 cm, 1.5°) (both by nalgebra isometries, not `between`): its error is ‖e‖.
+        let iso = |x: f64, y: f64, deg: f64| {
+            Isometry3::from_parts(
+                Translation3::new(x, y, 0.0),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), deg.to_radians()),
+            )
+        };
+        let (a, b) = (iso(1.0, 2.0, 30.0), iso(1.5, 2.7, 50.0));
+        let m = a.inverse() * b * iso(0.03, -0.02, 1.5);
+        let measured = Vector3::new(
+            m.translation.x,
+            m.translation.y,
+            m.rotation.euler_angles().2,
+        );
+        let truth = [
+            Vector3::new(1.0, 2.0, 30f64.to_radians()),
+            Vector3::new(1.5, 2.7, 50f64.to_radians()),
+        ];
+        let cams = [cam(1.0, 2.0, 30.0), cam(1.5, 2.7, 50.0)];
+        let v = judge_loops([(0, 1, measured)], &truth, &cams);
+        let e = v.errors[0];
+        assert!((e.translation_m - 0.0013f64.sqrt()).abs() < 1e-12, "{e:?}");
+        assert!((e.rotation_deg - 1.5).abs() < 1e-9, "{e:?}");
+        assert!(e.revisit && e.is_true());
+        assert_eq!((v.closed, v.true_loops, v.revisits), (1, 1, 1));
+    }
 }
