@@ -338,4 +338,96 @@ mod tests {
         ));
         assert!(align_points(&p[..2], &p[..3], Alignment::None).is_err());
     }
+
+    #[test]
+    fn similarity_applies_scale_to_points_and_rotation_to_poses() {
+        // R = Rz(90°), t = (1, 2, 3), s = 2: (1, 0, 0) ↦ 2 (0, 1, 0) + t = (1, 4, 3).
+        let rz =
+            *Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2).matrix();
+        let a = AlignmentTransform::new(Alignment::Sim3, rz, Vector3::new(1.0, 2.0, 3.0), 2.0);
+        assert!((a.apply(&Vector3::x()) - Vector3::new(1.0, 4.0, 3.0)).norm() < 1e-15);
+        let body = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.4);
+        let pose = a.apply_pose(&Isometry3::from_parts(
+            Translation3::new(1.0, 0.0, 0.0),
+            body,
+        ));
+        assert!((pose.translation.vector - Vector3::new(1.0, 4.0, 3.0)).norm() < 1e-15);
+        let want =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2) * body;
+        assert!(pose.rotation.angle_to(&want) < 1e-7);
+    }
+
+    #[test]
+    fn the_fewest_points_each_alignment_accepts() {
+        // SE(2) from 2 points, SE(3) and Sim(3) from 3 non-collinear ones, recovered exactly.
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.9);
+        let t = Vector3::new(0.2, 0.3, 0.0);
+        let src = [
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.5, 0.0),
+            Vector3::new(-0.3, 1.0, 0.2),
+        ];
+        let dst: Vec<_> = src.iter().map(|p| r * p + t).collect();
+        let a = align_points(&src[..2], &dst[..2], Alignment::Se2).unwrap();
+        assert!((a.rotation() - r.matrix()).abs().max() < 1e-12);
+        assert!((a.translation() - t).abs().max() < 1e-12);
+        assert_eq!(
+            align_points(&src[..1], &dst[..1], Alignment::Se2),
+            Err(MetricsError::TooFewPoses { got: 1, needed: 2 })
+        );
+        for al in [Alignment::Se3, Alignment::Sim3] {
+            let b = align_points(&src, &dst, al).unwrap();
+            assert!((b.rotation() - r.matrix()).abs().max() < 1e-12, "{al:?}");
+            assert!((b.translation() - t).abs().max() < 1e-12, "{al:?}");
+            assert!((b.scale - 1.0).abs() < 1e-12, "{al:?}");
+        }
+    }
+
+    #[test]
+    fn degeneracy_is_relative_to_the_size_of_the_coordinates() {
+        // SE(2): 100 points within 1e-13 m of the origin, or within 1e-7 m of (1e6, 1e6) m
+        // (below rounding relative to the coordinates), do not determine a rotation; a 1 m cloud
+        // at (1e6, 1e6) m does.
+        let ring = |c: f64, r: f64| -> Vec<Vector3<f64>> {
+            (0..50)
+                .flat_map(|i| {
+                    let a = i as f64 * 0.3;
+                    let v = Vector3::new(a.cos(), a.sin(), 0.0) * r;
+                    [Vector3::new(c, c, 0.0) + v, Vector3::new(c, c, 0.0) - v]
+                })
+                .collect()
+        };
+        for (c, r) in [(0.0, 1e-13), (1e6, 1e-7)] {
+            let p = ring(c, r);
+            assert!(
+                matches!(
+                    align_points(&p, &p, Alignment::Se2),
+                    Err(MetricsError::Degenerate(_))
+                ),
+                "{c} {r}"
+            );
+        }
+        let src = ring(1e6, 1.0);
+        let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.9);
+        let dst: Vec<_> = src.iter().map(|p| rz * p).collect();
+        let a = align_points(&src, &dst, Alignment::Se2).unwrap();
+        assert!((a.rotation() - rz.matrix()).abs().max() < 1e-9);
+        // Umeyama: a line 1 km long and 0.1 mm thick, or 1 m long and 0.1 µm thick (the same
+        // shape: singular values 1e-14 of the largest), is collinear.
+        for (len, w) in [(1000.0, 1e-4), (1.0, 1e-7)] {
+            let line: Vec<_> = (0..20)
+                .map(|i| {
+                    let u = i as f64 / 19.0 - 0.5;
+                    Vector3::new(u * len, w * (i % 2) as f64, w * (i % 3) as f64)
+                })
+                .collect();
+            assert!(
+                matches!(
+                    align_points(&line, &line, Alignment::Se3),
+                    Err(MetricsError::Degenerate(_))
+                ),
+                "{len} {w}"
+            );
+        }
+    }
 }

@@ -97,3 +97,75 @@ fn stats_are_rms_median_and_fraction_within() {
     assert!(map_stats(&[], &[], 0.02).is_none());
     assert!(map_stats(&[0.01], &[], 0.02).is_none());
 }
+
+#[test]
+fn box_sides_top_and_quad_edges_are_exact() {
+    let s = Surfaces::from_world(&sample_world());
+    // The box: centre (1, 3), half sizes 0.2 × 0.1, yawed 30°, 0.3 m tall.
+    let (sn, cs) = 30f64.to_radians().sin_cos();
+    let (bx, by) = (Vector3::new(cs, sn, 0.0), Vector3::new(-sn, cs, 0.0));
+    let bc = Vector3::new(1.0, 3.0, 0.15);
+    // The quad: its axes are the columns of the roll–pitch–yaw rotation, half sizes 0.25 × 0.15.
+    let r = Rotation3::from_euler_angles(
+        20f64.to_radians(),
+        (-35f64).to_radians(),
+        60f64.to_radians(),
+    );
+    let m = r.matrix();
+    let (qx, qy, qn) = (
+        m.column(0).into_owned(),
+        m.column(1).into_owned(),
+        m.column(2).into_owned(),
+    );
+    let qc = Vector3::new(-1.0, -1.0, 0.7);
+    let cases = [
+        // 5 cm outside each side of the box at mid height (floor 15 cm below), 4 cm for the
+        // long sides.
+        (bc + bx * 0.25, 0.05),
+        (bc - bx * 0.25, 0.05),
+        (bc + by * 0.14, 0.04),
+        (bc - by * 0.14, 0.04),
+        // 2 cm above the top, inside its footprint near a corner (the nearest side is 2.8 cm).
+        (
+            bc + bx * 0.15 + by * 0.08 + Vector3::new(0.0, 0.0, 0.17),
+            0.02,
+        ),
+        (
+            bc - bx * 0.15 - by * 0.08 + Vector3::new(0.0, 0.0, 0.17),
+            0.02,
+        ),
+        // The quad: 4 cm in front inside, 3 cm beyond an edge and 4 cm off (5 cm), both axes.
+        (qc + qx * 0.1 - qy * 0.05 + qn * 0.04, 0.04),
+        (qc + qx * 0.28 + qn * 0.04, 0.05),
+        (qc - qy * 0.18 - qn * 0.04, 0.05),
+    ];
+    for (p, want) in cases {
+        let got = s.distance_m(&p);
+        assert!((got - want).abs() < 1e-12, "{p:?}: {got} vs {want}");
+    }
+}
+
+#[test]
+fn degenerate_and_open_walls_add_no_surfaces() {
+    // An open polyline of 3 points is 2 rectangles (no closing segment); a repeated point and a
+    // zero-height wall add none; a closed "polygon" of 2 points is its one segment, once.
+    let w = world(
+        "(walls: [(points: [(0.0, 0.0), (1.0, 0.0), (1.0, 0.0), (1.0, 1.0)], height_m: 1.0,
+                   texture: Uniform(gray: 1)),
+                  (points: [(3.0, 0.0), (4.0, 0.0)], height_m: 0.0, texture: Uniform(gray: 1)),
+                  (points: [(5.0, 0.0), (6.0, 0.0)], closed: true, height_m: 1.0,
+                   texture: Uniform(gray: 1))])",
+    );
+    let s = Surfaces::from_world(&w);
+    assert_eq!(s.rects.len(), 3);
+    // (½, ½, ½) lies on the missing closing diagonal; both walls and the floor are 0.5 m away.
+    assert!((s.distance_m(&Vector3::new(0.5, 0.5, 0.5)) - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn odd_and_two_point_medians() {
+    let st = map_stats(&[0.03, 0.01, 0.02], &[0.0; 3], 0.02).unwrap();
+    assert_eq!(st.median_m, 0.02);
+    let st = map_stats(&[0.03, 0.01], &[0.0; 2], 0.02).unwrap();
+    assert!((st.median_m - 0.02).abs() < 1e-15);
+}

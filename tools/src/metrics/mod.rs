@@ -223,3 +223,82 @@ impl ErrorStats {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(qw: f64) -> TimedPose {
+        TimedPose {
+            qw,
+            ..TimedPose::from_se2(1.5, 0.0, 0.0, 0.0)
+        }
+    }
+
+    #[test]
+    fn error_stats_by_hand_for_odd_and_even_counts() {
+        // Shuffled 1..=n for n = 1…5: the median is the middle value (odd n) or the mean of the
+        // two middle ones (even n), (n + 1)/2 either way, as is the mean; the mean square is
+        // (n + 1)(2n + 1)/6 and the maximum n.
+        for v in [
+            vec![1.0],
+            vec![2.0, 1.0],
+            vec![3.0, 1.0, 2.0],
+            vec![4.0, 1.0, 3.0, 2.0],
+            vec![5.0, 1.0, 4.0, 2.0, 3.0],
+        ] {
+            let s = ErrorStats::of(&v);
+            let n = v.len() as f64;
+            assert_eq!(s.median, (n + 1.0) / 2.0, "{v:?}");
+            assert_eq!(s.max, n, "{v:?}");
+            assert!((s.mean - (n + 1.0) / 2.0).abs() < 1e-15, "{v:?}");
+            let ms = (n + 1.0) * (2.0 * n + 1.0) / 6.0;
+            assert!((s.rmse - ms.sqrt()).abs() < 1e-15, "{v:?}");
+        }
+        assert_eq!(ErrorStats::of(&[]).max, 0.0);
+        assert_eq!(rms(&[3.0, 4.0]), 12.5f64.sqrt());
+    }
+
+    #[test]
+    fn poses_with_bad_quaternions_or_values_are_errors() {
+        let bad =
+            |p: TimedPose| Err::<UnitQuaternion<f64>, _>(MetricsError::InvalidPose { t_s: p.t_s });
+        // |q| = 1e-12 exactly (√(x²) = |x| in IEEE arithmetic) is refused, 2e-12 is normalised.
+        assert_eq!(pose(1e-12).rotation(), bad(pose(1e-12)));
+        assert_eq!(pose(2e-12).rotation().unwrap(), UnitQuaternion::identity());
+        assert_eq!(pose(f64::INFINITY).rotation(), bad(pose(f64::INFINITY)));
+        assert_eq!(pose(f64::NAN).rotation(), bad(pose(f64::NAN)));
+        let far = TimedPose {
+            x: f64::NAN,
+            ..pose(1.0)
+        };
+        assert!(!far.is_finite());
+        assert_eq!(far.isometry(), Err(MetricsError::InvalidPose { t_s: 1.5 }));
+        let p = TimedPose::from_se2(0.0, 1.0, 2.0, 0.5);
+        assert!(p.is_finite());
+        assert_eq!(p.position(), Vector3::new(1.0, 2.0, 0.0));
+        assert!((p.yaw().unwrap() - 0.5).abs() < 1e-12);
+        assert!((p.isometry().unwrap().rotation.angle() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn errors_name_what_went_wrong() {
+        let msg = |e: MetricsError| e.to_string();
+        assert_eq!(
+            msg(MetricsError::TooFewPoses { got: 1, needed: 3 }),
+            "too few poses: 1 given, 3 needed"
+        );
+        assert_eq!(
+            msg(MetricsError::InvalidPose { t_s: 2.5 }),
+            "invalid pose at t = 2.5 s"
+        );
+        assert_eq!(
+            msg(MetricsError::InvalidParameter("delta must be ≥ 1".into())),
+            "invalid parameter: delta must be ≥ 1"
+        );
+        assert_eq!(
+            msg(MetricsError::Degenerate("points coincide")),
+            "degenerate configuration: points coincide"
+        );
+    }
+}
