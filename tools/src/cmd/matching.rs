@@ -37,6 +37,11 @@ pub struct MatchArgs {
     /// Write a side-by-side overlay: inliers green, outliers red.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the cross-checked matches and the calibration as a text fixture (see
+    /// [`super::match_fixture`]; the two-view benches and `tools/scripts/opencv_same_data.py`
+    /// read it).
+    #[arg(long)]
+    pub save_matches: Option<PathBuf>,
 }
 
 /// Runs `twin match`.
@@ -59,6 +64,10 @@ pub fn run(args: &MatchArgs) -> Result<()> {
         .iter()
         .map(|m| Vector2::new(k2[m.train].x, k2[m.train].y))
         .collect();
+    if let Some(path) = &args.save_matches {
+        let text = super::match_fixture::format(&cal, &p1, &p2, &args.image1, &args.image2);
+        std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
     let tv = estimate_two_view(&p1, &p2, &cal, &cal, &TwoViewConfig::default())
         .with_context(|| format!("two-view geometry from {} matches", matches.len()));
     if let Some(path) = &args.out {

@@ -5,6 +5,7 @@ pub mod eval;
 pub mod export;
 pub mod features;
 pub mod graph;
+pub mod match_fixture;
 pub mod matching;
 pub mod reality;
 pub mod render;
