@@ -81,11 +81,13 @@ fn main() {
         }
     }
     for (t, &s) in times.into_iter().zip(&searches) {
-        let valid = match_blocks(l, r, &stereo_cfg(s)).map_or(0, |d| d.valid_count());
+        let d = match_blocks(l, r, &stereo_cfg(s)).ok();
+        let valid = d.as_ref().map_or(0, |d| d.valid_count());
         println!(
-            "stereo {s:?}: {:.1} ms CPU, valid {:.2} %",
+            "stereo {s:?}: {:.1} ms CPU, valid {:.2} %, output hash {:016x}",
             fixture::median(t),
-            100.0 * valid as f64 / px
+            100.0 * valid as f64 / px,
+            d.as_ref().map_or(0, fixture::digest)
         );
     }
     divan::main();

@@ -12,7 +12,8 @@ median of REPS runs:
 - findFundamentalMat (FM_RANSAC) on the undistorted pixels fx*xn + cx, fy*yn + cy, threshold 1 px
   (OpenCV scores F by the larger of the two point-to-epipolar-line distances, not Sampson),
   confidence 0.999, maxIters 2000;
-- StereoBM and StereoSGBM, 64 disparities, block 9, default filters, on the rectified pair; the
+- StereoBM (also with disp12MaxDiff 1, its left-right check) and StereoSGBM, 64 disparities,
+  block 9, default filters, on the rectified pair; the
   valid fraction counts pixels whose disparity is not OpenCV's invalid value.
 
 Run by hand: /tmp/cvenv/bin/python tools/scripts/opencv_same_data.py [REPS]
@@ -87,8 +88,12 @@ def main():
     if left is None or right is None:
         sys.exit("cannot read the rectified pair")
     bm = cv2.StereoBM_create(numDisparities=64, blockSize=9)
+    bm_lr = cv2.StereoBM_create(numDisparities=64, blockSize=9)
+    bm_lr.setDisp12MaxDiff(1)
     sgbm = cv2.StereoSGBM_create(minDisparity=0, numDisparities=64, blockSize=9)
-    for name, m, r in [("StereoBM", bm, max(reps // 10, 5)), ("StereoSGBM", sgbm, max(reps // 40, 3))]:
+    for name, m, r in [("StereoBM", bm, max(reps // 10, 5)),
+                       ("StereoBM disp12MaxDiff 1 (LR check)", bm_lr, max(reps // 10, 5)),
+                       ("StereoSGBM", sgbm, max(reps // 40, 3))]:
         ms, disp = cpu_median(lambda: m.compute(left, right), r)
         invalid = (m.getMinDisparity() - 1) * 16
         valid = float((disp > invalid).mean())

@@ -103,3 +103,17 @@ pub fn median(mut t: Vec<f64>) -> f64 {
     t.sort_by(f64::total_cmp);
     t[t.len() / 2]
 }
+
+/// Hash of every output field of a disparity image (values and costs by their bits): equal
+/// hashes before and after an optimisation show identical outputs.
+pub fn digest(d: &slam::stereo::Disparity) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (d.width, d.height, d.evaluations, d.shifted).hash(&mut h);
+    d.valid.hash(&mut h);
+    d.dy.hash(&mut h);
+    for (v, c) in d.values.iter().zip(&d.cost) {
+        (v.to_bits(), c.to_bits()).hash(&mut h);
+    }
+    h.finish()
+}

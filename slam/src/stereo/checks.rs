@@ -134,14 +134,12 @@ pub(crate) fn refine(cfg: &BlockMatchConfig, m: &Minimum) -> Option<f32> {
 }
 
 /// The cheapest of `costs` at least 2 indices from `best` (`u32::MAX` if none): the second
-/// minimum of the uniqueness check over a contiguous disparity range.
+/// minimum of the uniqueness check over a contiguous disparity range. The indices at least 2
+/// away are the two slices `[0, best − 1)` and `[best + 2, len)`, each a vectorisable minimum.
 #[inline]
 pub(crate) fn second_best(costs: &[u32], best: usize) -> u32 {
-    costs
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| k.abs_diff(best) >= 2)
-        .map(|(_, &c)| c)
-        .min()
-        .unwrap_or(u32::MAX)
+    let lo = &costs[..best.saturating_sub(1).min(costs.len())];
+    let hi = costs.get(best.saturating_add(2)..).unwrap_or(&[]);
+    let m = |s: &[u32]| s.iter().copied().min().unwrap_or(u32::MAX);
+    m(lo).min(m(hi))
 }

@@ -62,7 +62,9 @@ pub(crate) fn exhaustive<const SQ: bool>(
     let ncols = g.x_hi - g.x_lo;
     let mut colsum = vec![0u32; (c_hi - c_lo) * nd];
     let mut rowcost = vec![0u32; ncols * nd];
-    let mut right_best: Vec<(u32, i32)> = vec![(u32::MAX, 0); g.w];
+    let mut right_best: Vec<i32> = vec![0; g.w];
+    let mut right_keys: Vec<u32> = vec![u32::MAX; g.w];
+    let key_bits = packed_key_bits(nd, cfg.block, SQ);
     let (ld, rd) = (left.data(), right.data());
     let row = |y: usize| y * g.w..(y + 1) * g.w;
     for yy in g.y_lo - r..=g.y_lo + r {
@@ -96,20 +98,7 @@ pub(crate) fn exhaustive<const SQ: bool>(
         }
         out.evaluations += (ncols * nd) as u64;
         if cfg.lr_check {
-            // Right pixel xr's cost at disparity d is the left cost of pixel xr + d: one pass over
-            // the row's costs in memory order keeps, per right pixel, the first (smallest-d)
-            // minimum over the evaluable left pixels.
-            right_best.fill((u32::MAX, 0));
-            for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
-                let x = g.x_lo + i;
-                for (k, &c) in costs.iter().enumerate() {
-                    let d = g.dmax - 1 - k as i32;
-                    let slot = &mut right_best[(x as i64 - d as i64) as usize];
-                    if c < slot.0 || (c == slot.0 && d < slot.1) {
-                        *slot = (c, d);
-                    }
-                }
-            }
+            right_minima(&rowcost, nd, g, key_bits, &mut right_keys, &mut right_best);
         }
         for x in g.x_lo..g.x_hi {
             if !tex.ok(x, y, r) {
@@ -132,7 +121,7 @@ pub(crate) fn exhaustive<const SQ: bool>(
             let Some(value) = refine(cfg, &m) else {
                 continue;
             };
-            if cfg.lr_check && (right_best[(x as i64 - d as i64) as usize].1 - d).abs() > 1 {
+            if cfg.lr_check && (right_best[(x as i64 - d as i64) as usize] - d).abs() > 1 {
                 continue;
             }
             let i = y * g.w + x;
@@ -143,13 +132,73 @@ pub(crate) fn exhaustive<const SQ: bool>(
     }
 }
 
-/// Index and value of the first minimum.
+/// Index and value of the first minimum: the minimum by a vectorisable reduction, then its first
+/// position (the same pair as a scan keeping the first strictly smaller cost).
 fn argmin(costs: &[u32]) -> (usize, u32) {
-    let mut best = (0, u32::MAX);
-    for (k, &c) in costs.iter().enumerate() {
-        if c < best.1 {
-            best = (k, c);
+    let m = costs.iter().copied().min().unwrap_or(u32::MAX);
+    (costs.iter().position(|&c| c == m).unwrap_or(0), m)
+}
+
+/// Bits for the disparity index in a packed `cost << bits | index` key, or `None` when the
+/// largest block cost (S² · 255, squared for MSE) does not leave room for them in a `u32`.
+fn packed_key_bits(nd: usize, block: usize, sq: bool) -> Option<u32> {
+    let bits = usize::BITS - nd.saturating_sub(1).leading_zeros();
+    let px = if sq { 255u64 * 255 } else { 255 };
+    let max_cost = (block as u64).pow(2) * px;
+    (u64::from(bits) < 32 && max_cost < 1u64 << (32 - bits)).then_some(bits)
+}
+
+/// Left–right check data of one row: for every right pixel xr, the disparity d of the smallest
+/// cost over the left pixels x = xr + d of the row, ties going to the smallest d. The right
+/// pixel's cost at d is the left cost of xr + d, already in `rowcost` (layout `[x][k]`,
+/// d = dmax − 1 − k), so the right pixels of one left pixel are contiguous.
+///
+/// With `key_bits`, (cost, d − dmin) is packed into one `u32` whose minimum is the
+/// lexicographic minimum (the same winner as comparing cost, then d), and a row update is a
+/// branch-free, vectorisable `min`; otherwise the pairs are compared one by one.
+fn right_minima(
+    rowcost: &[u32],
+    nd: usize,
+    g: &Geometry,
+    key_bits: Option<u32>,
+    keys: &mut [u32],
+    right_d: &mut [i32],
+) {
+    let base = |i: usize| (g.x_lo as i64 + i as i64 - g.dmax as i64 + 1) as usize;
+    match key_bits {
+        Some(bits) => {
+            keys.fill(u32::MAX);
+            let tags: Vec<u32> = (0..nd).map(|k| (nd - 1 - k) as u32).collect();
+            for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
+                let b = base(i);
+                for ((s, &c), &t) in keys[b..b + nd].iter_mut().zip(costs).zip(&tags) {
+                    *s = (*s).min((c << bits) | t);
+                }
+            }
+            let mask = (1u32 << bits) - 1;
+            for (d, &k) in right_d.iter_mut().zip(keys.iter()) {
+                *d = g.dmin + (k & mask) as i32;
+            }
+        }
+        None => {
+            let mut best: Vec<(u32, i32)> = vec![(u32::MAX, 0); right_d.len()];
+            for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
+                let b = base(i);
+                for (k, &c) in costs.iter().enumerate() {
+                    let d = g.dmax - 1 - k as i32;
+                    let slot = &mut best[b + k];
+                    if c < slot.0 || (c == slot.0 && d < slot.1) {
+                        *slot = (c, d);
+                    }
+                }
+            }
+            for (d, b) in right_d.iter_mut().zip(best) {
+                *d = b.1;
+            }
         }
     }
-    best
 }
+
+#[cfg(test)]
+#[path = "exhaustive_tests.rs"]
+mod tests;
