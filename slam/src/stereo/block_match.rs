@@ -30,7 +30,8 @@ use super::exhaustive::exhaustive;
 use crate::error::SlamError;
 use crate::image::GrayImage;
 
-fn validate(
+/// Checks the pair and the configuration; the evaluable rectangle and disparity range.
+pub(crate) fn validate(
     left: &GrayImage,
     right: &GrayImage,
     cfg: &BlockMatchConfig,

@@ -136,7 +136,7 @@ pub(crate) fn refine(cfg: &BlockMatchConfig, m: &Minimum) -> Option<f32> {
 /// The cheapest of `costs` at least 2 indices from `best` (`u32::MAX` if none): the second
 /// minimum of the uniqueness check over a contiguous disparity range. The indices at least 2
 /// away are the two slices `[0, best − 1)` and `[best + 2, len)`, each a vectorisable minimum.
-#[inline]
+#[inline(always)]
 pub(crate) fn second_best(costs: &[u32], best: usize) -> u32 {
     let lo = &costs[..best.saturating_sub(1).min(costs.len())];
     let hi = costs.get(best.saturating_add(2)..).unwrap_or(&[]);

@@ -18,6 +18,7 @@ use crate::image::GrayImage;
 /// row during initialisation. Column sums are laid out `[column][k]` with `d = dmax − 1 − k`, so
 /// that the right pixels of one column are contiguous (`x − dmax + 1 + k`).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn update_columns<const SQ: bool>(
     colsum: &mut [u32],
     (ln, rn): (&[u8], &[u8]),
@@ -47,8 +48,47 @@ fn update_columns<const SQ: bool>(
     }
 }
 
-/// Exhaustive search over the evaluable rectangle of `g`; fills `out`.
+/// Exhaustive search over the evaluable rectangle of `g`; fills `out`. On x86-64 CPUs with
+/// AVX2 the same code is compiled a second time for AVX2 (8 lanes instead of SSE2's 4) and
+/// chosen at run time; it is integer arithmetic only, so both give the same output
+/// (`exhaustive_tests`).
 pub(crate) fn exhaustive<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    out: &mut Disparity,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        unsafe { exhaustive_avx2::<SQ>(left, right, cfg, g, tex, out) };
+        return;
+    }
+    exhaustive_body::<SQ>(left, right, cfg, g, tex, out);
+}
+
+/// [`exhaustive_body`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn exhaustive_avx2<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    out: &mut Disparity,
+) {
+    exhaustive_body::<SQ>(left, right, cfg, g, tex, out);
+}
+
+/// The exhaustive search itself (inlined into each instruction-set variant).
+#[inline(always)]
+pub(crate) fn exhaustive_body<const SQ: bool>(
     left: &GrayImage,
     right: &GrayImage,
     cfg: &BlockMatchConfig,
@@ -134,6 +174,7 @@ pub(crate) fn exhaustive<const SQ: bool>(
 
 /// Index and value of the first minimum: the minimum by a vectorisable reduction, then its first
 /// position (the same pair as a scan keeping the first strictly smaller cost).
+#[inline(always)]
 fn argmin(costs: &[u32]) -> (usize, u32) {
     let m = costs.iter().copied().min().unwrap_or(u32::MAX);
     (costs.iter().position(|&c| c == m).unwrap_or(0), m)
@@ -156,6 +197,7 @@ fn packed_key_bits(nd: usize, block: usize, sq: bool) -> Option<u32> {
 /// With `key_bits`, (cost, d − dmin) is packed into one `u32` whose minimum is the
 /// lexicographic minimum (the same winner as comparing cost, then d), and a row update is a
 /// branch-free, vectorisable `min`; otherwise the pairs are compared one by one.
+#[inline(always)]
 fn right_minima(
     rowcost: &[u32],
     nd: usize,

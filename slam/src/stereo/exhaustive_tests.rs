@@ -98,3 +98,52 @@ fn packed_keys_are_refused_when_costs_could_overflow() {
     assert_eq!(packed_key_bits(64, 255, true), None);
     assert_eq!(packed_key_bits(64, 255, false), Some(6));
 }
+
+/// A random-texture pair: the right image is the left one shifted by 12 px (left half) and
+/// 30 px (right half), plus noise, so that minima, ties, occlusions and LR failures all occur.
+fn pair(rng: &mut ChaCha8Rng) -> (GrayImage, GrayImage) {
+    let (w, h) = (160, 48);
+    let tex: Vec<u8> = (0..(w + 80) * h)
+        .map(|_| rng.random_range(0..=255))
+        .collect();
+    let left = GrayImage::from_fn(w, h, |x, y| tex[y * (w + 80) + x + 40]);
+    let right = GrayImage::from_fn(w, h, |x, y| {
+        let d = if x < w / 2 { 12 } else { 30 };
+        let v = tex[y * (w + 80) + x + 40 + d] as i32 + rng.random_range(-3..=3);
+        v.clamp(0, 255) as u8
+    });
+    (left, right)
+}
+
+#[test]
+fn dispatched_search_equals_the_baseline_compilation() {
+    use crate::stereo::block_match::validate;
+    use crate::stereo::{BlockMatchConfig, Cost};
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for _ in 0..3 {
+        let (l, r) = pair(&mut rng);
+        for cost in [Cost::Sad, Cost::Mse] {
+            for lr_check in [true, false] {
+                let cfg = BlockMatchConfig {
+                    cost,
+                    lr_check,
+                    max_disp: 48,
+                    block: 7,
+                    ..BlockMatchConfig::default()
+                };
+                let g = validate(&l, &r, &cfg).expect("valid pair");
+                let tex = Texture::new(&l, cfg.block, cfg.min_texture);
+                let (mut a, mut b) = (Disparity::empty(160, 48), Disparity::empty(160, 48));
+                if cost.squared() {
+                    exhaustive::<true>(&l, &r, &cfg, &g, &tex, &mut a);
+                    exhaustive_body::<true>(&l, &r, &cfg, &g, &tex, &mut b);
+                } else {
+                    exhaustive::<false>(&l, &r, &cfg, &g, &tex, &mut a);
+                    exhaustive_body::<false>(&l, &r, &cfg, &g, &tex, &mut b);
+                }
+                assert!(a.valid_count() > 1000, "{}", a.valid_count());
+                assert_eq!(a, b, "{cost:?} lr {lr_check}");
+            }
+        }
+    }
+}
