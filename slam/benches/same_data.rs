@@ -22,6 +22,9 @@ use fixture::{load_matches, load_pair, thread_cpu_s, Matches};
 use slam::geometry::{ransac_essential, ransac_fundamental, RansacConfig};
 use slam::stereo::{match_blocks, BlockMatchConfig, Search};
 
+/// One timed two-view estimator: its inlier count and sample count.
+type Run<'a> = Box<dyn Fn() -> Option<(usize, usize)> + 'a>;
+
 fn main() {
     let m = load_matches();
     let (l, r) = load_pair();
@@ -33,7 +36,7 @@ fn main() {
         l.height()
     );
     let (e, f) = (essential_cfg(&m), fundamental_cfg());
-    let runs: [(&str, Box<dyn Fn() -> Option<(usize, usize)>>); 2] = [
+    let runs: [(&str, Run); 2] = [
         (
             "ransac_essential (5-point)",
             Box::new(|| {
