@@ -137,9 +137,9 @@ pub(crate) fn refine(cfg: &BlockMatchConfig, m: &Minimum) -> Option<f32> {
 /// minimum of the uniqueness check over a contiguous disparity range. The indices at least 2
 /// away are the two slices `[0, best − 1)` and `[best + 2, len)`, each a vectorisable minimum.
 #[inline(always)]
-pub(crate) fn second_best(costs: &[u32], best: usize) -> u32 {
+pub(crate) fn second_best<T: Copy + Ord + Into<u32>>(costs: &[T], best: usize) -> u32 {
     let lo = &costs[..best.saturating_sub(1).min(costs.len())];
     let hi = costs.get(best.saturating_add(2)..).unwrap_or(&[]);
-    let m = |s: &[u32]| s.iter().copied().min().unwrap_or(u32::MAX);
+    let m = |s: &[T]| s.iter().copied().min().map_or(u32::MAX, Into::into);
     m(lo).min(m(hi))
 }

@@ -11,6 +11,7 @@
 use super::checks::{refine, second_best, Minimum, Texture};
 use super::cost::pixel_cost;
 use super::disparity::{BlockMatchConfig, Disparity, Geometry};
+use super::lane::{fits_u16, Lane};
 use crate::image::GrayImage;
 
 /// Moves the running column sums one row down: adds the per-pixel costs of the new image row
@@ -19,8 +20,8 @@ use crate::image::GrayImage;
 /// that the right pixels of one column are contiguous (`x − dmax + 1 + k`).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn update_columns<const SQ: bool>(
-    colsum: &mut [u32],
+fn update_columns<const SQ: bool, L: Lane>(
+    colsum: &mut [L],
     (ln, rn): (&[u8], &[u8]),
     old: Option<(&[u8], &[u8])>,
     c_lo: usize,
@@ -36,12 +37,13 @@ fn update_columns<const SQ: bool>(
             Some((lo, ro)) => {
                 let (b, os) = (lo[c], &ro[r0..r0 + nd]);
                 for ((s, &x), &y) in cs.iter_mut().zip(rs).zip(os) {
-                    *s = *s + pixel_cost::<SQ>(a, x) - pixel_cost::<SQ>(b, y);
+                    *s = *s + L::from_cost(pixel_cost::<SQ>(a, x))
+                        - L::from_cost(pixel_cost::<SQ>(b, y));
                 }
             }
             None => {
                 for (s, &x) in cs.iter_mut().zip(rs) {
-                    *s += pixel_cost::<SQ>(a, x);
+                    *s += L::from_cost(pixel_cost::<SQ>(a, x));
                 }
             }
         }
@@ -86,9 +88,27 @@ unsafe fn exhaustive_avx2<const SQ: bool>(
     exhaustive_body::<SQ>(left, right, cfg, g, tex, out);
 }
 
-/// The exhaustive search itself (inlined into each instruction-set variant).
+/// The exhaustive search itself (inlined into each instruction-set variant), in `u16` lanes
+/// where the sums fit ([`super::lane`]).
 #[inline(always)]
 pub(crate) fn exhaustive_body<const SQ: bool>(
+    left: &GrayImage,
+    right: &GrayImage,
+    cfg: &BlockMatchConfig,
+    g: &Geometry,
+    tex: &Texture,
+    out: &mut Disparity,
+) {
+    if fits_u16(cfg.block, SQ) {
+        exhaustive_lanes::<SQ, u16>(left, right, cfg, g, tex, out);
+    } else {
+        exhaustive_lanes::<SQ, u32>(left, right, cfg, g, tex, out);
+    }
+}
+
+/// [`exhaustive_body`] with the running sums in lane `L`.
+#[inline(always)]
+pub(crate) fn exhaustive_lanes<const SQ: bool, L: Lane>(
     left: &GrayImage,
     right: &GrayImage,
     cfg: &BlockMatchConfig,
@@ -100,8 +120,8 @@ pub(crate) fn exhaustive_body<const SQ: bool>(
     let r = g.r;
     let (c_lo, c_hi) = (g.x_lo - r, g.x_hi + r);
     let ncols = g.x_hi - g.x_lo;
-    let mut colsum = vec![0u32; (c_hi - c_lo) * nd];
-    let mut rowcost = vec![0u32; ncols * nd];
+    let mut colsum = vec![L::default(); (c_hi - c_lo) * nd];
+    let mut rowcost = vec![L::default(); ncols * nd];
     let mut right_best: Vec<i32> = vec![0; g.w];
     let mut right_keys: Vec<u32> = vec![u32::MAX; g.w];
     let key_bits = packed_key_bits(nd, cfg.block, SQ);
@@ -109,24 +129,24 @@ pub(crate) fn exhaustive_body<const SQ: bool>(
     let row = |y: usize| y * g.w..(y + 1) * g.w;
     for yy in g.y_lo - r..=g.y_lo + r {
         let new = (&ld[row(yy)], &rd[row(yy)]);
-        update_columns::<SQ>(&mut colsum, new, None, c_lo, c_hi, nd, g.dmax);
+        update_columns::<SQ, L>(&mut colsum, new, None, c_lo, c_hi, nd, g.dmax);
     }
     for y in g.y_lo..g.y_hi {
         if y > g.y_lo {
             let (yn, yo) = (y + r, y - r - 1);
             let new = (&ld[row(yn)], &rd[row(yn)]);
             let old = (&ld[row(yo)], &rd[row(yo)]);
-            update_columns::<SQ>(&mut colsum, new, Some(old), c_lo, c_hi, nd, g.dmax);
+            update_columns::<SQ, L>(&mut colsum, new, Some(old), c_lo, c_hi, nd, g.dmax);
         }
         // Horizontal running sums: rowcost[x] = Σ_{c = x−r}^{x+r} colsum[c].
         let (first, rest) = rowcost.split_at_mut(nd);
-        first.fill(0);
+        first.fill(L::default());
         for c in 0..2 * r + 1 {
             for (a, &b) in first.iter_mut().zip(&colsum[c * nd..(c + 1) * nd]) {
                 *a += b;
             }
         }
-        let mut prev: &[u32] = first;
+        let mut prev: &[L] = first;
         for (i, cur) in rest.chunks_exact_mut(nd).enumerate() {
             // Output column x = x_lo + i + 1 adds column x + r and drops x − r − 1.
             let add = &colsum[(i + 2 * r + 1) * nd..(i + 2 * r + 2) * nd];
@@ -148,8 +168,8 @@ pub(crate) fn exhaustive_body<const SQ: bool>(
             let (kb, cb) = argmin(costs);
             let second = second_best(costs, kb);
             let d = g.dmax - 1 - kb as i32;
-            let cm = costs.get(kb + 1).copied();
-            let cp = kb.checked_sub(1).map(|k| costs[k]);
+            let cm = costs.get(kb + 1).map(|&c| c.into());
+            let cp = kb.checked_sub(1).map(|k| costs[k].into());
             let m = Minimum {
                 d,
                 dy: 0,
@@ -175,9 +195,11 @@ pub(crate) fn exhaustive_body<const SQ: bool>(
 /// Index and value of the first minimum: the minimum by a vectorisable reduction, then its first
 /// position (the same pair as a scan keeping the first strictly smaller cost).
 #[inline(always)]
-fn argmin(costs: &[u32]) -> (usize, u32) {
-    let m = costs.iter().copied().min().unwrap_or(u32::MAX);
-    (costs.iter().position(|&c| c == m).unwrap_or(0), m)
+fn argmin<L: Lane>(costs: &[L]) -> (usize, u32) {
+    match costs.iter().copied().min() {
+        Some(m) => (costs.iter().position(|&c| c == m).unwrap_or(0), m.into()),
+        None => (0, u32::MAX),
+    }
 }
 
 /// Bits for the disparity index in a packed `cost << bits | index` key, or `None` when the
@@ -198,8 +220,8 @@ fn packed_key_bits(nd: usize, block: usize, sq: bool) -> Option<u32> {
 /// lexicographic minimum (the same winner as comparing cost, then d), and a row update is a
 /// branch-free, vectorisable `min`; otherwise the pairs are compared one by one.
 #[inline(always)]
-fn right_minima(
-    rowcost: &[u32],
+fn right_minima<L: Lane>(
+    rowcost: &[L],
     nd: usize,
     g: &Geometry,
     key_bits: Option<u32>,
@@ -214,7 +236,7 @@ fn right_minima(
             for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
                 let b = base(i);
                 for ((s, &c), &t) in keys[b..b + nd].iter_mut().zip(costs).zip(&tags) {
-                    *s = (*s).min((c << bits) | t);
+                    *s = (*s).min((c.into() << bits) | t);
                 }
             }
             let mask = (1u32 << bits) - 1;
@@ -227,6 +249,7 @@ fn right_minima(
             for (i, costs) in rowcost.chunks_exact(nd).enumerate() {
                 let b = base(i);
                 for (k, &c) in costs.iter().enumerate() {
+                    let c: u32 = c.into();
                     let d = g.dmax - 1 - k as i32;
                     let slot = &mut best[b + k];
                     if c < slot.0 || (c == slot.0 && d < slot.1) {

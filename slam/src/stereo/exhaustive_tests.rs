@@ -147,3 +147,29 @@ fn dispatched_search_equals_the_baseline_compilation() {
         }
     }
 }
+
+#[test]
+fn u16_lanes_equal_u32_lanes() {
+    use crate::stereo::block_match::validate;
+    use crate::stereo::BlockMatchConfig;
+    let mut rng = ChaCha8Rng::seed_from_u64(10);
+    assert!(super::fits_u16(15, false) && !super::fits_u16(17, false) && !super::fits_u16(3, true));
+    for block in [3, 9, 15] {
+        let (l, r) = pair(&mut rng);
+        for lr_check in [true, false] {
+            let cfg = BlockMatchConfig {
+                lr_check,
+                max_disp: 40,
+                block,
+                ..BlockMatchConfig::default()
+            };
+            let g = validate(&l, &r, &cfg).expect("valid pair");
+            let tex = Texture::new(&l, cfg.block, cfg.min_texture);
+            let (mut a, mut b) = (Disparity::empty(160, 48), Disparity::empty(160, 48));
+            exhaustive_lanes::<false, u16>(&l, &r, &cfg, &g, &tex, &mut a);
+            exhaustive_lanes::<false, u32>(&l, &r, &cfg, &g, &tex, &mut b);
+            assert!(a.valid_count() > 500, "{}", a.valid_count());
+            assert_eq!(a, b, "block {block} lr {lr_check}");
+        }
+    }
+}

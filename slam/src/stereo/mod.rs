@@ -27,6 +27,7 @@ pub mod diamond;
 pub mod disparity;
 pub mod essential;
 pub mod exhaustive;
+mod lane;
 pub mod rectify;
 pub mod remap;
 pub mod triangulate;
