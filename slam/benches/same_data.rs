@@ -14,6 +14,15 @@
 //! `main` first prints the thread-CPU median of 15 runs of each (the configurations of one group
 //! interleaved, so a varying machine load hits them alike), with inlier counts and valid
 //! fractions; divan's wall-clock figures follow.
+//!
+//! Findings (2-core machine shared by five jobs, load 8–13, thread-CPU medians, ours and
+//! `opencv_same_data.py` alternated in one sitting; OpenCV 5.1, one thread): 5-point 0.518 ms,
+//! 1,677 inliers, against `findEssentialMat` 5.41 ms, 1,678 inliers (0.096×); 8-point 0.399 ms,
+//! 2,095 inliers, against `findFundamentalMat` 0.387 ms, 1,956 inliers under OpenCV's own
+//! distance (1.03×); exhaustive stereo 53.3 → 16.0 ms (packed LR minima, AVX2 build, 16-bit
+//! lanes; output hash unchanged), valid 49.05 %, against `StereoBM` 16.0 ms, valid 56.10 %
+//! (1.00×), `StereoSGBM` 54.5 ms, 79.58 %; diamond 31.0 ms, valid 49.17 % (now slower than
+//! the exhaustive search).
 
 #[path = "same_data/fixture.rs"]
 mod fixture;
