@@ -34,6 +34,7 @@ pub mod disparity;
 pub mod essential;
 /// Exhaustive block matching with incremental box sums (§4.3.3, Eq 4.117–4.119).
 pub mod exhaustive;
+mod lane;
 /// Rectification of a calibrated rig (§4.3.3, Eq 4.108–4.116).
 pub mod rectify;
 /// Rectification look-up tables and bilinear resampling (§4.3.3).

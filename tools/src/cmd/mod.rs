@@ -10,6 +10,8 @@ pub mod export;
 pub mod features;
 /// `twin graph optimize`: a g2o / TORO pose graph solved (thesis §3.3, §5.6).
 pub mod graph;
+/// `twin match --save-matches`: the same-data fixture of cross-checked matches and calibration.
+pub mod match_fixture;
 /// `twin match`: BRIEF matches, the F / E / H model chosen by GRIC, R and t (thesis Figure 26).
 pub mod matching;
 /// `twin reality`: the twin-vs-thesis table over seeds of `thesis_real`, and its ablations.
