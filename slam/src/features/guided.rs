@@ -26,6 +26,10 @@ pub const STRIP_PX: f64 = 8.0;
 /// Step of each strip's look-up table along its sorted coordinate, pixels.
 const STEP_PX: f64 = 4.0;
 
+/// Largest extent of the train points along either axis, pixels (images up to 4096 px): it
+/// bounds the strip tables before they are allocated.
+pub const MAX_EXTENT_PX: f64 = 4096.0;
+
 /// Best/second-best over the band pairs: per query (best distance, best train, second-best
 /// distance), `(u32::MAX, usize::MAX, u32::MAX)` for a query with no candidate; per train
 /// (best distance, best query), `(u32::MAX, usize::MAX)` without one.
@@ -175,6 +179,21 @@ pub fn band_neighbours(
         return Err(SlamError::InvalidParameter {
             name: "guided matching points",
             reason: "a point or F has a non-finite entry".into(),
+        });
+    }
+    let extent = |c: fn(&Vector2<f64>) -> f64| {
+        let (lo, hi) = train_px.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(c(p)), hi.max(c(p)))
+        });
+        hi - lo
+    };
+    let (ex, ey) = (extent(|p| p.x), extent(|p| p.y));
+    if ex > MAX_EXTENT_PX || ey > MAX_EXTENT_PX {
+        return Err(SlamError::InvalidParameter {
+            name: "guided matching points",
+            reason: format!(
+                "the train points span {ex} × {ey} px, beyond the limit of {MAX_EXTENT_PX} px per axis"
+            ),
         });
     }
     let mut rows = vec![(u32::MAX, usize::MAX, u32::MAX); query.len()];

@@ -184,6 +184,12 @@ fn bad_input_names_its_field() {
         name(band_neighbours(&p[..2], &d, &p, &d, &f, 1.0)),
         "guided matching points"
     );
+    let mut far = p.clone();
+    far[1].y = 1e12;
+    assert_eq!(
+        name(band_neighbours(&p, &d, &far, &d, &f, 1.0)),
+        "guided matching points"
+    );
     let mut bad = p.clone();
     bad[1].x = f64::NAN;
     assert_eq!(
