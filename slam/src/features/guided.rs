@@ -17,7 +17,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::matching::{Match, MatchConfig};
+use super::matching::{accept, Match, MatchConfig};
 use crate::{hamming, Descriptor, SlamError};
 
 /// Width of the strips trains are bucketed in, pixels.
@@ -156,17 +156,18 @@ pub fn band_neighbours(
     f: &Matrix3<f64>,
     band_px: f64,
 ) -> Result<BandNeighbours, SlamError> {
+    let bad_points = |reason: String| SlamError::InvalidParameter {
+        name: "guided matching points",
+        reason,
+    };
     if query_px.len() != query.len() || train_px.len() != train.len() {
-        return Err(SlamError::InvalidParameter {
-            name: "guided matching points",
-            reason: format!(
-                "{} query points for {} descriptors, {} train points for {} descriptors",
-                query_px.len(),
-                query.len(),
-                train_px.len(),
-                train.len()
-            ),
-        });
+        return Err(bad_points(format!(
+            "{} query points for {} descriptors, {} train points for {} descriptors",
+            query_px.len(),
+            query.len(),
+            train_px.len(),
+            train.len()
+        )));
     }
     if !(band_px > 0.0 && band_px.is_finite()) {
         return Err(SlamError::InvalidParameter {
@@ -176,10 +177,7 @@ pub fn band_neighbours(
     }
     let finite = |p: &[Vector2<f64>]| p.iter().all(|v| v.iter().all(|c| c.is_finite()));
     if !finite(query_px) || !finite(train_px) || !f.iter().all(|v| v.is_finite()) {
-        return Err(SlamError::InvalidParameter {
-            name: "guided matching points",
-            reason: "a point or F has a non-finite entry".into(),
-        });
+        return Err(bad_points("a point or F has a non-finite entry".into()));
     }
     let extent = |c: fn(&Vector2<f64>) -> f64| {
         let (lo, hi) = train_px.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
@@ -189,12 +187,9 @@ pub fn band_neighbours(
     };
     let (ex, ey) = (extent(|p| p.x), extent(|p| p.y));
     if ex > MAX_EXTENT_PX || ey > MAX_EXTENT_PX {
-        return Err(SlamError::InvalidParameter {
-            name: "guided matching points",
-            reason: format!(
-                "the train points span {ex} × {ey} px, beyond the limit of {MAX_EXTENT_PX} px per axis"
-            ),
-        });
+        return Err(bad_points(format!(
+            "the train points span {ex} × {ey} px, beyond the limit of {MAX_EXTENT_PX} px per axis"
+        )));
     }
     let mut rows = vec![(u32::MAX, usize::MAX, u32::MAX); query.len()];
     let mut cols = vec![(u32::MAX, usize::MAX); train.len()];
@@ -255,20 +250,10 @@ pub fn match_guided(
         .rows
         .iter()
         .enumerate()
-        .filter_map(|(i, &(d1, j, d2))| {
-            if j == usize::MAX || (cfg.cross_check && nn.cols[j].1 != i) || d1 > cfg.max_distance {
-                return None;
-            }
-            if let Some(r) = cfg.ratio {
-                if d2 != u32::MAX && (d1 as f32) >= r * d2 as f32 {
-                    return None;
-                }
-            }
-            Some(Match {
-                query: i,
-                train: j,
-                distance: d1,
-            })
+        .filter_map(|(i, &row)| {
+            (row.1 != usize::MAX)
+                .then(|| accept(i, row, nn.cols[row.1].1, cfg))
+                .flatten()
         })
         .collect())
 }

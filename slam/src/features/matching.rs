@@ -140,25 +140,34 @@ pub fn filter(nn: &NearestNeighbours, cfg: &MatchConfig) -> Vec<Match> {
     nn.rows
         .iter()
         .enumerate()
-        .filter_map(|(i, &(d1, j, d2))| {
-            if cfg.cross_check && nn.cols[j].1 != i {
-                return None;
-            }
-            if d1 > cfg.max_distance {
-                return None;
-            }
-            if let Some(r) = cfg.ratio {
-                if d2 != u32::MAX && (d1 as f32) >= r * d2 as f32 {
-                    return None;
-                }
-            }
-            Some(Match {
-                query: i,
-                train: j,
-                distance: d1,
-            })
-        })
+        .filter_map(|(i, &row)| accept(i, row, nn.cols[row.1].1, cfg))
         .collect()
+}
+
+/// The filters of `cfg` on query `i`'s row (best distance, best train, second-best distance),
+/// where `train_best_query` is the best query of that train (for the cross-check).
+pub(crate) fn accept(
+    i: usize,
+    (d1, j, d2): (u32, usize, u32),
+    train_best_query: usize,
+    cfg: &MatchConfig,
+) -> Option<Match> {
+    if cfg.cross_check && train_best_query != i {
+        return None;
+    }
+    if d1 > cfg.max_distance {
+        return None;
+    }
+    if let Some(r) = cfg.ratio {
+        if d2 != u32::MAX && (d1 as f32) >= r * d2 as f32 {
+            return None;
+        }
+    }
+    Some(Match {
+        query: i,
+        train: j,
+        distance: d1,
+    })
 }
 
 /// Best/second-best per query and best per train in one blocked pass.
