@@ -24,10 +24,13 @@
 //! (1.00×), `StereoSGBM` 54.5 ms, 79.58 %; diamond 31.0 ms, valid 49.17 % (now slower than
 //! the exhaustive search).
 
+#[path = "common/cpu.rs"]
+mod cpu;
 #[path = "same_data/fixture.rs"]
 mod fixture;
 
-use fixture::{load_matches, load_pair, thread_cpu_s, Matches};
+use cpu::thread_cpu_s;
+use fixture::{load_matches, load_pair, Matches};
 use slam::geometry::{ransac_essential, ransac_fundamental, RansacConfig};
 use slam::stereo::{match_blocks, BlockMatchConfig, Search};
 

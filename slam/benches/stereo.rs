@@ -36,29 +36,9 @@ const H: usize = 480;
 const F: f64 = 600.0;
 const B: f64 = 0.1;
 
-/// `struct timespec` of the C library (64-bit Linux).
-#[repr(C)]
-struct Timespec {
-    sec: i64,
-    nsec: i64,
-}
-
-extern "C" {
-    fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
-}
-
-/// CPU time of the calling thread, seconds (`CLOCK_THREAD_CPUTIME_ID`): unlike wall time it is
-/// not inflated when other processes share the cores.
-fn thread_cpu_s() -> f64 {
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut t = Timespec { sec: 0, nsec: 0 };
-    // SAFETY: `t` is a valid, writable timespec; the call only writes it.
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    t.sec as f64 + 1e-9 * t.nsec as f64
-}
+#[path = "common/cpu.rs"]
+mod cpu;
+use cpu::thread_cpu_s;
 
 /// Thread-CPU milliseconds of one frame.
 fn cpu_ms(c: &BlockMatchConfig) -> f64 {
