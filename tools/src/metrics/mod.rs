@@ -3,8 +3,8 @@
 //! Timestamped poses ([`TimedPose`]), association of an estimate with ground truth by timestamp
 //! ([`associate`]), rigid / similarity alignment ([`align`]: SE(2), SE(3) Umeyama, Sim(3)),
 //! absolute trajectory error ([`ate`]), relative pose error ([`rpe`]), the thesis corner RMSE
-//! (Eq 5.3) and drift per metre travelled ([`corner`]), and the ground truth of loop closures
-//! ([`revisit`]), and the map's landmarks against the true surfaces ([`map`]). Every result records the alignment used
+//! (Eq 5.3) and drift per metre travelled ([`corner`]), the ground truth of loop closures
+//! ([`revisit`]), the errors at each return to the start ([`laps`]), and the map's landmarks against the true surfaces ([`map`]). Every result records the alignment used
 //! ([`Alignment`]).
 //!
 //! Frames: world x forward, y left, z up. Poses are body-to-world (`w_T_b`): position of the body
@@ -18,6 +18,8 @@ pub mod associate;
 pub mod ate;
 /// Corner RMSE (thesis Eq 5.3) and drift per metre travelled.
 pub mod corner;
+/// Position errors where the path returns to its start (UMBmark).
+pub mod laps;
 /// The SLAM's map against the true world (thesis §1.1, Fig 36).
 pub mod map;
 /// Ground truth for loop closure.
@@ -29,7 +31,7 @@ pub use align::{align_points, AlignmentTransform};
 pub use associate::associate;
 pub use ate::{ate, AteResult};
 pub use corner::{corner_rmse, drift_per_metre, Corner, CornerResult, DriftResult};
-pub use revisit::{judge_loops, views_overlap, LoopError, LoopVerdict};
+pub use revisit::{judge_loops, views_overlap, LoopError, LoopVerdict, MeasuredLoop};
 pub use rpe::{rpe, RpeResult};
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};

@@ -50,6 +50,16 @@ pub struct RunReport {
     pub drift_per_m: f64,
     /// Keyframes where tracking was lost.
     pub frames_lost: usize,
+    /// The frames at which the true path returns to its start (UMBmark's lap ends;
+    /// [`crate::metrics::laps`]). Absent when it never does.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lap_end_frames: Vec<usize>,
+    /// The final estimate's position error at each of those frames, metres.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lap_end_errors_m: Vec<f64>,
+    /// Dead reckoning's position error there, metres.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lap_end_errors_odometry_m: Vec<f64>,
     /// Whether loop closure was enabled.
     pub loop_closure: bool,
     /// Loops closed.
@@ -81,6 +91,11 @@ pub struct RunReport {
     pub loops_refused_not_revisit: usize,
     /// Refused as inconsistent with the odometry graph.
     pub loops_refused_inconsistent: usize,
+    /// Refused as less certain than the loop closer's precision bound (`max_sigma_m`,
+    /// `max_sigma_deg`).
+    pub loops_refused_uncertain: usize,
+    /// Taken out again because the graph solved with them disagreed (`residual_chi2`).
+    pub loops_refused_residual: usize,
     /// Simulation (physics + render) wall time per frame, ms.
     pub sim_ms_per_frame: f64,
     /// Estimator wall time per frame, ms.
@@ -242,9 +257,12 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
     let frames = n.max(1) as f64;
     let se2 = ate_se2_aligned_checked(&rec.t_s, &rec.estimate, &truth);
     let verdict = crate::metrics::judge_loops(
-        rec.loops
-            .iter()
-            .map(|l| (l.match_frame as usize, l.query_frame as usize, l.motion)),
+        rec.loops.iter().map(|l| crate::metrics::MeasuredLoop {
+            match_frame: l.match_frame as usize,
+            query_frame: l.query_frame as usize,
+            motion: l.motion,
+            covariance: Some(l.covariance),
+        }),
         &rec.truth,
         &rec.truth_camera,
     );
@@ -259,7 +277,19 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
     };
     let (trans_max, trans_median) = max_median(|e| e.translation_m);
     let (rot_max, rot_median) = max_median(|e| e.rotation_deg);
+    let lap_ends = crate::metrics::laps::return_frames(
+        &truth,
+        crate::metrics::laps::LEAVE_M,
+        crate::metrics::laps::RETURN_M,
+    );
     let mut rep = RunReport {
+        lap_end_errors_m: crate::metrics::laps::errors_at(&lap_ends, &rec.estimate, &truth),
+        lap_end_errors_odometry_m: crate::metrics::laps::errors_at(
+            &lap_ends,
+            &rec.odometry,
+            &truth,
+        ),
+        lap_end_frames: lap_ends,
         scenario: rec.scenario.clone(),
         seed: rec.seed,
         frames: n,
@@ -295,6 +325,8 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
         loops_refused_pnp: rec.loop_rejections.pnp,
         loops_refused_not_revisit: rec.loop_rejections.not_revisit,
         loops_refused_inconsistent: rec.loop_rejections.inconsistent,
+        loops_refused_uncertain: rec.loop_rejections.uncertain,
+        loops_refused_residual: rec.loop_rejections.residual,
         sim_ms_per_frame: rec.sim_seconds * 1e3 / frames,
         slam_ms_per_frame: rec.slam_seconds * 1e3 / frames,
         slam_ms_per_keyframe: rec.slam_seconds * 1e3 / keyframes.max(1) as f64,
@@ -309,6 +341,9 @@ pub fn report(rec: &RunRecord, rpe_delta: usize) -> RunReport {
     rep.null_reasons = null_reasons(&rep, &se2);
     rep
 }
+
+/// The 95 % quantile of χ²(3), the bound of a consistent loop's NEES.
+const CHI2_3_95: f64 = 7.81;
 
 /// Tolerance of the map's "within" fraction, metres (#10: 2 cm).
 pub const MAP_TOLERANCE_M: f64 = 0.02;
@@ -460,7 +495,7 @@ pub fn table(r: &RunReport) -> String {
     s += &format!("  keyframes lost        {:8}\n", r.frames_lost);
     if r.loop_closure {
         s += &format!(
-            "  loops closed          {:8}  ({} true within 5 cm / 2°, {} revisits; errors max {:.2} cm / {:.3}°, median {:.2} cm / {:.3}°)\n  loop candidates refused  {} epipolar, {} PnP, {} not a revisit, {} inconsistent\n",
+            "  loops closed          {:8}  ({} true within 5 cm / 2°, {} revisits; errors max {:.2} cm / {:.3}°, median {:.2} cm / {:.3}°)\n  loop candidates refused  {} epipolar, {} PnP, {} not a revisit, {} inconsistent, {} uncertain, {} by the solved graph\n",
             r.loops_closed,
             r.loops_true,
             r.loops_revisit,
@@ -471,8 +506,43 @@ pub fn table(r: &RunReport) -> String {
             r.loops_refused_epipolar,
             r.loops_refused_pnp,
             r.loops_refused_not_revisit,
-            r.loops_refused_inconsistent
+            r.loops_refused_inconsistent,
+            r.loops_refused_uncertain,
+            r.loops_refused_residual
         );
+        let mut nees: Vec<f64> = r.loop_errors.iter().filter_map(|e| e.nees).collect();
+        if !nees.is_empty() {
+            nees.sort_by(f64::total_cmp);
+            let over = nees.iter().filter(|&&d| d > CHI2_3_95).count();
+            s += &format!(
+                "  loop NEES (3 DOF)     median {:.2} (χ² 2.37), {:.1} % above the 95 % bound {CHI2_3_95} ({} loops)\n",
+                nees[nees.len() / 2],
+                100.0 * over as f64 / nees.len() as f64,
+                nees.len()
+            );
+        }
+    }
+    if let (Some(first), Some(last)) = (r.lap_end_errors_m.first(), r.lap_end_errors_m.last()) {
+        let cm = |e: Option<&f64>| e.map_or(f64::NAN, |e| 100.0 * e);
+        let odo = &r.lap_end_errors_odometry_m;
+        if r.lap_end_errors_m.len() == 1 {
+            s += &format!(
+                "  return to the start   {:8.2} cm  (odometry {:.2} cm)\n",
+                100.0 * first,
+                cm(odo.first()),
+            );
+        } else {
+            let worst = r.lap_end_errors_m.iter().copied().fold(0.0, f64::max);
+            s += &format!(
+                "  returns to the start  {:8}  (estimate {:.2} → {:.2} cm, worst {:.2} cm; odometry {:.2} → {:.2} cm)\n",
+                r.lap_end_errors_m.len(),
+                100.0 * first,
+                100.0 * last,
+                100.0 * worst,
+                cm(odo.first()),
+                cm(odo.last()),
+            );
+        }
     }
     if let Some(m) = &r.map {
         s += &format!(

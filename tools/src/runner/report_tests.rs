@@ -308,6 +308,7 @@ fn loop_event(i: u64, j: u64, dx: f64, dtheta_deg: f64) -> slam::vo::loops::Loop
         query_frame: j,
         match_frame: i,
         motion: Vector3::new(0.1 * (j - i) as f64 + dx, 0.0, dtheta_deg.to_radians()),
+        covariance: nalgebra::Matrix3::from_diagonal(&Vector3::new(1e-4, 1e-4, 1e-4)),
         score: 0.0,
         inliers: 0,
         consistency_chi2: 0.0,

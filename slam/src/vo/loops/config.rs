@@ -90,6 +90,16 @@ pub struct LoopClosureConfig {
     /// candidates that reached the window refinement, against 3 expected (noise alone: 9 to
     /// 817).
     pub model_error_px: f64,
+    /// A loop is closed only when it is this certain: 1σ of its position along its least
+    /// certain direction at most this long, metres (`None`: no bound). Closing only loops whose
+    /// 2σ extent fits a tolerance (e.g. #10's true loop, within 5 cm and 2°: `Some(0.025)` and
+    /// `Some(1.0)`) trades recall for precision; it is only as good as the loop covariance.
+    pub max_sigma_m: Option<f64>,
+    /// … and 1σ of its heading at most this large, degrees (`None`: no bound).
+    pub max_sigma_deg: Option<f64>,
+    /// Bound on a new loop edge's χ² (3 DOF) in the graph solved with it; a loop above it is
+    /// taken out again (`None`: no such check; e.g. `Some(16.27)`, 99.9 %).
+    pub residual_chi2: Option<f64>,
 }
 
 /// The odometry whose keyframe poses and steps make the pose graph's nodes and edges.
@@ -195,6 +205,9 @@ impl Default for LoopClosureConfig {
             step_covariance: StepCovariance::Model,
             information: LoopInformation::Estimated,
             model_error_px: 2.0,
+            max_sigma_m: None,
+            max_sigma_deg: None,
+            residual_chi2: None,
         }
     }
 }

@@ -22,6 +22,11 @@
 //!    from i to j, or the solved graph's marginal, [`GateCovariance`]) plus the PnP
 //!    covariance, must pass a χ²(3) gate (`gate_chi2`). Look-alike places (repeated poster
 //!    patterns, similar walls) pass appearance and even epipolar tests; they fail here.
+//! 6. optionally (`residual_chi2`), agreement with the graph solved with the loop: the loop
+//!    edge's own χ² `eᵀ Ω e` (Eq 5.2) at the new optimum. Step 5 asks whether the loop fits
+//!    the odometry chain; this asks whether it fits every loop closed before it, which is how
+//!    a measurement with an error its covariance does not carry shows itself among hundreds of
+//!    consistent loops. A loop that fails is taken out again and the graph restored.
 //!
 //! The loop edge's information ([`LoopInformation::Estimated`]) is the inverse of the window
 //! covariance (keypoint noise plus smooth systematic image errors of `model_error_px`) plus a
@@ -95,6 +100,9 @@ pub struct LoopEvent {
     pub match_frame: u64,
     /// The loop measurement: body motion (dx, dy, dθ) from the earlier to the current keyframe.
     pub motion: Vector3<f64>,
+    /// Its covariance (m², m·rad, rad²; the coordinates of `motion`), the one its graph edge's
+    /// information inverts under [`LoopInformation::Estimated`](config::LoopInformation).
+    pub covariance: Matrix3<f64>,
     /// Bag-of-words score.
     pub score: f64,
     /// PnP inliers.
@@ -119,6 +127,10 @@ pub struct Rejections {
     pub not_revisit: usize,
     /// Inconsistent with the graph's prediction.
     pub inconsistent: usize,
+    /// Less certain than `max_sigma_m` / `max_sigma_deg`.
+    pub uncertain: usize,
+    /// Disagreeing with the graph solved with it (`residual_chi2`).
+    pub residual: usize,
 }
 
 fn se2(v: &Vector3<f64>) -> Se2 {
@@ -329,14 +341,30 @@ impl LoopCloser {
                     self.edges.push(first);
                 }
             }
+            let before = (!reloc && self.cfg.residual_chi2.is_some()).then(|| self.nodes.clone());
             self.edges.push(e);
             let chi2 = self.solve();
+            if let (Some(before), Some(bound)) = (before, self.cfg.residual_chi2) {
+                // Step 6: the solved graph must agree with the loop (see the module docs).
+                let (pi, pj) = (se2(&self.nodes[m.index()]), se2(&self.nodes[id.index()]));
+                let residual = self
+                    .edges
+                    .last()
+                    .map_or(f64::INFINITY, |e| e.chi2(&pi, &pj));
+                if !(residual <= bound) {
+                    self.edges.pop();
+                    self.nodes = before;
+                    self.rejections.residual += 1;
+                    continue;
+                }
+            }
             let ev = LoopEvent {
                 query_kf: id,
                 match_kf: m,
                 query_frame: frame,
                 match_frame: self.frames[m.index()],
                 motion: z,
+                covariance: cov_z,
                 score: c.score,
                 inliers,
                 consistency_chi2: d2,

@@ -185,6 +185,10 @@ impl LoopCloser {
             self.rejections.not_revisit += 1;
             return None;
         }
+        if !is_precise(&cov_z, cfg.max_sigma_m, cfg.max_sigma_deg) {
+            self.rejections.uncertain += 1;
+            return None;
+        }
         let pred = between(&self.nodes[i.index()], &self.nodes[j.index()]);
         let mut e = z - pred;
         e.z = wrap_angle(e.z);
@@ -208,9 +212,48 @@ impl LoopCloser {
 /// landmark layout) is no evidence of having been there, whatever its distance to the graph's
 /// prediction.
 fn revisit_is_certain(cov: &Matrix3<f64>, max_distance_m: f64, max_angle_deg: f64) -> bool {
-    let (a, b, d) = (cov[(0, 0)], 0.5 * (cov[(0, 1)] + cov[(1, 0)]), cov[(1, 1)]);
-    let lambda_max = 0.5 * (a + d) + (0.25 * (a - d) * (a - d) + b * b).sqrt();
     let r = max_distance_m / 3.0;
     let t = (max_angle_deg / 3.0).to_radians();
-    lambda_max <= r * r && cov[(2, 2)] <= t * t
+    position_variance_major(cov) <= r * r && cov[(2, 2)] <= t * t
+}
+
+/// The largest eigenvalue of the translation block of `cov`, m².
+fn position_variance_major(cov: &Matrix3<f64>) -> f64 {
+    let (a, b, d) = (cov[(0, 0)], 0.5 * (cov[(0, 1)] + cov[(1, 0)]), cov[(1, 1)]);
+    0.5 * (a + d) + (0.25 * (a - d) * (a - d) + b * b).sqrt()
+}
+
+/// The precision bound of a loop (`LoopClosureConfig::max_sigma_m` / `max_sigma_deg`): 1σ of
+/// its position along the major axis, and of its heading, within the bounds given. NaN
+/// variances fail.
+fn is_precise(cov: &Matrix3<f64>, max_sigma_m: Option<f64>, max_sigma_deg: Option<f64>) -> bool {
+    let position = max_sigma_m.is_none_or(|s| position_variance_major(cov) <= s * s);
+    let heading = max_sigma_deg.is_none_or(|s| cov[(2, 2)] <= s.to_radians().powi(2));
+    position && heading
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn precision_bounds_the_major_axis_and_the_heading() {
+        // σ = (3 cm, 1 cm) rotated 30°, and 0.8° of heading: the major axis is 3 cm whatever
+        // the rotation.
+        let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+        let r = nalgebra::Matrix2::new(c, -s, s, c);
+        let block = r * nalgebra::Matrix2::new(9e-4, 0.0, 0.0, 1e-4) * r.transpose();
+        let mut cov = Matrix3::zeros();
+        cov.fixed_view_mut::<2, 2>(0, 0).copy_from(&block);
+        cov[(2, 2)] = 0.8f64.to_radians().powi(2);
+        assert!((position_variance_major(&cov) - 9e-4).abs() < 1e-15);
+        assert!(is_precise(&cov, None, None));
+        assert!(is_precise(&cov, Some(0.0301), Some(0.81)));
+        assert!(!is_precise(&cov, Some(0.0299), Some(0.81)));
+        assert!(!is_precise(&cov, Some(0.0301), Some(0.79)));
+        assert!(is_precise(&cov, None, Some(0.81)));
+        let mut nan = cov;
+        nan[(0, 0)] = f64::NAN;
+        assert!(!is_precise(&nan, Some(1.0), None));
+    }
 }
