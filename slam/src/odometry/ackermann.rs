@@ -23,6 +23,44 @@ use super::encoder::{RobotGeometry, WheelReading};
 use super::model::{BodyIncrement, DiffDriveModel};
 use crate::error::SlamError;
 use nalgebra::{Matrix2x3, Matrix3, Matrix3x2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// What a configuration says of an Ackermann vehicle beyond the rear axle's wheel radius and
+/// track (which it shares with a differential drive): the values [`AckermannModel::new`] takes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AckermannConfig {
+    /// Wheelbase L (rear axle to front axle), metres.
+    pub wheelbase_m: f64,
+    /// σ of the measured steering angle, degrees (noise and quantization, σ² = σ_n² + q²/12).
+    pub steer_sigma_deg: f64,
+    /// Weight w of the steering's yaw against the rear wheels' (in [0, 1]; default 1: the
+    /// steering encoder alone, the better yaw source on `ackermann_loop`).
+    #[serde(default = "AckermannConfig::default_steer_weight")]
+    pub steer_weight: f64,
+}
+
+impl AckermannConfig {
+    fn default_steer_weight() -> f64 {
+        1.0
+    }
+
+    /// The odometry model of this vehicle on a rear axle of `geometry` with wheel-speed σ
+    /// `sigma_rpm`; errors name the bad field.
+    pub fn model(
+        &self,
+        geometry: RobotGeometry,
+        sigma_rpm: f64,
+    ) -> Result<AckermannModel, SlamError> {
+        AckermannModel::new(
+            geometry,
+            self.wheelbase_m,
+            sigma_rpm,
+            self.steer_sigma_deg,
+            self.steer_weight,
+        )
+    }
+}
 
 /// One window of an Ackermann vehicle's encoders.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,6 +126,19 @@ impl AckermannModel {
             sigma_rpm,
             sigma_steer_deg,
             steer_weight,
+        })
+    }
+
+    /// The Ackermann reading of a wheel window that carries a steering angle
+    /// ([`WheelReading::steer_deg`]); `None` without one, or with an angle outside (−90°, 90°).
+    pub fn reading_of(w: &WheelReading) -> Option<AckermannReading> {
+        let steer_deg = w.steer_deg.filter(|d| d.is_finite() && d.abs() < 90.0)?;
+        Some(AckermannReading {
+            wheels: WheelReading {
+                steer_deg: None,
+                ..*w
+            },
+            steer_deg,
         })
     }
 

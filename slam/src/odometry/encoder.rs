@@ -29,6 +29,11 @@ pub struct WheelReading {
     /// Cumulative right encoder ticks at the end of the window, if the driver provides them.
     #[serde(default)]
     pub right_ticks: Option<i64>,
+    /// Measured steering angle over the window of a car-like vehicle, degrees (positive: left),
+    /// if it has a steering encoder; a differential drive leaves it `None`. The VSLAM reads it
+    /// only when configured for an Ackermann vehicle ([`crate::vo::VslamConfig::ackermann`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steer_deg: Option<f64>,
 }
 
 impl WheelReading {
@@ -40,6 +45,15 @@ impl WheelReading {
             right_rpm,
             left_ticks: None,
             right_ticks: None,
+            steer_deg: None,
+        }
+    }
+
+    /// The same reading with a steering encoder's angle over the window, degrees.
+    pub fn with_steer_deg(self, steer_deg: f64) -> Self {
+        Self {
+            steer_deg: Some(steer_deg),
+            ..self
         }
     }
 

@@ -19,7 +19,7 @@ pub mod encoder;
 /// The exact differential-drive arc update and its Jacobians (Eq 2.2, 2.23–2.30, 5.4–5.6).
 pub mod model;
 
-pub use ackermann::{AckermannModel, AckermannReading};
+pub use ackermann::{AckermannConfig, AckermannModel, AckermannReading};
 pub use dead_reckoning::DeadReckoning;
 pub use ellipse::{covariance_ellipse, Ellipse, CHI2_2DOF_95};
 pub use encoder::{rpm_to_rad_s, RobotGeometry, WheelReading};

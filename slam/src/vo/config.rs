@@ -11,6 +11,7 @@ use super::loops::{GraphOdometry, LoopClosureConfig, LoopInformation, StepCovari
 use super::lost::RelocConfig;
 use super::stereo_scale::ScaleSource;
 use crate::geometry::two_view::{Solver, TwoViewConfig};
+use crate::odometry::AckermannConfig;
 
 /// Plausible nominal wheel radii, metres: 5 mm to 1 m (the thesis robot's is 40 mm). Outside
 /// this range the odometry's metres per tick under- or overflow the pose arithmetic.
@@ -36,6 +37,12 @@ pub struct VslamConfig {
     pub track_m: f64,
     /// Encoder noise σ per wheel and window, RPM (thesis: 1.144).
     pub encoder_sigma_rpm: f64,
+    /// A car-like vehicle (thesis §2.2): wheelbase and steering encoder σ. With it, each wheel
+    /// window that carries a steering angle is predicted by the Ackermann odometry
+    /// ([`crate::odometry::AckermannModel`], the rear axle of `wheel_radius_m` and `track_m`);
+    /// windows without one, and every window when this is `None` (a differential drive), by the
+    /// differential-drive model.
+    pub ackermann: Option<AckermannConfig>,
     /// Camera mount on the body (design values).
     pub mount: CameraMount,
     /// Visual front-end.
@@ -81,6 +88,7 @@ impl Default for VslamConfig {
             wheel_radius_m: 0.04,
             track_m: 0.20,
             encoder_sigma_rpm: 1.144,
+            ackermann: None,
             mount: CameraMount::default(),
             frontend: FrontendConfig::default(),
             fuse: true,

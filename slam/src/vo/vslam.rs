@@ -35,7 +35,7 @@ use crate::camera::Calibration;
 use crate::error::SlamError;
 use crate::image::GrayImage;
 pub use crate::odometry::WheelReading;
-use crate::odometry::{DiffDriveModel, RobotGeometry};
+use crate::odometry::{AckermannModel, DiffDriveModel, RobotGeometry};
 use crate::se2::{between, compose, wrap_angle};
 
 /// The VSLAM system.
@@ -43,6 +43,9 @@ pub struct Vslam {
     cfg: VslamConfig,
     cal: Calibration,
     model: DiffDriveModel,
+    /// The Ackermann odometry of a car ([`VslamConfig::ackermann`]), used for the windows that
+    /// carry a steering angle.
+    ackermann: Option<AckermannModel>,
     frame_index: u64,
     odometry: HeadingFusion,
     fused: HeadingFusion,
@@ -134,18 +137,33 @@ impl Vslam {
         if let Some((name, reason)) = cfg.relocalization.invalid() {
             return Err(SlamError::InvalidParameter { name, reason });
         }
-        let model = DiffDriveModel::new(
-            RobotGeometry {
-                wheel_radius_m: cfg.wheel_radius_m,
-                track_m: cfg.track_m,
-            },
-            cfg.encoder_sigma_rpm,
-        )?;
+        let geometry = RobotGeometry {
+            wheel_radius_m: cfg.wheel_radius_m,
+            track_m: cfg.track_m,
+        };
+        let model = DiffDriveModel::new(geometry, cfg.encoder_sigma_rpm)?;
+        let ackermann = cfg
+            .ackermann
+            .map(|a| a.model(geometry, cfg.encoder_sigma_rpm))
+            .transpose()
+            .map_err(|e| match e {
+                SlamError::InvalidParameter { name, reason } => SlamError::InvalidParameter {
+                    name: match name {
+                        "wheelbase_m" => "ackermann.wheelbase_m",
+                        "sigma_steer_deg" => "ackermann.steer_sigma_deg",
+                        "steer_weight" => "ackermann.steer_weight",
+                        other => other,
+                    },
+                    reason,
+                },
+                other => other,
+            })?;
         let zero = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), f64::INFINITY);
         let fused = HeadingFusion::new(Vector3::zeros(), Matrix3::zeros(), cfg.gate_chi2);
         Ok(Vslam {
             cal,
             model,
+            ackermann,
             frame_index: 0,
             odometry: zero,
             fused,
@@ -264,7 +282,9 @@ impl Vslam {
     }
 
     /// The odometry increments (Eq 2.30) and their noise Q (Eq 5.6) of the valid readings; a
-    /// corrupt reading is dropped, never propagated as NaN.
+    /// corrupt reading is dropped, never propagated as NaN. On a car ([`VslamConfig::ackermann`])
+    /// a window with a steering angle takes the Ackermann model's arc and Q (§2.2,
+    /// [`crate::odometry::ackermann`]); every other window the differential drive's.
     fn increments<'w>(
         &'w self,
         wheels: &'w [WheelReading],
@@ -278,9 +298,18 @@ impl Vslam {
                     && w.dt_s >= 0.0
             })
             .map(|w| {
-                let inc = self.model.increment(w);
-                let u = inc.as_vector();
-                (u, self.model.body_noise(w))
+                let car = self
+                    .ackermann
+                    .as_ref()
+                    .and_then(|m| AckermannModel::reading_of(w).map(|r| (m, r)));
+                match car {
+                    Some((m, r)) => (m.increment(&r).as_vector(), m.body_noise(&r)),
+                    None => {
+                        let inc = self.model.increment(w);
+                        let u = inc.as_vector();
+                        (u, self.model.body_noise(w))
+                    }
+                }
             })
     }
 
