@@ -1,8 +1,9 @@
 //! Ackermann gates: the simulated car equals the bicycle model (ẋ = v cos θ, ẏ = v sin θ,
 //! θ̇ = v tan δ / L about the rear axle) in ideal mode; its odometry model's covariance
 //! (slam::odometry::ackermann) is consistent by NEES over 60 seeds of the simulated encoders;
-//! `scenarios/ackermann_loop.ron` runs with the fused VO + odometry estimator (the rear axle
-//! read as a differential drive of the rear track) within a gate set from measurement; bad
+//! `scenarios/ackermann_loop.ron` runs with the fused VO + odometry estimator (its prediction
+//! the Ackermann odometry of the rear wheels and the steering encoder, which the harness passes
+//! through) within gates set from measurement, its final covariance consistent by NEES; bad
 //! fields are errors naming them (the Rapier model of the car: `tests/ackermann_dynamic.rs`). `cargo test --release --test ackermann -- --nocapture` prints
 //! the measurements.
 
@@ -120,35 +121,91 @@ fn odometry_covariance_is_consistent_over_60_seeds() {
     }
 }
 
+/// One seed of `ackermann_loop` with the fused estimator: ATE of the fused estimate and of its
+/// dead reckoning, their final position errors, the fused estimate's final NEES (3 DOF) and its
+/// mean position NEES over the frames (2 DOF).
+struct LoopRun {
+    ate: f64,
+    ate_odometry: f64,
+    final_error: f64,
+    final_error_odometry: f64,
+    final_nees: f64,
+    mean_position_nees: f64,
+}
+
+fn loop_run(seed: u64) -> LoopRun {
+    let opts = RunOptions {
+        seed: Some(seed),
+        ..Default::default()
+    };
+    let rec = run_vslam(parse(&text()).expect("scenario"), &opts).expect("run");
+    let r = report(&rec, 10);
+    let truth = twin::runner::report::truth_in_start_frame(&rec.truth);
+    let n = truth.len() - 1;
+    let err = |p: &Vector3<f64>, t: &Vector3<f64>| {
+        let mut e = p - t;
+        e.z = slam::se2::wrap_angle(e.z);
+        e
+    };
+    let e = err(&rec.estimate[n], &truth[n]);
+    let final_nees = (e.transpose() * rec.estimate_cov[n].try_inverse().expect("P") * e)[0];
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (i, p) in rec.estimate_cov.iter().enumerate() {
+        let e2 = err(&rec.estimate[i], &truth[i]).xy();
+        if let Some(inv) = p.fixed_view::<2, 2>(0, 0).into_owned().try_inverse() {
+            sum += (e2.transpose() * inv * e2)[0];
+            count += 1;
+        }
+    }
+    LoopRun {
+        ate: r.ate_rmse_m,
+        ate_odometry: r.ate_rmse_odometry_m,
+        final_error: e.xy().norm(),
+        final_error_odometry: err(&rec.odometry[n], &truth[n]).xy().norm(),
+        final_nees,
+        mean_position_nees: sum / count.max(1) as f64,
+    }
+}
+
+fn cm(v: &[f64]) -> Vec<String> {
+    v.iter().map(|x| format!("{:.2}", 100.0 * x)).collect()
+}
+
 #[test]
 fn ackermann_loop_runs_with_the_fused_estimator_within_its_gate() {
-    let mut fused = Vec::new();
-    let mut odo = Vec::new();
-    for seed in 1..=5u64 {
-        let opts = RunOptions {
-            seed: Some(seed),
-            ..Default::default()
-        };
-        let rec = run_vslam(parse(&text()).expect("scenario"), &opts).expect("run");
-        let r = report(&rec, 10);
-        fused.push(r.ate_rmse_m);
-        odo.push(r.ate_rmse_odometry_m);
-    }
+    let runs: Vec<LoopRun> = (1..=5u64).map(loop_run).collect();
+    let col = |f: fn(&LoopRun) -> f64| runs.iter().map(f).collect::<Vec<_>>();
+    let (fused, odo) = (col(|r| r.ate), col(|r| r.ate_odometry));
+    let (fin, fin_odo) = (col(|r| r.final_error), col(|r| r.final_error_odometry));
+    let (nees, pos_nees) = (col(|r| r.final_nees), col(|r| r.mean_position_nees));
+    println!("ackermann_loop ATE fused cm: {:?}", cm(&fused));
+    println!("ackermann_loop ATE odometry cm: {:?}", cm(&odo));
+    println!("ackermann_loop final error fused cm: {:?}", cm(&fin));
+    println!("ackermann_loop final error odometry cm: {:?}", cm(&fin_odo));
+    let (lo, hi) = slam::filter::mean_nees_bounds(3, runs.len(), 0.95).expect("band");
+    let mean_nees = nees.iter().sum::<f64>() / nees.len() as f64;
     println!(
-        "ackermann_loop ATE fused cm: {:.2?}",
-        fused.iter().map(|v| 100.0 * v).collect::<Vec<_>>()
+        "ackermann_loop fused final NEES {nees:.2?}, mean {mean_nees:.2} (95 % band for 5 × 3 \
+         DOF [{lo:.2}, {hi:.2}]); mean position NEES over the frames {pos_nees:.2?}"
     );
-    println!(
-        "ackermann_loop ATE odometry cm: {:.2?}",
-        odo.iter().map(|v| 100.0 * v).collect::<Vec<_>>()
-    );
-    // Measured (seeds 1–5): fused 2.96, 5.02, 1.77, 2.08, 2.70 cm → median 2.70 cm; the rear
-    // axle's dead reckoning alone 7.89, 8.27, 2.39, 2.75, 3.38 cm → median 3.38 cm. Gate:
-    // within 1.5× of the measured median either way, and the fusion beats dead reckoning.
+    // Measured (seeds 1–5), the VSLAM predicting with the Ackermann odometry (steering yaw,
+    // w = 1): fused ATE 0.50, 0.31, 0.49, 0.65, 0.46 cm → median 0.49 cm; its dead reckoning
+    // alone 0.59, 0.61, 0.54, 1.05, 0.47 cm → median 0.59 cm. (Before, with the rear axle read
+    // as a differential drive of the rear track: 2.70 and 3.38 cm.) Final position error fused
+    // 0.68, 0.15, 0.35, 0.89, 0.64 cm → median 0.64 cm; dead reckoning 0.70, 0.50, 1.08, 1.55,
+    // 0.47 cm → median 0.70 cm (before: 2.93 and 3.83 cm). Gates: within 1.5× of the measured
+    // medians either way, and the fusion beats dead reckoning.
     let (m, mo) = (median(fused), median(odo));
-    assert!(m <= 1.5 * 0.0270, "median fused ATE {m}");
-    assert!(m >= 0.0270 / 1.5, "median fused ATE {m}: stale figure");
+    assert!(m <= 1.5 * 0.0049, "median fused ATE {m}");
+    assert!(m >= 0.0049 / 1.5, "median fused ATE {m}: stale figure");
     assert!(m < mo, "fused {m} vs odometry {mo}");
+    let (f, fo) = (median(fin), median(fin_odo));
+    assert!(f <= 1.5 * 0.0064 && f >= 0.0064 / 1.5, "median final error {f}");
+    assert!(fo <= 1.5 * 0.0070 && fo >= 0.0070 / 1.5, "median final error (odometry) {fo}");
+    // The fused covariance at the end: mean NEES 1.96 (4.52, 0.41, 0.50, 3.03, 1.32) inside
+    // the 95 % band of χ²(15)/5, [1.25, 5.50] (before: 28.6, over-confident); the mean
+    // position NEES over the frames 2.77, 0.81, 2.69, 1.83, 1.68 (2 when consistent).
+    assert!(lo <= mean_nees && mean_nees <= hi, "mean final NEES {mean_nees}");
 }
 
 #[test]

@@ -8,10 +8,12 @@
 //! - the stereo rig: [`rig_calibration`] gives both calibrations and `X_r = R X_l + t` (right
 //!   camera from left, metres), [`vo_stereo_scale`] the VO's stereo scale source built on it;
 //! - the robot's design values: [`slam_config`] and [`thesis_config`] fill the wheel radius,
-//!   track, camera mount (body frame x forward, y left, z up) and encoder σ that the scenario's
-//!   `slam` section does not set;
+//!   track, camera mount (body frame x forward, y left, z up), encoder σ and, for an Ackermann
+//!   car, its wheelbase and steering σ ([`ackermann_config`]) that the scenario's `slam` section
+//!   does not set;
 //! - the encoders: [`wheel_readings`] turns one frame's encoder windows into `slam` readings
-//!   (window length, left and right wheel speed in RPM, as the robot's software reads them);
+//!   (window length, left and right wheel speed in RPM, a car's steering angle in degrees, as
+//!   the robot's software reads them);
 //! - an Ackermann car's encoders: [`ackermann_readings`] (rear wheels and steering angle per
 //!   window) and [`ackermann_model`] (its odometry model from the design values; σ_δ covers the
 //!   steering encoder's noise and quantization q: σ_δ² = σ² + q²/12);
@@ -86,6 +88,9 @@ fn slam_config_with(
     if !crate::scenario::slam_section_sets(s, "encoder_sigma_rpm") {
         cfg.encoder_sigma_rpm = s.noise.encoder_sigma_rpm;
     }
+    if !crate::scenario::slam_section_sets(s, "ackermann") {
+        cfg.ackermann = ackermann_config(s, 1.0);
+    }
     Ok(cfg)
 }
 
@@ -133,14 +138,17 @@ pub fn vo_stereo_scale(s: &Scenario) -> Result<slam::vo::stereo_scale::StereoSca
 }
 
 /// One frame's encoder windows as the SLAM reads them (cleared and refilled, so the runner keeps
-/// one buffer): window length in seconds, left and right wheel speed in RPM.
+/// one buffer): window length in seconds, left and right wheel speed in RPM, and an Ackermann
+/// car's steering-encoder angle in degrees (none for a differential drive).
 pub fn wheel_readings(tick: &sim::simulation::FrameTick, wheels: &mut Vec<WheelReading>) {
     wheels.clear();
-    wheels.extend(
-        tick.encoders
-            .iter()
-            .map(|e| WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm)),
-    );
+    wheels.extend(tick.encoders.iter().map(|e| {
+        let w = WheelReading::new(e.dt_s, e.left_rpm, e.right_rpm);
+        match e.steer_deg {
+            Some(d) => w.with_steer_deg(d),
+            None => w,
+        }
+    }));
 }
 
 /// A rendered frame's gray plane as the image the SLAM is given (8-bit, row-major, the same
@@ -185,6 +193,21 @@ pub fn ackermann_readings(
     }));
 }
 
+/// What the SLAM is told of a scenario's Ackermann car beyond the rear axle: the wheelbase and
+/// the steering encoder's σ_δ (σ_δ² = σ² + q²/12 of its noise σ and quantization q), with yaw
+/// weight `steer_weight` on the steering; `None` for a differential drive.
+pub fn ackermann_config(
+    s: &Scenario,
+    steer_weight: f64,
+) -> Option<slam::odometry::AckermannConfig> {
+    let a = s.robot.kind.ackermann()?;
+    Some(slam::odometry::AckermannConfig {
+        wheelbase_m: a.wheelbase_m,
+        steer_sigma_deg: (a.steer_sigma_deg.powi(2) + a.steer_resolution_deg.powi(2) / 12.0).sqrt(),
+        steer_weight,
+    })
+}
+
 /// The odometry model of a scenario's Ackermann car from its design values (rear wheel radius
 /// and track, wheelbase, encoder σ; σ_δ² = σ² + q²/12), with yaw weight `steer_weight` on the
 /// steering; `None` for a differential drive.
@@ -192,19 +215,12 @@ pub fn ackermann_model(
     s: &Scenario,
     steer_weight: f64,
 ) -> Result<Option<slam::odometry::AckermannModel>> {
-    let Some(a) = s.robot.kind.ackermann() else {
+    let Some(a) = ackermann_config(s, steer_weight) else {
         return Ok(None);
     };
     let geometry = slam::odometry::RobotGeometry {
         wheel_radius_m: s.robot.wheel_diameter_m / 2.0,
         track_m: s.robot.track_m,
     };
-    let sigma_steer = (a.steer_sigma_deg.powi(2) + a.steer_resolution_deg.powi(2) / 12.0).sqrt();
-    Ok(Some(slam::odometry::AckermannModel::new(
-        geometry,
-        a.wheelbase_m,
-        s.noise.encoder_sigma_rpm,
-        sigma_steer,
-        steer_weight,
-    )?))
+    Ok(Some(a.model(geometry, s.noise.encoder_sigma_rpm)?))
 }
