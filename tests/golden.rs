@@ -1,5 +1,5 @@
 //! Golden hashes of `twin run --out`: for every standard scenario (and the odometry baseline and
-//! the loop-closing VSLAM on the thesis square), the four TUM trajectories and the JSON report
+//! the loop-closing VSLAM on the thesis square, and the Ackermann car's `ackermann_loop`), the four TUM trajectories and the JSON report
 //! (wall-clock fields zeroed) are hashed (FNV-1a 64) and compared with the stored
 //! `tests/golden/runs.txt`. Any change to an estimate, a ground-truth pose or a metric fails it.
 //!
@@ -113,6 +113,9 @@ fn run_outputs_match_the_stored_golden_hashes() {
     );
     assert_eq!(runs[0].t_s, runs[1].t_s);
     hash_outputs("thesis_real/vslam", &runs[1], &tmp.join("real"), &mut lines);
+    // The Ackermann car: the VSLAM's prediction from its rear wheels and steering encoder.
+    let rec = run_vslam(scenario("ackermann_loop"), &RunOptions::default()).expect("car run");
+    hash_outputs("ackermann_loop/vslam", &rec, &tmp.join("car"), &mut lines);
     let _ = std::fs::remove_dir_all(&tmp);
 
     let got = lines.join("\n") + "\n";
