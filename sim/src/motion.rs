@@ -5,7 +5,9 @@
 //! counts reach the target computed from the nominal wheel diameter and track, as a real
 //! controller would; `Waypoints` turns toward each point then drives to it using the robot's
 //! dead-reckoned pose from ticks (Eq 2.30), never ground truth. `Navigate` plans around the
-//! known obstacles to each goal and steers on the pose its `on` names ([`crate::nav`]).
+//! known obstacles to each goal and steers on the pose its `on` names ([`crate::nav`]); on an
+//! Ackermann car ([`MotionRunner::with_car`]) it follows by pure pursuit on the bicycle model
+//! ([`crate::nav::car`]) and sets the steering as a `Steer` step does.
 //! `Kidnap` teleports the robot (the physics moves the body; the wheels turn not at all, so the
 //! encoders and the runner's tick odometry see no motion; ground truth jumps). `Blackout` stands
 //! the robot still (both wheel set points 0) for its seconds while the camera sees black: the
@@ -214,8 +216,11 @@ pub struct MotionRunner {
     /// The last poses fed back by the harness (index [`fed_index`]: `Slam`, `Odometry`), each
     /// with the robot's own tick odometry when it was given.
     fed: [Option<(Pose2, Pose2)>; 2],
-    /// Steering set point of the running `Steer` step (0 for every other step), radians.
+    /// Steering set point of the running `Steer` step, or of a car's `Navigate` step (0 for
+    /// every other step), radians.
     steer_rad: f64,
+    /// An Ackermann car's geometry for its `Navigate` steps (`None`: a differential drive).
+    car: Option<crate::nav::car::CarGeometry>,
     nav_events: Vec<NavEvent>,
     /// A `Kidnap` target the simulation has not applied yet.
     teleport: Option<Pose2>,
@@ -239,6 +244,7 @@ impl MotionRunner {
             truth: start,
             fed: [None; 2],
             steer_rad: 0.0,
+            car: None,
             nav_events: Vec::new(),
             teleport: None,
         }
@@ -262,6 +268,13 @@ impl MotionRunner {
     /// The map `Navigate` steps plan on (default: no obstacles, a point robot).
     pub fn with_map(mut self, map: KnownMap) -> Self {
         self.map = map;
+        self
+    }
+
+    /// An Ackermann car: its `Navigate` steps steer by pure pursuit on the bicycle model
+    /// ([`crate::nav::car`]) and set [`Self::steer_target_rad`].
+    pub fn with_car(mut self, car: crate::nav::car::CarGeometry) -> Self {
+        self.car = Some(car);
         self
     }
 
@@ -432,15 +445,18 @@ impl MotionRunner {
                 controller,
                 margin_m,
                 cell_m,
-            } => Active::Navigate(Box::new(Navigator::new(NavSpec {
-                goals: goals.clone(),
-                tolerance_m: *tolerance_m,
-                rpm: *rpm,
-                on: *on,
-                controller: *controller,
-                margin_m: *margin_m,
-                cell_m: *cell_m,
-            }))),
+            } => Active::Navigate(Box::new(
+                Navigator::new(NavSpec {
+                    goals: goals.clone(),
+                    tolerance_m: *tolerance_m,
+                    rpm: *rpm,
+                    on: *on,
+                    controller: *controller,
+                    margin_m: *margin_m,
+                    cell_m: *cell_m,
+                })
+                .with_car(self.car),
+            )),
             // Flattened away in `new`; an empty block does nothing.
             MotionStep::Repeat { .. } => Active::Timed {
                 left_rpm: 0.0,
@@ -594,6 +610,9 @@ impl MotionRunner {
                     if let Some(cmd) =
                         nav.command(t_s, pose, &self.geom, &self.map, &mut self.nav_events)
                     {
+                        if self.car.is_some() {
+                            self.steer_rad = nav.steer_rad();
+                        }
                         self.active = Some(Active::Navigate(nav));
                         return cmd;
                     }

@@ -180,7 +180,13 @@ impl Simulation {
             obstacles: ObstacleMap::of(&sc.world),
             footprint_m: r.footprint_radius_m,
         };
-        let runner = MotionRunner::new(&sc.motion, geom, start).with_map(known.clone());
+        let mut runner = MotionRunner::new(&sc.motion, geom, start).with_map(known.clone());
+        if let Some(a) = r.kind.ackermann() {
+            runner = runner.with_car(crate::nav::car::CarGeometry {
+                wheelbase_m: a.wheelbase_m,
+                max_steer_rad: a.max_steer_deg.to_radians(),
+            });
+        }
         let nav = runner.navigates().then(|| NavTrack::new(known));
         let sigma = sc.noise.encoder_sigma_rpm;
         let nominal = 0.5 * r.wheel_diameter_m;

@@ -7,14 +7,19 @@
 //! believed position passes the vertex along the leg direction. Pure pursuit: after the same
 //! first turn, κ = 2·y_L / (x_L² + y_L²) toward the point L ahead along the path (x_L, y_L in
 //! the body frame), ω = v·κ, each wheel v ∓ ω·l/2 clamped to [0, 2v]. A goal is arrived when the
-//! believed position passes the goal along the last leg. Frames: world x forward, y left.
+//! believed position passes the goal along the last leg. An Ackermann car
+//! ([`Navigator::with_car`]) cannot turn in place: it sets off along the plan at once and
+//! follows it by pure pursuit on the bicycle model ([`super::car`]), both wheels at the step's
+//! speed and the steering δ = atan(2 L sin α / ℓd), toward the point ℓd ahead on the path
+//! continued beyond the goal along its last leg. Frames: world x forward, y left.
 
 use super::steer::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
 use crate::robot::kinematics::{wrap_angle, Pose2};
 use crate::world::P2;
 
+use super::car::{pursuit_target, to_body, CarGeometry, GoalPass};
 use super::map::{Grid, ObstacleMap};
-use super::planner::{plan, polyline_length};
+use super::planner::{plan, point_along, polyline_length};
 use super::{Controller, GoalFailure, PoseSource};
 
 /// In-place turns end within this bearing error, radians (0.5°, as `Waypoints`).
@@ -129,6 +134,12 @@ pub struct Navigator {
     deadline_s: f64,
     next_steer_s: f64,
     cmd: (f64, f64),
+    /// An Ackermann car's geometry (`None`: a differential drive).
+    car: Option<CarGeometry>,
+    /// The car's steering set point, radians.
+    steer_rad: f64,
+    /// A car's approach to its goal.
+    goal_pass: GoalPass,
 }
 
 impl Navigator {
@@ -144,7 +155,23 @@ impl Navigator {
             deadline_s: f64::INFINITY,
             next_steer_s: f64::NEG_INFINITY,
             cmd: (0.0, 0.0),
+            car: None,
+            steer_rad: 0.0,
+            goal_pass: GoalPass::default(),
         }
+    }
+
+    /// The same executor for an Ackermann car (`Some`) or a differential drive (`None`). A car
+    /// follows by pure pursuit on the bicycle model (the step's controller must be
+    /// [`Controller::PurePursuit`]; the scenario's validation says so).
+    pub fn with_car(mut self, car: Option<CarGeometry>) -> Self {
+        self.car = car;
+        self
+    }
+
+    /// An Ackermann car's steering set point now, radians (0 for a differential drive).
+    pub fn steer_rad(&self) -> f64 {
+        self.steer_rad
     }
 
     /// The pose source of the step.
@@ -185,24 +212,28 @@ impl Navigator {
                     return Some((-sign * self.spec.rpm, sign * self.spec.rpm));
                 }
                 Phase::Drive => {
-                    if self.passed(pose) {
+                    if self.passed(pose) || self.car_at_goal(pose) {
                         self.vertex += 1;
                         if self.vertex >= self.path.len() {
                             self.end_goal(None, pose, events);
                             continue;
                         }
-                        if self.spec.controller == Controller::TurnThenDrive {
+                        if self.spec.controller == Controller::TurnThenDrive && self.car.is_none() {
                             self.begin_turn(pose);
                             continue;
                         }
                     }
                     if t_s >= self.next_steer_s - 1e-9 {
                         self.next_steer_s = t_s + LEG_STEER_PERIOD_S;
-                        self.cmd = match self.spec.controller {
-                            Controller::TurnThenDrive => {
+                        self.cmd = match (self.spec.controller, self.car) {
+                            (Controller::PurePursuit { lookahead_m }, Some(car)) => {
+                                self.steer_rad = self.car_pursuit(pose, lookahead_m, &car);
+                                (self.spec.rpm, self.spec.rpm)
+                            }
+                            (Controller::TurnThenDrive, _) => {
                                 heading_feedback_rpms(self.spec.rpm, self.bearing_error(pose), geom)
                             }
-                            Controller::PurePursuit { lookahead_m } => {
+                            (Controller::PurePursuit { lookahead_m }, None) => {
                                 self.pursuit(pose, lookahead_m, geom)
                             }
                         };
@@ -233,12 +264,17 @@ impl Navigator {
             self.end_goal(Some(GoalFailure::NoPath), pose, events);
             return;
         };
+        // A car turns on circles of at least R_min: half a turn per vertex is π R_min of travel,
+        // which the limit's π/2 · track of an in-place turn becomes with track 2 R_min.
+        let turn_track_m = self
+            .car
+            .map_or(geom.track_m, |c| 2.0 * c.min_turn_radius_m());
         self.deadline_s = t_s
             + goal_time_limit_s(
                 path.length_m,
                 path.points.len(),
                 self.speed_mps(geom),
-                geom.track_m,
+                turn_track_m,
             );
         events.push(self.started(path.points.clone()));
         self.path = path.points;
@@ -247,7 +283,13 @@ impl Navigator {
             self.end_goal(None, pose, events);
             return;
         }
-        self.begin_turn(pose);
+        if self.car.is_some() {
+            self.goal_pass = GoalPass::default();
+            self.phase = Phase::Drive;
+            self.next_steer_s = f64::NEG_INFINITY;
+        } else {
+            self.begin_turn(pose);
+        }
     }
 
     fn started(&self, planned: Vec<P2>) -> NavEvent {
@@ -287,8 +329,12 @@ impl Navigator {
         wrap_angle((p.1 - pose.y_m).atan2(p.0 - pose.x_m) - pose.theta_rad)
     }
 
-    /// True when the believed position has passed the current vertex along its leg.
+    /// True when the believed position has passed the current vertex along its leg (for a
+    /// car, every vertex but the goal: see [`GoalPass`]).
     fn passed(&self, pose: Pose2) -> bool {
+        if self.car.is_some() && self.vertex + 1 == self.path.len() {
+            return false;
+        }
         let (a, b) = (self.path[self.vertex - 1], self.path[self.vertex]);
         let (dx, dy) = (b.0 - a.0, b.1 - a.1);
         (b.0 - pose.x_m) * dx + (b.1 - pose.y_m) * dy <= 0.0
@@ -314,20 +360,29 @@ impl Navigator {
     }
 }
 
-/// The point at arc length `s` along a polyline (its end beyond it).
-fn point_along(pts: &[P2], mut s: f64) -> P2 {
-    for w in pts.windows(2) {
-        let l = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
-        if s <= l && l > 0.0 {
-            let t = s / l;
-            return (
-                w[0].0 + t * (w[1].0 - w[0].0),
-                w[0].1 + t * (w[1].1 - w[0].1),
-            );
-        }
-        s -= l;
+impl Navigator {
+    /// A car's arrival on the last leg ([`super::car::GoalPass`]).
+    fn car_at_goal(&mut self, pose: Pose2) -> bool {
+        let (Some(_), Controller::PurePursuit { lookahead_m }) = (self.car, self.spec.controller)
+        else {
+            return false;
+        };
+        let last = self.vertex + 1 == self.path.len();
+        last && self.goal_pass.update(
+            self.path[self.vertex],
+            pose,
+            lookahead_m,
+            self.spec.tolerance_m,
+        )
     }
-    pts.last().copied().unwrap_or_default()
+
+    /// A car's steering toward the point `lookahead_m` beyond the believed position's
+    /// projection on the current leg ([`super::car::pursuit_target`]).
+    fn car_pursuit(&self, pose: Pose2, lookahead_m: f64, car: &CarGeometry) -> f64 {
+        let rest = &self.path[self.vertex - 1..];
+        let (x, y) = to_body(pose, pursuit_target(rest, pose, lookahead_m));
+        car.pursuit_steer_rad(x, y)
+    }
 }
 
 /// The believed pose between two SLAM estimates: the last estimate `slam` (taken when the

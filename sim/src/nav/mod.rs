@@ -9,6 +9,8 @@
 //! true pose of that instant, so the goal error is the truth against the goal.
 //! Frames: world x forward, y left, z up; metres, radians.
 
+/// Pure pursuit on the bicycle model: how an Ackermann car follows a path.
+pub mod car;
 /// The `Navigate` step's executor.
 pub mod follow;
 /// The known map a navigating robot plans on.

@@ -199,6 +199,22 @@ pub fn shortcut(g: &Grid, pts: &[P2]) -> Vec<P2> {
     out
 }
 
+/// The point at arc length `s` along a polyline (its end beyond it).
+pub fn point_along(pts: &[P2], mut s: f64) -> P2 {
+    for w in pts.windows(2) {
+        let l = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+        if s <= l && l > 0.0 {
+            let t = s / l;
+            return (
+                w[0].0 + t * (w[1].0 - w[0].0),
+                w[0].1 + t * (w[1].1 - w[0].1),
+            );
+        }
+        s -= l;
+    }
+    pts.last().copied().unwrap_or_default()
+}
+
 #[cfg(test)]
 #[path = "planner_tests.rs"]
 mod tests;

@@ -422,7 +422,7 @@ impl Scenario {
     }
 
     /// An Ackermann vehicle: geometry and steering limits (either mode), and a script of
-    /// `Steer`, `Wait` and `Repeat` steps only.
+    /// `Steer`, `Navigate` (pure pursuit), `Wait`, `Blackout`, `Kidnap` and `Repeat` steps only.
     fn validate_ackermann(&self, cx: &Ctx) -> Result<(), ScenarioError> {
         let Some(a) = self.robot.kind.ackermann() else {
             return Ok(());
@@ -453,22 +453,30 @@ impl Scenario {
             10.0,
             "°",
         )?;
-        fn first_bad(steps: &[MotionStep], f: &str) -> Option<String> {
+        const STEPS: &str = "an Ackermann vehicle drives Steer(steer_deg, rpm, seconds), \
+                             Navigate(…, controller: PurePursuit(lookahead_m: …)), Wait, \
+                             Blackout, Kidnap and Repeat only";
+        const TURN: &str = "an Ackermann vehicle cannot turn in place: Navigate on a car needs \
+                            controller: PurePursuit(lookahead_m: …) (pure pursuit on the bicycle \
+                            model)";
+        fn first_bad(steps: &[MotionStep], f: &str) -> Option<(String, &'static str)> {
+            use crate::nav::Controller;
             steps.iter().enumerate().find_map(|(i, s)| match s {
                 MotionStep::Steer { .. }
                 | MotionStep::Wait { .. }
                 | MotionStep::Blackout { .. }
-                | MotionStep::Kidnap { .. } => None,
+                | MotionStep::Kidnap { .. }
+                | MotionStep::Navigate {
+                    controller: Controller::PurePursuit { .. },
+                    ..
+                } => None,
+                MotionStep::Navigate { .. } => Some((format!("{f}[{i}].controller"), TURN)),
                 MotionStep::Repeat { steps, .. } => first_bad(steps, &format!("{f}[{i}].steps")),
-                _ => Some(format!("{f}[{i}]")),
+                _ => Some((format!("{f}[{i}]"), STEPS)),
             })
         }
-        if let Some(at) = first_bad(&self.motion, "motion") {
-            return Err(cx.err(
-                at,
-                "an Ackermann vehicle drives Steer(steer_deg, rpm, seconds), Wait, Blackout, Kidnap \
-                 and Repeat only",
-            ));
+        if let Some((at, why)) = first_bad(&self.motion, "motion") {
+            return Err(cx.err(at, why));
         }
         Ok(())
     }
