@@ -200,14 +200,9 @@ fn ackermann_loop_runs_with_the_fused_estimator_within_its_gate() {
     assert!(m >= 0.0049 / 1.5, "median fused ATE {m}: stale figure");
     assert!(m < mo, "fused {m} vs odometry {mo}");
     let (f, fo) = (median(fin), median(fin_odo));
-    assert!(
-        f <= 1.5 * 0.0064 && f >= 0.0064 / 1.5,
-        "median final error {f}"
-    );
-    assert!(
-        fo <= 1.5 * 0.0070 && fo >= 0.0070 / 1.5,
-        "median final error (odometry) {fo}"
-    );
+    let near = |v: f64, measured: f64| (measured / 1.5..=1.5 * measured).contains(&v);
+    assert!(near(f, 0.0064), "median final error {f}");
+    assert!(near(fo, 0.0070), "median final error (odometry) {fo}");
     // The fused covariance at the end: mean NEES 1.96 (4.52, 0.41, 0.50, 3.03, 1.32) inside
     // the 95 % band of χ²(15)/5, [1.25, 5.50] (before: 28.6, over-confident); the mean
     // position NEES over the frames 2.77, 0.81, 2.69, 1.83, 1.68 (2 when consistent).
