@@ -16,7 +16,8 @@ pub struct Frame<'a> {
     pub t_s: f64,
     /// The camera image.
     pub image: Option<&'a GrayImage>,
-    /// Encoder windows completed since the previous frame.
+    /// Encoder windows completed since the previous frame (with a car's steering angle, when
+    /// it has a steering encoder: [`WheelReading::steer_deg`]).
     pub wheels: &'a [WheelReading],
     /// The right image of a stereo rig (used with [`super::stereo_scale::ScaleSource::Stereo`]).
     pub right: Option<&'a GrayImage>,

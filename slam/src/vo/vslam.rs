@@ -4,6 +4,8 @@
 //! Every frame brings the encoder windows completed since the previous frame; every `stride`-th
 //! frame is a keyframe (the thesis processed 1 Hz of a 10 Hz camera). Three estimates are kept:
 //! - odometry: dead reckoning of the encoder windows (Eq 2.30) with covariance (Eq 5.4–5.6);
+//!   on an Ackermann car ([`VslamConfig::ackermann`]) the windows that carry a steering angle
+//!   take the bicycle model's arc and covariance instead ([`crate::odometry::ackermann`]);
 //! - VO: the thesis's monocular VO — visual rotation and translation direction between keyframes,
 //!   translation scaled by the encoder distance (§5.6, Figure 36), odometry where tracking is lost;
 //!   by default the heading is then refined given the encoder translation (`refine_heading`,
@@ -17,7 +19,8 @@
 //! poses are (x, y, θ) of the body in it, metres and radians.
 //!
 //! Nothing here sees ground truth: the inputs are images, encoder readings, the calibration and
-//! the robot's design values (wheel radius, track, camera mount).
+//! the robot's design values (wheel radius, track, camera mount; a car's wheelbase and
+//! steering-encoder σ).
 
 mod keyframe;
 mod relocate;
