@@ -132,6 +132,31 @@ fn navigate_car_on_truth_ticks_slam_and_odometry() {
 }
 
 #[test]
+fn navigate_car_on_slam_is_deterministic_whatever_the_thread_count() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let opts = RunOptions {
+            seed: Some(3),
+            ..Default::default()
+        };
+        let rec = pool
+            .install(|| run_vslam(scenario("Slam"), &opts))
+            .expect("run");
+        (
+            rec.estimate.clone(),
+            rec.truth.clone(),
+            rec.navigation.clone(),
+        )
+    };
+    let one = run(1);
+    assert_eq!(one.2.len(), 6, "six goals");
+    assert_eq!(one, run(2));
+}
+
+#[test]
 fn bad_navigate_steps_on_a_car_are_errors_naming_the_field() {
     let t = text();
     let pp = "controller: PurePursuit(lookahead_m: 0.45),";
