@@ -10,107 +10,23 @@
 //! believed position passes the goal along the last leg. An Ackermann car
 //! ([`Navigator::with_car`]) cannot turn in place: it sets off along the plan at once and
 //! follows it by pure pursuit on the bicycle model ([`super::car`]), both wheels at the step's
-//! speed and the steering δ = atan(2 L sin α / ℓd), toward the point ℓd ahead on the path
-//! continued beyond the goal along its last leg. Frames: world x forward, y left.
+//! speed and the steering δ = atan(2 L sin α / ℓd) toward the point ℓd ahead on the plan, the
+//! last arc ending on the goal; it has arrived when the goal comes abeam within the tolerance
+//! ([`super::car::GoalPass`]). The step's parameters and events are in [`super::step`].
+//! Frames: world x forward, y left.
 
 use super::steer::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
 use crate::robot::kinematics::{wrap_angle, Pose2};
 use crate::world::P2;
 
 use super::car::{pursuit_target, to_body, CarGeometry, GoalPass};
-use super::map::{Grid, ObstacleMap};
+use super::map::Grid;
 use super::planner::{plan, point_along, polyline_length};
+pub use super::step::{goal_time_limit_s, plan_bounds, KnownMap, NavEvent, NavSpec};
 use super::{Controller, GoalFailure, PoseSource};
 
 /// In-place turns end within this bearing error, radians (0.5°, as `Waypoints`).
 const TURN_TOL_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
-
-/// The parameters of one `Navigate` step.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NavSpec {
-    /// Goals in order, world metres.
-    pub goals: Vec<P2>,
-    /// Success radius of a goal, metres.
-    pub tolerance_m: f64,
-    /// Wheel speed, RPM.
-    pub rpm: f64,
-    /// The pose the controller steers on.
-    pub on: PoseSource,
-    /// Path follower.
-    pub controller: Controller,
-    /// Clearance kept beyond the footprint when planning, metres.
-    pub margin_m: f64,
-    /// Planning grid cell, metres.
-    pub cell_m: f64,
-}
-
-/// The map a navigating robot knows: obstacles and the robot's footprint radius.
-#[derive(Debug, Clone, PartialEq)]
-pub struct KnownMap {
-    /// Walls and boxes.
-    pub obstacles: ObstacleMap,
-    /// Footprint radius, metres.
-    pub footprint_m: f64,
-}
-
-/// The planning area: the obstacles' bounding box joined with the start and the goals, grown by
-/// the inflation radius and two cells.
-pub fn plan_bounds(map: &KnownMap, spec: &NavSpec, start: P2) -> (P2, P2) {
-    let pad = map.footprint_m + spec.margin_m + 2.0 * spec.cell_m;
-    let first = (start, start);
-    let ((lx, ly), (hx, hy)) = spec
-        .goals
-        .iter()
-        .chain(
-            map.obstacles
-                .bounds()
-                .as_ref()
-                .map(|b| [b.0, b.1])
-                .iter()
-                .flatten(),
-        )
-        .fold(first, |(lo, hi), p| {
-            (
-                (lo.0.min(p.0), lo.1.min(p.1)),
-                (hi.0.max(p.0), hi.1.max(p.1)),
-            )
-        });
-    ((lx - pad, ly - pad), (hx + pad, hy + pad))
-}
-
-/// Time allowed for one goal, seconds: 30 s plus four times the nominal time of the plan (its
-/// length and a half turn per vertex at the step's speed).
-pub fn goal_time_limit_s(path_len_m: f64, vertices: usize, speed_mps: f64, track_m: f64) -> f64 {
-    let turns = vertices as f64 * std::f64::consts::FRAC_PI_2 * track_m;
-    30.0 + 4.0 * (path_len_m + turns) / speed_mps
-}
-
-/// What the executor tells the simulation.
-#[derive(Debug, Clone, PartialEq)]
-pub enum NavEvent {
-    /// The robot set off for goal `index` on `planned` (empty when no path was found).
-    Started {
-        /// Goal index within the step.
-        index: usize,
-        /// The goal, world metres.
-        goal: P2,
-        /// The step's tolerance, metres.
-        tolerance_m: f64,
-        /// The step's pose source.
-        on: PoseSource,
-        /// The planned path, world metres.
-        planned: Vec<P2>,
-    },
-    /// The robot believes it has arrived (`None`) or gave up (`Some`).
-    Ended {
-        /// Goal index within the step.
-        index: usize,
-        /// Why it gave up, if it did.
-        failure: Option<GoalFailure>,
-        /// The believed pose at that instant.
-        believed: Pose2,
-    },
-}
 
 #[derive(Debug, Clone, PartialEq)]
 enum Phase {

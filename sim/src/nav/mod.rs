@@ -20,6 +20,8 @@ pub mod planner;
 /// The robot's nominal geometry and the heading feedback of straight legs, shared by the
 /// `Waypoints` and `Navigate` steps.
 pub mod steer;
+/// A `Navigate` step's parameters, known map, time limit and events.
+pub mod step;
 /// The ground-truth side of navigation.
 pub mod track;
 
