@@ -9,6 +9,8 @@
 //! true pose of that instant, so the goal error is the truth against the goal.
 //! Frames: world x forward, y left, z up; metres, radians.
 
+/// Pure pursuit on the bicycle model: how an Ackermann car follows a path.
+pub mod car;
 /// The `Navigate` step's executor.
 pub mod follow;
 /// The known map a navigating robot plans on.
@@ -18,6 +20,8 @@ pub mod planner;
 /// The robot's nominal geometry and the heading feedback of straight legs, shared by the
 /// `Waypoints` and `Navigate` steps.
 pub mod steer;
+/// A `Navigate` step's parameters, known map, time limit and events.
+pub mod step;
 /// The ground-truth side of navigation.
 pub mod track;
 
