@@ -9,8 +9,8 @@
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
-use sim::scenario::Scenario;
 use sim::simulation::Simulation;
+use sim::spec::scenario::Scenario;
 use twin::runner::report::report;
 use twin::runner::{run_vslam, RunOptions};
 

@@ -6,8 +6,8 @@
 
 use std::path::Path;
 
-use sim::scenario::Scenario;
 use sim::simulation::Simulation;
+use sim::spec::scenario::Scenario;
 
 fn text() -> String {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ackermann_loop.ron");

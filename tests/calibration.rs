@@ -55,7 +55,7 @@ fn thesis_square_with_the_estimated_calibration_stays_within_10_percent() {
     let mut with_true = Vec::new();
     let mut with_est = Vec::new();
     for seed in [1u64, 2, 3] {
-        let s = sim::scenario::Scenario::from_path(&path).expect("scenario");
+        let s = sim::spec::scenario::Scenario::from_path(&path).expect("scenario");
         let a = report(
             &run_vslam(
                 s.clone(),

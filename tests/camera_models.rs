@@ -7,7 +7,7 @@ use sim::camera_model::CameraModel;
 
 #[test]
 fn sim_and_slam_camera_models_agree() {
-    let s = sim::scenario::Scenario::from_path(
+    let s = sim::spec::scenario::Scenario::from_path(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron"),
     )
     .expect("scenario");

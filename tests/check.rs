@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 mod cli_common;
 use std::time::Duration;
 
-use sim::scenario::{GateBound, Scenario};
+use sim::spec::scenario::{GateBound, Scenario};
 use twin::runner::report::{check_gates, report};
 use twin::runner::{run_vslam, RunOptions};
 

@@ -22,7 +22,7 @@ use twin::source::Twin;
 #[test]
 fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
-    let base = sim::scenario::Scenario::from_path(&path).expect("scenario");
+    let base = sim::spec::scenario::Scenario::from_path(&path).expect("scenario");
     let runs = 60u64;
     let checkpoints = [150usize, 300, 450];
     let mut nees_sum = vec![0.0; checkpoints.len() + 1];
@@ -100,13 +100,13 @@ fn odometry_nees_is_inside_the_95_percent_chi2_bounds() {
 #[test]
 fn fused_ekf_nees_is_inside_the_95_percent_chi2_bounds() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
-    let mut base = sim::scenario::Scenario::from_path(&path).expect("scenario");
+    let mut base = sim::spec::scenario::Scenario::from_path(&path).expect("scenario");
     base.motion = vec![
-        sim::motion::MotionStep::Straight {
+        sim::spec::motion::MotionStep::Straight {
             metres: 1.0,
             rpm: 20.0,
         },
-        sim::motion::MotionStep::Turn {
+        sim::spec::motion::MotionStep::Turn {
             degrees: 90.0,
             rpm: 20.0,
         },

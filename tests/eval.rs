@@ -12,7 +12,7 @@ use twin::runner::{run_vslam, RunOptions};
 
 fn run_dir() -> (PathBuf, RunReport) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron");
-    let s = sim::scenario::Scenario::from_path(&path).expect("scenario");
+    let s = sim::spec::scenario::Scenario::from_path(&path).expect("scenario");
     let rec = run_vslam(s, &RunOptions::default()).expect("run");
     let rep = report(&rec, 10);
     let dir = std::env::temp_dir().join(format!("vslam-twin-eval-{}", std::process::id()));

@@ -33,7 +33,7 @@ fn exports_read_back_exactly() {
     )
     .expect("export");
     // Reference: the same scenario simulated again (deterministic).
-    let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
+    let s = sim::spec::scenario::Scenario::from_path(&scen).expect("scenario");
     let mut twin = twin::source::Twin::new(s, true).expect("twin");
     let mut frames = Vec::new();
     while let Some(f) = twin.next_frame().expect("frame") {
@@ -54,7 +54,7 @@ fn exports_read_back_exactly() {
     // TUM body ground truth: the truth pose, and body ∘ mount = the camera ground truth.
     let gb = tum::read_trajectory(&out.join("tum/groundtruth_body.txt")).expect("tum body gt");
     assert_eq!(gb.len(), frames.len());
-    let mount = sim::scenario::Scenario::from_path(&scen)
+    let mount = sim::spec::scenario::Scenario::from_path(&scen)
         .expect("scenario")
         .camera
         .mount;
@@ -113,7 +113,7 @@ fn exports_read_back_exactly() {
     // Calibration round trip.
     let cal =
         twin::calibration_io::read_calibration(&out.join("tum/calibration.yaml")).expect("yaml");
-    let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
+    let s = sim::spec::scenario::Scenario::from_path(&scen).expect("scenario");
     assert_eq!(cal, twin::bridge::true_calibration(&s));
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -219,7 +219,7 @@ fn an_export_failing_midway_cleans_up() {
 fn mcap_exports_read_back_through_the_mcap_reader() {
     use twin::export::mcap::{read_topics, ros2, Profile};
     let scen = tiny_scenario();
-    let s = sim::scenario::Scenario::from_path(&scen).expect("scenario");
+    let s = sim::spec::scenario::Scenario::from_path(&scen).expect("scenario");
     let mut twin = twin::source::Twin::new(s, true).expect("twin");
     let mut frames = Vec::new();
     while let Some(f) = twin.next_frame().expect("frame") {

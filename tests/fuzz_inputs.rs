@@ -56,7 +56,7 @@ fn scenario_seeds() -> Vec<String> {
 /// Parse + validate; what validates is simulated (physics only) for 2 s of robot time.
 fn scenario_target(text: String) {
     let base = fuzz_common::corpus_dir("scenario");
-    if let Ok(s) = sim::scenario::Scenario::from_str(&text, "fuzz.ron", &base) {
+    if let Ok(s) = sim::spec::scenario::Scenario::from_str(&text, "fuzz.ron", &base) {
         ACCEPTED[0].fetch_add(1, Ordering::Relaxed);
         let (t, _) = s.nominal_duration_s();
         assert!(t <= s.limits.max_sim_seconds, "validated a {t} s script");

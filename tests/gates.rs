@@ -7,11 +7,11 @@ use twin::bridge::slam_config;
 use twin::runner::report::{report, truth_in_start_frame, RunReport};
 use twin::runner::{run_vslam, RunOptions};
 
-fn scenario(name: &str) -> sim::scenario::Scenario {
+fn scenario(name: &str) -> sim::spec::scenario::Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(name);
-    sim::scenario::Scenario::from_path(&path).expect("scenario loads")
+    sim::spec::scenario::Scenario::from_path(&path).expect("scenario loads")
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

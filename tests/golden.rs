@@ -19,8 +19,8 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn scenario(name: &str) -> sim::scenario::Scenario {
-    sim::scenario::Scenario::from_path(&root().join("scenarios").join(format!("{name}.ron")))
+fn scenario(name: &str) -> sim::spec::scenario::Scenario {
+    sim::spec::scenario::Scenario::from_path(&root().join("scenarios").join(format!("{name}.ron")))
         .expect("scenario loads")
 }
 

@@ -12,8 +12,8 @@ use twin::metrics::views_overlap;
 use twin::runner::report::{ate_rmse, corner_frames, truth_in_start_frame};
 use twin::runner::{run_vslam_shared, RunOptions, RunRecord};
 
-fn scenario(name: &str) -> sim::scenario::Scenario {
-    let s = sim::scenario::Scenario::from_path(
+fn scenario(name: &str) -> sim::spec::scenario::Scenario {
+    let s = sim::spec::scenario::Scenario::from_path(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios")
             .join(name),
@@ -23,7 +23,7 @@ fn scenario(name: &str) -> sim::scenario::Scenario {
 }
 
 /// Loop closure is off by default; these tests are about it.
-fn with_loops(s: &sim::scenario::Scenario, seed: Option<u64>) -> RunOptions {
+fn with_loops(s: &sim::spec::scenario::Scenario, seed: Option<u64>) -> RunOptions {
     let mut cfg = twin::bridge::slam_config(s).expect("config");
     cfg.loop_closure.enabled = true;
     RunOptions {

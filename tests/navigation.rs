@@ -7,8 +7,8 @@
 
 use std::path::Path;
 
-use sim::scenario::Scenario;
 use sim::simulation::Simulation;
+use sim::spec::scenario::Scenario;
 use twin::runner::nav_report::NavReport;
 use twin::runner::report::report;
 use twin::runner::{run_vslam, RunOptions};

@@ -8,7 +8,7 @@ use twin::reality::{band, run_row, THESIS_M};
 
 #[test]
 fn thesis_real_seeds_1_to_3_stay_near_the_measured_figures() {
-    let s = sim::scenario::Scenario::from_path(
+    let s = sim::spec::scenario::Scenario::from_path(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_real.ron"),
     )
     .expect("thesis_real");

@@ -19,12 +19,12 @@ fn text(name: &str) -> String {
     std::fs::read_to_string(root().join("scenarios").join(name)).expect("scenario file")
 }
 
-fn parse(text: &str) -> Result<sim::scenario::Scenario, sim::scenario::ScenarioError> {
-    sim::scenario::Scenario::from_str(text, "test.ron", &root().join("scenarios"))
+fn parse(text: &str) -> Result<sim::spec::scenario::Scenario, sim::scenario::ScenarioError> {
+    sim::spec::scenario::Scenario::from_str(text, "test.ron", &root().join("scenarios"))
 }
 
 /// `kidnapped.ron` with its motion after the mapping lap replaced by `after_lap`.
-fn kidnapped_with(after_lap: &str) -> sim::scenario::Scenario {
+fn kidnapped_with(after_lap: &str) -> sim::spec::scenario::Scenario {
     let t = text("kidnapped.ron");
     let (a, rest) = t.split_once("        Kidnap(").expect("kidnap step");
     let (_, b) = rest.split_once("    ],\n    noise").expect("end of motion");

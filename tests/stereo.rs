@@ -8,7 +8,7 @@ use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 use sim::camera_model::camera_pose_in_world;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use slam::stereo::{BlockMatchConfig, Search, StereoSide};
 use slam::vo::stereo_scale::ScaleSource;

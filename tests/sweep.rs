@@ -161,7 +161,7 @@ fn shared_simulation_equals_separate_runs() {
         shard: (0, 1),
         progress: false,
         share_simulation: share,
-        max_sim_seconds: sim::scenario::DEFAULT_MAX_SIM_SECONDS,
+        max_sim_seconds: sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS,
     };
     let (shared, separate) = (dir.join("shared"), dir.join("separate"));
     run_sweep_with(&spec, &shared, &opts(true)).expect("shared");
@@ -178,7 +178,7 @@ fn shared_simulation_equals_separate_runs() {
     assert_eq!(timing.lines().count(), 6);
     assert!(timing.lines().all(|l| l.ends_with(",6")), "{timing}");
     // Records: shared against one-at-a-time, exactly.
-    let base = sim::scenario::Scenario::from_path(&dir.join("short.ron")).expect("scenario");
+    let base = sim::spec::scenario::Scenario::from_path(&dir.join("short.ron")).expect("scenario");
     let cal = twin::bridge::true_calibration(&base);
     let cfg = twin::bridge::slam_config(&base).expect("cfg");
     let mut closed = cfg.clone();
@@ -222,7 +222,7 @@ fn shared_simulation_equals_separate_runs() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn closed_cfg(s: &sim::scenario::Scenario) -> slam::vo::VslamConfig {
+fn closed_cfg(s: &sim::spec::scenario::Scenario) -> slam::vo::VslamConfig {
     let mut c = twin::bridge::slam_config(s).expect("cfg");
     c.loop_closure.enabled = true;
     c

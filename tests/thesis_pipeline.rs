@@ -14,8 +14,8 @@ use twin::runner::estimator::{OdometryEstimator, VslamEstimator};
 use twin::runner::report::{ate_rmse, report, truth_in_start_frame, RunReport};
 use twin::runner::{run_thesis, run_with, RunOptions, RunRecord};
 
-fn square(seed: u64) -> sim::scenario::Scenario {
-    let mut s = sim::scenario::Scenario::from_path(
+fn square(seed: u64) -> sim::spec::scenario::Scenario {
+    let mut s = sim::spec::scenario::Scenario::from_path(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/thesis_square.ron"),
     )
     .expect("scenario");

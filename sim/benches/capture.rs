@@ -4,11 +4,11 @@
 //! still): still camera with rolling shutter and a 33 ms exposure; turning in place at 48°/s
 //! with a 33 ms exposure, global and rolling shutter (30.5 ms readout); rolling shutter alone.
 
-use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::capture::{integrate, Exposure};
 use sim::render::{RenderedFrame, Renderer};
 use sim::reproject::Reprojector;
+use sim::spec::camera::MountSpec;
 use std::path::Path;
 use std::time::Instant;
 
@@ -42,7 +42,7 @@ fn main() {
         .num_threads(1)
         .build()
         .expect("pool");
-    let cam: sim::camera::CameraSpec = ron::from_str("()").expect("camera");
+    let cam: sim::spec::camera::CameraSpec = ron::from_str("()").expect("camera");
     let r = Renderer::new(&thesis_world(), &cam, Path::new("."), 1).expect("renderer");
     let rp = Reprojector::new(&thesis_world(), &cam, Path::new("."), 1).expect("reprojector");
     let m = MountSpec::default();

@@ -5,8 +5,8 @@
 
 use std::path::Path;
 
-use sim::scenario::Scenario;
 use sim::simulation::Simulation;
+use sim::spec::scenario::Scenario;
 
 fn main() {
     divan::main();

@@ -3,9 +3,9 @@
 //! Goals: ≤ 2 ms (1×1) and ≤ 8 ms (2×2) per frame.
 
 use nalgebra::Isometry3;
-use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
+use sim::spec::camera::MountSpec;
 use std::path::Path;
 
 mod common;

@@ -4,9 +4,9 @@
 //! σ = 2 and vignetting on. Prints the median and the minimum per-frame time of 5 batches.
 
 use nalgebra::Isometry3;
-use sim::camera::MountSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
+use sim::spec::camera::MountSpec;
 use std::path::Path;
 use std::time::Instant;
 

@@ -11,7 +11,7 @@
 //! inverts the distortion with Newton's method (residual < 1e-12 in normalized coordinates), and
 //! [`CameraModel::ray_table`] precomputes unit viewing rays for every pixel and supersample.
 
-use crate::camera::{CameraSpec, MountSpec};
+use crate::spec::camera::{CameraSpec, MountSpec};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rayon::prelude::*;
 

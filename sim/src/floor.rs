@@ -19,19 +19,7 @@
 //! drawn from SplitMix64 of FNV-1a(seed, name, k) by Box–Muller, so the profile is the same
 //! whatever order and however often it is queried.
 
-use serde::{Deserialize, Serialize};
-
-/// The `noise: (floor_bumps: Some((...)))` section.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct FloorBumpSpec {
-    /// σ of the floor heights at the lattice nodes, metres.
-    pub height_rms_m: f64,
-    /// Lattice spacing (correlation length of the heights), metres.
-    pub length_m: f64,
-    /// Distance from the wheel axle back to the caster contact, metres.
-    pub caster_m: f64,
-}
+use crate::spec::noise::FloorBumpSpec;
 
 /// Why a floor section is invalid.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

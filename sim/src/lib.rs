@@ -10,8 +10,6 @@
 // `!(x > 0.0)` is the NaN-rejecting comparison this crate means wherever it appears.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-/// The scenario's camera description: pinhole and Brown–Conrady distortion (thesis §4.2).
-pub mod camera;
 /// Projection through the simulated camera and its mount on the robot (§4.2).
 pub mod camera_model;
 /// Image formation over time: exposure blur and rolling shutter of a moving camera.
@@ -42,6 +40,8 @@ pub mod scenario;
 pub mod sensor;
 /// The simulation loop: physics steps, encoder windows and camera-rate frame ticks.
 pub mod simulation;
+/// Every serde schema type of a scenario file, one module per section; depends on nothing.
+pub mod spec;
 /// The simulated stereo rig (§1.1 Figure 2): two cameras side by side.
 pub mod stereo_rig;
 /// Surface textures baked once into renderer materials.

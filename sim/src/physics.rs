@@ -10,7 +10,7 @@ use rapier2d::prelude::{
     ColliderBuilder, ColliderHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, Vector,
 };
 
-use crate::world::WorldSpec;
+use crate::spec::world::WorldSpec;
 
 /// A collision is counted when a contact point of the chassis is closer than this (Rapier's
 /// solver also keeps speculative contacts of bodies still apart, which are not collisions).

@@ -12,7 +12,7 @@ use crate::motion::{Geometry, MotionRunner};
 use crate::nav::follow::KnownMap;
 use crate::nav::map::ObstacleMap;
 use crate::nav::track::NavTrack;
-use crate::nav::{GoalRecord, PoseSource};
+use crate::nav::GoalRecord;
 use crate::physics::{ChassisParams, Physics, PhysicsError};
 use crate::robot::ackermann::{bicycle_update, rear_wheel_distances, Steering};
 use crate::robot::car_dynamics::CarGrip;
@@ -21,7 +21,10 @@ use crate::robot::encoder::Encoder;
 use crate::robot::kinematics::{arc_update, body_twist, wrap_angle, Pose2};
 use crate::robot::motor::Motor;
 use crate::robot::pid::WheelPid;
-use crate::scenario::{RobotMode, Scenario, ScenarioError};
+use crate::scenario::ScenarioError;
+use crate::spec::motion::PoseSource;
+use crate::spec::robot::RobotMode;
+use crate::spec::scenario::Scenario;
 use crate::truth::{BodyTruth, TruthTrack};
 
 /// Length of an encoder window (and of the PID period), seconds.
@@ -111,7 +114,7 @@ pub struct Simulation {
     finished: bool,
     track: TruthTrack,
     history: PoseHistory,
-    /// [`crate::scenario::Limits::max_sim_seconds`] of the scenario.
+    /// [`crate::spec::scenario::Limits::max_sim_seconds`] of the scenario.
     max_time_s: f64,
     time_limit_hit: bool,
     /// Per-goal truth of `Navigate` steps (`None` without them: nothing else changes).
@@ -285,7 +288,7 @@ impl Simulation {
     }
 
     /// True when the simulation stopped because it reached the scenario's limit on simulated
-    /// time ([`crate::scenario::Limits::max_sim_seconds`]) before the motion script ended; the
+    /// time ([`crate::spec::scenario::Limits::max_sim_seconds`]) before the motion script ended; the
     /// frame calls then return `None`.
     pub fn time_limit_hit(&self) -> bool {
         self.time_limit_hit

@@ -15,9 +15,9 @@ use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use crate::camera::{CameraSpec, StereoRigSpec};
 use crate::render::{RenderError, RenderedFrame, Renderer};
-use crate::world::spec::WorldSpec;
+use crate::spec::camera::{CameraSpec, StereoRigSpec};
+use crate::spec::world::WorldSpec;
 
 /// The right camera as a full camera description: the rig's intrinsics and distortion where
 /// given, everything else (size, rate, mount, noise, vignetting) the left camera's. Its own

@@ -18,26 +18,10 @@
 //! One random stream (`"camera.timing"`), drawn in a fixed order per frame (delay, then drop), so
 //! the timing is identical for any thread count and independent of every other noise source.
 
+use crate::spec::timing::TimingSpec;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Gamma};
-use serde::{Deserialize, Serialize};
-
-/// The `camera: (timing: (...))` section. All zero (the default): frames are stamped at their
-/// capture time and none is dropped.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct TimingSpec {
-    /// Mean transfer delay from the end of the frame's readout to its timestamp, seconds.
-    #[serde(default)]
-    pub latency_s: f64,
-    /// Standard deviation of that delay, seconds (needs `latency_s` > 0).
-    #[serde(default)]
-    pub jitter_s: f64,
-    /// Probability that a frame never reaches the SLAM, in [0, 1).
-    #[serde(default)]
-    pub drop_rate: f64,
-}
 
 /// Why a timing section is invalid.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -21,15 +21,15 @@
 
 use nalgebra::Isometry3;
 
-use crate::camera::{BlurMethod, CameraSpec};
 use crate::camera_model::camera_pose_with_attitude;
 use crate::capture::{integrate, CaptureTruth, Exposure};
 use crate::floor::{Floor, FloorError};
 use crate::history::{PoseHistory, PoseSample};
 use crate::render::{RenderError, RenderedFrame, Renderer};
 use crate::reproject::Reprojector;
-use crate::scenario::Scenario;
 use crate::sensor::{Sensor, SensorError};
+use crate::spec::camera::{BlurMethod, CameraSpec};
+use crate::spec::scenario::Scenario;
 use crate::timing::{FrameClock, FrameTiming, TimingError};
 
 /// Why the webcam could not be built.
@@ -105,7 +105,7 @@ impl Webcam {
         let c = &sc.camera;
         c.readout_s > 0.0
             || !c.timing.is_off()
-            || c.sensor != crate::sensor::SensorSpec::default()
+            || c.sensor != crate::spec::sensor::SensorSpec::default()
             || sc.noise.floor_bumps.is_some()
     }
 

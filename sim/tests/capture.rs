@@ -2,11 +2,11 @@
 //! sharp renders, the analytic smear of an edge, and per-row reprojection.
 
 use nalgebra::Isometry3;
-use sim::camera::CameraSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::capture::{integrate, Exposure};
 use sim::render::{RenderedFrame, Renderer};
-use sim::world::spec::WorldSpec;
+use sim::spec::camera::CameraSpec;
+use sim::spec::world::WorldSpec;
 use std::path::Path;
 
 /// A room of checkerboard walls (0.25 m squares) around the origin, textured floor.

@@ -8,8 +8,8 @@ mod common;
 use rand::Rng;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::Renderer;
-use sim::scenario::Scenario;
 use sim::simulation::{FrameTick, Simulation};
+use sim::spec::scenario::Scenario;
 
 fn run(sc: &Scenario) -> Vec<FrameTick> {
     let mut sim = Simulation::new(sc).expect("sim");
@@ -80,11 +80,11 @@ fn run_rendered(sc: &Scenario) -> (Vec<FrameTick>, Vec<Vec<u8>>) {
 fn short_square() -> Scenario {
     let mut sc = square();
     sc.motion = vec![
-        sim::motion::MotionStep::Straight {
+        sim::spec::motion::MotionStep::Straight {
             metres: 0.5,
             rpm: 20.0,
         },
-        sim::motion::MotionStep::Turn {
+        sim::spec::motion::MotionStep::Turn {
             degrees: 90.0,
             rpm: 20.0,
         },

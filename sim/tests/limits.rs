@@ -9,8 +9,8 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use sim::scenario::limits::*;
-use sim::scenario::{Limits, Scenario};
 use sim::simulation::Simulation;
+use sim::spec::scenario::{Limits, Scenario, DEFAULT_MAX_SIM_SECONDS};
 
 /// Runs `f` on a thread and fails the test if it takes more than 10 s (a hang).
 fn within_10_s<T: Send + 'static>(what: &str, f: impl FnOnce() -> T + Send + 'static) -> T {

@@ -1,8 +1,8 @@
 //! Camera model: cv2.projectPoints-exact projection, distortion round trip, ray table, mount pose.
 
 use nalgebra::{Point3, Vector3};
-use sim::camera::{CameraSpec, MountSpec};
 use sim::camera_model::{camera_pose_in_world, CameraModel, CameraModelError};
+use sim::spec::camera::{CameraSpec, MountSpec};
 
 fn spec() -> CameraSpec {
     ron::from_str("(p1: 0.0012, p2: -0.0007, k3: -0.05)").unwrap()

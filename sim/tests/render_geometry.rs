@@ -2,10 +2,11 @@
 //! and floor, occlusion by boxes.
 
 use nalgebra::{Isometry3, Point3, Rotation3, Vector3};
-use sim::camera::{CameraSpec, MountSpec};
 use sim::camera_model::{camera_pose_in_world, CameraModel};
 use sim::render::Renderer;
-use sim::world::{BoxSpec, QuadSpec, TextureSpec, WallSpec, WorldSpec};
+use sim::spec::camera::{CameraSpec, MountSpec};
+use sim::spec::texture::TextureSpec;
+use sim::spec::world::{BoxSpec, QuadSpec, WallSpec, WorldSpec};
 use std::path::Path;
 
 fn camera(supersample: u32) -> CameraSpec {

@@ -1,12 +1,13 @@
 //! Renderer determinism (seeds, frames, thread counts), PNG textures, and typed errors.
 
 use nalgebra::Isometry3;
-use sim::camera::{CameraSpec, MountSpec};
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderError, Renderer};
+use sim::spec::camera::{CameraSpec, MountSpec};
+use sim::spec::texture::TextureSpec;
+use sim::spec::world::{QuadSpec, WallSpec, WorldSpec};
 use sim::texture::TextureError;
 use sim::world::scene::WorldError;
-use sim::world::{QuadSpec, TextureSpec, WallSpec, WorldSpec};
 use std::path::{Path, PathBuf};
 
 fn world() -> WorldSpec {

@@ -2,11 +2,11 @@
 //! [`sim::capture::integrate`] on the thesis camera.
 
 use nalgebra::Isometry3;
-use sim::camera::CameraSpec;
 use sim::camera_model::camera_pose_in_world;
 use sim::capture::{integrate, sub_exposures, Exposure};
 use sim::reproject::Reprojector;
-use sim::world::spec::WorldSpec;
+use sim::spec::camera::CameraSpec;
+use sim::spec::world::WorldSpec;
 use std::path::Path;
 
 /// Poster boards 0.8 m around a 1 m square, a noise floor: the thesis_square world.

@@ -4,8 +4,8 @@
 
 mod common;
 
-use sim::scenario::Scenario;
 use sim::simulation::Simulation;
+use sim::spec::scenario::Scenario;
 
 #[test]
 fn every_scenario_runs_collision_free_with_synchronized_frames() {

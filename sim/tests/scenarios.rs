@@ -3,7 +3,8 @@
 
 mod common;
 
-use sim::scenario::{Scenario, ScenarioError};
+use sim::scenario::ScenarioError;
+use sim::spec::scenario::Scenario;
 
 #[test]
 fn every_scenario_file_loads() {

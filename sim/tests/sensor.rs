@@ -7,13 +7,14 @@ use std::path::Path;
 
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
-use sim::scenario::{Scenario, ScenarioError};
-use sim::sensor::defocus::DefocusSpec;
-use sim::sensor::exposure::{ExposureControl, ExposureSpec, TimeConstant};
+use sim::scenario::ScenarioError;
 use sim::sensor::jpeg::{encode_gray, psnr_db};
-use sim::sensor::photon::NoiseSpec;
-use sim::sensor::vignetting::VignettingSpec;
-use sim::sensor::{quantise, Sensor, SensorError, SensorSpec};
+use sim::sensor::{quantise, Sensor, SensorError};
+use sim::spec::scenario::Scenario;
+use sim::spec::sensor::DefocusSpec;
+use sim::spec::sensor::NoiseSpec;
+use sim::spec::sensor::VignettingSpec;
+use sim::spec::sensor::{ExposureControl, ExposureSpec, SensorSpec, TimeConstant};
 
 /// The thesis camera's intrinsics.
 const FX: f64 = 816.2478;

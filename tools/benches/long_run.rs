@@ -71,7 +71,7 @@ impl Estimator for Pair {
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn long_corridor_flat_cost(bencher: divan::Bencher) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/long_corridor.ron");
-    let s = sim::scenario::Scenario::from_path(&path).expect("long_corridor");
+    let s = sim::spec::scenario::Scenario::from_path(&path).expect("long_corridor");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()

@@ -11,15 +11,15 @@ fn main() {
     divan::main();
 }
 
-fn scenario() -> sim::scenario::Scenario {
+fn scenario() -> sim::spec::scenario::Scenario {
     named("thesis_square.ron")
 }
 
-fn named(name: &str) -> sim::scenario::Scenario {
+fn named(name: &str) -> sim::spec::scenario::Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(name);
-    sim::scenario::Scenario::from_path(&path).expect("scenario")
+    sim::spec::scenario::Scenario::from_path(&path).expect("scenario")
 }
 
 #[divan::bench(sample_count = 5, sample_size = 1)]

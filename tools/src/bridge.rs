@@ -24,7 +24,7 @@
 use anyhow::{anyhow, Result};
 use nalgebra::{Rotation3, Vector3};
 use sim::render::RenderedFrame;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use slam::vo::{VslamConfig, WheelReading};
 use slam::{Calibration, GrayImage};
@@ -36,7 +36,7 @@ pub fn true_calibration(s: &Scenario) -> Calibration {
 
 /// The simulated camera's intrinsics and distortion as a SLAM calibration (the one place where
 /// the simulator's camera description crosses into the SLAM's camera model).
-pub fn calibration_of(c: &sim::camera::CameraSpec) -> Calibration {
+pub fn calibration_of(c: &sim::spec::camera::CameraSpec) -> Calibration {
     Calibration {
         width: c.width as usize,
         height: c.height as usize,
@@ -157,7 +157,7 @@ pub fn gray(frame: &RenderedFrame) -> Result<GrayImage> {
 /// world-frame pose for the robot's controller: start ⊕ estimate, with the start pose the
 /// scenario gives the robot (what the robot itself is told, not measured truth).
 pub fn believed_pose_in_world(
-    start: &sim::scenario::StartPose,
+    start: &sim::spec::robot::StartPose,
     est: &nalgebra::Vector3<f64>,
 ) -> sim::robot::kinematics::Pose2 {
     let th0 = start.theta_deg.to_radians();

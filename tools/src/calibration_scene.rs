@@ -11,9 +11,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
-use sim::camera::CameraSpec;
 use sim::render::Renderer;
-use sim::world::{QuadSpec, TextureSpec, WorldSpec};
+use sim::spec::camera::CameraSpec;
+use sim::spec::texture::TextureSpec;
+use sim::spec::world::{QuadSpec, WorldSpec};
 use slam::calib::Pattern;
 use slam::{Calibration, GrayImage};
 

@@ -13,7 +13,7 @@
 
 use anyhow::Result;
 use serde::Serialize;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use slam::vo::VslamConfig;
 
 use crate::bridge::{slam_config, thesis_config, true_calibration};

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Result;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 
 /// The thesis twin, embedded in the binary so that `twin run` works from any directory.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/thesis_square.ron");
@@ -13,12 +13,12 @@ pub const DEFAULT_NAME: &str = "scenarios/thesis_square.ron (embedded)";
 
 /// Loads `path`, or the embedded default when `None`.
 pub fn load(path: Option<&Path>) -> Result<Scenario> {
-    load_with(path, sim::scenario::DEFAULT_MAX_SIM_SECONDS)
+    load_with(path, sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS)
 }
 
 /// [`load`] with a limit on simulated time other than the default hour (`--max-sim-seconds`).
 pub fn load_with(path: Option<&Path>, max_sim_seconds: f64) -> Result<Scenario> {
-    let limits = sim::scenario::Limits { max_sim_seconds };
+    let limits = sim::spec::scenario::Limits { max_sim_seconds };
     match path {
         Some(p) => Ok(Scenario::from_path_with(p, limits)?),
         None => Ok(Scenario::from_str_with(

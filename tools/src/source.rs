@@ -8,8 +8,8 @@ use anyhow::{Context, Result};
 use nalgebra::Isometry3;
 use sim::camera_model::camera_pose_in_world;
 use sim::render::{RenderedFrame, Renderer};
-use sim::scenario::Scenario;
 use sim::simulation::{FrameTick, Simulation};
+use sim::spec::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use sim::webcam::{CapturedFrame, Webcam};
 
@@ -203,7 +203,7 @@ impl Twin {
 
     /// True when a `Navigate` step steers on `on` (for `Slam`, `Odometry`: fed back with
     /// [`Self::set_believed_pose`]).
-    pub fn navigates_on(&self, on: sim::nav::PoseSource) -> bool {
+    pub fn navigates_on(&self, on: sim::spec::motion::PoseSource) -> bool {
         self.sim.navigates_on(on)
     }
 
@@ -211,7 +211,7 @@ impl Twin {
     /// frame, to the robot's controller: the one way an estimate flows back into the simulation.
     pub fn set_believed_pose(
         &mut self,
-        on: sim::nav::PoseSource,
+        on: sim::spec::motion::PoseSource,
         pose: sim::robot::kinematics::Pose2,
     ) {
         self.sim.set_believed_pose(on, pose);

@@ -25,7 +25,7 @@ pub fn scenario_descriptors(
     stride: usize,
     features: &slam::features::FeatureConfig,
 ) -> Result<Vec<Vec<Descriptor>>> {
-    let s = sim::scenario::Scenario::from_path(path)?;
+    let s = sim::spec::scenario::Scenario::from_path(path)?;
     let mut twin = Twin::new(s, true)?;
     let mut out = Vec::new();
     while let Some(f) = twin.next_frame()? {

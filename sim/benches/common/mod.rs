@@ -1,7 +1,8 @@
 //! The benchmark world shared by `render.rs` and `render_cpu.rs`, and its camera.
 
-use sim::camera::CameraSpec;
-use sim::world::{TextureSpec, WallSpec, WorldSpec};
+use sim::spec::camera::CameraSpec;
+use sim::spec::texture::TextureSpec;
+use sim::spec::world::{WallSpec, WorldSpec};
 
 /// 20 boards (1.2 m × 0.9 m, 8 cm gaps) on the sides of a 5 m square around the origin.
 pub fn thesis_world() -> WorldSpec {

@@ -11,11 +11,12 @@
 
 use super::steer::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
 use crate::robot::kinematics::{wrap_angle, Pose2};
-use crate::world::P2;
+use crate::spec::P2;
 
 use super::map::{Grid, ObstacleMap};
 use super::planner::{plan, polyline_length};
-use super::{Controller, GoalFailure, PoseSource};
+use super::GoalFailure;
+use crate::spec::motion::{Controller, PoseSource};
 
 /// In-place turns end within this bearing error, radians (0.5°, as `Waypoints`).
 const TURN_TOL_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;

@@ -8,8 +8,9 @@
 //! to the nearest wall segment or box is ≤ r = footprint radius + margin, i.e. a disc robot
 //! centred there would come within `margin` of an obstacle (configuration space of a disc).
 
+use crate::spec::world::WorldSpec;
+use crate::spec::P2;
 use crate::world::distance::{point_box_distance, point_segment_distance};
-use crate::world::{WorldSpec, P2};
 
 use super::NavError;
 

@@ -21,46 +21,14 @@ pub mod steer;
 /// The ground-truth side of navigation.
 pub mod track;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::robot::kinematics::Pose2;
-use crate::world::P2;
+use crate::spec::motion::PoseSource;
+use crate::spec::P2;
 
 /// Most goals in one `Navigate` step (bounded before anything is planned).
 pub const MAX_GOALS: usize = 1000;
-
-/// Which pose the controller steers on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-pub enum PoseSource {
-    /// The estimate of the SLAM under test, given by the harness each frame and propagated
-    /// between frames with the robot's own encoder increments (without a harness: `Ticks`).
-    Slam,
-    /// The dead reckoning of the estimator under test (Eq 2.30 on the noisy encoder readings
-    /// the SLAM is given: its per-frame odometry), fed back and propagated between frames
-    /// exactly as `Slam` (without a harness: `Ticks`).
-    Odometry,
-    /// The robot's own controller dead reckoning of its exact tick counts (Eq 2.30, nominal
-    /// geometry), as the `Waypoints` step steers.
-    Ticks,
-    /// The ground-truth pose (a perfect localiser: the reference).
-    Truth,
-}
-
-/// How the robot follows a planned path.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, Default)]
-pub enum Controller {
-    /// The thesis's way (Eq 2.24, 2.30): turn in place toward the next path vertex, then drive
-    /// straight to it with heading feedback, as the `Waypoints` step does.
-    #[default]
-    TurnThenDrive,
-    /// Pure pursuit: curvature κ = 2·y_L / L² toward the path point `lookahead_m` ahead, with
-    /// y_L its lateral offset in the body frame; an in-place turn first when the path starts
-    /// behind the robot.
-    PurePursuit {
-        /// Look-ahead distance L along the path, metres (> 0).
-        lookahead_m: f64,
-    },
-}
 
 /// Errors of planning and of navigation parameters; each names its field or its goal.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -12,7 +12,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::world::P2;
+use crate::spec::P2;
 
 use super::map::Grid;
 use super::NavError;

@@ -4,7 +4,7 @@
 //! once per physics step; the controller never sees any of it. Frames: world x forward, y left.
 
 use crate::robot::kinematics::Pose2;
-use crate::world::P2;
+use crate::spec::P2;
 
 use super::follow::{KnownMap, NavEvent};
 use super::planner::polyline_length;

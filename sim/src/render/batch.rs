@@ -242,8 +242,8 @@ pub(super) fn plane_lanes(run: &mut Run<'_>, p: &FramePlanes, k0: usize) {
 mod tests {
     use super::*;
     use crate::render::trace::trace;
+    use crate::spec::world::WorldSpec;
     use crate::world::scene::Scene;
-    use crate::world::spec::WorldSpec;
     use nalgebra::Vector3;
     use std::path::Path;
 

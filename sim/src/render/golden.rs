@@ -9,11 +9,11 @@
 //! and commits it alone, in a commit that says why.
 
 use super::{RenderedFrame, Renderer};
-use crate::camera::{CameraSpec, MountSpec};
 use crate::camera_model::camera_pose_in_world;
-use crate::scenario::Scenario;
+use crate::spec::camera::{CameraSpec, MountSpec};
+use crate::spec::scenario::Scenario;
+use crate::spec::world::WorldSpec;
 use crate::stereo_rig::right_camera_spec;
-use crate::world::spec::WorldSpec;
 use std::path::{Path, PathBuf};
 
 fn fnv(h: &mut u64, bytes: &[u8]) {

@@ -42,10 +42,10 @@ mod simd;
 pub mod trace;
 mod walls;
 
-use crate::camera::CameraSpec;
 use crate::camera_model::{CameraModel, CameraModelError};
+use crate::spec::camera::CameraSpec;
+use crate::spec::world::WorldSpec;
 use crate::world::scene::{Scene, WorldError};
-use crate::world::spec::WorldSpec;
 use crate::world::visibility::FrameGeometry;
 use nalgebra::Isometry3;
 use noise::GaussTable;

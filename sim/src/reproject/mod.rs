@@ -39,11 +39,11 @@ mod row;
 use nalgebra::Isometry3;
 use rayon::prelude::*;
 
-use crate::camera::CameraSpec;
 use crate::camera_model::CameraModel;
 use crate::capture::{CaptureTruth, Exposure, RadianceFrame};
 use crate::render::{RenderError, Renderer};
-use crate::world::spec::WorldSpec;
+use crate::spec::camera::CameraSpec;
+use crate::spec::world::WorldSpec;
 use integrals::Integrals;
 use lens::{relative, Lens, Relative};
 use row::Reference;

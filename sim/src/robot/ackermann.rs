@@ -19,42 +19,9 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use serde::{Deserialize, Serialize};
 
 use super::kinematics::Pose2;
-
-/// Default steering-encoder resolution, degrees: a 12-bit absolute magnetic encoder on the
-/// steering shaft (4096 counts per turn, e.g. the AS5600 class of sensors): 360/4096.
-pub const STEER_RESOLUTION_DEG: f64 = 360.0 / 4096.0;
-
-/// Default steering-encoder noise σ, degrees: an assumption (no thesis value): about one count
-/// of the 12-bit encoder, standing for sensor noise and linkage play between servo and wheels.
-pub const STEER_SIGMA_DEG: f64 = 0.1;
-
-fn resolution0() -> f64 {
-    STEER_RESOLUTION_DEG
-}
-fn sigma0() -> f64 {
-    STEER_SIGMA_DEG
-}
-
-/// The geometry and steering of an Ackermann vehicle (`robot.kind: Ackermann(...)`).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct AckermannSpec {
-    /// Distance from the rear axle to the front axle L, metres (> 0).
-    pub wheelbase_m: f64,
-    /// Largest steering angle |δ|, degrees (0 < δ_max < 90).
-    pub max_steer_deg: f64,
-    /// Steering rate limit ρ, degrees per second (> 0).
-    pub steer_rate_deg_s: f64,
-    /// Steering-encoder quantization step, degrees (≥ 0; default 360/4096).
-    #[serde(default = "resolution0")]
-    pub steer_resolution_deg: f64,
-    /// Steering-encoder noise σ, degrees (≥ 0; default 0.1).
-    #[serde(default = "sigma0")]
-    pub steer_sigma_deg: f64,
-}
+use crate::spec::robot::AckermannSpec;
 
 /// Pose after the rear axle rolls `ds_m` with the steering held at `delta_rad` (exact arc).
 pub fn bicycle_update(pose: Pose2, ds_m: f64, delta_rad: f64, wheelbase_m: f64) -> Pose2 {

@@ -1,4 +1,5 @@
 use super::*;
+use crate::spec::robot::STEER_RESOLUTION_DEG;
 
 fn spec() -> AckermannSpec {
     AckermannSpec {

@@ -13,7 +13,7 @@
 //! 0.02 s and more (default 0.05 s); an (almost) instant motor makes it oscillate between the
 //! duty limits, because kd/Δt = 1.1 acts on a one-window measurement delay.
 
-use crate::scenario::PidSpec;
+use crate::spec::robot::PidSpec;
 
 /// One wheel's speed controller.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,15 +7,10 @@
 //! error naming the field and the bound instead of aborting on an allocation, panicking or running
 //! forever.
 
-use crate::motion::MotionStep;
-use crate::world::P2;
+use crate::spec::motion::MotionStep;
+use crate::spec::P2;
 
-use super::Scenario;
-
-/// Default limit on the robot time a scenario may simulate, seconds: one hour. The thesis square
-/// takes 56 s and the longest standard scenario (`corridor_loop`) about 3 minutes; an hour of
-/// robot time is 720 000 physics steps at 200 Hz, a few minutes of wall time without rendering.
-pub const DEFAULT_MAX_SIM_SECONDS: f64 = 3600.0;
+use crate::spec::scenario::Scenario;
 
 /// Highest physics rate, Hz. Every simulated second costs `physics_hz` steps; 10 kHz is 50× the
 /// default 200 Hz and 10× what robotics simulators usually run, so an hour of robot time stays a
@@ -114,23 +109,6 @@ pub const MAX_ENCODER_SIGMA_FRACTION_OF_MAX_RPM: f64 = 1.0;
 /// Most shapes in one `Poster` texture. Each shape is rasterised on the poster's pixmap; the
 /// standard scenarios use 20–350, and 10 000 takes about a second to draw.
 pub const MAX_POSTER_SHAPES: u32 = 10_000;
-
-/// Limits a scenario is checked against. Only the simulated-time limit can be changed (by the
-/// harness's `--max-sim-seconds`); every other bound is a constant of this module.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Limits {
-    /// Most robot time the motion script may take, seconds: checked up front against the
-    /// script's nominal duration ([`Scenario::nominal_duration_s`]) and again while simulating.
-    pub max_sim_seconds: f64,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            max_sim_seconds: DEFAULT_MAX_SIM_SECONDS,
-        }
-    }
-}
 
 /// Nominal speed of the axle midpoint with both wheels at `rpm`, m/s.
 fn speed_mps(rpm: f64, wheel_diameter_m: f64) -> f64 {

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use ron::error::{Error as RonError, SpannedError};
 
-use super::{Limits, Scenario, ScenarioError};
+use super::ScenarioError;
+use crate::spec::scenario::{Limits, Scenario};
 
 impl Scenario {
     /// Reads, parses and validates the scenario at `path`. Relative texture paths resolve

@@ -8,13 +8,10 @@
 pub mod limits;
 /// Reading a scenario file.
 pub mod load;
-/// The serializable scenario.
-pub mod spec;
 /// Semantic checks after parsing.
 pub mod validate;
 
-pub use limits::{Limits, DEFAULT_MAX_SIM_SECONDS, MAX_BLACKOUT_S};
-pub use spec::*;
+pub use limits::MAX_BLACKOUT_S;
 
 /// Everything that can be wrong with a scenario.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -2,11 +2,13 @@
 //! does not start inside a wall or a box, existing PNG files, a sane camera and physics rate.
 //! The first problem found is returned as a one-line [`ScenarioError::Invalid`].
 
-use crate::motion::MotionStep;
-use crate::world::{TextureSpec, P2};
+use crate::spec::motion::MotionStep;
+use crate::spec::texture::TextureSpec;
+use crate::spec::P2;
 
 use super::limits::*;
-use super::{Scenario, ScenarioError};
+use super::ScenarioError;
+use crate::spec::scenario::Scenario;
 
 /// Minimum physics rate, Hz.
 pub const MIN_PHYSICS_HZ: f64 = 100.0;
@@ -606,8 +608,8 @@ impl Scenario {
 
     fn validate_stereo(
         cx: &Ctx,
-        c: &crate::camera::CameraSpec,
-        st: &crate::camera::StereoRigSpec,
+        c: &crate::spec::camera::CameraSpec,
+        st: &crate::spec::camera::StereoRigSpec,
     ) -> Result<(), ScenarioError> {
         cx.positive("camera.stereo.baseline_m", st.baseline_m)?;
         for (n, v) in [
@@ -740,13 +742,14 @@ impl Scenario {
         f: &str,
         goals: &[P2],
         tolerance_m: f64,
-        controller: &crate::nav::Controller,
+        controller: &crate::spec::motion::Controller,
         margin_m: f64,
         cell_m: f64,
     ) -> Result<(), ScenarioError> {
         use crate::nav::follow::{plan_bounds, KnownMap, NavSpec};
         use crate::nav::map::{ObstacleMap, MAX_GRID_CELLS};
-        use crate::nav::{Controller, PoseSource, MAX_GOALS};
+        use crate::nav::MAX_GOALS;
+        use crate::spec::motion::{Controller, PoseSource};
         if goals.is_empty() {
             return Err(cx.err(format!("{f}.goals"), "no goals"));
         }

@@ -27,26 +27,14 @@
 //! typically focused between about 1 m and its hyperfocal distance): choose them per study.
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use super::{check, SensorError};
+use crate::spec::sensor::DefocusSpec;
 
 /// Quantisation steps of σ per pixel.
 const STEPS_PER_PX: f64 = 32.0;
 /// Largest σ, pixels.
 pub const MAX_SIGMA_PX: f64 = 16.0;
-
-/// The `defocus:` section.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct DefocusSpec {
-    /// Distance the lens is focused at, metres (> the focal length).
-    pub focus_distance_m: f64,
-    /// f-number N = f / aperture diameter (> 0).
-    pub f_number: f64,
-    /// Pitch of one output pixel, µm (> 0; the focal length is fx·pitch).
-    pub pixel_pitch_um: f64,
-}
 
 impl DefocusSpec {
     /// Checks the values (the focus-beyond-focal-length bound needs fx, checked by `Sensor::new`).

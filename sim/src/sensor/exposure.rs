@@ -28,69 +28,8 @@
 //! No published C270 AE figures exist (Logitech's RightLight algorithm is not documented); the
 //! lag and target are modelling choices.
 
-use serde::{Deserialize, Serialize};
-
 use super::{check, SensorError};
-
-/// The `exposure:` section.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct ExposureSpec {
-    /// Exposure time at which the renderer's grey levels are the output at gain 1, seconds
-    /// (> 0). A modelling choice that sets the absolute scene brightness (module docs).
-    pub nominal_exposure_s: f64,
-    /// Fixed or automatic exposure.
-    pub control: ExposureControl,
-}
-
-/// How exposure time and gain are set.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub enum ExposureControl {
-    /// A fixed exposure time and gain (the camera's manual mode).
-    Fixed {
-        /// Exposure time, seconds (0 < t ≤ frame period).
-        exposure_s: f64,
-        /// Analog gain (≥ 1; default 1).
-        #[serde(default = "one")]
-        gain: f64,
-    },
-    /// Auto exposure: exposure time first, then gain, towards a target frame mean.
-    Auto {
-        /// Target mean grey level of the frame (0 < T < 255).
-        target_mean: f64,
-        /// Longest exposure time, seconds (≤ the frame period).
-        max_exposure_s: f64,
-        /// Shortest exposure time, seconds (default 100 µs, UVC's exposure step).
-        #[serde(default = "min_exposure")]
-        min_exposure_s: f64,
-        /// Highest analog gain (≥ 1; default 1 = exposure only).
-        #[serde(default = "one")]
-        max_gain: f64,
-        /// Time constant of the lag.
-        time_constant: TimeConstant,
-        /// Exposure of the first frame, seconds (default `nominal_exposure_s`, clamped to the
-        /// bounds), at gain 1.
-        #[serde(default)]
-        initial_exposure_s: Option<f64>,
-    },
-}
-
-/// The time constant τ of the auto-exposure lag.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-pub enum TimeConstant {
-    /// τ in frames (≥ 0; 0 = no lag).
-    Frames(f64),
-    /// τ in seconds (≥ 0; 0 = no lag).
-    Seconds(f64),
-}
-
-fn one() -> f64 {
-    1.0
-}
-fn min_exposure() -> f64 {
-    1e-4
-}
+use crate::spec::sensor::{ExposureControl, ExposureSpec, TimeConstant};
 
 impl ExposureSpec {
     /// Checks the settings against the frame period.

@@ -47,13 +47,13 @@ pub mod vignetting;
 use std::borrow::Cow;
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::render::noise::GaussTable;
-use defocus::{Defocus, DefocusSpec};
-use exposure::{ExposureSpec, ExposureState};
-use photon::{NoiseSpec, RowStream};
-use vignetting::{Vignetting, VignettingSpec};
+use crate::spec::sensor::{NoiseSpec, SensorSpec};
+use defocus::Defocus;
+use exposure::ExposureState;
+use photon::RowStream;
+use vignetting::Vignetting;
 
 /// Why a sensor could not be built or a frame not captured.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -122,28 +122,6 @@ pub(crate) fn check(
             limit: limit.into(),
         })
     }
-}
-
-/// The `camera: (sensor: (...))` section. Every field defaults to "off"; with the default the
-/// sensor is the identity (capture() returns radiance rounded and clamped to u8).
-#[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct SensorSpec {
-    /// Exposure time and gain, fixed or automatic (`None` = brightness as rendered, exposure 0).
-    #[serde(default)]
-    pub exposure: Option<ExposureSpec>,
-    /// cos⁴ vignetting (`None` = off).
-    #[serde(default)]
-    pub vignetting: Option<VignettingSpec>,
-    /// Poisson shot noise and Gaussian read noise in electrons (`None` = noise-free).
-    #[serde(default)]
-    pub noise: Option<NoiseSpec>,
-    /// Thin-lens defocus of the fixed-focus lens from the depth map (`None` = pinhole, sharp).
-    #[serde(default)]
-    pub defocus: Option<DefocusSpec>,
-    /// MJPEG quality 1–100 of a JPEG encode + decode round trip (`None` = raw frames).
-    #[serde(default)]
-    pub jpeg_quality: Option<u32>,
 }
 
 impl SensorSpec {

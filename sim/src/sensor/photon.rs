@@ -36,22 +36,10 @@
 //! and can run on any thread. Read noise is `render::noise::GaussTable` (the renderer's pixel
 //! noise table, σ = σ_read electrons) on the stream "sensor.read".
 
-use serde::{Deserialize, Serialize};
-
 use super::{check, SensorError};
 use crate::render::noise::{mix64, GAMMA};
 use crate::rng::fnv1a64;
-
-/// The `noise:` section: electrons per full well and read noise.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct NoiseSpec {
-    /// Full-well capacity in electrons, mapped to grey 255 at gain 1 (≥ 1; suggested 13 700,
-    /// module docs).
-    pub full_well_e: f64,
-    /// Read noise σ in electrons (≥ 0; suggested 3, module docs).
-    pub read_noise_e: f64,
-}
+use crate::spec::sensor::NoiseSpec;
 
 impl NoiseSpec {
     /// Checks the values.

@@ -19,18 +19,8 @@
 //! makes θ at the farthest corner 0.7° too large (27.0° instead of 26.3°, cos⁴ 0.630 instead of
 //! 0.647, 2.5 % low) with the thesis's k1 = 0.016, k2 = 0.48.
 
-use serde::{Deserialize, Serialize};
-
 use super::{check, SensorError};
-
-/// The `vignetting:` section.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct VignettingSpec {
-    /// k in V = 1 − k·(1 − cos⁴θ) (≥ 0; 1 = natural cos⁴; the gain must stay ≥ 0 at the
-    /// corners).
-    pub strength: f64,
-}
+use crate::spec::sensor::VignettingSpec;
 
 impl VignettingSpec {
     /// Checks the value (the corner bound needs the camera, checked by `Sensor::new`).

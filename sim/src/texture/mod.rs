@@ -23,7 +23,7 @@ pub use batch::SampleScratch;
 pub use checker::Checker;
 pub use raster::{MipTexture, Texture, Wrap};
 
-use crate::world::spec::TextureSpec;
+use crate::spec::texture::TextureSpec;
 use std::path::Path;
 
 /// Largest side of a baked texture, texels.

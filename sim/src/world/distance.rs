@@ -2,7 +2,7 @@
 //! and to a rotated rectangle (a box footprint; 0 inside). Used by scenario validation and by
 //! the navigation map.
 
-use super::spec::P2;
+use crate::spec::P2;
 
 /// Distance from point `p` to segment `a`–`b`.
 pub fn point_segment_distance(p: P2, a: P2, b: P2) -> f64 {

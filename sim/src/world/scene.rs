@@ -12,7 +12,8 @@
 //! any angular interval between face endpoints seen from a viewpoint, no two faces cross and their
 //! front-to-back order is constant (used by [`super::visibility`]).
 
-use super::spec::{BoxSpec, QuadSpec, TextureSpec, WorldSpec};
+use crate::spec::texture::TextureSpec;
+use crate::spec::world::{BoxSpec, QuadSpec, WorldSpec};
 use crate::texture::{Material, TextureError};
 use nalgebra::{Rotation3, Vector3};
 use std::path::Path;

@@ -316,7 +316,8 @@ fn rect_meets_ray(m: [f64; 2], c: &[[f64; 2]; 4]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::spec::{TextureSpec, WallSpec, WorldSpec};
+    use crate::spec::texture::TextureSpec;
+    use crate::spec::world::{WallSpec, WorldSpec};
 
     fn room() -> Scene {
         let spec = WorldSpec {

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 
 /// The repository's `scenarios/` directory.
 pub fn scenarios_dir() -> PathBuf {

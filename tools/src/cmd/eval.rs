@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
-use sim::scenario::GateBound;
+use sim::spec::scenario::GateBound;
 
 use crate::eval::load::{read_trajectory, read_truth, TrajFormat};
 use crate::eval::{evaluate, table, Aligned, EvalOptions};

@@ -36,7 +36,7 @@ pub struct RealityArgs {
 }
 
 fn rows(
-    scenario: &sim::scenario::Scenario,
+    scenario: &sim::spec::scenario::Scenario,
     seeds: u64,
     bar: &indicatif::ProgressBar,
 ) -> Result<Vec<RealityRow>> {
@@ -64,8 +64,8 @@ pub fn run(args: &RealityArgs) -> Result<()> {
         bail!("--seeds must be at least 1");
     }
     let scenario = match &args.scenario {
-        Some(p) => sim::scenario::Scenario::from_path(p)?,
-        None => sim::scenario::Scenario::from_str(
+        Some(p) => sim::spec::scenario::Scenario::from_path(p)?,
+        None => sim::spec::scenario::Scenario::from_str(
             THESIS_REAL,
             "scenarios/thesis_real.ron (embedded)",
             &PathBuf::from("scenarios"),

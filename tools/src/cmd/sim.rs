@@ -21,7 +21,7 @@ pub struct SimArgs {
     pub out: PathBuf,
     /// Most robot time the scenario may simulate, seconds (default one hour): a longer motion
     /// script is refused up front, and a run still going at the limit stops with an error.
-    #[arg(long, default_value_t = sim::scenario::DEFAULT_MAX_SIM_SECONDS)]
+    #[arg(long, default_value_t = sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS)]
     pub max_sim_seconds: f64,
     /// Override the scenario seed.
     #[arg(long)]

@@ -30,7 +30,7 @@ pub struct SweepArgs {
     pub shard: Option<String>,
     /// Most robot time the scenario may simulate, seconds (default one hour): a longer motion
     /// script is refused up front, and a run still going at the limit stops with an error.
-    #[arg(long, default_value_t = sim::scenario::DEFAULT_MAX_SIM_SECONDS)]
+    #[arg(long, default_value_t = sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS)]
     pub max_sim_seconds: f64,
     /// Simulate every run separately instead of once per (scenario, seed) shared by the runs
     /// that differ only in estimator, SLAM parameters or calibration error (same rows, slower).

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use nalgebra::{UnitQuaternion, Vector3};
 use sim::camera_model::camera_pose_in_world;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 
 use super::{ns, write_gray, ExportFrame, FormatWriter};
 

@@ -158,7 +158,7 @@ impl Default for ExportOptions<'_> {
         ExportOptions {
             seed: None,
             progress: false,
-            max_sim_seconds: sim::scenario::DEFAULT_MAX_SIM_SECONDS,
+            max_sim_seconds: sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS,
             after_frame: None,
             profile: mcap::Profile::Foxglove,
         }
@@ -275,7 +275,7 @@ pub trait FormatWriter {
     fn finish(&mut self) -> Result<()>;
 }
 
-fn readme(s: &sim::scenario::Scenario, f: Format) -> String {
+fn readme(s: &sim::spec::scenario::Scenario, f: Format) -> String {
     let c = &s.camera;
     format!(
         "vslam-twin synthetic dataset ({f:?} layout)\n\

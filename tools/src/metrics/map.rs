@@ -15,7 +15,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 use serde::Serialize;
-use sim::world::WorldSpec;
+use sim::spec::world::WorldSpec;
 
 /// One planar rectangle.
 #[derive(Debug, Clone, Copy, PartialEq)]

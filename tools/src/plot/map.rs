@@ -215,7 +215,7 @@ pub(crate) mod tests {
     /// A 2 m room, the robot standing at its centre, three landmarks: on the wall, 5 cm off and
     /// 50 cm off.
     pub(crate) fn record() -> RunRecord {
-        let world: sim::world::WorldSpec = ron::from_str(
+        let world: sim::spec::world::WorldSpec = ron::from_str(
             "(walls: [(points: [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)], closed: true,
                        height_m: 0.6, texture: Uniform(gray: 100))])",
         )

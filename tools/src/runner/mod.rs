@@ -16,7 +16,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use nalgebra::{Isometry3, Matrix3, Vector3};
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use slam::vo::{Frame, FrameResult, VslamConfig, WheelReading};
 use slam::{Calibration, GrayImage};
 
@@ -301,7 +301,7 @@ fn drive(
     let mut recs: Vec<RunRecord> = vec![RunRecord::default(); n];
     let start = scenario.robot.start;
     let mut twin = Twin::new(scenario, true)?;
-    use sim::nav::PoseSource;
+    use sim::spec::motion::PoseSource;
     let feed_slam = twin.navigates_on(PoseSource::Slam);
     let feed_odometry = twin.navigates_on(PoseSource::Odometry);
     if wants_right {

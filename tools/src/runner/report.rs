@@ -363,7 +363,7 @@ pub struct GateResult {
 /// Checks gates given as metric → maximum (or `(min: a, max: b)`).
 pub fn check_gates(
     r: &RunReport,
-    gates: &BTreeMap<String, sim::scenario::GateBound>,
+    gates: &BTreeMap<String, sim::spec::scenario::GateBound>,
 ) -> Vec<GateResult> {
     let v = serde_json::to_value(r).unwrap_or_default();
     check_gates_json(&v, gates)
@@ -373,7 +373,7 @@ pub fn check_gates(
 /// metric that is missing, not a number or not finite fails.
 pub fn check_gates_json(
     report: &serde_json::Value,
-    gates: &BTreeMap<String, sim::scenario::GateBound>,
+    gates: &BTreeMap<String, sim::spec::scenario::GateBound>,
 ) -> Vec<GateResult> {
     gates
         .iter()

@@ -188,7 +188,7 @@ fn corners_are_turns_in_place_after_driving_on_the_thresholds() {
     );
 }
 
-fn gates(text: &str) -> BTreeMap<String, sim::scenario::GateBound> {
+fn gates(text: &str) -> BTreeMap<String, sim::spec::scenario::GateBound> {
     ron::from_str(text).expect("gates parse")
 }
 

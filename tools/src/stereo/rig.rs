@@ -4,7 +4,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use nalgebra::Isometry3;
 use sim::render::RenderedFrame;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use sim::stereo_rig::StereoRig;
 use slam::stereo::{rectify_rig, RectifiedRig};
 

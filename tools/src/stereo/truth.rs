@@ -16,7 +16,7 @@ pub(crate) const EDGE_JUMP: f32 = 0.05;
 
 /// Pixel of world point `p_w` in a simulated camera at pose `w_t_c` (distortion applied).
 pub fn project_world(
-    cam: &sim::camera::CameraSpec,
+    cam: &sim::spec::camera::CameraSpec,
     w_t_c: &Isometry3<f64>,
     p_w: &Point3<f64>,
 ) -> Option<Vector2<f64>> {

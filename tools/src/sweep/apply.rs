@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use serde_json::Value;
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use slam::vo::VslamConfig;
 use slam::Calibration;
 

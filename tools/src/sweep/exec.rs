@@ -129,7 +129,7 @@ pub struct SweepOptions {
     /// Simulate (and render) once per distinct (scenario, seed) and feed every run of that group
     /// its own estimator; off runs every run separately. The rows are identical either way.
     pub share_simulation: bool,
-    /// Most robot time one run may simulate, seconds ([`sim::scenario::Limits`]).
+    /// Most robot time one run may simulate, seconds ([`sim::spec::scenario::Limits`]).
     pub max_sim_seconds: f64,
 }
 
@@ -150,14 +150,14 @@ pub fn run_sweep(
             shard,
             progress,
             share_simulation: true,
-            max_sim_seconds: sim::scenario::DEFAULT_MAX_SIM_SECONDS,
+            max_sim_seconds: sim::spec::scenario::DEFAULT_MAX_SIM_SECONDS,
         },
     )
 }
 
 /// Runs that share one simulation: same scenario (after the axis values) and seed.
 struct Group {
-    scenario: sim::scenario::Scenario,
+    scenario: sim::spec::scenario::Scenario,
     runs: Vec<(RunKey, super::apply::RunSetup)>,
 }
 
@@ -195,9 +195,9 @@ pub fn run_sweep_with(spec: &SweepSpec, out: &Path, opts: &SweepOptions) -> Resu
         bail!("--shard {si}/{sn}: need 0 ≤ I < N");
     }
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let base = sim::scenario::Scenario::from_path_with(
+    let base = sim::spec::scenario::Scenario::from_path_with(
         &spec.base_path(),
-        sim::scenario::Limits {
+        sim::spec::scenario::Limits {
             max_sim_seconds: opts.max_sim_seconds,
         },
     )?;

@@ -19,7 +19,7 @@ use std::path::Path;
 use anyhow::Result;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use slam::Calibration;
 
 use super::{foxglove as fx, ros2, McapOut, Profile};

@@ -1,101 +1,10 @@
-//! The serializable scenario: one RON file describing world, robot, camera, motion and noise.
+//! The `robot:` section: the differential-drive robot of thesis §5.1 (80 mm wheels, DC motors
+//! with encoders, wheel-speed PID) or an Ackermann car (§2.2), its start pose and body model.
 //!
-//! Frames and units: world x forward, y left, z up, metres; angles in degrees in the file
-//! (`theta_deg`, `degrees`), radians inside the simulator. Every struct rejects unknown fields.
-
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+//! Frames and units: world x forward, y left, z up; metres, RPM, degrees in the file. The
+//! kinematics that use these values are in [`crate::robot`].
 
 use serde::{Deserialize, Serialize};
-
-use crate::camera::CameraSpec;
-use crate::motion::MotionStep;
-use crate::world::WorldSpec;
-
-/// A complete scenario (one RON file).
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct Scenario {
-    /// Human-readable scenario name.
-    pub name: String,
-    /// Master seed; every noise source derives its own stream from it ([`crate::rng`]).
-    pub seed: u64,
-    /// The static world (walls, boxes, quads, floor, ceiling).
-    pub world: WorldSpec,
-    /// The differential-drive robot.
-    #[serde(default)]
-    pub robot: RobotSpec,
-    /// The camera (write `camera: ()` for all defaults).
-    pub camera: CameraSpec,
-    /// The motion script, executed in order.
-    pub motion: Vec<MotionStep>,
-    /// Sensor noise and calibration errors.
-    #[serde(default)]
-    pub noise: NoiseSpec,
-    /// Physics rate, Hz (≥ 100; default 200).
-    #[serde(default = "default_physics_hz")]
-    pub physics_hz: f64,
-    /// Accuracy gates checked by the harness (`twin run --check`): metric name → bound.
-    #[serde(default)]
-    pub gates: BTreeMap<String, GateBound>,
-    /// Configuration of the SLAM under test. Opaque to the simulator (which knows nothing of
-    /// the SLAM); the harness reads it.
-    /// `()` (the default) means the harness's defaults.
-    #[serde(default = "unit_value")]
-    pub slam: ron::Value,
-    /// Directory against which relative paths (PNG textures) resolve: the scenario file's
-    /// directory (set by the loader, not read from the file).
-    #[serde(skip)]
-    pub base_dir: PathBuf,
-    /// Where the scenario came from (file path or a caller-given name), for error messages.
-    #[serde(skip)]
-    pub origin: String,
-    /// The scenario's source text (set by the loader), so that the harness can parse its own
-    /// sections with positions.
-    #[serde(skip)]
-    pub source: String,
-    /// The limits the scenario is validated and simulated against (not read from the file; the
-    /// harness's `--max-sim-seconds` sets [`super::Limits::max_sim_seconds`]).
-    #[serde(skip)]
-    pub limits: super::Limits,
-}
-
-/// A gate's bound on a metric.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-pub enum GateBound {
-    /// The metric must not exceed this.
-    Max(f64),
-    /// The metric must be at least this.
-    Min(f64),
-    /// The metric must lie in [lo, hi].
-    Range(f64, f64),
-}
-
-impl GateBound {
-    /// Lower bound, if any.
-    pub fn min(&self) -> Option<f64> {
-        match *self {
-            GateBound::Min(v) | GateBound::Range(v, _) => Some(v),
-            GateBound::Max(_) => None,
-        }
-    }
-
-    /// Upper bound, if any.
-    pub fn max(&self) -> Option<f64> {
-        match *self {
-            GateBound::Max(v) | GateBound::Range(_, v) => Some(v),
-            GateBound::Min(_) => None,
-        }
-    }
-}
-
-fn unit_value() -> ron::Value {
-    ron::Value::Unit
-}
-
-fn default_physics_hz() -> f64 {
-    200.0
-}
 
 /// The kind of vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, Default)]
@@ -122,15 +31,16 @@ pub enum VehicleKind {
 }
 
 fn steer_res0() -> f64 {
-    crate::robot::ackermann::STEER_RESOLUTION_DEG
+    STEER_RESOLUTION_DEG
 }
+
 fn steer_sigma0() -> f64 {
-    crate::robot::ackermann::STEER_SIGMA_DEG
+    STEER_SIGMA_DEG
 }
 
 impl VehicleKind {
     /// The Ackermann geometry, `None` for a differential drive.
-    pub fn ackermann(&self) -> Option<crate::robot::ackermann::AckermannSpec> {
+    pub fn ackermann(&self) -> Option<AckermannSpec> {
         match *self {
             VehicleKind::DiffDrive => None,
             VehicleKind::Ackermann {
@@ -139,7 +49,7 @@ impl VehicleKind {
                 steer_rate_deg_s,
                 steer_resolution_deg,
                 steer_sigma_deg,
-            } => Some(crate::robot::ackermann::AckermannSpec {
+            } => Some(AckermannSpec {
                 wheelbase_m,
                 max_steer_deg,
                 steer_rate_deg_s,
@@ -275,87 +185,92 @@ impl Default for RobotSpec {
     }
 }
 
-/// Sensor noise and calibration errors (the `noise:` section).
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct NoiseSpec {
-    /// σ of the Gaussian noise added to each measured wheel RPM (thesis 1.1440 RPM).
-    #[serde(default = "sigma0")]
-    pub encoder_sigma_rpm: f64,
-    /// True wheel radius / nominal radius, (left, right): a calibration error the robot's
-    /// odometry does not know about. (1.0, 1.0) = perfect.
-    #[serde(default = "scale0")]
-    pub wheel_radius_scale: (f64, f64),
-    /// E_b of UMBmark (Borenstein & Feng 1996): the effective track (wheel contact distance) /
-    /// the nominal `robot.track_m` the odometry assumes. 1.0 = perfect.
-    #[serde(default = "one")]
-    pub track_scale: f64,
-    /// Floor roughness under the wheels and the caster: shakes the camera in pitch and roll
-    /// (render side only; the physics stays planar). `None` = a perfectly flat floor.
-    #[serde(default)]
-    pub floor_bumps: Option<crate::floor::FloorBumpSpec>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl Default for NoiseSpec {
-    fn default() -> Self {
-        NoiseSpec {
-            encoder_sigma_rpm: sigma0(),
-            wheel_radius_scale: scale0(),
-            track_scale: 1.0,
-            floor_bumps: None,
-        }
-    }
-}
-
 fn kp0() -> f64 {
     0.85
 }
+
 fn ki0() -> f64 {
     0.01
 }
+
 fn kd0() -> f64 {
     0.11
 }
+
 fn dmin0() -> f64 {
     10.0
 }
+
 fn dmax0() -> f64 {
     100.0
 }
+
 fn wheel_d0() -> f64 {
     0.080
 }
+
 fn track0() -> f64 {
     0.20
 }
+
 fn max_rpm0() -> f64 {
     100.0
 }
+
 fn tau0() -> f64 {
     0.05
 }
+
 fn tpr0() -> u32 {
     1788
 }
+
 fn mu0() -> f64 {
     0.8
 }
+
 fn mass0() -> f64 {
     1.5
 }
+
 fn load0() -> f64 {
     0.8
 }
+
 fn radius0() -> f64 {
     0.12
 }
-fn sigma0() -> f64 {
-    1.1440
+
+/// Default steering-encoder resolution, degrees: a 12-bit absolute magnetic encoder on the
+/// steering shaft (4096 counts per turn, e.g. the AS5600 class of sensors): 360/4096.
+pub const STEER_RESOLUTION_DEG: f64 = 360.0 / 4096.0;
+
+/// Default steering-encoder noise σ, degrees: an assumption (no thesis value): about one count
+/// of the 12-bit encoder, standing for sensor noise and linkage play between servo and wheels.
+pub const STEER_SIGMA_DEG: f64 = 0.1;
+
+fn resolution0() -> f64 {
+    STEER_RESOLUTION_DEG
 }
-fn scale0() -> (f64, f64) {
-    (1.0, 1.0)
+
+fn sigma0() -> f64 {
+    STEER_SIGMA_DEG
+}
+
+/// The geometry and steering of an Ackermann vehicle (`robot.kind: Ackermann(...)`).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AckermannSpec {
+    /// Distance from the rear axle to the front axle L, metres (> 0).
+    pub wheelbase_m: f64,
+    /// Largest steering angle |δ|, degrees (0 < δ_max < 90).
+    pub max_steer_deg: f64,
+    /// Steering rate limit ρ, degrees per second (> 0).
+    pub steer_rate_deg_s: f64,
+    /// Steering-encoder quantization step, degrees (≥ 0; default 360/4096).
+    #[serde(default = "resolution0")]
+    pub steer_resolution_deg: f64,
+    /// Steering-encoder noise σ, degrees (≥ 0; default 0.1).
+    #[serde(default = "sigma0")]
+    pub steer_sigma_deg: f64,
 }

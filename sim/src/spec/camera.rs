@@ -1,11 +1,16 @@
-//! The simulated camera: a pinhole with Brown–Conrady distortion in OpenCV's convention.
+//! The `camera:` section: pinhole intrinsics and Brown–Conrady distortion in OpenCV's convention,
+//! the mount on the robot, an optional stereo partner, and how frames are formed (supersampling,
+//! noise, sensor, rolling shutter, motion blur, timing).
 //!
 //! Optical frame: x right, y down, z forward. A point (X, Y, Z) in the optical frame projects to
 //! x' = X/Z, y' = Y/Z; r² = x'² + y'²; radial = 1 + k1 r² + k2 r⁴ + k3 r⁶;
 //! x'' = x' radial + 2 p1 x' y' + p2 (r² + 2 x'²); y'' = y' radial + p1 (r² + 2 y'²) + 2 p2 x' y';
-//! u = fx x'' + cx, v = fy y'' + cy — exactly `cv2.projectPoints`.
+//! u = fx x'' + cx, v = fy y'' + cy — exactly `cv2.projectPoints` ([`crate::camera_model`]).
 
 use serde::{Deserialize, Serialize};
+
+use super::sensor::SensorSpec;
+use super::timing::TimingSpec;
 
 /// Camera intrinsics, distortion, mounting and image formation settings (the `camera:` section).
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -63,7 +68,7 @@ pub struct CameraSpec {
     /// exposure, cos⁴ vignetting, shot and read noise, defocus, MJPEG ([`crate::sensor`]).
     /// Every effect is off by default (the sensor is then the identity).
     #[serde(default)]
-    pub sensor: crate::sensor::SensorSpec,
+    pub sensor: SensorSpec,
     /// An optional second (right) camera forming a stereo rig with this one (thesis §1.1
     /// Figure 2: two webcams side by side). `None` (the default) = monocular.
     #[serde(default)]
@@ -74,7 +79,7 @@ pub struct CameraSpec {
     pub readout_s: f64,
     /// When frames reach the SLAM and which are lost ([`crate::timing`]).
     #[serde(default)]
-    pub timing: crate::timing::TimingSpec,
+    pub timing: TimingSpec,
     /// Integrate each row over its exposure (motion blur). `false` samples the scene once at
     /// mid-exposure instead: the same brightness and timing, no blur (an ablation switch).
     #[serde(default = "yes")]
@@ -211,36 +216,47 @@ impl Default for MountSpec {
 fn w640() -> u32 {
     640
 }
+
 fn h480() -> u32 {
     480
 }
+
 fn fx0() -> f64 {
     816.2478
 }
+
 fn fy0() -> f64 {
     809.7487
 }
+
 fn cx0() -> f64 {
     301.3167
 }
+
 fn cy0() -> f64 {
     242.6526
 }
+
 fn k10() -> f64 {
     0.016
 }
+
 fn k20() -> f64 {
     0.4792
 }
+
 fn rate10() -> f64 {
     10.0
 }
+
 fn one() -> u32 {
     1
 }
+
 fn x0() -> f64 {
     0.05
 }
+
 fn z0() -> f64 {
     0.15
 }

@@ -1,13 +1,14 @@
-//! Serializable description of the static world (the `world:` section of a scenario).
+//! The `world:` section: walls, boxes, free-standing quads, floor and ceiling.
 //!
 //! Frames: world x forward, y left, z up, metres. Walls and boxes stand on the floor (z = 0).
 //! Every surface carries a [`TextureSpec`]; texture coordinates are in metres along the surface
-//! divided by the texture's `texel_m` (metres per texel).
+//! divided by the texture's `texel_m` (metres per texel). The render-ready form is
+//! [`crate::world::scene`].
 
 use serde::{Deserialize, Serialize};
 
-/// A point in the floor plane, metres.
-pub type P2 = (f64, f64);
+use super::texture::TextureSpec;
+use super::P2;
 
 /// The static world: walls, boxes, free-standing quads, floor and ceiling.
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -95,83 +96,4 @@ pub struct CeilingSpec {
     pub height_m: f64,
     /// Its texture.
     pub texture: TextureSpec,
-}
-
-/// A texture: procedural or a PNG file. Every variant is seeded or deterministic.
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub enum TextureSpec {
-    /// Uniform gray: a textureless surface.
-    Uniform {
-        /// Gray level 0–255.
-        gray: u8,
-    },
-    /// Checkerboard of squares `square_m` wide, starting with a dark square at (u, v) = (0, 0).
-    Checker {
-        /// Square side, metres (> 0).
-        square_m: f64,
-        /// Dark gray level.
-        #[serde(default)]
-        dark: u8,
-        /// Light gray level.
-        #[serde(default = "white")]
-        light: u8,
-        /// Optional white margin around the board, metres (for a calibration target).
-        #[serde(default)]
-        margin_m: f64,
-    },
-    /// Multi-scale value noise (fractal): `octaves` octaves starting at feature size `scale_m`.
-    Noise {
-        /// Seed of the noise lattice.
-        seed: u64,
-        /// Largest feature size, metres (> 0).
-        scale_m: f64,
-        /// Number of octaves (1–8).
-        #[serde(default = "four")]
-        octaves: u32,
-        /// Metres per texel of the baked texture (> 0).
-        texel_m: f64,
-    },
-    /// A "poster": random filled shapes (circles, rectangles, triangles) drawn with tiny-skia,
-    /// like the thesis's boards with printed images.
-    Poster {
-        /// Seed of the shape layout.
-        seed: u64,
-        /// Number of shapes.
-        shapes: u32,
-        /// Metres per texel (> 0).
-        texel_m: f64,
-        /// Poster tile size in metres (width, height); the pattern repeats beyond it.
-        #[serde(default = "poster_tile")]
-        tile_m: P2,
-    },
-    /// Bricks with mortar lines.
-    Bricks {
-        /// Brick size (length, height), metres (> 0).
-        brick_m: P2,
-        /// Mortar width, metres (≥ 0).
-        mortar_m: f64,
-        /// Seed for the per-brick shade variation.
-        #[serde(default)]
-        seed: u64,
-        /// Metres per texel (> 0).
-        texel_m: f64,
-    },
-    /// An 8-bit grayscale (or RGB, converted) PNG file; relative paths resolve against the scenario file.
-    Png {
-        /// Path to the PNG.
-        path: String,
-        /// Metres per texel (> 0).
-        texel_m: f64,
-    },
-}
-
-fn white() -> u8 {
-    255
-}
-fn four() -> u32 {
-    4
-}
-fn poster_tile() -> P2 {
-    (0.6, 0.45)
 }
