@@ -11,7 +11,7 @@ use std::sync::LazyLock;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::place::{
-    BowVector, Database, LoopConfig, LoopDetector, VocabConfig, Vocabulary, Weighting,
+    BowVector, Database, LoopConfig, LoopDetector, PlaceId, VocabConfig, Vocabulary, Weighting,
 };
 use slam::Descriptor;
 
@@ -70,7 +70,7 @@ static DATABASE: LazyLock<(Database, Vec<BowVector>)> = LazyLock::new(|| {
     };
     let mut db = Database::new();
     for id in 0..10_000 {
-        db.add(id, &frame(&mut rng)).expect("unique ids");
+        db.add(PlaceId(id), &frame(&mut rng)).expect("unique ids");
     }
     let queries = (0..16).map(|_| frame(&mut rng)).collect();
     (db, queries)
@@ -123,7 +123,7 @@ static KEYFRAMES_1000: LazyLock<(LoopDetector, Vec<Vec<Descriptor>>)> = LazyLock
     };
     let mut det = LoopDetector::new(vocabulary, LoopConfig::default()).expect("detector");
     for id in 0..1000 {
-        det.process(id, &keyframe(&mut rng))
+        det.process(PlaceId(id), &keyframe(&mut rng))
             .expect("increasing ids");
     }
     let queries = (0..16).map(|_| keyframe(&mut rng)).collect();
@@ -136,7 +136,7 @@ fn relocalization_query_1000_keyframes(bencher: divan::Bencher) {
     let mut i = 0;
     bencher.bench_local(|| {
         i = (i + 1) % queries.len();
-        det.scores(2000, divan::black_box(&queries[i]), 5)
+        det.scores(PlaceId(2000), divan::black_box(&queries[i]), 5)
     });
 }
 

@@ -2,15 +2,15 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use slam::place::{BowVector, Database, PlaceError, Weighting};
+use slam::place::{BowVector, Database, PlaceError, PlaceId, Weighting};
 
 fn brute_force(
-    stored: &[(usize, BowVector)],
+    stored: &[(PlaceId, BowVector)],
     q: &BowVector,
     max: usize,
-    exclude: impl Fn(usize) -> bool,
-) -> Vec<(usize, f64)> {
-    let mut all: Vec<(usize, f64)> = stored
+    exclude: impl Fn(PlaceId) -> bool,
+) -> Vec<(PlaceId, f64)> {
+    let mut all: Vec<(PlaceId, f64)> = stored
         .iter()
         .filter(|(id, _)| !exclude(*id))
         .map(|(id, v)| (*id, q.similarity(v)))
@@ -25,7 +25,7 @@ fn brute_force(
 fn query_equals_brute_force_ranking() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let vocab = 3000u32;
-    let mut stored: Vec<(usize, BowVector)> = Vec::new();
+    let mut stored: Vec<(PlaceId, BowVector)> = Vec::new();
     let mut db = Database::new();
     // 400 frames in 40 "places": frames of one place share most words.
     let places: Vec<Vec<u32>> = (0..40)
@@ -44,19 +44,19 @@ fn query_equals_brute_force_ranking() {
         let p = rng.random_range(0..40);
         let v = BowVector::from_words(&frame(&mut rng, p), Weighting::Tf, &[]);
         // Ids with gaps, added out of order of value.
-        let image_id = 1000 + 3 * ((id * 7) % 400);
+        let image_id = PlaceId(1000 + 3 * ((id * 7) % 400));
         db.add(image_id, &v).unwrap();
         stored.push((image_id, v));
     }
     assert_eq!(db.len(), 400);
     // Exact duplicates of a stored vector produce ties broken by id.
-    db.add(5, &stored[0].1).unwrap();
-    stored.push((5, stored[0].1.clone()));
+    db.add(PlaceId(5), &stored[0].1).unwrap();
+    stored.push((PlaceId(5), stored[0].1.clone()));
     for q_i in 0..60 {
         let p = q_i % 40;
         let q = BowVector::from_words(&frame(&mut rng, p), Weighting::Tf, &[]);
         for (max, gap) in [(10, 0usize), (3, 600), (1000, 1)] {
-            let excl = |id: usize| (id / 3) % (gap + 1) == 1;
+            let excl = |id: PlaceId| (id.index() / 3) % (gap + 1) == 1;
             let got = db.query(&q, max, excl);
             let want = brute_force(&stored, &q, max, excl);
             assert_eq!(got, want, "query {q_i} max {max}");
@@ -65,7 +65,7 @@ fn query_equals_brute_force_ranking() {
     let top = db.query(&stored[0].1, 2, |_| false);
     assert!((top[0].1 - 1.0).abs() < 1e-12);
     assert_eq!(top[0].1, top[1].1);
-    assert_eq!(top[0].0, 5, "ties broken by increasing id");
+    assert_eq!(top[0].0, PlaceId(5), "ties broken by increasing id");
 }
 
 #[test]
@@ -77,18 +77,21 @@ fn tfidf_vectors_and_query_older() {
     for id in 0..100 {
         let words: Vec<u32> = (0..60).map(|_| rng.random_range(0..500)).collect();
         let v = BowVector::from_words(&words, Weighting::TfIdf, &idf);
-        db.add(id, &v).unwrap();
-        stored.push((id, v));
+        db.add(PlaceId(id), &v).unwrap();
+        stored.push((PlaceId(id), v));
     }
     let q = stored[50].1.clone();
     // Older than 70 by at least 10 → ids ≤ 60.
-    let got = db.query_older(&q, 200, 70, 10);
-    assert_eq!(got, brute_force(&stored, &q, 200, |id| id > 60));
-    assert_eq!(got[0].0, 50);
+    let got = db.query_older(&q, 200, PlaceId(70), 10);
+    assert_eq!(got, brute_force(&stored, &q, 200, |id| id > PlaceId(60)));
+    assert_eq!(got[0].0, PlaceId(50));
     assert!((got[0].1 - 1.0).abs() < 1e-12);
-    assert!(got.iter().all(|&(id, _)| id <= 60));
+    assert!(got.iter().all(|&(id, _)| id <= PlaceId(60)));
     assert!(db.query(&q, 0, |_| false).is_empty());
     assert!(Database::new().query(&q, 5, |_| false).is_empty());
-    assert!(matches!(db.add(7, &q), Err(PlaceError::DuplicateId(7))));
+    assert!(matches!(
+        db.add(PlaceId(7), &q),
+        Err(PlaceError::DuplicateId(PlaceId(7)))
+    ));
     assert_eq!(db.len(), 100);
 }

@@ -9,7 +9,9 @@
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slam::place::Weighting;
-use slam::place::{LoopCandidate, LoopConfig, LoopDetector, PlaceError, VocabConfig, Vocabulary};
+use slam::place::{
+    LoopCandidate, LoopConfig, LoopDetector, PlaceError, PlaceId, VocabConfig, Vocabulary,
+};
 use slam::Descriptor;
 
 fn random_desc(rng: &mut ChaCha8Rng) -> Descriptor {
@@ -76,14 +78,14 @@ fn run(noise_bits: usize, cfg: LoopConfig, vocab_depth: usize) -> Outcome {
     let mut revisit_best = Vec::new();
     for (id, &place) in seq.iter().enumerate() {
         let f = world.frame(place, noise_bits, &mut rng);
-        for (m, s) in det.scores(id, &f, 100) {
-            if seq[m] != place {
+        for (m, s) in det.scores(PlaceId(id), &f, 100) {
+            if seq[m.index()] != place {
                 worst_false = worst_false.max(s);
             } else if id >= 30 {
                 revisit_best.push(s);
             }
         }
-        candidates.extend(det.process(id, &f).unwrap());
+        candidates.extend(det.process(PlaceId(id), &f).unwrap());
     }
     Outcome {
         candidates,
@@ -102,12 +104,15 @@ fn config() -> LoopConfig {
 fn assert_only_revisits(o: &Outcome, threshold: f64) {
     assert!(!o.candidates.is_empty(), "revisit not found");
     for c in &o.candidates {
-        assert!(c.query >= 30 && c.match_id < 3, "false candidate {c:?}");
+        assert!(
+            c.query >= PlaceId(30) && c.match_id < PlaceId(3),
+            "false candidate {c:?}"
+        );
         assert!(c.score >= threshold);
     }
     for q in [30, 31] {
         assert!(
-            o.candidates.iter().any(|c| c.query == q),
+            o.candidates.iter().any(|c| c.query == PlaceId(q)),
             "frame {q} missed"
         );
     }
@@ -206,8 +211,8 @@ fn normalization_by_previous_frame() {
     );
     assert!(!o.candidates.is_empty());
     for c in &o.candidates {
-        assert_eq!(c.query, 31);
-        assert!(c.match_id < 3);
+        assert_eq!(c.query, PlaceId(31));
+        assert!(c.match_id < PlaceId(3));
         assert!(c.score > 0.9 && c.score < 1.1, "{}", c.score);
     }
 }
@@ -225,18 +230,27 @@ fn rejects_bad_frame_ids_and_config() {
         Err(PlaceError::InvalidConfig(_))
     ));
     let mut det = LoopDetector::new(vocab, config()).unwrap();
-    assert!(det.process(4, &world.places[0]).unwrap().is_empty());
+    assert!(det
+        .process(PlaceId(4), &world.places[0])
+        .unwrap()
+        .is_empty());
     assert!(matches!(
-        det.process(4, &world.places[0]),
-        Err(PlaceError::NonIncreasingFrame { id: 4, previous: 4 })
+        det.process(PlaceId(4), &world.places[0]),
+        Err(PlaceError::NonIncreasingFrame {
+            id: PlaceId(4),
+            previous: PlaceId(4)
+        })
     ));
-    assert!(det.process(5, &[]).unwrap().is_empty());
+    assert!(det.process(PlaceId(5), &[]).unwrap().is_empty());
     // Exactly the same image, but within the recent window (9 − 4 ≤ 5): no candidate.
-    assert!(det.process(9, &world.places[0]).unwrap().is_empty());
+    assert!(det
+        .process(PlaceId(9), &world.places[0])
+        .unwrap()
+        .is_empty());
     // Old enough (11 − 4 > 5): found with score 1; frame 9 is too recent, frame 5 is empty.
-    let c = det.process(11, &world.places[0]).unwrap();
+    let c = det.process(PlaceId(11), &world.places[0]).unwrap();
     assert_eq!(c.len(), 1);
-    assert_eq!((c[0].query, c[0].match_id), (11, 4));
+    assert_eq!((c[0].query, c[0].match_id), (PlaceId(11), PlaceId(4)));
     assert!((c[0].score - 1.0).abs() < 1e-12);
     assert_eq!(det.database().len(), 4);
 }

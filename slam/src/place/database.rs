@@ -9,7 +9,7 @@
 use std::collections::HashMap;
 
 use super::bow::BowVector;
-use super::PlaceError;
+use super::{PlaceError, PlaceId};
 
 /// An inverted index of bag-of-words vectors keyed by image id.
 #[derive(Debug, Clone, Default)]
@@ -17,9 +17,9 @@ pub struct Database {
     /// word → postings (internal slot, weight), slots increasing.
     postings: Vec<Vec<(u32, f64)>>,
     /// slot → image id.
-    ids: Vec<usize>,
+    ids: Vec<PlaceId>,
     /// image id → slot.
-    slots: HashMap<usize, u32>,
+    slots: HashMap<PlaceId, u32>,
 }
 
 impl Database {
@@ -40,7 +40,7 @@ impl Database {
 
     /// Store an image's vector under `image_id`. Errors on a repeated id or more than u32::MAX
     /// images.
-    pub fn add(&mut self, image_id: usize, bow: &BowVector) -> Result<(), PlaceError> {
+    pub fn add(&mut self, image_id: PlaceId, bow: &BowVector) -> Result<(), PlaceError> {
         if self.slots.contains_key(&image_id) {
             return Err(PlaceError::DuplicateId(image_id));
         }
@@ -65,8 +65,8 @@ impl Database {
         &self,
         query: &BowVector,
         max_results: usize,
-        exclude: impl Fn(usize) -> bool,
-    ) -> Vec<(usize, f64)> {
+        exclude: impl Fn(PlaceId) -> bool,
+    ) -> Vec<(PlaceId, f64)> {
         if max_results == 0 || self.ids.is_empty() {
             return Vec::new();
         }
@@ -84,7 +84,7 @@ impl Database {
                 *s += q.min(v);
             }
         }
-        let mut out: Vec<(usize, f64)> = touched
+        let mut out: Vec<(PlaceId, f64)> = touched
             .into_iter()
             .map(|slot| {
                 (
@@ -94,8 +94,9 @@ impl Database {
             })
             .filter(|&(id, _)| !exclude(id))
             .collect();
-        let by_rank =
-            |a: &(usize, f64), b: &(usize, f64)| b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0));
+        let by_rank = |a: &(PlaceId, f64), b: &(PlaceId, f64)| {
+            b.1.total_cmp(&a.1).then_with(|| a.0.cmp(&b.0))
+        };
         if out.len() > max_results {
             out.select_nth_unstable_by(max_results - 1, by_rank);
             out.truncate(max_results);
@@ -110,11 +111,11 @@ impl Database {
         &self,
         query: &BowVector,
         max_results: usize,
-        current_id: usize,
+        current_id: PlaceId,
         min_gap: usize,
-    ) -> Vec<(usize, f64)> {
+    ) -> Vec<(PlaceId, f64)> {
         self.query(query, max_results, |id| {
-            id.checked_add(min_gap).is_none_or(|v| v > current_id)
+            id.0.checked_add(min_gap).is_none_or(|v| v > current_id.0)
         })
     }
 }

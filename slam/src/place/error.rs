@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use super::PlaceId;
+
 /// Everything that can go wrong in clustering, vocabulary files, databases and loop detection.
 #[derive(Debug, Error)]
 pub enum PlaceError {
@@ -51,14 +53,14 @@ pub enum PlaceError {
     Io(#[from] std::io::Error),
     /// An image id was added to a database twice.
     #[error("image id {0} already in the database")]
-    DuplicateId(usize),
+    DuplicateId(PlaceId),
     /// A frame id did not increase.
     #[error("frame id {id} not greater than the previous frame id {previous}")]
     NonIncreasingFrame {
         /// Offending frame id.
-        id: usize,
+        id: PlaceId,
         /// Previous frame id.
-        previous: usize,
+        previous: PlaceId,
     },
     /// A bag-of-words entry is invalid (negative/non-finite weight, unsorted or repeated word).
     #[error("invalid bag-of-words vector: {0}")]

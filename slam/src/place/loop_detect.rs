@@ -18,7 +18,7 @@
 use super::bow::{BowVector, Weighting};
 use super::database::Database;
 use super::vocabulary::Vocabulary;
-use super::PlaceError;
+use super::{PlaceError, PlaceId};
 use crate::Descriptor;
 
 /// Loop-detection settings.
@@ -57,9 +57,9 @@ impl Default for LoopConfig {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopCandidate {
     /// Id of the frame being processed.
-    pub query: usize,
+    pub query: PlaceId,
     /// Id of the earlier frame it resembles.
-    pub match_id: usize,
+    pub match_id: PlaceId,
     /// Its score (raw similarity, or the normalized ratio when enabled).
     pub score: f64,
 }
@@ -70,7 +70,7 @@ pub struct LoopDetector {
     vocabulary: Vocabulary,
     database: Database,
     config: LoopConfig,
-    previous: Option<(usize, BowVector)>,
+    previous: Option<(PlaceId, BowVector)>,
 }
 
 impl LoopDetector {
@@ -99,7 +99,7 @@ impl LoopDetector {
     /// Query the database with this frame, then store it. Frame ids must strictly increase.
     pub fn process(
         &mut self,
-        frame_id: usize,
+        frame_id: PlaceId,
         descriptors: &[Descriptor],
     ) -> Result<Vec<LoopCandidate>, PlaceError> {
         if let Some((previous, _)) = &self.previous {
@@ -148,10 +148,10 @@ impl LoopDetector {
     /// it, honoring `exclude_recent` relative to `frame_id`.
     pub fn scores(
         &self,
-        frame_id: usize,
+        frame_id: PlaceId,
         descriptors: &[Descriptor],
         n: usize,
-    ) -> Vec<(usize, f64)> {
+    ) -> Vec<(PlaceId, f64)> {
         let bow = self
             .vocabulary
             .transform(descriptors, self.config.weighting);

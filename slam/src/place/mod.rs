@@ -13,6 +13,8 @@ pub mod bow;
 pub mod database;
 /// The error type of place recognition (§3.5).
 pub mod error;
+/// The id of an image in the place database (§3.5.1).
+pub mod id;
 /// k-medoids clustering of binary descriptors (§3.5.2).
 pub mod kmedoids;
 /// Loop-closure candidates from bag-of-words similarity (§3.5).
@@ -23,6 +25,7 @@ pub mod vocabulary;
 pub use bow::{BowVector, Weighting};
 pub use database::Database;
 pub use error::PlaceError;
+pub use id::PlaceId;
 pub use kmedoids::{kmedoids, KMedoidsConfig, KMedoidsResult};
 pub use loop_detect::{LoopCandidate, LoopConfig, LoopDetector};
 pub use vocabulary::{VocabConfig, Vocabulary};

@@ -54,7 +54,7 @@ use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
 use crate::camera::Calibration;
 use crate::graph::{optimize, Edge, EdgeKind, NodeId, PoseGraph, Solver};
-use crate::place::{LoopConfig, LoopDetector, Vocabulary};
+use crate::place::{LoopConfig, LoopDetector, PlaceId, Vocabulary};
 use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
 
 /// A keyframe of the loop closer: the index of its pose-graph node. A typed index (like rapier's
@@ -294,14 +294,14 @@ impl LoopCloser {
         self.frames.push(frame);
         let candidates = self
             .detector
-            .process(id.index(), &features.descriptors)
+            .process(PlaceId(id.index()), &features.descriptors)
             .unwrap_or_default();
         self.features.push(features);
         self.landmarks.push(Vec::new());
         self.retriangulate(id, cal, frontend, mount);
         for c in candidates {
             // The detector numbers its images as the keyframes are numbered.
-            let m = KeyframeId(c.match_id);
+            let m = KeyframeId(c.match_id.index());
             // Lost: a keyframe mapped before the loss relocalizes without the consistency gate.
             let reloc = self.lost_since.is_some_and(|ls| m < ls);
             let bounds = reloc.then_some(self.reloc_limits);
