@@ -309,6 +309,31 @@ fn no_module_cycles() {
     );
 }
 
+/// `sim::spec` holds every serde schema type of a scenario file; runtime modules depend on specs
+/// and specs on nothing: no module under `sim/src/spec/` may use one outside it (#18 item 2).
+#[test]
+fn sim_specs_depend_on_nothing_outside_spec() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let graph = crate_graph(repo, "sim/src");
+    let in_spec = |m: &str| m.starts_with("sim/src/spec/");
+    let specs = graph.keys().filter(|m| in_spec(m)).count();
+    assert!(specs >= 10, "only {specs} spec modules read");
+    let outside: Vec<String> = graph
+        .iter()
+        .filter(|(m, _)| in_spec(m))
+        .flat_map(|(m, deps)| {
+            deps.iter()
+                .filter(|d| !in_spec(d))
+                .map(move |d| format!("  {m} -> {d}"))
+        })
+        .collect();
+    assert!(
+        outside.is_empty(),
+        "spec modules that depend on runtime modules (move the shared item into spec):\n{}",
+        outside.join("\n")
+    );
+}
+
 #[test]
 fn a_planted_cycle_is_found() {
     let g = |edges: &[(&str, &str)]| {
