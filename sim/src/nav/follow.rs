@@ -1,5 +1,5 @@
 //! The `Navigate` step's executor: plan to each goal from the believed pose, then follow the
-//! plan with the chosen [`Controller`], steering on the believed pose only.
+//! plan with the chosen [`crate::spec::motion::Controller`], steering on the believed pose only.
 //!
 //! Turn-then-drive (thesis Eq 2.24, 2.30), as the `Waypoints` step: turn in place (v_L = −v_R)
 //! until the bearing error e = wrap(atan2(Δy, Δx) − θ) to the next vertex is within 0.5° or

@@ -2,7 +2,7 @@
 //! map and its planner, the path-following controllers, and what happened at each goal.
 //!
 //! The robot plans on the true map ([`map`], like a prebuilt map), then follows the plan
-//! steering on the pose its [`PoseSource`] names: its own encoder dead reckoning (Eq 2.30), the
+//! steering on the pose its [`crate::spec::motion::PoseSource`] names: its own encoder dead reckoning (Eq 2.30), the
 //! ground truth, or the estimate of a SLAM under test that the harness hands back through
 //! [`crate::simulation::Simulation::set_believed_pose`] (sim knows nothing of the SLAM: it gets
 //! a plain pose). A goal is *arrived* when the believed pose says so; the record then keeps the

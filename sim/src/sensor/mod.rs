@@ -25,7 +25,7 @@
 //! 7. the auto exposure then measures the mean of the frame of step 5 and sets the exposure of
 //!    the next frame.
 //!
-//! Every effect is an `Option` that defaults to off: with [`SensorSpec::default`] the sensor is
+//! Every effect is an `Option` that defaults to off: with [`crate::spec::sensor::SensorSpec::default`] the sensor is
 //! the identity (step 5 only) and [`Sensor::exposure_s`] is 0 (an instantaneous exposure).
 //!
 //! Determinism: noise is counter-based, one stream per row seeded from (seed, "sensor.shot" or

@@ -1,7 +1,7 @@
 //! The `noise:` section: encoder noise, the wheel-radius and track calibration errors the
 //! robot's odometry does not know about (UMBmark's E_d, E_b), and floor roughness.
 //!
-//! Units: RPM, ratios, metres. The floor model that uses [`FloorBumpSpec`] is [`crate::floor`].
+//! Units: RPM, ratios, metres. The floor model that uses [`crate::spec::noise::FloorBumpSpec`] is [`crate::floor`].
 
 use serde::{Deserialize, Serialize};
 

@@ -1,7 +1,7 @@
 //! The `world:` section: walls, boxes, free-standing quads, floor and ceiling.
 //!
 //! Frames: world x forward, y left, z up, metres. Walls and boxes stand on the floor (z = 0).
-//! Every surface carries a [`TextureSpec`]; texture coordinates are in metres along the surface
+//! Every surface carries a [`crate::spec::texture::TextureSpec`]; texture coordinates are in metres along the surface
 //! divided by the texture's `texel_m` (metres per texel). The render-ready form is
 //! [`crate::world::scene`].
 

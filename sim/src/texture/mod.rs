@@ -1,8 +1,8 @@
-//! Surface textures: every [`TextureSpec`] baked once into a [`Material`] that the renderer
+//! Surface textures: every [`crate::spec::texture::TextureSpec`] baked once into a [`Material`] that the renderer
 //! samples by metric surface coordinates (u_m, v_m).
 //!
 //! Thesis §5.6: the real environment was a square of boards with printed images; the
-//! [`TextureSpec::Poster`] material imitates those prints (random filled shapes, rich in
+//! [`crate::spec::texture::TextureSpec::Poster`] material imitates those prints (random filled shapes, rich in
 //! corners). Checkerboards are sampled analytically with a box filter of the sample's footprint
 //! (sharp, unbiased edges for the projection-exactness test); raster textures (noise, posters,
 //! bricks, PNG files) are baked into a mip chain of [`Texture`]s sampled bilinearly.

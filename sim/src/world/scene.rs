@@ -1,4 +1,4 @@
-//! The render-ready scene prepared from a [`WorldSpec`]: vertical faces (wall segments and box
+//! The render-ready scene prepared from a [`crate::spec::world::WorldSpec`]: vertical faces (wall segments and box
 //! sides), planar rectangles (box tops and free 3-D quads), the floor plane z = 0 and an optional
 //! ceiling plane, each with a baked [`Material`].
 //!
