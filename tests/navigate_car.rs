@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use sim::scenario::Scenario;
+use sim::spec::scenario::Scenario;
 use twin::runner::nav_report::NavReport;
 use twin::runner::{run_vslam, RunOptions};
 

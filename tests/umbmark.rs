@@ -12,7 +12,7 @@ use twin::runner::run_vslam_shared;
 
 /// Runs umbmark on `seed` with the scenario's own SLAM configuration.
 fn run(seed: u64) -> RunReport {
-    let mut s = sim::scenario::Scenario::from_path(
+    let mut s = sim::spec::scenario::Scenario::from_path(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/umbmark.ron"),
     )
     .expect("scenario");

@@ -33,7 +33,7 @@
 
 use super::planner::point_along;
 use crate::robot::kinematics::Pose2;
-use crate::world::P2;
+use crate::spec::P2;
 
 /// What the car's path follower knows of the vehicle: wheelbase and steering limit.
 #[derive(Debug, Clone, Copy, PartialEq)]

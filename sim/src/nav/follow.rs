@@ -1,5 +1,5 @@
 //! The `Navigate` step's executor: plan to each goal from the believed pose, then follow the
-//! plan with the chosen [`Controller`], steering on the believed pose only.
+//! plan with the chosen [`crate::spec::motion::Controller`], steering on the believed pose only.
 //!
 //! Turn-then-drive (thesis Eq 2.24, 2.30), as the `Waypoints` step: turn in place (v_L = −v_R)
 //! until the bearing error e = wrap(atan2(Δy, Δx) − θ) to the next vertex is within 0.5° or
@@ -17,13 +17,14 @@
 
 use super::steer::{heading_feedback_rpms, Geometry, LEG_STEER_PERIOD_S};
 use crate::robot::kinematics::{wrap_angle, Pose2};
-use crate::world::P2;
+use crate::spec::P2;
 
 use super::car::{pursuit_target, to_body, CarGeometry, GoalPass};
 use super::map::Grid;
 use super::planner::{plan, point_along, polyline_length};
 pub use super::step::{goal_time_limit_s, plan_bounds, KnownMap, NavEvent, NavSpec};
-use super::{Controller, GoalFailure, PoseSource};
+use super::GoalFailure;
+use crate::spec::motion::{Controller, PoseSource};
 
 /// In-place turns end within this bearing error, radians (0.5°, as `Waypoints`).
 const TURN_TOL_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;

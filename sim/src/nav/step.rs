@@ -3,10 +3,11 @@
 //! ([`NavEvent`]). Frames: world x forward, y left; metres, seconds.
 
 use crate::robot::kinematics::Pose2;
-use crate::world::P2;
+use crate::spec::P2;
 
 use super::map::ObstacleMap;
-use super::{Controller, GoalFailure, PoseSource};
+use super::GoalFailure;
+use crate::spec::motion::{Controller, PoseSource};
 
 /// The parameters of one `Navigate` step.
 #[derive(Debug, Clone, PartialEq)]
