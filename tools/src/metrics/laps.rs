@@ -107,6 +107,34 @@ mod tests {
     }
 
     #[test]
+    fn returns_are_measured_from_wherever_the_path_starts() {
+        // The same square, 101 samples per side (so no sample lies exactly on the 0.2 m return
+        // radius), moved to start at (2, −1): each side is 121 samples, each lap 484.
+        let t: Vec<Vector3<f64>> = square(3, 101, 20)
+            .into_iter()
+            .map(|p| p + Vector3::new(2.0, -1.0, 0.0))
+            .collect();
+        assert_eq!(return_frames(&t, LEAVE_M, RETURN_M), vec![464, 948, 1432]);
+    }
+
+    #[test]
+    fn leaving_and_returning_are_strict_at_their_radii() {
+        let along_x = |xs: &[f64]| -> Vec<Vector3<f64>> {
+            xs.iter().map(|&x| Vector3::new(x, 0.0, 0.0)).collect()
+        };
+        // Out to exactly the leave radius and back: the path never left.
+        let t = along_x(&[0.0, 0.25, LEAVE_M, 0.25, 0.0]);
+        assert!(return_frames(&t, LEAVE_M, RETURN_M).is_empty());
+        // Out, back to exactly the return radius, out again: that sample is a return.
+        let t = along_x(&[0.0, 1.0, RETURN_M, 1.0]);
+        assert_eq!(return_frames(&t, LEAVE_M, RETURN_M), vec![2]);
+        // A sample exactly on the return radius inside an approach does not end it: the
+        // closest sample after it is the return.
+        let t = along_x(&[0.0, 1.0, 0.15, RETURN_M, 0.1, 1.0]);
+        assert_eq!(return_frames(&t, LEAVE_M, RETURN_M), vec![4]);
+    }
+
+    #[test]
     fn a_pass_near_the_start_is_one_return_at_its_closest_point() {
         // A straight pass at y = 5 cm by the start, from x = −1 to 1 after a start at 0: the
         // path leaves (x < −0.3), then passes within 10 cm once, closest at x = 0 (sample 101).
@@ -120,7 +148,11 @@ mod tests {
 
     #[test]
     fn errors_are_position_differences_at_the_returns() {
-        let t = square(2, 50, 5);
+        // Started off the origin, so that the truth at the returns is not zero.
+        let t: Vec<Vector3<f64>> = square(2, 50, 5)
+            .into_iter()
+            .map(|p| p + Vector3::new(0.7, 0.4, 0.0))
+            .collect();
         let f = return_frames(&t, LEAVE_M, RETURN_M);
         assert_eq!(f.len(), 2);
         let mut e = t.clone();
