@@ -71,20 +71,8 @@ impl CarGeometry {
 
 /// The point at arc length `s` along a polyline, continued beyond its end along the last leg
 /// (so that a pursuit target short of the goal keeps the car on the leg's line).
-pub fn point_along_extended(pts: &[P2], mut s: f64) -> P2 {
-    let n = pts.len();
-    for (k, w) in pts.windows(2).enumerate() {
-        let l = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
-        if (s <= l || k + 2 == n) && l > 0.0 {
-            let t = s / l;
-            return (
-                w[0].0 + t * (w[1].0 - w[0].0),
-                w[0].1 + t * (w[1].1 - w[0].1),
-            );
-        }
-        s -= l;
-    }
-    pts.last().copied().unwrap_or_default()
+pub fn point_along_extended(pts: &[P2], s: f64) -> P2 {
+    super::planner::point_at(pts, s, true)
 }
 
 /// World point `p` in the body frame of `pose` (x forward, y left), metres.

@@ -200,10 +200,17 @@ pub fn shortcut(g: &Grid, pts: &[P2]) -> Vec<P2> {
 }
 
 /// The point at arc length `s` along a polyline (its end beyond it).
-pub fn point_along(pts: &[P2], mut s: f64) -> P2 {
-    for w in pts.windows(2) {
+pub fn point_along(pts: &[P2], s: f64) -> P2 {
+    point_at(pts, s, false)
+}
+
+/// The point at arc length `s` along a polyline; beyond its end, the end, or with
+/// `extend_last_leg` the last leg's line continued.
+pub(super) fn point_at(pts: &[P2], mut s: f64, extend_last_leg: bool) -> P2 {
+    let n = pts.len();
+    for (k, w) in pts.windows(2).enumerate() {
         let l = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
-        if s <= l && l > 0.0 {
+        if (s <= l || (extend_last_leg && k + 2 == n)) && l > 0.0 {
             let t = s / l;
             return (
                 w[0].0 + t * (w[1].0 - w[0].0),
