@@ -390,3 +390,83 @@ fn robust_kernels_survive_wrong_loops() {
         assert!((ate_robust_clean - ate_clean).abs() <= 0.10 * ate_clean);
     }
 }
+
+/// A warm start (`solved_edges`): after the graph is solved with a Cauchy kernel, one more
+/// correct loop that agrees with it is added. Graduated robustness widened for every loop (the
+/// cold start) redoes the whole continuation, because the wrong loops, switched off at the
+/// optimum, have huge χ²; widened only for the new loop, the solve stays at the optimum (within a
+/// millimetre) in one iteration, with the wrong loops still switched off.
+#[test]
+fn a_warm_start_skips_the_continuation_the_solved_loops_do_not_need() {
+    let syn = manhattan(42, 400, true);
+    let (bad, wrong) = corrupt(&syn.graph, 0.10, 9);
+    let kernel = RobustKernel::Cauchy(RobustKernel::DEFAULT_CAUCHY);
+    let gn = SolverOptions {
+        method: Method::GaussNewton,
+        robust: kernel,
+        // The loop closer's settings (`LoopClosureConfig::solver_options`).
+        max_iterations: 50,
+        relative_tolerance: 1e-6,
+        ..SolverOptions::default()
+    };
+    // The newest correct loop is held back, then added to the solved graph.
+    let last = (0..bad.edges.len())
+        .rev()
+        .find(|k| bad.edges[*k].kind == EdgeKind::Loop && !wrong.contains(k))
+        .expect("a correct loop");
+    let mut before = bad.clone();
+    let held = before.edges.remove(last);
+    optimize(&mut before, &gn).expect("solve without the held loop");
+    let solved = before.edges.len();
+    // The new loop agrees with the solved graph, as most loops of a many-lap run do: it
+    // measures the relative pose the optimum already has.
+    let (pi, pj) = (
+        before.poses[held.from.index()],
+        before.poses[held.to.index()],
+    );
+    let mut agreeing = held;
+    agreeing.measurement = pi.between(&pj);
+    before.edges.push(agreeing);
+    let wrong_now: Vec<usize> = wrong
+        .iter()
+        .map(|&k| if k > last { k - 1 } else { k })
+        .collect();
+    let mut cold = before.clone();
+    let rc = optimize(&mut cold, &gn).expect("cold");
+    let mut warm = before.clone();
+    let warm_opts = SolverOptions {
+        solved_edges: solved,
+        ..gn
+    };
+    let rw = optimize(&mut warm, &warm_opts).expect("warm");
+    let stayed = worst_pose_difference(&before.poses, &warm.poses);
+    let (ate_cold, ate_warm) = (ate(&cold.poses, &syn.truth), ate(&warm.poses, &syn.truth));
+    println!(
+        "cold {} iterations, warm {}; the warm start moved the optimum by {stayed:.1e}; \
+         ATE cold {ate_cold:.5} m, warm {ate_warm:.5} m",
+        rc.iterations, rw.iterations
+    );
+    assert!(rc.converged && rw.converged);
+    assert!(rw.iterations <= 2, "warm: {} iterations", rw.iterations);
+    assert!(
+        rc.iterations >= 10 * rw.iterations,
+        "cold: {}",
+        rc.iterations
+    );
+    // One GN step from where the 1e-6 tolerance stopped the first solve (IRLS converges
+    // linearly): it moves the poses by a fraction of a millimetre, against 5 cm of noise.
+    assert!(
+        stayed < 1e-3,
+        "an agreeing loop moved the optimum by {stayed:e}"
+    );
+    // The continuation redone from scratch ends elsewhere (its stages stop at 1e-6), no better.
+    assert!(
+        (ate_warm - ate_cold).abs() <= 0.01 * ate_cold,
+        "ATE warm {ate_warm} vs cold {ate_cold}"
+    );
+    for &k in &wrong_now {
+        let e = &warm.edges[k];
+        let w = kernel.weight(e.chi2(&warm.poses[e.from.index()], &warm.poses[e.to.index()]));
+        assert!(w < 0.01, "wrong loop {k} kept weight {w}");
+    }
+}

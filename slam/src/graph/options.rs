@@ -34,6 +34,12 @@ pub struct SolverOptions {
     /// (accepted step lowering the cost by < 1 %) until it reaches the requested one. Without it a redescending kernel (Cauchy, DCS) started from a poor
     /// odometry guess also switches off the *correct* loops, whose initial errors are huge.
     pub robust_continuation: bool,
+    /// Warm start: the first `solved_edges` edges were all in a previous solve with these
+    /// options, and the poses are that solve's optimum (plus whatever the newer edges add). Graduated
+    /// robustness then widens the kernel only as far as the newer edges need: the older loops
+    /// were already weighed at the final width, and widening for an old outlier loop would
+    /// redo the whole continuation on every solve. 0 (default): every edge counts.
+    pub solved_edges: usize,
 }
 
 impl Default for SolverOptions {
@@ -48,6 +54,7 @@ impl Default for SolverOptions {
             robust_loops_only: true,
             initial_lambda: 1e-9,
             robust_continuation: true,
+            solved_edges: 0,
         }
     }
 }

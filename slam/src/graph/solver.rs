@@ -248,6 +248,7 @@ impl Solver {
                 .edges
                 .iter()
                 .zip(&robust_mask)
+                .skip(opts.solved_edges)
                 .filter(|(_, &m)| m)
                 .map(|(e, _)| e.chi2(&graph.poses[e.from.index()], &graph.poses[e.to.index()]))
                 .fold(0.0f64, f64::max);

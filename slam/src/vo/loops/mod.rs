@@ -58,7 +58,7 @@ use super::extrinsics::CameraMount;
 use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
 use crate::camera::Calibration;
-use crate::graph::{optimize, Edge, EdgeKind, NodeId, PoseGraph, Solver};
+use crate::graph::{optimize, Edge, EdgeKind, NodeId, PoseGraph, Solver, SolverOptions};
 use crate::place::{LoopConfig, LoopDetector, PlaceId, Vocabulary};
 use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
 
@@ -149,6 +149,10 @@ pub struct LoopCloser {
     features: Vec<KeyframeFeatures>,
     landmarks: Vec<Vec<Landmark>>,
     edges: Vec<Edge>,
+    /// The edges of the last successful solve, whose optimum `nodes` holds (the newer edges
+    /// are odometry steps and the loop being added): a warm start for graduated robustness
+    /// ([`crate::graph::SolverOptions::solved_edges`]).
+    solved_edges: usize,
     /// Verified loops so far.
     pub loops: Vec<LoopEvent>,
     /// Refused candidates so far, by reason.
@@ -183,6 +187,7 @@ impl LoopCloser {
             features: Vec::new(),
             landmarks: Vec::new(),
             edges: Vec::new(),
+            solved_edges: 0,
             loops: Vec::new(),
             rejections: Rejections::default(),
             pending_lost: None,
@@ -337,11 +342,14 @@ impl LoopCloser {
                     continue;
                 };
                 self.reanchor(m, id, &z, &cov_z);
+                // The graph moved without a solve: the next one starts from scratch.
+                self.solved_edges = 0;
                 if let Some(first) = self.loop_edge(h.match_id, h.node, &h.z, &h.cov) {
                     self.edges.push(first);
                 }
             }
-            let before = (!reloc && self.cfg.residual_chi2.is_some()).then(|| self.nodes.clone());
+            let before = (!reloc && self.cfg.residual_chi2.is_some())
+                .then(|| (self.nodes.clone(), self.solved_edges));
             self.edges.push(e);
             let chi2 = self.solve();
             if let (Some(before), Some(bound)) = (before, self.cfg.residual_chi2) {
@@ -353,7 +361,7 @@ impl LoopCloser {
                     .map_or(f64::INFINITY, |e| e.chi2(&pi, &pj));
                 if !(residual <= bound) {
                     self.edges.pop();
-                    self.nodes = before;
+                    (self.nodes, self.solved_edges) = before;
                     self.rejections.residual += 1;
                     continue;
                 }
@@ -391,9 +399,13 @@ impl LoopCloser {
     fn solve(&mut self) -> (f64, f64) {
         let poses: Vec<Se2> = self.nodes.iter().map(se2).collect();
         let mut g = PoseGraph::new(poses, self.edges.clone());
-        let opts = self.cfg.solver_options();
+        let opts = SolverOptions {
+            solved_edges: self.solved_edges,
+            ..self.cfg.solver_options()
+        };
         match optimize(&mut g, &opts) {
             Ok(rep) if g.poses.iter().all(|p| p.is_finite()) => {
+                self.solved_edges = self.edges.len();
                 self.nodes = g
                     .poses
                     .iter()
