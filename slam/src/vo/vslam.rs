@@ -129,14 +129,7 @@ impl Vslam {
                 reason: "σ must be non-negative (encoders) and positive (VO)".into(),
             });
         }
-        if let super::loops::LoopInformation::Identity { unit_m } = cfg.loop_closure.information {
-            if !(unit_m > 0.0 && unit_m.is_finite()) {
-                return Err(SlamError::InvalidParameter {
-                    name: "loop_closure.information",
-                    reason: format!("the identity's unit must be positive metres, got {unit_m}"),
-                });
-            }
-        }
+        cfg.loop_closure.validate()?;
         if let Some((name, reason)) = cfg.relocalization.invalid() {
             return Err(SlamError::InvalidParameter { name, reason });
         }

@@ -8,6 +8,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::error::SlamError;
 use crate::graph::{Method, RobustKernel, SolverOptions};
 
 /// Which covariance the consistency gate gives the graph's predicted loop motion.
@@ -163,7 +164,170 @@ impl LoopInformation {
     }
 }
 
+/// The smallest `min_pnp_inliers` ([`LoopClosureConfig::validate`]): the window refinement of a
+/// loop needs 3 landmarks, and a smaller bound would let the longer-baseline re-triangulation
+/// replace a keyframe's landmarks by fewer than that (by none at 0).
+const MIN_PNP_INLIERS: usize = 3;
+
+/// A value for an error message: plain, or in exponent form when plain would be very long
+/// (1e-320 or 1e300).
+fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 impl LoopClosureConfig {
+    /// Checks every numeric setting against its range, whether loop closure is enabled or not,
+    /// and names the first it finds out of range (`loop_closure.<field>`, the range and the
+    /// value, as [`SlamError::InvalidParameter`]). NaN fails every range. The ranges:
+    /// - probabilities and fractions: `min_score` (a bag-of-words similarity, Eq 3.47, is in
+    ///   [0, 1]), `min_inlier_ratio` and `sigma_scale_rel` within [0, 1];
+    /// - χ² bounds, finite and > 0: `pnp_chi2`, `gate_chi2`, `residual_chi2` (when `Some`);
+    /// - bounds on lengths and σ, finite and > 0: `max_distance_m`, `max_sigma_m` and
+    ///   `max_sigma_deg` (when `Some`);
+    /// - σ whose square weights or inflates a covariance, bounded both ways so that it neither
+    ///   over- nor underflows: `keypoint_sigma_px` within [0.001, 100] px, `model_error_px`
+    ///   within [0, 100] px (0: keypoint noise alone), the identity information's `unit_m`
+    ///   within [1e-6, 1000] m (a micrometre to a kilometre; the thesis's is 0.01);
+    /// - angles: `max_angle_deg` within (0, 180] (a heading change is at most 180°),
+    ///   `min_parallax_deg` within [0, 180);
+    /// - finite and ≥ 0, where 0 means "none": `min_landmark_baseline_m` (any baseline),
+    ///   `cauchy_width` (no kernel);
+    /// - counts: `min_inliers` ≥ 1, `min_pnp_inliers` ≥ 3 (the window refinement's minimum);
+    ///   `exclude_recent` and `landmark_span` (0: off) take any value.
+    pub fn validate(&self) -> Result<(), SlamError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        let unit = |v: f64| (0.0..=1.0).contains(&v);
+        const POSITIVE: &str = "finite and > 0";
+        const NON_NEGATIVE: &str = "finite and ≥ 0";
+        const UNIT: &str = "within [0, 1]";
+        let unit_m = match self.information {
+            LoopInformation::Identity { unit_m } => Some(unit_m),
+            LoopInformation::Estimated => None,
+        };
+        let reals: &[(&'static str, Option<f64>, fn(f64) -> bool, &str)] = &[
+            ("loop_closure.min_score", Some(self.min_score), unit, UNIT),
+            (
+                "loop_closure.min_inlier_ratio",
+                Some(self.min_inlier_ratio),
+                unit,
+                UNIT,
+            ),
+            (
+                "loop_closure.keypoint_sigma_px",
+                Some(self.keypoint_sigma_px),
+                |v| (1e-3..=100.0).contains(&v),
+                "within [0.001, 100] px",
+            ),
+            (
+                "loop_closure.pnp_chi2",
+                Some(self.pnp_chi2),
+                positive,
+                POSITIVE,
+            ),
+            (
+                "loop_closure.max_distance_m",
+                Some(self.max_distance_m),
+                positive,
+                POSITIVE,
+            ),
+            (
+                "loop_closure.max_angle_deg",
+                Some(self.max_angle_deg),
+                |v| v > 0.0 && v <= 180.0,
+                "within (0, 180] degrees",
+            ),
+            (
+                "loop_closure.gate_chi2",
+                Some(self.gate_chi2),
+                positive,
+                POSITIVE,
+            ),
+            (
+                "loop_closure.sigma_scale_rel",
+                Some(self.sigma_scale_rel),
+                unit,
+                UNIT,
+            ),
+            (
+                "loop_closure.min_parallax_deg",
+                Some(self.min_parallax_deg),
+                |v| (0.0..180.0).contains(&v),
+                "within [0, 180) degrees",
+            ),
+            (
+                "loop_closure.min_landmark_baseline_m",
+                Some(self.min_landmark_baseline_m),
+                non_negative,
+                NON_NEGATIVE,
+            ),
+            (
+                "loop_closure.cauchy_width",
+                Some(self.cauchy_width),
+                non_negative,
+                "finite and ≥ 0 (0: no kernel)",
+            ),
+            (
+                "loop_closure.information.unit_m",
+                unit_m,
+                |v| (1e-6..=1e3).contains(&v),
+                "within [1e-6, 1000] metres",
+            ),
+            (
+                "loop_closure.model_error_px",
+                Some(self.model_error_px),
+                |v| (0.0..=100.0).contains(&v),
+                "within [0, 100] px",
+            ),
+            (
+                "loop_closure.max_sigma_m",
+                self.max_sigma_m,
+                positive,
+                POSITIVE,
+            ),
+            (
+                "loop_closure.max_sigma_deg",
+                self.max_sigma_deg,
+                positive,
+                POSITIVE,
+            ),
+            (
+                "loop_closure.residual_chi2",
+                self.residual_chi2,
+                positive,
+                POSITIVE,
+            ),
+        ];
+        for &(name, v, ok, range) in reals {
+            if let Some(v) = v.filter(|&v| !ok(v)) {
+                return Err(SlamError::InvalidParameter {
+                    name,
+                    reason: format!("must be {range}, got {}", shown(v)),
+                });
+            }
+        }
+        for (name, v, min) in [
+            ("loop_closure.min_inliers", self.min_inliers, 1),
+            (
+                "loop_closure.min_pnp_inliers",
+                self.min_pnp_inliers,
+                MIN_PNP_INLIERS,
+            ),
+        ] {
+            if v < min {
+                return Err(SlamError::InvalidParameter {
+                    name,
+                    reason: format!("must be at least {min}, got {v}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// How the graph is solved after each loop: Gauss–Newton (Eq 3.41, 5.11), with a Cauchy
     /// kernel of `cauchy_width` on loop edges, or none when it is 0.
     pub fn solver_options(&self) -> SolverOptions {
@@ -241,6 +405,237 @@ mod tests {
             LoopInformation::Estimated.information(&Matrix3::zeros()),
             None
         );
+    }
+
+    /// The error of `cfg.validate()`, which must fail.
+    fn refused(cfg: LoopClosureConfig) -> String {
+        match cfg.validate() {
+            Err(e @ SlamError::InvalidParameter { .. }) => e.to_string(),
+            other => panic!("{cfg:?} should be refused, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_defaults_and_the_thesis_preset_are_in_range() {
+        let d = LoopClosureConfig::default();
+        assert_eq!(d.validate(), Ok(()));
+        assert_eq!(
+            crate::vo::VslamConfig::thesis().loop_closure.validate(),
+            Ok(())
+        );
+        // The boundary values each range admits (0 meaning "none", probabilities at both ends,
+        // a half turn) and the bounds umbmark.ron closes loops with.
+        let edge = LoopClosureConfig {
+            min_score: 1.0,
+            exclude_recent: 0,
+            min_inliers: 1,
+            min_pnp_inliers: 3,
+            min_inlier_ratio: 0.0,
+            max_angle_deg: 180.0,
+            sigma_scale_rel: 0.0,
+            min_parallax_deg: 0.0,
+            landmark_span: 0,
+            min_landmark_baseline_m: 0.0,
+            cauchy_width: 0.0,
+            model_error_px: 0.0,
+            information: LoopInformation::Identity { unit_m: 1.0 },
+            max_sigma_m: Some(0.025),
+            max_sigma_deg: Some(1.0),
+            residual_chi2: Some(16.27),
+            ..d.clone()
+        };
+        assert_eq!(edge.validate(), Ok(()));
+        assert_eq!(
+            LoopClosureConfig {
+                min_score: 0.0,
+                min_inlier_ratio: 1.0,
+                sigma_scale_rel: 1.0,
+                ..d
+            }
+            .validate(),
+            Ok(())
+        );
+    }
+
+    #[test]
+    fn each_setting_out_of_range_is_refused_by_name_with_its_range() {
+        type Set = fn(&mut LoopClosureConfig);
+        // (field, one bad value, the range the message states, the value it shows); enabled or
+        // not, the check is the same.
+        let cases: &[(&str, Set, &str, &str)] = &[
+            // Probabilities and fractions: [0, 1].
+            ("min_score", |c| c.min_score = 1.5, "within [0, 1]", "1.5"),
+            (
+                "min_score",
+                |c| c.min_score = f64::NAN,
+                "within [0, 1]",
+                "NaN",
+            ),
+            (
+                "min_inlier_ratio",
+                |c| c.min_inlier_ratio = -0.1,
+                "within [0, 1]",
+                "-0.1",
+            ),
+            (
+                "sigma_scale_rel",
+                |c| c.sigma_scale_rel = 2.0,
+                "within [0, 1]",
+                "2",
+            ),
+            // χ² bounds: finite and > 0.
+            ("pnp_chi2", |c| c.pnp_chi2 = 0.0, "finite and > 0", "0"),
+            (
+                "gate_chi2",
+                |c| c.gate_chi2 = f64::INFINITY,
+                "finite and > 0",
+                "inf",
+            ),
+            (
+                "residual_chi2",
+                |c| c.residual_chi2 = Some(f64::NAN),
+                "finite and > 0",
+                "NaN",
+            ),
+            (
+                "residual_chi2",
+                |c| c.residual_chi2 = Some(-1.0),
+                "finite and > 0",
+                "-1",
+            ),
+            // σ and lengths: finite and > 0.
+            (
+                "keypoint_sigma_px",
+                |c| c.keypoint_sigma_px = 0.0,
+                "within [0.001, 100] px",
+                "0",
+            ),
+            (
+                "keypoint_sigma_px",
+                |c| c.keypoint_sigma_px = 1e200,
+                "within [0.001, 100] px",
+                "1e200",
+            ),
+            (
+                "max_distance_m",
+                |c| c.max_distance_m = -0.8,
+                "finite and > 0",
+                "-0.8",
+            ),
+            (
+                "max_sigma_m",
+                |c| c.max_sigma_m = Some(0.0),
+                "finite and > 0",
+                "0",
+            ),
+            (
+                "max_sigma_deg",
+                |c| c.max_sigma_deg = Some(-1.0),
+                "finite and > 0",
+                "-1",
+            ),
+            (
+                "information.unit_m",
+                |c| c.information = LoopInformation::Identity { unit_m: 1e-320 },
+                "within [1e-6, 1000] metres",
+                "1e-320",
+            ),
+            (
+                "information.unit_m",
+                |c| c.information = LoopInformation::Identity { unit_m: -0.01 },
+                "within [1e-6, 1000] metres",
+                "-0.01",
+            ),
+            // Angles.
+            (
+                "max_angle_deg",
+                |c| c.max_angle_deg = 0.0,
+                "within (0, 180] degrees",
+                "0",
+            ),
+            (
+                "max_angle_deg",
+                |c| c.max_angle_deg = 360.0,
+                "within (0, 180] degrees",
+                "360",
+            ),
+            (
+                "min_parallax_deg",
+                |c| c.min_parallax_deg = 180.0,
+                "within [0, 180) degrees",
+                "180",
+            ),
+            // Finite and ≥ 0, 0 meaning none.
+            (
+                "min_landmark_baseline_m",
+                |c| c.min_landmark_baseline_m = -0.15,
+                "finite and ≥ 0",
+                "-0.15",
+            ),
+            (
+                "cauchy_width",
+                |c| c.cauchy_width = -2.0,
+                "finite and ≥ 0 (0: no kernel)",
+                "-2",
+            ),
+            (
+                "model_error_px",
+                |c| c.model_error_px = 1e300,
+                "within [0, 100] px",
+                "1e300",
+            ),
+            (
+                "model_error_px",
+                |c| c.model_error_px = -0.5,
+                "within [0, 100] px",
+                "-0.5",
+            ),
+            // Counts.
+            ("min_inliers", |c| c.min_inliers = 0, "at least 1", "0"),
+            (
+                "min_pnp_inliers",
+                |c| c.min_pnp_inliers = 2,
+                "at least 3",
+                "2",
+            ),
+        ];
+        for &(field, set, range, shown) in cases {
+            for enabled in [false, true] {
+                let mut c = LoopClosureConfig {
+                    enabled,
+                    ..LoopClosureConfig::default()
+                };
+                set(&mut c);
+                let e = refused(c);
+                assert_eq!(
+                    e,
+                    format!("invalid parameter loop_closure.{field}: must be {range}, got {shown}"),
+                    "{field}"
+                );
+            }
+        }
+        // Every numeric field has a case.
+        let fields: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.0).collect();
+        assert_eq!(fields.len(), 18, "{fields:?}");
+        // The VSLAM refuses such a configuration up front, loop closure on or off.
+        for enabled in [false, true] {
+            let mut cfg = crate::vo::VslamConfig::default();
+            cfg.loop_closure.enabled = enabled;
+            cfg.loop_closure.residual_chi2 = Some(f64::NAN);
+            let e = crate::vo::Vslam::new(cfg, crate::Calibration::thesis())
+                .err()
+                .expect("refused");
+            assert_eq!(
+                e.to_string(),
+                "invalid parameter loop_closure.residual_chi2: must be finite and > 0, got NaN"
+            );
+        }
+        // A finite χ² bound, however loose, is a gate that passes everything: left alone.
+        let loose = LoopClosureConfig {
+            gate_chi2: 1e300,
+            ..LoopClosureConfig::default()
+        };
+        assert_eq!(loose.validate(), Ok(()));
     }
 
     #[test]
