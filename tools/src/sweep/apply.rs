@@ -133,6 +133,12 @@ pub fn apply(base: &Scenario, paths: &[String], values: &[Value], seed: u64) -> 
     }
     let mut slam: VslamConfig =
         serde_json::from_value(slam_json).context("applying the SLAM parameters")?;
+    // A `slam.loop_closure.*` axis out of range fails here, before any run starts, as it would
+    // in `Vslam::new` for the scenario run alone; checked before the estimator choice, since
+    // `thesis` replaces the swept settings by the preset's (which would hide the bad value).
+    slam.loop_closure
+        .validate()
+        .context("the swept SLAM configuration is invalid")?;
     match estimator {
         EstimatorChoice::Odometry => slam.fuse = false,
         EstimatorChoice::LoopClosed => slam.loop_closure.enabled = true,
@@ -204,5 +210,27 @@ mod tests {
         assert!(!r.slam.fuse && r.slam.loop_closure.enabled && r.slam.stride == 10);
         let e = apply(&base(), &["noise.e_d".to_string()], &[json!(3.0)], 1);
         assert!(e.expect_err("bad").to_string().contains("noise.e_d"));
+    }
+
+    #[test]
+    fn loop_closure_axes_out_of_range_are_refused_by_name() {
+        let paths = ["slam.loop_closure.residual_chi2".to_string()];
+        let e = apply(&base(), &paths, &[json!(-1.0)], 1).expect_err("bad");
+        assert_eq!(
+            format!("{e:#}"),
+            "the swept SLAM configuration is invalid: invalid parameter \
+             loop_closure.residual_chi2: must be finite and > 0, got -1"
+        );
+        let r = apply(&base(), &paths, &[json!(16.27)], 1).expect("in range");
+        assert_eq!(r.slam.loop_closure.residual_chi2, Some(16.27));
+        // Whatever the estimator (loop closure on, off, or the thesis preset in its place).
+        let paths = [
+            "slam.loop_closure.min_score".to_string(),
+            "estimator".into(),
+        ];
+        for est in ["odometry", "fused", "loop_closed", "thesis"] {
+            let e = apply(&base(), &paths, &[json!(1.5), json!(est)], 1).expect_err("bad");
+            assert!(format!("{e:#}").contains("loop_closure.min_score"), "{e:#}");
+        }
     }
 }
