@@ -64,6 +64,14 @@ pub fn slam_section_with(
     let Some(section) = parse_section(s)? else {
         return Ok(preset.map(SlamPreset::config).unwrap_or_default());
     };
+    // The section's loop-closure settings (the rest at their defaults, which are in range) are
+    // checked as written: the overlay on a preset, and a sweep's axes, go through JSON, where a
+    // NaN becomes null, i.e. `None` for an optional bound (no check at all, silently).
+    section
+        .fields
+        .loop_closure
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{}: slam section: {e}", s.origin))?;
     match section.preset.or(preset) {
         None => Ok(section.fields),
         Some(p) => preset::overlay(&p.config(), &section.fields, &s.slam)
@@ -432,6 +440,40 @@ mod tests {
             json(&slam_section(&plain).expect("parses")),
             json(&VslamConfig::default())
         );
+    }
+
+    #[test]
+    fn loop_closure_settings_are_checked_before_the_json_overlay() {
+        // Over the thesis preset a NaN bound would cross JSON as null, i.e. `None`: no check.
+        for (section, field) in [
+            (
+                "(preset: Thesis, loop_closure: (residual_chi2: Some(NaN)))",
+                "residual_chi2",
+            ),
+            (
+                "(loop_closure: (residual_chi2: Some(NaN)))",
+                "residual_chi2",
+            ),
+            (
+                "(preset: Thesis, loop_closure: (gate_chi2: NaN))",
+                "gate_chi2",
+            ),
+            ("(loop_closure: (max_sigma_m: Some(-1.0)))", "max_sigma_m"),
+        ] {
+            for preset in [None, Some(SlamPreset::Thesis)] {
+                let err = slam_section_with(&with_slam(section), preset)
+                    .expect_err(section)
+                    .to_string();
+                assert!(
+                    err.starts_with("t.ron: slam section: invalid parameter ")
+                        && err.contains(&format!("loop_closure.{field}: must be finite and > 0")),
+                    "{section}: {err}"
+                );
+            }
+        }
+        let ok = with_slam("(preset: Thesis, loop_closure: (residual_chi2: Some(16.27)))");
+        let c = slam_section(&ok).expect("in range");
+        assert_eq!(c.loop_closure.residual_chi2, Some(16.27));
     }
 
     #[test]
