@@ -147,6 +147,131 @@ fn sweep_specs_are_bounded_before_anything_is_expanded() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// `ok.ron` with `slam` as its SLAM section, written to a temporary file (issue #12).
+fn with_slam_section(name: &str, slam: &str) -> PathBuf {
+    let text = std::fs::read_to_string(corpus("scenario/ok.ron"))
+        .expect("ok.ron")
+        .replace(
+            "    physics_hz:",
+            &format!("    slam: {slam},\n    physics_hz:"),
+        );
+    let dir = std::env::temp_dir().join(format!("vslam-twin-inputs-slam-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+/// Loop-closure settings out of range (issue #12) stop `twin run` before anything is simulated,
+/// with exit status 2 and an error naming the field, its range and the value: through the
+/// default estimator, the thesis preset under the section, and a sweep axis.
+#[test]
+fn bad_loop_closure_settings_are_refused_with_field_and_range() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "lc_residual.ron",
+            "(loop_closure: (enabled: true, residual_chi2: Some(-1.0)))",
+            &[
+                "loop_closure.residual_chi2",
+                "must be finite and > 0, got -1",
+            ],
+        ),
+        (
+            "lc_residual_nan.ron",
+            "(loop_closure: (enabled: true, residual_chi2: Some(NaN)))",
+            &[
+                "loop_closure.residual_chi2",
+                "must be finite and > 0, got NaN",
+            ],
+        ),
+        (
+            "lc_score.ron",
+            "(loop_closure: (min_score: 1.5))",
+            &["loop_closure.min_score", "must be within [0, 1], got 1.5"],
+        ),
+        (
+            "lc_pnp.ron",
+            "(loop_closure: (enabled: true, min_pnp_inliers: 0))",
+            &["loop_closure.min_pnp_inliers", "must be at least 3, got 0"],
+        ),
+    ];
+    for (file, slam, needles) in cases {
+        let p = with_slam_section(file, slam);
+        let t0 = Instant::now();
+        refused(&["run", s(&p)], needles);
+        refused(&["run", s(&p), "--estimator", "thesis"], needles);
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "{file}: not up front"
+        );
+    }
+    // The same range holds for a sweep axis, checked before any run.
+    let dir = std::env::temp_dir().join(format!("vslam-twin-inputs-lcsw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("tmp");
+    let spec = dir.join("sw_lc.ron");
+    std::fs::write(
+        &spec,
+        format!(
+            "SweepSpec(name: \"s\", base: {:?}, axes: [(path: \"slam.loop_closure.gate_chi2\", \
+             values: List([16.27, -1.0]))], seeds: [1])",
+            s(&corpus("scenario/ok.ron"))
+        ),
+    )
+    .expect("write");
+    refused(
+        &["sweep", s(&spec), "--out", s(&dir.join("out"))],
+        &[
+            "run 1",
+            "loop_closure.gate_chi2",
+            "must be finite and > 0, got -1",
+        ],
+    );
+    assert!(
+        !dir.join("out/runs.csv").exists()
+            || std::fs::read_to_string(dir.join("out/runs.csv"))
+                .expect("runs.csv")
+                .lines()
+                .count()
+                <= 1,
+        "no run may complete before the bad one is refused"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(
+        std::env::temp_dir().join(format!("vslam-twin-inputs-slam-{}", std::process::id())),
+    );
+}
+
+/// Every standard scenario's SLAM section (over the defaults, and over the thesis preset as
+/// `--estimator thesis` runs it) has its loop-closure settings in range.
+#[test]
+fn every_scenario_loop_closure_section_is_in_range() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
+        .expect("scenarios")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    let mut checked = 0;
+    for p in files {
+        let text = std::fs::read_to_string(&p).expect("read");
+        if text.contains("CalibrationScene(") {
+            continue;
+        }
+        let sc = sim::spec::scenario::Scenario::from_path(&p).unwrap_or_else(|e| panic!("{e}"));
+        for cfg in [
+            twin::bridge::slam_config(&sc).expect("slam section"),
+            twin::bridge::thesis_config(&sc).expect("slam section over the thesis preset"),
+        ] {
+            if let Err(e) = cfg.loop_closure.validate() {
+                panic!("{}: {e}", p.display());
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 10, "only {checked} scenarios checked");
+}
+
 /// A script the up-front estimate accepts (a 0.2 m straight at 20 RPM: 2.4 s) but that the
 /// motors, limited to 1 % duty, need 48 s for: with `--max-sim-seconds 10` the run stops at 10 s
 /// of robot time with an error naming the step and the flag.
