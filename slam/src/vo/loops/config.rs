@@ -169,6 +169,10 @@ impl LoopInformation {
 /// replace a keyframe's landmarks by fewer than that (by none at 0).
 const MIN_PNP_INLIERS: usize = 3;
 
+/// A real setting's check: its name, its value (`None`: an optional bound not set, or a variant
+/// without the field), whether a value is in range, and the range in words.
+type RealCheck = (&'static str, Option<f64>, fn(f64) -> bool, &'static str);
+
 /// A value for an error message: plain, or in exponent form when plain would be very long
 /// (1e-320 or 1e300).
 fn shown(v: f64) -> String {
@@ -209,7 +213,7 @@ impl LoopClosureConfig {
             LoopInformation::Identity { unit_m } => Some(unit_m),
             LoopInformation::Estimated => None,
         };
-        let reals: &[(&'static str, Option<f64>, fn(f64) -> bool, &str)] = &[
+        let reals: &[RealCheck] = &[
             ("loop_closure.min_score", Some(self.min_score), unit, UNIT),
             (
                 "loop_closure.min_inlier_ratio",
