@@ -148,3 +148,61 @@ fn umbmark_seed_3() {
         },
     );
 }
+
+/// #15 item 4: deferred solves (`defer_chi2`, the χ²(3) median) on seed 1, against solving at
+/// every loop on the same simulation. Most revisits agree with the estimate, so most solves
+/// go; the loops closed, the lap ends and the ATE stay where they were.
+#[test]
+fn deferred_solves_keep_umbmark_seed_1() {
+    let mut s = sim::spec::scenario::Scenario::from_path(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/umbmark.ron"),
+    )
+    .expect("scenario");
+    s.seed = 1;
+    let cal = twin::bridge::true_calibration(&s);
+    let every = twin::bridge::slam_config(&s).expect("config");
+    assert_eq!(every.loop_closure.defer_chi2, None);
+    let mut deferred = every.clone();
+    deferred.loop_closure.defer_chi2 = Some(2.37);
+    let recs = run_vslam_shared(s, &[(cal, every), (cal, deferred)], false).expect("run");
+    let (a, b) = (report(&recs[0], 10), report(&recs[1], 10));
+    let solved =
+        |r: &twin::runner::RunRecord| r.loops.iter().filter(|e| !e.chi2.0.is_nan()).count();
+    let worst = |r: &RunReport| r.lap_end_errors_m.iter().copied().fold(0.0, f64::max);
+    println!(
+        "every loop: {} loops ({} false), {} solves, ATE {:.3} cm, worst lap end {:.3} cm; \
+         deferred: {} loops ({} false), {} solves, ATE {:.3} cm, worst lap end {:.3} cm",
+        a.loops_closed,
+        a.loops_false,
+        solved(&recs[0]),
+        100.0 * a.ate_rmse_m,
+        100.0 * worst(&a),
+        b.loops_closed,
+        b.loops_false,
+        solved(&recs[1]),
+        100.0 * b.ate_rmse_m,
+        100.0 * worst(&b),
+    );
+    assert_eq!(solved(&recs[0]), a.loops_closed, "every loop is solved");
+    // Measured: 577 and 577 loops, 0 false; 405 solves; ATE 1.002 → 0.996 cm; worst lap end
+    // 1.633 → 1.620 cm. Bounds: 0.8 of the loops solved at most, no worse than 5 %.
+    assert!(
+        solved(&recs[1]) as f64 <= 0.8 * b.loops_closed as f64,
+        "{} solves",
+        solved(&recs[1])
+    );
+    assert!(b.loops_closed.abs_diff(a.loops_closed) as f64 <= 0.01 * a.loops_closed as f64);
+    assert!(b.loops_false <= a.loops_false);
+    assert!(
+        b.ate_rmse_m <= 1.05 * a.ate_rmse_m,
+        "ATE {} vs {}",
+        b.ate_rmse_m,
+        a.ate_rmse_m
+    );
+    assert!(
+        worst(&b) <= 1.05 * worst(&a),
+        "{} vs {}",
+        worst(&b),
+        worst(&a)
+    );
+}

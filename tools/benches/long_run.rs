@@ -1,9 +1,10 @@
 //! Flat cost over long runs (#15 item 5): `scenarios/long_corridor.ron`, ten laps of the
-//! corridor, about 20,000 frames and 33 min of robot time. One simulation feeds two estimators
-//! on one thread: the project's fused estimator and the same with loop closure (the scenario's
-//! `slam` section). Each frame's on-CPU time of each estimator is read from the thread's
+//! corridor, about 20,000 frames and 33 min of robot time. One simulation feeds three
+//! estimators on one thread: the project's fused estimator, the same with loop closure as the
+//! scenario's `slam` section sets it (solves deferred while the loops agree, `defer_chi2`), and
+//! that loop closer solving the graph at every loop. Each frame's on-CPU time of each estimator is read from the thread's
 //! scheduler clock, and the bench prints the mean per frame over every 1,000 frames, the
-//! last-against-first ratio (goal ≤ 1.2×), the loop closer against the fused estimator over
+//! last-against-first ratio (goal ≤ 1.2×), each loop closer against the fused estimator over
 //! the whole run and its last 1,000 frames (goal ≤ 1.2×), and the keyframe database and graph
 //! sizes per lap (linear growth). Peak memory is measured outside, with
 //! `/usr/bin/time -v twin run scenarios/long_corridor.ron`.
@@ -30,37 +31,43 @@ fn thread_ns(t0: Instant) -> u64 {
         .unwrap_or_else(|| t0.elapsed().as_nanos() as u64)
 }
 
-/// The fused estimator and the loop closer on the same frames, each call timed on its own.
-struct Pair {
+/// The fused estimator and two loop closers on the same frames, each call timed on its own:
+/// the scenario's (solves deferred while the loops agree, `defer_chi2`) and the same solving
+/// the graph at every loop.
+struct Trio {
     fused: VslamEstimator,
+    every: VslamEstimator,
     loops: VslamEstimator,
     t0: Instant,
-    /// Per frame: (fused ns, loop-closing ns).
-    ns: Vec<(u64, u64)>,
+    /// Per frame: (fused ns, every-loop ns, scenario's loop closer ns).
+    ns: Vec<(u64, u64, u64)>,
     /// Per frame: (keyframes in the loop closer's database, graph edges).
     sizes: Vec<(usize, usize)>,
 }
 
-impl Estimator for Pair {
+impl Estimator for Trio {
     fn name(&self) -> &str {
         "fused + loops"
     }
     fn wants_image(&self, w: &[slam::vo::WheelReading]) -> bool {
-        self.fused.wants_image(w) || self.loops.wants_image(w)
+        self.fused.wants_image(w) || self.every.wants_image(w) || self.loops.wants_image(w)
     }
     fn process(&mut self, frame: &Frame<'_>) -> Estimate {
         let a = thread_ns(self.t0);
         self.fused.process(frame);
         let b = thread_ns(self.t0);
-        let e = self.loops.process(frame);
+        self.every.process(frame);
         let c = thread_ns(self.t0);
-        self.ns.push((b - a, c - b));
+        let e = self.loops.process(frame);
+        let d = thread_ns(self.t0);
+        self.ns.push((b - a, c - b, d - c));
         let lc = self.loops.vslam().loop_closer();
         self.sizes
             .push(lc.map_or((0, 0), |l| (l.nodes().len(), l.edges().len())));
         e
     }
     fn end_of_sequence(&mut self, last: Option<&slam::GrayImage>) {
+        self.every.end_of_sequence(last);
         self.loops.end_of_sequence(last);
     }
     fn final_trajectory(&mut self) -> Option<Vec<Vector3<f64>>> {
@@ -82,63 +89,84 @@ fn long_corridor_flat_cost(bencher: divan::Bencher) {
             let with_loops = twin::bridge::slam_config(&s).expect("config");
             let mut fused_cfg = with_loops.clone();
             fused_cfg.loop_closure.enabled = false;
+            let mut every_cfg = with_loops.clone();
+            every_cfg.loop_closure.defer_chi2 = None;
             let vocabulary = twin::vocab::default_vocabulary().expect("vocabulary");
-            let mut pair = Pair {
+            let mut trio = Trio {
                 fused: VslamEstimator::new(fused_cfg, cal, None).expect("fused"),
+                every: VslamEstimator::new(every_cfg, cal, Some(vocabulary.clone()))
+                    .expect("loops"),
                 loops: VslamEstimator::new(with_loops, cal, Some(vocabulary)).expect("loops"),
                 t0: Instant::now(),
                 ns: Vec::new(),
                 sizes: Vec::new(),
             };
-            let rec = run_with(s.clone(), &mut pair, false).expect("run");
-            report(&pair, rec.t_s.len(), &rec);
+            let rec = run_with(s.clone(), &mut trio, false).expect("run");
+            report(&trio, rec.t_s.len(), &rec);
         })
     });
 }
 
 /// The fused estimator's time of a frame.
-fn fu(x: &(u64, u64)) -> u64 {
+fn fu(x: &(u64, u64, u64)) -> u64 {
     x.0
 }
 
-/// The loop-closing estimator's time of a frame.
-fn lo(x: &(u64, u64)) -> u64 {
+/// The loop closer's time of a frame, solving at every loop.
+fn ev(x: &(u64, u64, u64)) -> u64 {
     x.1
 }
 
-fn report(p: &Pair, frames: usize, rec: &twin::runner::RunRecord) {
-    let ms = |r: std::ops::Range<usize>, f: fn(&(u64, u64)) -> u64| {
+/// The scenario's loop closer's time of a frame.
+fn lo(x: &(u64, u64, u64)) -> u64 {
+    x.2
+}
+
+fn report(p: &Trio, frames: usize, rec: &twin::runner::RunRecord) {
+    let ms = |r: std::ops::Range<usize>, f: fn(&(u64, u64, u64)) -> u64| {
         let n = r.len().max(1) as f64;
         p.ns[r].iter().map(f).sum::<u64>() as f64 / n / 1e6
     };
-    eprintln!("frames {frames}; per 1,000 frames: fused ms/frame, loop-closing ms/frame, keyframes, graph edges");
+    eprintln!(
+        "frames {frames}; per 1,000 frames, ms/frame: fused, loop-closing solving every loop, \
+         the scenario's loop closer (deferred solves); keyframes, graph edges"
+    );
     for w in (0..frames).step_by(1000) {
         let r = w..(w + 1000).min(frames);
         let (k, e) = p.sizes[r.end - 1];
         let (a, b) = (r.start, r.end);
         eprintln!(
-            "  {a:>5}–{b:<5} {:7.3} {:7.3} {:6} {:7}",
+            "  {a:>5}–{b:<5} {:7.3} {:7.3} {:7.3} {:6} {:7}",
             ms(r.clone(), fu),
+            ms(r.clone(), ev),
             ms(r, lo),
             k,
             e
         );
     }
     let (first, last) = (0..1000.min(frames), frames.saturating_sub(1000)..frames);
-    eprintln!(
-        "last/first 1,000 frames: fused {:.2}×, loop-closing {:.2}× (goal ≤ 1.2×)",
-        ms(last.clone(), fu) / ms(first.clone(), fu),
-        ms(last.clone(), lo) / ms(first, lo)
-    );
-    eprintln!(
-        "loop-closing / fused: whole run {:.2}×, last 1,000 frames {:.2}× (goal ≤ 1.2×)",
-        ms(0..frames, lo) / ms(0..frames, fu),
-        ms(last.clone(), lo) / ms(last, fu)
-    );
+    for (name, f) in [
+        ("every loop", ev as fn(&(u64, u64, u64)) -> u64),
+        ("deferred", lo),
+    ] {
+        eprintln!(
+            "{name}: last/first 1,000 frames {:.2}× (fused {:.2}×; goal ≤ 1.2×); \
+             against fused: whole run {:.2}×, last 1,000 frames {:.2}× (goal ≤ 1.2×)",
+            ms(last.clone(), f) / ms(first.clone(), f),
+            ms(last.clone(), fu) / ms(first.clone(), fu),
+            ms(0..frames, f) / ms(0..frames, fu),
+            ms(last.clone(), f) / ms(last.clone(), fu)
+        );
+    }
+    let solves = |e: &VslamEstimator| e.vslam().loop_closer().map_or(0, |l| l.solves());
     let r = twin::runner::report::report(rec, 10);
     eprintln!(
-        "loops closed {}, loop-closed ATE {:.2} cm, keyframes {}, sim {:.2} ms/frame",
+        "loops closed {} (every loop: {}), graph solves {} (every loop: {}), loop-closed ATE \
+         {:.2} cm, keyframes {}, sim {:.2} ms/frame",
         p.loops.loops().len(),
+        p.every.loops().len(),
+        solves(&p.loops),
+        solves(&p.every),
         100.0 * r.ate_rmse_m,
         p.sizes.last().map_or(0, |s| s.0),
         rec.sim_seconds * 1e3 / frames.max(1) as f64

@@ -252,8 +252,18 @@ impl Vslam {
     /// given again) becomes a keyframe if it was not one, so that a run ending mid-turn still
     /// offers its final view for a loop (the thesis square ends facing its start). The last
     /// frame's trajectory link moves to that keyframe. Returns the loop it closed, if any.
-    /// Without loop closure, or when the last frame was a keyframe, it does nothing.
+    /// Without loop closure, or when the last frame was a keyframe, it adds nothing. Loops whose
+    /// solve was deferred ([`crate::vo::loops::LoopClosureConfig::defer_chi2`]) are solved now,
+    /// so that [`Self::trajectory`] holds them.
     pub fn end_of_sequence(&mut self, image: Option<&GrayImage>) -> Option<LoopEvent> {
+        let ev = self.last_keyframe(image);
+        if let Some(lc) = self.loops.as_mut() {
+            lc.flush();
+        }
+        ev
+    }
+
+    fn last_keyframe(&mut self, image: Option<&GrayImage>) -> Option<LoopEvent> {
         if self.loops.is_none() || self.last_was_keyframe || self.frame_index == 0 {
             return None;
         }

@@ -101,6 +101,14 @@ pub struct LoopClosureConfig {
     /// Bound on a new loop edge's χ² (3 DOF) in the graph solved with it; a loop above it is
     /// taken out again (`None`: no such check; e.g. `Some(16.27)`, 99.9 %).
     pub residual_chi2: Option<f64>,
+    /// Deferred solves (#15 item 4): a new loop edge whose χ² (3 DOF) at the current estimate
+    /// is at most this is added to the graph without solving it, since the estimate already
+    /// agrees with it; the graph is solved, with every edge added since, at the next loop above
+    /// the bound, at a relocalization and at the end of the sequence (`None`: solve at every
+    /// loop). Drift since the last solve raises the next loop's χ², so solves follow the drift,
+    /// not the loop count: on a many-lap run most revisits agree and the cost of re-solving a
+    /// growing graph at each of them goes. E.g. `Some(2.37)`, the χ²(3) median.
+    pub defer_chi2: Option<f64>,
 }
 
 /// The odometry whose keyframe poses and steps make the pose graph's nodes and edges.
@@ -189,7 +197,8 @@ impl LoopClosureConfig {
     /// value, as [`SlamError::InvalidParameter`]). NaN fails every range. The ranges:
     /// - probabilities and fractions: `min_score` (a bag-of-words similarity, Eq 3.47, is in
     ///   [0, 1]), `min_inlier_ratio` and `sigma_scale_rel` within [0, 1];
-    /// - χ² bounds, finite and > 0: `pnp_chi2`, `gate_chi2`, `residual_chi2` (when `Some`);
+    /// - χ² bounds, finite and > 0: `pnp_chi2`, `gate_chi2`, `residual_chi2`, `defer_chi2`
+    ///   (when `Some`);
     /// - bounds on lengths and σ, finite and > 0: `max_distance_m`, `max_sigma_m` and
     ///   `max_sigma_deg` (when `Some`);
     /// - σ whose square weights or inflates a covariance, bounded both ways so that it neither
@@ -305,6 +314,12 @@ impl LoopClosureConfig {
                 positive,
                 POSITIVE,
             ),
+            (
+                "loop_closure.defer_chi2",
+                self.defer_chi2,
+                positive,
+                POSITIVE,
+            ),
         ];
         for &(name, v, ok, range) in reals {
             if let Some(v) = v.filter(|&v| !ok(v)) {
@@ -380,6 +395,7 @@ impl Default for LoopClosureConfig {
             max_sigma_m: None,
             max_sigma_deg: None,
             residual_chi2: None,
+            defer_chi2: None,
         }
     }
 }
@@ -510,6 +526,12 @@ mod tests {
                 |c| c.residual_chi2 = Some(-1.0),
                 "finite and > 0",
                 "-1",
+            ),
+            (
+                "defer_chi2",
+                |c| c.defer_chi2 = Some(f64::NAN),
+                "finite and > 0",
+                "NaN",
             ),
             // σ and lengths: finite and > 0.
             (

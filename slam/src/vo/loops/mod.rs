@@ -109,7 +109,8 @@ pub struct LoopEvent {
     pub inliers: usize,
     /// Mahalanobis distance² of the loop pose to the graph's prediction.
     pub consistency_chi2: f64,
-    /// χ² of the graph before and after optimization.
+    /// χ² of the graph before and after optimization; NaN when the solve failed or was
+    /// deferred ([`LoopClosureConfig::defer_chi2`]).
     pub chi2: (f64, f64),
     /// A relocalization: the robot was lost, the consistency gate was skipped, and the graph
     /// was re-anchored on this loop ([`crate::vo::lost`]).
@@ -153,6 +154,8 @@ pub struct LoopCloser {
     /// are odometry steps and the loop being added): a warm start for graduated robustness
     /// ([`crate::graph::SolverOptions::solved_edges`]).
     solved_edges: usize,
+    /// Graph solves so far (one per loop unless solves are deferred).
+    solves: usize,
     /// Verified loops so far.
     pub loops: Vec<LoopEvent>,
     /// Refused candidates so far, by reason.
@@ -188,6 +191,7 @@ impl LoopCloser {
             landmarks: Vec::new(),
             edges: Vec::new(),
             solved_edges: 0,
+            solves: 0,
             loops: Vec::new(),
             rejections: Rejections::default(),
             pending_lost: None,
@@ -348,6 +352,28 @@ impl LoopCloser {
                     self.edges.push(first);
                 }
             }
+            // Deferred: the estimate already agrees with the loop (see `defer_chi2`).
+            let agrees = !reloc
+                && self.cfg.defer_chi2.is_some_and(|bound| {
+                    let (pi, pj) = (se2(&self.nodes[m.index()]), se2(&self.nodes[id.index()]));
+                    e.chi2(&pi, &pj) <= bound
+                });
+            if agrees {
+                self.edges.push(e);
+                let ev = self.event(
+                    id,
+                    m,
+                    frame,
+                    &z,
+                    &cov_z,
+                    &c,
+                    inliers,
+                    d2,
+                    (f64::NAN, f64::NAN),
+                );
+                self.loops.push(ev);
+                return Some(ev);
+            }
             let before = (!reloc && self.cfg.residual_chi2.is_some())
                 .then(|| (self.nodes.clone(), self.solved_edges));
             self.edges.push(e);
@@ -366,23 +392,59 @@ impl LoopCloser {
                     continue;
                 }
             }
-            let ev = LoopEvent {
-                query_kf: id,
-                match_kf: m,
-                query_frame: frame,
-                match_frame: self.frames[m.index()],
-                motion: z,
-                covariance: cov_z,
-                score: c.score,
-                inliers,
-                consistency_chi2: d2,
-                chi2,
-                relocalization: reloc,
-            };
+            let mut ev = self.event(id, m, frame, &z, &cov_z, &c, inliers, d2, chi2);
+            ev.relocalization = reloc;
             self.loops.push(ev);
             return Some(ev);
         }
         None
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn event(
+        &self,
+        id: KeyframeId,
+        m: KeyframeId,
+        frame: u64,
+        z: &Vector3<f64>,
+        cov_z: &Matrix3<f64>,
+        c: &crate::place::LoopCandidate,
+        inliers: usize,
+        d2: f64,
+        chi2: (f64, f64),
+    ) -> LoopEvent {
+        LoopEvent {
+            query_kf: id,
+            match_kf: m,
+            query_frame: frame,
+            match_frame: self.frames[m.index()],
+            motion: *z,
+            covariance: *cov_z,
+            score: c.score,
+            inliers,
+            consistency_chi2: d2,
+            chi2,
+            relocalization: false,
+        }
+    }
+
+    /// Solves the graph if loops were added since the last solve without one (deferred
+    /// solves, [`LoopClosureConfig::defer_chi2`]); true when it did and the poses moved.
+    pub fn flush(&mut self) -> bool {
+        let pending = self.edges[self.solved_edges.min(self.edges.len())..]
+            .iter()
+            .any(|e| e.kind == EdgeKind::Loop);
+        if !pending {
+            return false;
+        }
+        let before = self.solves;
+        self.solve();
+        self.solves > before
+    }
+
+    /// Graph solves so far: one per loop, unless solves are deferred.
+    pub fn solves(&self) -> usize {
+        self.solves
     }
 
     /// The frame index of each node (keyframe).
@@ -406,6 +468,7 @@ impl LoopCloser {
         match optimize(&mut g, &opts) {
             Ok(rep) if g.poses.iter().all(|p| p.is_finite()) => {
                 self.solved_edges = self.edges.len();
+                self.solves += 1;
                 self.nodes = g
                     .poses
                     .iter()
