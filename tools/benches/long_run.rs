@@ -32,8 +32,8 @@ fn thread_ns(t0: Instant) -> u64 {
 }
 
 /// The fused estimator and two loop closers on the same frames, each call timed on its own:
-/// the scenario's (solves deferred while the loops agree, `defer_chi2`) and the same solving
-/// the graph at every loop.
+/// one deferring solves while the loops agree (`defer_chi2`, the scenario's or the χ²(3)
+/// median) and the same solving the graph at every loop.
 struct Trio {
     fused: VslamEstimator,
     every: VslamEstimator,
@@ -77,8 +77,20 @@ impl Estimator for Trio {
 
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn long_corridor_flat_cost(bencher: divan::Bencher) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/long_corridor.ron");
-    let s = sim::spec::scenario::Scenario::from_path(&path).expect("long_corridor");
+    trio_bench(bencher, "long_corridor");
+}
+
+/// #15 item 4 on `corridor_loop` (2,205 frames, 26 loops): the loop closers against the fused
+/// estimator per frame (goal ≤ 1.2×). The scenario solves at every loop; the third column
+/// defers solves at the χ²(3) median as `long_corridor` does.
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn corridor_loop_per_frame(bencher: divan::Bencher) {
+    trio_bench(bencher, "corridor_loop");
+}
+
+fn trio_bench(bencher: divan::Bencher, name: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.ron"));
+    let s = sim::spec::scenario::Scenario::from_path(&path).expect("scenario");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -86,7 +98,11 @@ fn long_corridor_flat_cost(bencher: divan::Bencher) {
     bencher.bench_local(|| {
         pool.install(|| {
             let cal = twin::bridge::true_calibration(&s);
-            let with_loops = twin::bridge::slam_config(&s).expect("config");
+            let mut with_loops = twin::bridge::slam_config(&s).expect("config");
+            with_loops.loop_closure.enabled = true;
+            if with_loops.loop_closure.defer_chi2.is_none() {
+                with_loops.loop_closure.defer_chi2 = Some(2.37);
+            }
             let mut fused_cfg = with_loops.clone();
             fused_cfg.loop_closure.enabled = false;
             let mut every_cfg = with_loops.clone();
@@ -102,6 +118,7 @@ fn long_corridor_flat_cost(bencher: divan::Bencher) {
                 sizes: Vec::new(),
             };
             let rec = run_with(s.clone(), &mut trio, false).expect("run");
+            eprintln!("{name}:");
             report(&trio, rec.t_s.len(), &rec);
         })
     });
@@ -117,7 +134,7 @@ fn ev(x: &(u64, u64, u64)) -> u64 {
     x.1
 }
 
-/// The scenario's loop closer's time of a frame.
+/// The deferring loop closer's time of a frame.
 fn lo(x: &(u64, u64, u64)) -> u64 {
     x.2
 }
@@ -129,7 +146,7 @@ fn report(p: &Trio, frames: usize, rec: &twin::runner::RunRecord) {
     };
     eprintln!(
         "frames {frames}; per 1,000 frames, ms/frame: fused, loop-closing solving every loop, \
-         the scenario's loop closer (deferred solves); keyframes, graph edges"
+         the loop closer deferring solves; keyframes, graph edges"
     );
     for w in (0..frames).step_by(1000) {
         let r = w..(w + 1000).min(frames);
@@ -145,6 +162,13 @@ fn report(p: &Trio, frames: usize, rec: &twin::runner::RunRecord) {
         );
     }
     let (first, last) = (0..1000.min(frames), frames.saturating_sub(1000)..frames);
+    for (name, f) in [
+        ("fused", fu as fn(&(u64, u64, u64)) -> u64),
+        ("every loop", ev),
+        ("deferred", lo),
+    ] {
+        eprintln!("{name}: whole run {:.3} ms/frame", ms(0..frames, f));
+    }
     for (name, f) in [
         ("every loop", ev as fn(&(u64, u64, u64)) -> u64),
         ("deferred", lo),

@@ -646,7 +646,7 @@ mod tests {
         }
         // Every numeric field has a case.
         let fields: std::collections::BTreeSet<&str> = cases.iter().map(|c| c.0).collect();
-        assert_eq!(fields.len(), 18, "{fields:?}");
+        assert_eq!(fields.len(), 19, "{fields:?}");
         // The VSLAM refuses such a configuration up front, loop closure on or off.
         for enabled in [false, true] {
             let mut cfg = crate::vo::VslamConfig::default();
