@@ -235,6 +235,26 @@ fn bad_loop_closure_settings_are_refused_with_field_and_range() {
                 <= 1,
         "no run may complete before the bad one is refused"
     );
+    // A NaN axis value is refused while the spec is read (JSON would make it `null`, i.e. no
+    // bound for an optional setting such as `residual_chi2`).
+    let nan = dir.join("sw_nan.ron");
+    std::fs::write(
+        &nan,
+        format!(
+            "SweepSpec(name: \"s\", base: {:?}, axes: [(path: \"slam.loop_closure.residual_chi2\", \
+             values: List([Some(16.27), Some(NaN)]))], seeds: [1])",
+            s(&corpus("scenario/ok.ron"))
+        ),
+    )
+    .expect("write");
+    refused(
+        &["sweep", s(&nan), "--out", s(&dir.join("out_nan"))],
+        &["axis value NaN is not a finite number"],
+    );
+    assert!(
+        !dir.join("out_nan/runs.csv").exists(),
+        "refused before any run"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(
         std::env::temp_dir().join(format!("vslam-twin-inputs-slam-{}", std::process::id())),

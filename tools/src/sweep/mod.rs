@@ -16,6 +16,8 @@ pub mod spec;
 /// `summary.csv` (median and interquartile range of every metric per cell) and the charts (metric
 /// against each axis: median line with IQR band, one series per value of a second axis).
 pub mod summary;
+/// Axis values with every number finite.
+mod value;
 
 pub use exec::{merge, redraw_charts, run_sweep, run_sweep_with, SweepOptions};
 pub use shard::{Shard, ShardError};

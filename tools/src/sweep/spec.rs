@@ -56,8 +56,10 @@ pub const MAX_AXIS_MAGNITUDE: f64 = 1e9;
 /// Values of one axis.
 #[derive(Debug, Clone, Deserialize)]
 pub enum AxisValues {
-    /// Explicit values (numbers, strings or booleans).
-    List(Vec<Value>),
+    /// Explicit values (numbers, strings or booleans). A non-finite number (`NaN`, `inf`) is
+    /// refused while the spec is read: JSON, which the values pass through, has no such number
+    /// and would turn it into `null`, i.e. `None` for an optional setting.
+    List(#[serde(deserialize_with = "super::value::finite_values")] Vec<Value>),
     /// `steps` evenly spaced numbers from `start` to `end` inclusive.
     Range {
         /// First value.
