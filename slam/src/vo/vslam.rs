@@ -193,12 +193,7 @@ impl Vslam {
         vocabulary: crate::place::Vocabulary,
     ) -> Result<Self, SlamError> {
         if self.cfg.loop_closure.enabled {
-            let lc = LoopCloser::new(self.cfg.loop_closure.clone(), vocabulary).map_err(|e| {
-                SlamError::InvalidParameter {
-                    name: "loop_closure",
-                    reason: e.to_string(),
-                }
-            })?;
+            let lc = LoopCloser::new(self.cfg.loop_closure.clone(), vocabulary)?;
             self.loops = Some(lc);
         }
         Ok(self)

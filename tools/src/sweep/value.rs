@@ -92,12 +92,13 @@ mod tests {
 
     #[test]
     fn finite_values_read_as_json_and_non_finite_ones_are_refused() {
-        let ok: L =
-            ron::from_str(r#"([1, -2.5, "fused", true, None, Some(16.27), [0.5, 1], {"a": 3}])"#)
-                .expect("finite values");
+        let ok: L = ron::from_str(
+            r#"([1, -2.5, "fused", 'c', true, None, Some(16.27), [0.5, 1], {"a": 3}])"#,
+        )
+        .expect("finite values");
         assert_eq!(
             serde_json::Value::Array(ok.0),
-            serde_json::json!([1, -2.5, "fused", true, null, 16.27, [0.5, 1], {"a": 3}])
+            serde_json::json!([1, -2.5, "fused", "c", true, null, 16.27, [0.5, 1], {"a": 3}])
         );
         for bad in [
             "([NaN])",

@@ -669,6 +669,29 @@ mod tests {
     }
 
     #[test]
+    fn the_loop_closer_refuses_settings_out_of_range_by_name() {
+        use crate::place::{VocabConfig, Vocabulary};
+        use crate::vo::loops::LoopCloser;
+        let images: Vec<Vec<crate::descriptor::Descriptor>> = vec![(0..8u64)
+            .map(|k| [k * 0x9e37_79b9_7f4a_7c15, k, !k, k << 7])
+            .collect()];
+        let vocabulary =
+            || Vocabulary::train(&images, &VocabConfig::new(2, 1)).expect("vocabulary");
+        let bad = LoopClosureConfig {
+            defer_chi2: Some(-1.0),
+            ..LoopClosureConfig::default()
+        };
+        let e = LoopCloser::new(bad, vocabulary())
+            .err()
+            .map(|e| e.to_string());
+        assert_eq!(
+            e.as_deref(),
+            Some("invalid parameter loop_closure.defer_chi2: must be finite and > 0, got -1")
+        );
+        assert!(LoopCloser::new(LoopClosureConfig::default(), vocabulary()).is_ok());
+    }
+
+    #[test]
     fn no_kernel_means_plain_gauss_newton() {
         let thesis = LoopClosureConfig {
             cauchy_width: 0.0,

@@ -58,6 +58,7 @@ use super::extrinsics::CameraMount;
 use super::frontend::{FrontendConfig, KeyframeFeatures};
 use super::landmarks::Landmark;
 use crate::camera::Calibration;
+use crate::error::SlamError;
 use crate::graph::{optimize, Edge, EdgeKind, NodeId, PoseGraph, Solver, SolverOptions};
 use crate::place::{LoopConfig, LoopDetector, PlaceId, Vocabulary};
 use crate::se2::{between, compose_with_jacobians, invert_with_jacobian, Se2};
@@ -171,18 +172,22 @@ pub struct LoopCloser {
 }
 
 impl LoopCloser {
-    /// A loop closer with its vocabulary.
-    pub fn new(
-        cfg: LoopClosureConfig,
-        vocabulary: Vocabulary,
-    ) -> Result<Self, crate::place::PlaceError> {
+    /// A loop closer with its vocabulary; settings out of range are refused by name
+    /// ([`LoopClosureConfig::validate`]).
+    pub fn new(cfg: LoopClosureConfig, vocabulary: Vocabulary) -> Result<Self, SlamError> {
+        cfg.validate()?;
         let lc = LoopConfig {
             min_score: cfg.min_score,
             exclude_recent: cfg.exclude_recent,
             ..LoopConfig::default()
         };
         Ok(LoopCloser {
-            detector: LoopDetector::new(vocabulary, lc)?,
+            detector: LoopDetector::new(vocabulary, lc).map_err(|e| {
+                SlamError::InvalidParameter {
+                    name: "loop_closure",
+                    reason: e.to_string(),
+                }
+            })?,
             cfg,
             nodes: Vec::new(),
             frames: Vec::new(),
