@@ -702,6 +702,9 @@ mod tests {
         assert_eq!(o.robust, RobustKernel::None);
         let d = LoopClosureConfig::default().solver_options();
         assert_eq!(d.robust, RobustKernel::Cauchy(2.0));
+        // Gauss–Newton to a 1e-6 relative decrease, at most 50 iterations (the solver's
+        // defaults are LM, 1e-9 and 100; see `solver_options`).
+        assert_eq!((d.max_iterations, d.relative_tolerance), (50, 1e-6));
         // A chain 0 → 1 → 2 of 1 m steps along x (information a on x, headings held) and a loop
         // 0 → 2 measuring 1.8 m with information w: plain least squares minimises
         // a(x1 − 1)² + a(x2 − x1 − 1)² + w(x2 − 1.8)², which has a closed form; a kernel
