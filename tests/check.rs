@@ -128,13 +128,7 @@ fn gate_bounds_are_checked_at_both_ends() {
 #[test]
 fn every_scenario_gates_section_holds() {
     let mut checked = Vec::new();
-    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
+    let files = cli_common::scenario_files();
     for p in files {
         let text = std::fs::read_to_string(&p).expect("read");
         if text.contains("CalibrationScene(") {

@@ -265,13 +265,7 @@ fn bad_loop_closure_settings_are_refused_with_field_and_range() {
 /// `--estimator thesis` runs it) has its loop-closure settings in range.
 #[test]
 fn every_scenario_loop_closure_section_is_in_range() {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
-        .expect("scenarios")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-        .collect();
-    files.sort();
+    let files = cli_common::scenario_files();
     let mut checked = 0;
     for p in files {
         let text = std::fs::read_to_string(&p).expect("read");

@@ -30,3 +30,17 @@ pub fn run_twin(args: &[&str], limit: Duration) -> (i32, String, String) {
         std::thread::sleep(Duration::from_millis(10));
     }
 }
+
+/// The standard scenario files (`scenarios/*.ron`), sorted.
+#[allow(dead_code)] // not every test that shares this module lists the scenarios
+pub fn scenario_files() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .expect("scenarios")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    files
+}
